@@ -1,0 +1,1 @@
+//! The solvers shipped with mechgen, emitted by `mechgen generate` from `models/*.mech`.

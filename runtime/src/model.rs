@@ -1,0 +1,111 @@
+//! The traits that emitted solvers implement and that the drivers integrate.
+
+use crate::Scalar;
+
+/// Static description of a parameter of a model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamInfo {
+    /// Name as declared (`ms`).
+    pub name: &'static str,
+    /// Unit as declared (`kg`).
+    pub unit: &'static str,
+    /// One-line description.
+    pub doc: &'static str,
+    /// Declared default value.
+    pub default: f64,
+}
+
+/// Static description of a model: what its slices mean.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelInfo {
+    /// Model name (`mcpherson-paper`).
+    pub name: &'static str,
+    /// Generalized coordinates, in state order. Velocities are `<name>_dot`, accelerations `<name>_ddot`.
+    pub coordinates: &'static [&'static str],
+    /// Time-varying inputs (their first derivatives are `<name>_dot`).
+    pub inputs: &'static [&'static str],
+    /// Named outputs, in the order `Model::outputs` writes them.
+    pub outputs: &'static [&'static str],
+    /// Runtime parameters, in the order of `Model::param`/`Model::set_param` indices.
+    pub parameters: &'static [ParamInfo],
+}
+
+impl ModelInfo {
+    /// Index of a parameter by name.
+    pub fn param_index(&self, name: &str) -> Option<usize> {
+        self.parameters.iter().position(|p| p.name == name)
+    }
+    /// Index of an output by name.
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|o| o == &name)
+    }
+}
+
+/// What an emitted function reports besides its numbers: computed without branches in the hot path and
+/// turned into an error with time and state by the drivers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[must_use]
+pub struct Status(u8);
+
+impl Status {
+    /// Everything was computed.
+    pub const OK: Status = Status(0);
+    /// A pose or mass matrix was singular (a pivot fell below its tolerance in some lane).
+    pub const SINGULAR: Status = Status(1);
+    /// A result was not finite in some lane.
+    pub const NON_FINITE: Status = Status(2);
+
+    /// True when nothing failed.
+    pub fn is_ok(self) -> bool {
+        self.0 == 0
+    }
+    /// True when `other`'s failure bits are all set in `self`.
+    pub fn contains(self, other: Status) -> bool {
+        self.0 & other.0 == other.0 && other.0 != 0
+    }
+    /// The union of two statuses.
+    pub fn union(self, other: Status) -> Status {
+        Status(self.0 | other.0)
+    }
+    /// `SINGULAR` unless `|pivot| > tolerance` in every lane.
+    #[inline]
+    pub fn pivot<S: Scalar>(pivot: S, tolerance: f64) -> Status {
+        let flag = pivot.abs().select_lt(S::splat(tolerance), S::splat(1.0), S::splat(0.0));
+        let mut any = false;
+        for lane in 0..S::LANES {
+            any |= flag.lane(lane) != 0.0;
+        }
+        if any { Status::SINGULAR } else { Status::OK }
+    }
+    /// `NON_FINITE` unless every value is finite in every lane.
+    #[inline]
+    pub fn finite<S: Scalar>(values: &[S]) -> Status {
+        if values.iter().all(|v| v.all_finite()) {
+            Status::OK
+        } else {
+            Status::NON_FINITE
+        }
+    }
+}
+
+/// A mechanism: second-order equations `q'' = f(t, q, q', u, u')` with named outputs.
+///
+/// Implemented by the `Params` struct of every emitted solver, for every scalar type, so a value of
+/// the implementing type is one parameter set (one per lane for SIMD scalars).
+pub trait Model<S: Scalar = f64> {
+    /// What the slices mean.
+    const INFO: &'static ModelInfo;
+
+    /// Accelerations `qdd` of the generalized coordinates.
+    /// Slice lengths: `q`, `qd`, `qdd`: coordinates; `u`, `ud`: inputs.
+    fn accelerations(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], qdd: &mut [S]) -> Status;
+
+    /// The declared outputs (`out.len() == INFO.outputs.len()`).
+    fn outputs(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], out: &mut [S]) -> Status;
+
+    /// Value of parameter `index` (order of `INFO.parameters`).
+    fn param(&self, index: usize) -> S;
+
+    /// Sets parameter `index` (order of `INFO.parameters`). Derived parameter groupings are updated.
+    fn set_param(&mut self, index: usize, value: S);
+}

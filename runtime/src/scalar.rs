@@ -1,0 +1,137 @@
+//! The scalar trait that emitted code is generic over: `f64` for single runs, SIMD lanes for batches.
+
+use core::fmt::Debug;
+use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A real number type that emitted solvers compute with.
+///
+/// Emitted code calls every function through this trait with fully qualified paths
+/// (`::mechgen_runtime::Scalar::sqrt(x)`), so it never depends on `std` and the same code runs on
+/// `f64` and on SIMD lanes such as `wide::f64x4`. All operations are lane-wise and branch-free.
+pub trait Scalar:
+    Copy
+    + Debug
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+    + DivAssign
+    + 'static
+{
+    /// Number of `f64` lanes in one value.
+    const LANES: usize;
+
+    /// The value with every lane equal to `value`.
+    fn splat(value: f64) -> Self;
+    /// Lane `index` as an `f64` (`index < LANES`).
+    fn lane(self, index: usize) -> f64;
+    /// Square root.
+    fn sqrt(self) -> Self;
+    /// Reciprocal `1 / self`.
+    fn recip(self) -> Self;
+    /// Sine (radians).
+    fn sin(self) -> Self;
+    /// Cosine (radians).
+    fn cos(self) -> Self;
+    /// Sine and cosine of the same argument, computed together where the type allows it.
+    fn sin_cos(self) -> (Self, Self) {
+        (self.sin(), self.cos())
+    }
+    /// Tangent (radians).
+    fn tan(self) -> Self;
+    /// Four-quadrant arctangent of `self / x`.
+    fn atan2(self, x: Self) -> Self;
+    /// Natural exponential.
+    fn exp(self) -> Self;
+    /// Natural logarithm.
+    fn ln(self) -> Self;
+    /// `self` raised to a real power.
+    fn powf(self, exponent: f64) -> Self;
+    /// Absolute value.
+    fn abs(self) -> Self;
+    /// Lane-wise minimum.
+    fn min(self, other: Self) -> Self;
+    /// Lane-wise maximum.
+    fn max(self, other: Self) -> Self;
+    /// Lane-wise select: `if_true` where `self < other`, else `if_false` (branch-free).
+    fn select_lt(self, other: Self, if_true: Self, if_false: Self) -> Self;
+    /// True when every lane is finite.
+    fn all_finite(self) -> bool;
+}
+
+impl Scalar for f64 {
+    const LANES: usize = 1;
+
+    #[inline(always)]
+    fn splat(value: f64) -> Self {
+        value
+    }
+    #[inline(always)]
+    fn lane(self, _index: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        libm::sqrt(self)
+    }
+    #[inline(always)]
+    fn recip(self) -> Self {
+        1.0 / self
+    }
+    #[inline(always)]
+    fn sin(self) -> Self {
+        libm::sin(self)
+    }
+    #[inline(always)]
+    fn cos(self) -> Self {
+        libm::cos(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        libm::sincos(self)
+    }
+    #[inline(always)]
+    fn tan(self) -> Self {
+        libm::tan(self)
+    }
+    #[inline(always)]
+    fn atan2(self, x: Self) -> Self {
+        libm::atan2(self, x)
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        libm::exp(self)
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        libm::log(self)
+    }
+    #[inline(always)]
+    fn powf(self, exponent: f64) -> Self {
+        libm::pow(self, exponent)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        libm::fabs(self)
+    }
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        libm::fmin(self, other)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        libm::fmax(self, other)
+    }
+    #[inline(always)]
+    fn select_lt(self, other: Self, if_true: Self, if_false: Self) -> Self {
+        if self < other { if_true } else { if_false }
+    }
+    #[inline(always)]
+    fn all_finite(self) -> bool {
+        self.is_finite()
+    }
+}

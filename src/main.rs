@@ -1,0 +1,2 @@
+//! The `mechgen` command-line tool.
+fn main() {}
