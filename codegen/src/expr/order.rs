@@ -1,0 +1,102 @@
+//! The canonical total order of expressions: it sorts the terms of sums and the factors of products.
+//!
+//! Sums are ordered like monomials in lexicographic order (`x + x*y + x^2 + y`); products are ordered by
+//! base, then exponent. The order depends on structure and symbol names only, never on ids, so the
+//! canonical text of an expression does not depend on the order in which it was built.
+
+use std::cmp::Ordering;
+
+use super::{ExprId, Node, Pool, Rational};
+
+impl Pool {
+    /// The factors of a term as `(base, exponent)` pairs, skipping the numeric coefficient.
+    fn factor_list(&self, e: ExprId) -> Vec<(ExprId, Rational)> {
+        match self.node(e) {
+            Node::Mul(fs) => fs
+                .iter()
+                .filter(|&&f| self.as_num(f).is_none())
+                .map(|&f| self.split_pow(f))
+                .collect(),
+            Node::Num(_) => Vec::new(),
+            _ => vec![self.split_pow(e)],
+        }
+    }
+
+    fn split_pow(&self, e: ExprId) -> (ExprId, Rational) {
+        match self.node(e) {
+            Node::Pow(b, x) => (*b, x.clone()),
+            _ => (e, Rational::from_integer(1.into())),
+        }
+    }
+
+    /// Total order of terms of a sum.
+    pub fn cmp_expr(&self, a: ExprId, b: ExprId) -> Ordering {
+        if a == b {
+            return Ordering::Equal;
+        }
+        let fa = self.factor_list(a);
+        let fb = self.factor_list(b);
+        for ((ba, xa), (bb, xb)) in fa.iter().zip(fb.iter()) {
+            let o = self.cmp_base(*ba, *bb).then_with(|| xa.cmp(xb));
+            if o != Ordering::Equal {
+                return o;
+            }
+        }
+        fa.len().cmp(&fb.len()).then_with(|| self.cmp_base(a, b))
+    }
+
+    /// Total order of factors of a product: by base, then by exponent.
+    pub fn cmp_factor(&self, a: ExprId, b: ExprId) -> Ordering {
+        if a == b {
+            return Ordering::Equal;
+        }
+        let (ba, xa) = self.split_pow(a);
+        let (bb, xb) = self.split_pow(b);
+        self.cmp_base(ba, bb).then_with(|| xa.cmp(&xb))
+    }
+
+    fn rank(&self, e: ExprId) -> u8 {
+        match self.node(e) {
+            Node::Num(_) => 0,
+            Node::Sym(_) => 1,
+            Node::Call(..) => 2,
+            Node::Atan2(..) => 3,
+            Node::Pow(..) => 4,
+            Node::Mul(_) => 5,
+            Node::Add(_) => 6,
+        }
+    }
+
+    fn cmp_base(&self, a: ExprId, b: ExprId) -> Ordering {
+        if a == b {
+            return Ordering::Equal;
+        }
+        let o = self.rank(a).cmp(&self.rank(b));
+        if o != Ordering::Equal {
+            return o;
+        }
+        match (self.node(a), self.node(b)) {
+            (Node::Num(x), Node::Num(y)) => x.cmp(y),
+            (Node::Sym(x), Node::Sym(y)) => {
+                self.symbol(*x).name.cmp(&self.symbol(*y).name).then_with(|| x.cmp(y))
+            }
+            (Node::Call(f, x), Node::Call(g, y)) => {
+                f.name().cmp(g.name()).then_with(|| self.cmp_expr(*x, *y))
+            }
+            (Node::Atan2(y1, x1), Node::Atan2(y2, x2)) => {
+                self.cmp_expr(*y1, *y2).then_with(|| self.cmp_expr(*x1, *x2))
+            }
+            (Node::Pow(b1, e1), Node::Pow(b2, e2)) => self.cmp_base(*b1, *b2).then_with(|| e1.cmp(e2)),
+            (Node::Mul(xs), Node::Mul(ys)) | (Node::Add(xs), Node::Add(ys)) => {
+                for (x, y) in xs.iter().zip(ys.iter()) {
+                    let o = self.cmp_expr(*x, *y);
+                    if o != Ordering::Equal {
+                        return o;
+                    }
+                }
+                xs.len().cmp(&ys.len())
+            }
+            _ => Ordering::Equal,
+        }
+    }
+}

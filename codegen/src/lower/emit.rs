@@ -1,0 +1,241 @@
+//! Emission of an SSA list as straight-line Rust with `quote!`: no branches, no allocation, no panics,
+//! no `std`. All math goes through the runtime's `Scalar` trait, so one emitted function serves `f64`
+//! and SIMD lanes.
+
+use std::collections::{HashMap, HashSet};
+
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+use thiserror::Error;
+
+use super::ssa::{Inst, Ssa, Value};
+
+/// A failure of emission.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+pub enum EmitError {
+    /// A constant that is not finite (emission would otherwise panic in `Literal::f64_suffixed`).
+    #[error("constant {0} is not finite")]
+    NonFiniteConstant(String),
+    /// A name that is not a valid Rust identifier.
+    #[error("`{0}` is not a valid identifier")]
+    BadIdent(String),
+}
+
+/// How emitted code refers to its surroundings.
+#[derive(Clone, Debug)]
+pub struct EmitOptions {
+    /// Path of the runtime crate (`::mechgen_runtime`, or `::mechgen::runtime` from the facade).
+    pub runtime: TokenStream,
+    /// Name of the generic scalar type parameter.
+    pub scalar: Ident,
+}
+
+impl Default for EmitOptions {
+    fn default() -> Self {
+        EmitOptions { runtime: quote!(::mechgen_runtime), scalar: format_ident!("S") }
+    }
+}
+
+fn is_keyword(s: &str) -> bool {
+    matches!(
+        s,
+        "as" | "break" | "const" | "continue" | "crate" | "else" | "enum" | "extern" | "false" | "fn" | "for" | "if"
+            | "impl" | "in" | "let" | "loop" | "match" | "mod" | "move" | "mut" | "pub" | "ref" | "return" | "self"
+            | "Self" | "static" | "struct" | "super" | "trait" | "true" | "type" | "unsafe" | "use" | "where"
+            | "while" | "async" | "await" | "dyn" | "abstract" | "become" | "box" | "do" | "final" | "macro"
+            | "override" | "priv" | "typeof" | "unsized" | "virtual" | "yield" | "try" | "gen" | "_"
+    )
+}
+
+/// A valid identifier for `name`, or an error.
+pub fn ident(name: &str) -> Result<Ident, EmitError> {
+    let ok = !name.is_empty()
+        && name.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if !ok || is_keyword(name) {
+        return Err(EmitError::BadIdent(name.to_string()));
+    }
+    Ok(Ident::new(name, Span::call_site()))
+}
+
+/// A finite `f64` literal.
+pub fn f64_literal(c: f64) -> Result<Literal, EmitError> {
+    if !c.is_finite() {
+        return Err(EmitError::NonFiniteConstant(format!("{c}")));
+    }
+    Ok(Literal::f64_suffixed(c))
+}
+
+/// The statements that compute `ssa`, given an expression for each input slot. Returns the
+/// statements and, for each output, the identifier that holds it.
+pub fn emit_statements(
+    ssa: &Ssa,
+    inputs: &[TokenStream],
+    opts: &EmitOptions,
+) -> Result<(TokenStream, Vec<TokenStream>), EmitError> {
+    let rt = &opts.runtime;
+    let s = &opts.scalar;
+    // Value identifiers: user names where given and unique, `t<k>` otherwise.
+    let mut used: HashSet<String> = HashSet::new();
+    let mut names: Vec<Ident> = Vec::with_capacity(ssa.insts.len());
+    for (k, n) in ssa.names.iter().enumerate() {
+        let base = match n {
+            Some(n) if ident(n).is_ok() => n.clone(),
+            _ => format!("t{k}"),
+        };
+        let mut name = base.clone();
+        let mut j = 1;
+        while !used.insert(name.clone()) {
+            name = format!("{base}_{j}");
+            j += 1;
+        }
+        names.push(Ident::new(&name, Span::call_site()));
+    }
+    // Uses of each value, to inline constants and to pair sin/cos of one argument.
+    let mut cos_of: HashMap<Value, usize> = HashMap::new();
+    let mut sin_of: HashMap<Value, usize> = HashMap::new();
+    for (k, inst) in ssa.insts.iter().enumerate() {
+        match inst {
+            Inst::Sin(a) => {
+                sin_of.insert(*a, k);
+            }
+            Inst::Cos(a) => {
+                cos_of.insert(*a, k);
+            }
+            _ => {}
+        }
+    }
+    let operand = |v: Value| -> Result<TokenStream, EmitError> {
+        match ssa.insts[v.index()] {
+            Inst::Const(c) => {
+                let lit = f64_literal(c)?;
+                Ok(quote!(<#s as #rt::Scalar>::splat(#lit)))
+            }
+            _ => {
+                let n = &names[v.index()];
+                Ok(quote!(#n))
+            }
+        }
+    };
+    let mut body = TokenStream::new();
+    for (k, inst) in ssa.insts.iter().enumerate() {
+        let lhs = &names[k];
+        let rhs = match *inst {
+            Inst::Const(_) => continue,
+            Inst::Input(i) => inputs[i as usize].clone(),
+            Inst::Add(a, b) => {
+                let (a, b) = (operand(a)?, operand(b)?);
+                quote!(#a + #b)
+            }
+            Inst::Sub(a, b) => {
+                let (a, b) = (operand(a)?, operand(b)?);
+                quote!(#a - #b)
+            }
+            Inst::Mul(a, b) => {
+                let (a, b) = (operand(a)?, operand(b)?);
+                quote!(#a * #b)
+            }
+            Inst::Div(a, b) => {
+                let (a, b) = (operand(a)?, operand(b)?);
+                quote!(#a / #b)
+            }
+            Inst::Neg(a) => {
+                let a = operand(a)?;
+                quote!(-#a)
+            }
+            Inst::Recip(a) => {
+                let a = operand(a)?;
+                quote!(#rt::Scalar::recip(#a))
+            }
+            Inst::Sqrt(a) => {
+                let a = operand(a)?;
+                quote!(#rt::Scalar::sqrt(#a))
+            }
+            Inst::Sin(a) if cos_of.contains_key(&a) => {
+                let c = cos_of[&a];
+                if c < k {
+                    continue;
+                }
+                let cn = &names[c];
+                let a = operand(a)?;
+                body.extend(quote!(let (#lhs, #cn) = #rt::Scalar::sin_cos(#a);));
+                continue;
+            }
+            Inst::Cos(a) if sin_of.contains_key(&a) => {
+                let sn = sin_of[&a];
+                if sn < k {
+                    continue;
+                }
+                let snn = &names[sn];
+                let a = operand(a)?;
+                body.extend(quote!(let (#snn, #lhs) = #rt::Scalar::sin_cos(#a);));
+                continue;
+            }
+            Inst::Sin(a) => {
+                let a = operand(a)?;
+                quote!(#rt::Scalar::sin(#a))
+            }
+            Inst::Cos(a) => {
+                let a = operand(a)?;
+                quote!(#rt::Scalar::cos(#a))
+            }
+            Inst::Tan(a) => {
+                let a = operand(a)?;
+                quote!(#rt::Scalar::tan(#a))
+            }
+            Inst::Exp(a) => {
+                let a = operand(a)?;
+                quote!(#rt::Scalar::exp(#a))
+            }
+            Inst::Ln(a) => {
+                let a = operand(a)?;
+                quote!(#rt::Scalar::ln(#a))
+            }
+            Inst::Atan2(a, b) => {
+                let (a, b) = (operand(a)?, operand(b)?);
+                quote!(#rt::Scalar::atan2(#a, #b))
+            }
+            Inst::Powf(a, p) => {
+                let a = operand(a)?;
+                let p = f64_literal(p)?;
+                quote!(#rt::Scalar::powf(#a, #p))
+            }
+        };
+        body.extend(quote!(let #lhs: #s = #rhs;));
+    }
+    let outs = ssa.outputs.iter().map(|(_, v)| operand(*v)).collect::<Result<Vec<_>, _>>()?;
+    Ok((body, outs))
+}
+
+/// A function `pub fn name<S: Scalar>(x: &[S; N]) -> [S; M]` computing `ssa`, with inputs in slot
+/// order and outputs in output order.
+pub fn emit_array_fn(ssa: &Ssa, name: &str, opts: &EmitOptions) -> Result<TokenStream, EmitError> {
+    let rt = &opts.runtime;
+    let s = &opts.scalar;
+    let fname = ident(name)?;
+    let n_in = ssa.inputs.len();
+    let n_out = ssa.outputs.len();
+    let inputs: Vec<TokenStream> = (0..n_in)
+        .map(|i| {
+            let i = Literal::usize_unsuffixed(i);
+            quote!(x[#i])
+        })
+        .collect();
+    let (body, outs) = emit_statements(ssa, &inputs, opts)?;
+    let doc = format!(" Computes {} output(s) from {} input(s): {}.", n_out, n_in, ssa.op_count());
+    Ok(quote! {
+        #[doc = #doc]
+        #[inline]
+        #[allow(clippy::all, unused_variables, unused_parens, non_snake_case)]
+        pub fn #fname<#s: #rt::Scalar>(x: &[#s; #n_in]) -> [#s; #n_out] {
+            #body
+            [#(#outs),*]
+        }
+    })
+}
+
+/// Pretty-prints emitted items as a Rust file.
+pub fn pretty(tokens: &TokenStream) -> Result<String, syn::Error> {
+    let file: syn::File = syn::parse2(tokens.clone())?;
+    Ok(prettyplease::unparse(&file))
+}
