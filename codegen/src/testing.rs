@@ -31,6 +31,11 @@ impl SplitMix {
 /// value of the variables in `[-2, 2]`: logarithms, square roots, divisions and real powers are
 /// applied to strictly positive arguments (`1 + x^2`, `2 + sin(x)`, ...).
 pub fn random_expr(pool: &mut Pool, rng: &mut SplitMix, vars: &[SymbolId], depth: u32) -> ExprId {
+    random_expr_with(pool, rng, vars, depth, 5)
+}
+
+/// [`random_expr`] with integer powers of at most `max_pow` (small powers keep expansions small).
+pub fn random_expr_with(pool: &mut Pool, rng: &mut SplitMix, vars: &[SymbolId], depth: u32, max_pow: u64) -> ExprId {
     if depth == 0 || rng.below(5) == 0 {
         return if rng.below(3) == 0 {
             let n = rng.below(9) as i64 - 4;
@@ -41,27 +46,27 @@ pub fn random_expr(pool: &mut Pool, rng: &mut SplitMix, vars: &[SymbolId], depth
             pool.sym(v)
         };
     }
-    let a = random_expr(pool, rng, vars, depth - 1);
+    let a = random_expr_with(pool, rng, vars, depth - 1, max_pow);
     match rng.below(12) {
         0 | 1 => {
-            let b = random_expr(pool, rng, vars, depth - 1);
+            let b = random_expr_with(pool, rng, vars, depth - 1, max_pow);
             pool.add2(a, b)
         }
         2 => {
-            let b = random_expr(pool, rng, vars, depth - 1);
+            let b = random_expr_with(pool, rng, vars, depth - 1, max_pow);
             pool.sub(a, b)
         }
         3 | 4 => {
-            let b = random_expr(pool, rng, vars, depth - 1);
+            let b = random_expr_with(pool, rng, vars, depth - 1, max_pow);
             pool.mul2(a, b)
         }
         5 => {
-            let b = random_expr(pool, rng, vars, depth - 1);
+            let b = random_expr_with(pool, rng, vars, depth - 1, max_pow);
             let pos = positive(pool, b);
             pool.div(a, pos).expect("positive denominator")
         }
         6 => {
-            let k = rng.below(4) as i64 + 2;
+            let k = rng.below(max_pow.max(2) - 1) as i64 + 2;
             pool.powi(a, k).expect("positive exponent")
         }
         7 => {
@@ -79,7 +84,7 @@ pub fn random_expr(pool: &mut Pool, rng: &mut SplitMix, vars: &[SymbolId], depth
             pool.add2(l, a)
         }
         10 => {
-            let b = random_expr(pool, rng, vars, depth - 1);
+            let b = random_expr_with(pool, rng, vars, depth - 1, max_pow);
             let pos = positive(pool, b);
             pool.atan2(a, pos)
         }

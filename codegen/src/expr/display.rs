@@ -160,7 +160,9 @@ impl Pool {
         let mut parts: Vec<String> = Vec::new();
         let mut den_coeff: Option<BigInt> = None;
         if !coeff.is_one() || numer.is_empty() {
-            if coeff.is_integer() || is_decimal(&coeff) || denom.is_empty() {
+            // `2*(a + b)` in a denominator would read back as `(2*a + 2*b)`: keep such a coefficient in front.
+            let lone_sum = denom.iter().any(|(b, e)| e.is_one() && matches!(self.node(*b), Node::Add(_)));
+            if coeff.is_integer() || is_decimal(&coeff) || denom.is_empty() || lone_sum {
                 if coeff.is_negative() {
                     parts.push(format!("({})", format_rational(&coeff)));
                 } else {
@@ -168,7 +170,9 @@ impl Pool {
                 }
             } else {
                 // `3/4*x/y` would read as ((3/4)*x)/y, which is right, but `3*x/(4*y)` reads better.
-                parts.push(coeff.numer().to_string());
+                if !coeff.numer().is_one() || numer.is_empty() {
+                    parts.push(coeff.numer().to_string());
+                }
                 den_coeff = Some(coeff.denom().clone());
             }
         }

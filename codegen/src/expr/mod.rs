@@ -365,8 +365,9 @@ impl Pool {
         let c = self.num(coeff);
         let mut fs = vec![c];
         match self.node(base) {
-            Node::Mul(bs) => fs.extend(bs.iter().copied()),
-            _ => fs.push(base),
+            Node::Mul(bs) if !bs.iter().any(|&f| matches!(self.node(f), Node::Add(_))) => fs.extend(bs.iter().copied()),
+            Node::Sym(_) | Node::Pow(..) | Node::Call(..) | Node::Atan2(..) => fs.push(base),
+            _ => return self.mul(&[c, base]),
         }
         self.intern(Node::Mul(fs.into()))
     }
@@ -484,14 +485,21 @@ impl Pool {
         if coeff.is_zero() {
             return self.zero;
         }
-        // A number times a single sum distributes, so `2*(x + y)` and `2*x + 2*y` are one expression.
-        if rest.len() == 1 && !coeff.is_one() {
-            if let Node::Add(ts) = self.node(rest[0]).clone() {
+        rest.sort_by(|&a, &b| self.cmp_factor(a, b));
+        // A number times a product with a sum factor goes into the first such sum, so `2*(x + y)` is
+        // `2*x + 2*y` and `2*(x + y)*z` is `(2*x + 2*y)*z` however the product was built (the result
+        // depends on the factors only, never on the order of construction).
+        if !coeff.is_one() {
+            let first_sum = rest.iter().enumerate().find_map(|(i, &f)| match self.node(f) {
+                Node::Add(ts) => Some((i, ts.clone())),
+                _ => None,
+            });
+            if let Some((pos, ts)) = first_sum {
                 let scaled: Vec<ExprId> = ts.iter().map(|&t| self.scale(&coeff, t)).collect();
-                return self.add(&scaled);
+                rest[pos] = self.add(&scaled);
+                return self.mul(&rest);
             }
         }
-        rest.sort_by(|&a, &b| self.cmp_factor(a, b));
         let mut out = Vec::with_capacity(rest.len() + 1);
         if !coeff.is_one() {
             out.push(self.num(coeff));
