@@ -1,9 +1,51 @@
-//! Runtime of mechgen solvers: the scalar and model traits that emitted code implements, and (with the
-//! `std` feature) the drivers that integrate them.
-#![cfg_attr(not(feature = "std"), no_std)]
+//! Runtime of mechgen solvers: the scalar and model traits that emitted code implements, the
+//! integrators, the road inputs, and (with the `std` feature) the simulation driver.
+//!
+//! Without `std` the crate needs no allocator: the scalar and model traits, the integrators (which run
+//! on caller-provided workspaces), the analytic roads and the model-to-system adapter are all there.
+//! With `std` (the default) come the driver [`simulate::simulate`], the road sum and spec parser,
+//! ISO 8608 random profiles and CSV profiles.
+//!
+//! ```
+//! use mechgen_runtime::integrate::Dopri5Options;
+//! use mechgen_runtime::testing::QuarterCar;
+//! use mechgen_runtime::{Method, SimOptions, road, simulate};
+//!
+//! // The linear quarter car of the test catalogue on the paper's road (a 50 mm step at 15 s).
+//! let car = QuarterCar::<f64>::default();
+//! let roads = [road::parse("paper").unwrap()];
+//! let options = SimOptions {
+//!     t0: 14.0,
+//!     t_end: 20.0,
+//!     method: Method::Dopri5(Dopri5Options::with_tolerances(1e-8, 1e-11)),
+//!     output_interval: 0.01,
+//!     ..SimOptions::default()
+//! };
+//! let run = simulate(&car, &roads, &[0.0; 4], &options).unwrap();
+//! assert_eq!(run.stops, vec![15.0, 15.01]); // the integrator stopped on both kinks of the step
+//! let zs = run.column("zs", 0).unwrap();
+//! assert!((zs.last().unwrap() - 0.05).abs() < 1e-4); // the body has settled on the step
+//! ```
+// Test builds always link `std` (the harness needs it), so test code may use `Vec` and `format!`
+// even when the library itself is built without `std`.
+#![cfg_attr(not(any(feature = "std", test)), no_std)]
 
+pub mod error;
+pub mod integrate;
 pub mod model;
+pub mod road;
 pub mod scalar;
+mod scalar_wide;
+#[cfg(feature = "std")]
+pub mod simulate;
+pub mod system;
+pub mod testing;
 
+pub use error::IntegrateError;
+#[cfg(feature = "std")]
+pub use error::SimError;
 pub use model::{Model, ModelInfo, ParamInfo, Status};
 pub use scalar::Scalar;
+#[cfg(feature = "std")]
+pub use simulate::{Method, SimOptions, Trajectory, simulate};
+pub use system::ModelSystem;

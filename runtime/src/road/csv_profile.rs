@@ -1,0 +1,394 @@
+//! Road profiles measured or designed elsewhere, read from two-column CSV files.
+
+use std::io::Read;
+use std::path::Path;
+
+use super::{CsvError, Road, first_after};
+
+/// What the first column holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Abscissa {
+    /// Time (s).
+    Time,
+    /// Distance (m) along the road, driven at `speed` m/s (`t = x / speed`).
+    Distance {
+        /// Vehicle speed (m/s), positive.
+        speed: f64,
+    },
+}
+
+/// How heights are interpolated between points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Straight lines: every point is a breakpoint.
+    Linear,
+    /// The natural cubic spline (zero curvature at the ends): twice continuously differentiable
+    /// inside, so only the first and last points are breakpoints.
+    Cubic,
+}
+
+/// A tabulated road `z(t)`. Before the first point and after the last the height is held (slope 0).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CsvRoad {
+    t: Vec<f64>,
+    z: Vec<f64>,
+    /// Second derivatives at the points (all 0 for linear interpolation).
+    m: Vec<f64>,
+    interpolation: Interpolation,
+}
+
+impl CsvRoad {
+    /// Reads a file whose first two columns are the abscissa and the height (m). A first line that is
+    /// not numeric is taken as a header; lines starting with `#` are comments; further columns are
+    /// ignored.
+    pub fn from_path(
+        path: impl AsRef<Path>,
+        abscissa: Abscissa,
+        interpolation: Interpolation,
+    ) -> Result<Self, CsvError> {
+        let path = path.as_ref();
+        let name = path.display().to_string();
+        let file = std::fs::File::open(path).map_err(|e| CsvError::Io {
+            path: name.clone(),
+            kind: e.kind(),
+            message: e.to_string(),
+        })?;
+        Self::from_reader(file, &name, abscissa, interpolation)
+    }
+
+    /// Reads CSV text from `reader`; `name` is used in error messages.
+    pub fn from_reader(
+        reader: impl Read,
+        name: &str,
+        abscissa: Abscissa,
+        interpolation: Interpolation,
+    ) -> Result<Self, CsvError> {
+        let mut rdr = ::csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .comment(Some(b'#'))
+            .trim(::csv::Trim::All)
+            .from_reader(reader);
+        let mut t = Vec::new();
+        let mut z = Vec::new();
+        let mut first = true;
+        for record in rdr.records() {
+            let record = record.map_err(|e| {
+                let line = e.position().map_or(0, |p| p.line());
+                match e.kind() {
+                    ::csv::ErrorKind::Io(io) => CsvError::Io {
+                        path: name.to_string(),
+                        kind: io.kind(),
+                        message: io.to_string(),
+                    },
+                    _ => CsvError::Parse {
+                        path: name.to_string(),
+                        line,
+                        message: e.to_string(),
+                    },
+                }
+            })?;
+            let line = record.position().map_or(0, |p| p.line());
+            let parse_error = |message: String| CsvError::Parse {
+                path: name.to_string(),
+                line,
+                message,
+            };
+            let fields = (record.get(0), record.get(1));
+            let is_header = first && fields.0.is_some_and(|s| s.parse::<f64>().is_err());
+            first = false;
+            if is_header {
+                continue;
+            }
+            let (Some(a), Some(h)) = fields else {
+                return Err(parse_error(format!(
+                    "expected 2 columns, found {}",
+                    record.len()
+                )));
+            };
+            let number = |s: &str, what: &str| -> Result<f64, CsvError> {
+                match s.parse::<f64>() {
+                    Ok(v) if v.is_finite() => Ok(v),
+                    _ => Err(parse_error(format!("{what} `{s}` is not a finite number"))),
+                }
+            };
+            let a = number(a, "abscissa")?;
+            let h = number(h, "height")?;
+            if let Some(&previous) = t.last()
+                && a <= previous
+            {
+                return Err(CsvError::NotIncreasing {
+                    path: name.to_string(),
+                    line,
+                    value: a,
+                    previous,
+                });
+            }
+            t.push(a);
+            z.push(h);
+        }
+        if let Abscissa::Distance { speed } = abscissa {
+            if !(speed > 0.0 && speed.is_finite()) {
+                return Err(CsvError::Parse {
+                    path: name.to_string(),
+                    line: 0,
+                    message: format!("speed {speed} must be positive and finite"),
+                });
+            }
+            for ti in &mut t {
+                *ti /= speed;
+            }
+        }
+        Self::from_points(t, z, interpolation).map_err(|found| CsvError::TooFewPoints {
+            path: name.to_string(),
+            found,
+        })
+    }
+
+    /// A road through the points `(t[i], z[i])`, `t` strictly increasing; `Err(len)` when there are
+    /// fewer than two points or the lengths differ.
+    pub fn from_points(
+        t: Vec<f64>,
+        z: Vec<f64>,
+        interpolation: Interpolation,
+    ) -> Result<Self, usize> {
+        if t.len() < 2
+            || t.len() != z.len()
+            || t.windows(2)
+                .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
+            return Err(t.len().min(z.len()));
+        }
+        let m = match interpolation {
+            Interpolation::Linear => vec![0.0; t.len()],
+            Interpolation::Cubic => natural_spline(&t, &z),
+        };
+        Ok(Self {
+            t,
+            z,
+            m,
+            interpolation,
+        })
+    }
+
+    /// The abscissae (s).
+    pub fn times(&self) -> &[f64] {
+        &self.t
+    }
+
+    /// The heights (m).
+    pub fn heights(&self) -> &[f64] {
+        &self.z
+    }
+}
+
+/// Second derivatives of the natural cubic spline through the points (Thomas algorithm on the
+/// tridiagonal continuity equations).
+fn natural_spline(t: &[f64], z: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    let mut m = vec![0.0; n];
+    if n < 3 {
+        return m;
+    }
+    let mut diag = vec![0.0; n];
+    let mut rhs = vec![0.0; n];
+    let mut upper = vec![0.0; n];
+    for i in 1..n - 1 {
+        let (h0, h1) = (t[i] - t[i - 1], t[i + 1] - t[i]);
+        let lower = h0;
+        let mut d = 2.0 * (h0 + h1);
+        let mut r = 6.0 * ((z[i + 1] - z[i]) / h1 - (z[i] - z[i - 1]) / h0);
+        if i > 1 {
+            let f = lower / diag[i - 1];
+            d -= f * upper[i - 1];
+            r -= f * rhs[i - 1];
+        }
+        diag[i] = d;
+        upper[i] = h1;
+        rhs[i] = r;
+    }
+    for i in (1..n - 1).rev() {
+        let next = if i + 1 < n - 1 { m[i + 1] } else { 0.0 };
+        m[i] = (rhs[i] - upper[i] * next) / diag[i];
+    }
+    m
+}
+
+impl Road for CsvRoad {
+    fn eval(&self, t: f64) -> (f64, f64) {
+        let n = self.t.len();
+        if t.is_nan() {
+            return (f64::NAN, f64::NAN);
+        }
+        if t <= self.t[0] {
+            return (self.z[0], 0.0);
+        }
+        if t >= self.t[n - 1] {
+            return (self.z[n - 1], 0.0);
+        }
+        // The interval [t_i, t_i+1) containing t.
+        let i = self.t.partition_point(|&ti| ti <= t) - 1;
+        let (t0, t1) = (self.t[i], self.t[i + 1]);
+        let (z0, z1) = (self.z[i], self.z[i + 1]);
+        let h = t1 - t0;
+        let slope = (z1 - z0) / h;
+        match self.interpolation {
+            Interpolation::Linear => (z0 + slope * (t - t0), slope),
+            Interpolation::Cubic => {
+                let (m0, m1) = (self.m[i], self.m[i + 1]);
+                let a = (t1 - t) / h;
+                let b = (t - t0) / h;
+                let z =
+                    a * z0 + b * z1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
+                let dz = slope + ((1.0 - 3.0 * a * a) * m0 + (3.0 * b * b - 1.0) * m1) * h / 6.0;
+                (z, dz)
+            }
+        }
+    }
+
+    fn next_breakpoint(&self, after: f64) -> Option<f64> {
+        let n = self.t.len();
+        match self.interpolation {
+            Interpolation::Linear => self
+                .t
+                .get(self.t.partition_point(|&ti| ti <= after))
+                .copied(),
+            Interpolation::Cubic => first_after(after, [self.t[0], self.t[n - 1]]),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::tests::check_derivative;
+
+    fn read(text: &str, interpolation: Interpolation) -> Result<CsvRoad, CsvError> {
+        CsvRoad::from_reader(text.as_bytes(), "test.csv", Abscissa::Time, interpolation)
+    }
+
+    #[test]
+    fn linear_profile_with_header_and_comments() {
+        let road = read(
+            "time,height\n# a comment\n0, 0\n1, 0.1\n3, -0.1, extra\n",
+            Interpolation::Linear,
+        )
+        .unwrap();
+        assert_eq!(road.times(), &[0.0, 1.0, 3.0]);
+        assert_eq!(road.eval(-1.0), (0.0, 0.0));
+        let (z, dz) = road.eval(0.5);
+        assert!((z - 0.05).abs() < 1e-15 && (dz - 0.1).abs() < 1e-15);
+        assert_eq!(road.eval(2.0), (0.0, -0.1));
+        assert_eq!(road.eval(5.0), (-0.1, 0.0));
+        assert_eq!(road.breakpoints(-10.0, 10.0), vec![0.0, 1.0, 3.0]);
+        check_derivative(&road, -1.0, 4.0, 300, 1e-9);
+    }
+
+    #[test]
+    fn cubic_profile_reproduces_a_smooth_function() {
+        // The natural spline of sin on a fine grid: error O(h^4) inside (h = 0.05 gives ~1e-7), larger
+        // near the ends where the natural condition z'' = 0 holds for sin at 0 but not at 2.
+        let t: Vec<f64> = (0..=40).map(|i| i as f64 * 0.05).collect();
+        let text: String = t.iter().map(|ti| format!("{ti},{}\n", ti.sin())).collect();
+        let road = read(&text, Interpolation::Cubic).unwrap();
+        for i in 0..100 {
+            let ti = 0.2 + 1.4 * i as f64 / 100.0;
+            let (z, dz) = road.eval(ti);
+            assert!((z - ti.sin()).abs() < 1e-5, "z at {ti}: {z}");
+            assert!((dz - ti.cos()).abs() < 1e-3, "dz at {ti}: {dz}");
+        }
+        assert_eq!(road.breakpoints(-1.0, 5.0), vec![0.0, 2.0]);
+        // |z'''| <= 1 for the spline of sin (piecewise, jumps of O(h)): truncation 1e-12 with d = 1e-6.
+        check_derivative(&road, 0.0, 2.0, 500, 1e-6);
+    }
+
+    #[test]
+    fn distance_profiles_are_driven_at_speed() {
+        let road = CsvRoad::from_reader(
+            "0,0\n10,0.2\n".as_bytes(),
+            "d.csv",
+            Abscissa::Distance { speed: 5.0 },
+            Interpolation::Linear,
+        )
+        .unwrap();
+        assert_eq!(road.times(), &[0.0, 2.0]);
+        assert_eq!(road.eval(1.0), (0.1, 0.1));
+    }
+
+    #[test]
+    fn bad_files_are_structured_errors() {
+        let e = read("0,0\n1\n", Interpolation::Linear).unwrap_err();
+        assert_eq!(
+            e,
+            CsvError::Parse {
+                path: "test.csv".into(),
+                line: 2,
+                message: "expected 2 columns, found 1".into()
+            }
+        );
+        let e = read("0,0\n1,abc\n", Interpolation::Linear).unwrap_err();
+        assert!(matches!(e, CsvError::Parse { line: 2, .. }), "{e:?}");
+        assert!(
+            e.to_string()
+                .contains("height `abc` is not a finite number"),
+            "{e}"
+        );
+        let e = read("0,0\n2,1\n1,1\n", Interpolation::Cubic).unwrap_err();
+        assert_eq!(
+            e,
+            CsvError::NotIncreasing {
+                path: "test.csv".into(),
+                line: 3,
+                value: 1.0,
+                previous: 2.0
+            }
+        );
+        let e = read("t,z\n0,0\n", Interpolation::Linear).unwrap_err();
+        assert_eq!(
+            e,
+            CsvError::TooFewPoints {
+                path: "test.csv".into(),
+                found: 1
+            }
+        );
+        let e = read("0,nan\n1,0\n", Interpolation::Linear).unwrap_err();
+        assert!(matches!(e, CsvError::Parse { line: 1, .. }));
+        let e = CsvRoad::from_path(
+            "/nonexistent/road.csv",
+            Abscissa::Time,
+            Interpolation::Linear,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                CsvError::Io {
+                    kind: std::io::ErrorKind::NotFound,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(!e.to_string().contains('\n'));
+        let e = CsvRoad::from_reader(
+            "0,0\n1,1\n".as_bytes(),
+            "x",
+            Abscissa::Distance { speed: 0.0 },
+            Interpolation::Linear,
+        )
+        .unwrap_err();
+        assert!(matches!(e, CsvError::Parse { .. }));
+    }
+
+    #[test]
+    fn from_points_checks_its_input() {
+        assert_eq!(
+            CsvRoad::from_points(vec![0.0], vec![0.0], Interpolation::Linear),
+            Err(1)
+        );
+        assert!(
+            CsvRoad::from_points(vec![0.0, 0.0], vec![0.0, 1.0], Interpolation::Linear).is_err()
+        );
+        assert!(CsvRoad::from_points(vec![0.0, 1.0], vec![0.0], Interpolation::Linear).is_err());
+    }
+}

@@ -1,0 +1,442 @@
+//! ISO 8608 random road profiles by spectral synthesis, seen at a constant vehicle speed.
+//!
+//! ISO 8608 classifies roads by the displacement power spectral density (one-sided, in m^3 per
+//! cycle/m) `Gd(n) = Gd(n0) (n / n0)^-w`, with `n0 = 0.1` cycles/m and waviness `w = 2`; class A has
+//! `Gd(n0) = 16e-6 m^3` and every further class four times more (the geometric means of the class
+//! bands). A profile of length `L` is the sum of cosines at the spatial frequencies `n_k = k / L` in
+//! the band, `z(x) = sum_k sqrt(2 Gd(n_k) / L) cos(2 pi n_k x + phi_k)`, with independent uniform
+//! phases `phi_k` from a seeded ChaCha8 generator (the harmonic superposition of Cebon, *Handbook of
+//! Vehicle-Road Interaction* (1999), ch. 3; Agostinacchio, Ciampa & Olita, Eur. Transp. Res. Rev. 6
+//! (2014) 267–275). One inverse FFT each gives the height, slope and curvature on a grid 8 samples per
+//! wavelength of the highest frequency; between grid points the profile is the quintic Hermite
+//! interpolant of those, so it is twice continuously differentiable and its slope is the exact
+//! derivative of what `eval` returns. The profile repeats with period `L`, smoothly.
+
+use core::f64::consts::TAU;
+
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::{Rng, SeedableRng};
+use rustfft::FftPlanner;
+use rustfft::num_complex::Complex;
+
+use super::{InvalidRoad, Road, positive};
+
+/// Reference spatial frequency of ISO 8608 (cycles/m).
+pub const N0: f64 = 0.1;
+
+/// Largest number of grid points of a synthesised profile (2^22: 100 MB of grid).
+const MAX_GRID: usize = 1 << 22;
+
+/// Grid points per wavelength of the highest spatial frequency.
+const POINTS_PER_WAVELENGTH: f64 = 8.0;
+
+/// The road classes of ISO 8608, A (very good) to H (very poor).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[allow(missing_docs)]
+pub enum Iso8608Class {
+    A,
+    B,
+    C,
+    D,
+    E,
+    F,
+    G,
+    H,
+}
+
+impl Iso8608Class {
+    /// All classes, best first.
+    pub const ALL: [Self; 8] = [
+        Self::A,
+        Self::B,
+        Self::C,
+        Self::D,
+        Self::E,
+        Self::F,
+        Self::G,
+        Self::H,
+    ];
+
+    /// The class of a letter `A`..`H` (either case).
+    pub fn from_letter(letter: char) -> Option<Self> {
+        let i = "ABCDEFGH".find(letter.to_ascii_uppercase())?;
+        Self::ALL.get(i).copied()
+    }
+
+    /// The class letter.
+    pub fn letter(self) -> char {
+        b"ABCDEFGH"[self as usize] as char
+    }
+
+    /// `Gd(n0)` in m^3: 16e-6 for A, times 4 per class (256e-6 for C, 262144e-6 for H).
+    pub fn reference_psd(self) -> f64 {
+        16e-6 * libm::pow(4.0, self as usize as f64)
+    }
+
+    /// `Gd(n) = Gd(n0) (n / n0)^-waviness` (m^3).
+    pub fn psd(self, n: f64, waviness: f64) -> f64 {
+        self.reference_psd() * libm::pow(n / N0, -waviness)
+    }
+}
+
+/// What to synthesise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Iso8608Options {
+    /// Road class.
+    pub class: Iso8608Class,
+    /// Vehicle speed (m/s): the time signal is `z(speed * t)`.
+    pub speed: f64,
+    /// Length of the synthesised profile (m), which then repeats.
+    pub length: f64,
+    /// Seed of the phases.
+    pub seed: u64,
+    /// Lowest spatial frequency (cycles/m).
+    pub n_min: f64,
+    /// Highest spatial frequency (cycles/m).
+    pub n_max: f64,
+    /// Exponent `w` of the PSD.
+    pub waviness: f64,
+}
+
+impl Iso8608Options {
+    /// Class and speed with the defaults: 200 m, seed 0, the band 0.011–2.83 cycles/m of ISO 8608's
+    /// classification, `w = 2`.
+    pub fn new(class: Iso8608Class, speed: f64) -> Self {
+        Self {
+            class,
+            speed,
+            length: 200.0,
+            seed: 0,
+            n_min: 0.011,
+            n_max: 2.83,
+            waviness: 2.0,
+        }
+    }
+}
+
+/// A synthesised ISO 8608 profile (see the module docs).
+#[derive(Clone, Debug)]
+pub struct Iso8608 {
+    options: Iso8608Options,
+    dx: f64,
+    /// Height, slope and curvature at the grid points `j * dx`.
+    z: Vec<f64>,
+    dz: Vec<f64>,
+    ddz: Vec<f64>,
+    /// Spectral lines: index `k` (frequency `k / length`), amplitude, phase.
+    lines: Vec<(usize, f64, f64)>,
+}
+
+impl Iso8608 {
+    /// Synthesises the profile.
+    pub fn new(options: Iso8608Options) -> Result<Self, InvalidRoad> {
+        let o = options;
+        positive("iso8608", "speed", o.speed)?;
+        positive("iso8608", "length", o.length)?;
+        positive("iso8608", "n_min", o.n_min)?;
+        positive("iso8608", "n_max", o.n_max)?;
+        positive("iso8608", "waviness", o.waviness)?;
+        if o.n_max <= o.n_min {
+            return Err(InvalidRoad {
+                road: "iso8608",
+                parameter: "n_max",
+                value: o.n_max,
+                requirement: "must be above n_min",
+            });
+        }
+        let points = (POINTS_PER_WAVELENGTH * o.n_max * o.length).ceil();
+        if points.is_nan() || points > MAX_GRID as f64 {
+            return Err(InvalidRoad {
+                road: "iso8608",
+                parameter: "length",
+                value: o.length,
+                requirement: "times n_max must be at most 524288 (the grid would be too large)",
+            });
+        }
+        let grid = (points as usize).max(64).next_power_of_two();
+        let k_min = (o.n_min * o.length).ceil().max(1.0) as usize;
+        let k_max = ((o.n_max * o.length).floor() as usize).min(grid / 2 - 1);
+        if k_min > k_max {
+            return Err(InvalidRoad {
+                road: "iso8608",
+                parameter: "length",
+                value: o.length,
+                requirement: "is too short: no spectral line k / length lies in [n_min, n_max]",
+            });
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
+        let dn = 1.0 / o.length;
+        let lines: Vec<(usize, f64, f64)> = (k_min..=k_max)
+            .map(|k| {
+                let n = k as f64 * dn;
+                let amplitude = (2.0 * o.class.psd(n, o.waviness) * dn).sqrt();
+                // The top 53 bits as a uniform number in [0, 1).
+                let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+                (k, amplitude, TAU * u)
+            })
+            .collect();
+        let ifft = FftPlanner::<f64>::new().plan_fft_inverse(grid);
+        // Height, slope, curvature: multiply line k by 1, i 2 pi n_k, -(2 pi n_k)^2.
+        let synthesise = |order: u32| -> Vec<f64> {
+            let mut spectrum = vec![Complex::new(0.0, 0.0); grid];
+            for &(k, a, phi) in &lines {
+                let w = TAU * k as f64 * dn;
+                let factor = match order {
+                    0 => Complex::new(1.0, 0.0),
+                    1 => Complex::new(0.0, w),
+                    _ => Complex::new(-w * w, 0.0),
+                };
+                let c = Complex::from_polar(0.5 * a, phi) * factor;
+                spectrum[k] += c;
+                spectrum[grid - k] += c.conj();
+            }
+            ifft.process(&mut spectrum);
+            spectrum.iter().map(|c| c.re).collect()
+        };
+        let z = synthesise(0);
+        let dz = synthesise(1);
+        let ddz = synthesise(2);
+        Ok(Self {
+            options,
+            dx: o.length / grid as f64,
+            z,
+            dz,
+            ddz,
+            lines,
+        })
+    }
+
+    /// The options it was made with.
+    pub fn options(&self) -> &Iso8608Options {
+        &self.options
+    }
+
+    /// Spacing of the interpolation grid (m).
+    pub fn spacing(&self) -> f64 {
+        self.dx
+    }
+
+    /// Heights at the grid points `j * spacing()` (m).
+    pub fn grid_heights(&self) -> &[f64] {
+        &self.z
+    }
+
+    /// Height (m) and slope (m/m) at distance `x` (m).
+    pub fn at_distance(&self, x: f64) -> (f64, f64) {
+        if !x.is_finite() {
+            return (f64::NAN, f64::NAN);
+        }
+        let grid = self.z.len();
+        let xr = x.rem_euclid(self.options.length);
+        let pos = xr / self.dx;
+        let j = (pos.floor() as usize).min(grid - 1);
+        let s = (pos - j as f64).clamp(0.0, 1.0);
+        let j1 = (j + 1) % grid;
+        let h = self.dx;
+        let (p0, p1) = (self.z[j], self.z[j1]);
+        let (m0, m1) = (self.dz[j] * h, self.dz[j1] * h);
+        let (c0, c1) = (self.ddz[j] * h * h, self.ddz[j1] * h * h);
+        let (s2, s3) = (s * s, s * s * s);
+        let (s4, s5) = (s3 * s, s3 * s2);
+        let h0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5;
+        let h1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5;
+        let h2 = 0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5;
+        let h3 = 0.5 * s3 - s4 + 0.5 * s5;
+        let h4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5;
+        let h5 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5;
+        let d0 = -30.0 * s2 + 60.0 * s3 - 30.0 * s4;
+        let d1 = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4;
+        let d2 = s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4;
+        let d3 = 1.5 * s2 - 4.0 * s3 + 2.5 * s4;
+        let d4 = -12.0 * s2 + 28.0 * s3 - 15.0 * s4;
+        let z = h0 * p0 + h1 * m0 + h2 * c0 + h3 * c1 + h4 * m1 + h5 * p1;
+        let dzds = d0 * (p0 - p1) + d1 * m0 + d2 * c0 + d3 * c1 + d4 * m1;
+        (z, dzds / h)
+    }
+
+    /// The exact sum of cosines at distance `x`, without interpolation (slow: one term per line).
+    pub fn exact_at_distance(&self, x: f64) -> (f64, f64) {
+        let dn = 1.0 / self.options.length;
+        self.lines.iter().fold((0.0, 0.0), |(z, dz), &(k, a, phi)| {
+            let w = TAU * k as f64 * dn;
+            let (s, c) = libm::sincos(w * x + phi);
+            (z + a * c, dz - a * w * s)
+        })
+    }
+}
+
+impl Road for Iso8608 {
+    fn eval(&self, t: f64) -> (f64, f64) {
+        let v = self.options.speed;
+        let (z, slope) = self.at_distance(v * t);
+        (z, v * slope)
+    }
+
+    /// None: the interpolant is twice continuously differentiable everywhere.
+    fn next_breakpoint(&self, _after: f64) -> Option<f64> {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::tests::check_derivative;
+    use rustfft::FftPlanner;
+
+    fn class_c() -> Iso8608 {
+        let mut o = Iso8608Options::new(Iso8608Class::C, 20.0);
+        o.seed = 7;
+        Iso8608::new(o).unwrap()
+    }
+
+    #[test]
+    fn class_reference_values_are_the_standard_ones() {
+        let expected = [
+            16.0, 64.0, 256.0, 1024.0, 4096.0, 16384.0, 65536.0, 262144.0,
+        ];
+        for (class, e) in Iso8608Class::ALL.iter().zip(expected) {
+            assert!((class.reference_psd() / 1e-6 - e).abs() < 1e-9, "{class:?}");
+            assert_eq!(Iso8608Class::from_letter(class.letter()), Some(*class));
+        }
+        assert_eq!(Iso8608Class::from_letter('c'), Some(Iso8608Class::C));
+        assert_eq!(Iso8608Class::from_letter('I'), None);
+        // At n = 1 cycle/m, w = 2 gives a hundredth of Gd(n0).
+        assert!((Iso8608Class::C.psd(1.0, 2.0) - 2.56e-6).abs() < 1e-18);
+    }
+
+    #[test]
+    fn synthesised_psd_matches_the_class_over_the_band() {
+        // Sample the interpolated profile (not the grid) over exactly one period at a spacing that is
+        // not a multiple of the grid's, then estimate the one-sided PSD from the DFT: for a periodic
+        // band-limited signal sampled above Nyquist this periodogram has no leakage, so what is
+        // measured is the synthesis (scaling, phases, interpolation). Averaged over third-octave bands
+        // it must match Gd(n) averaged over the same lines to within 1e-6. The amplitudes are
+        // deterministic (only the phases are random), so there is no statistical scatter to allow
+        // for; what is left is the quintic Hermite error, below 1e-8 relative (measured: the worst
+        // band is off by 9e-9).
+        let road = class_c();
+        let o = *road.options();
+        let m = 7001usize;
+        let dx = o.length / m as f64;
+        let mut buf: Vec<Complex<f64>> = (0..m)
+            .map(|j| Complex::new(road.at_distance(j as f64 * dx).0, 0.0))
+            .collect();
+        FftPlanner::<f64>::new()
+            .plan_fft_forward(m)
+            .process(&mut buf);
+        let dn = 1.0 / o.length;
+        let psd = |k: usize| 2.0 * buf[k].norm_sqr() / (m as f64 * m as f64) / dn;
+        let mut lo = 0.05;
+        let mut bands = 0;
+        while lo * 2f64.powf(1.0 / 3.0) <= 2.5 {
+            let hi = lo * 2f64.powf(1.0 / 3.0);
+            let ks: Vec<usize> = (1..m / 2)
+                .filter(|&k| (lo..hi).contains(&(k as f64 * dn)))
+                .collect();
+            let est: f64 = ks.iter().map(|&k| psd(k)).sum::<f64>() / ks.len() as f64;
+            let model: f64 = ks
+                .iter()
+                .map(|&k| o.class.psd(k as f64 * dn, 2.0))
+                .sum::<f64>()
+                / ks.len() as f64;
+            let ratio = est / model;
+            assert!(
+                (ratio - 1.0).abs() < 1e-6,
+                "band [{lo:.3}, {hi:.3}): ratio {ratio}"
+            );
+            bands += 1;
+            lo = hi;
+        }
+        assert!(bands >= 15, "{bands} bands checked");
+        // Outside the band there is (almost) nothing: above 3 cycles/m, less than 1e-6 of Gd there.
+        let above: f64 = (((3.0 / dn) as usize)..m / 2).map(psd).fold(0.0, f64::max);
+        assert!(
+            above < 1e-6 * o.class.psd(3.0, 2.0),
+            "leak above the band: {above}"
+        );
+        // And Gd(n0) itself puts the profile in class C, between the class limits 128e-6 and 512e-6.
+        let k0 = (N0 / dn).round() as usize;
+        let g0: f64 = (k0 - 2..=k0 + 2).map(psd).sum::<f64>() / 5.0;
+        assert!(g0 > 128e-6 && g0 < 512e-6, "Gd(n0) = {g0}");
+    }
+
+    #[test]
+    fn interpolant_follows_the_exact_sum_of_cosines() {
+        let road = class_c();
+        // The quintic Hermite error at 8 points per shortest wavelength is of relative order
+        // (2 pi / 8)^6 / 46080 = 5e-6 for the top line alone, which carries a small part of the height
+        // (measured: 1.3e-10 m in height, 1.6e-8 in slope, against an RMS height of 14 mm).
+        let mut worst = (0.0f64, 0.0f64);
+        let rms: f64 = (road.grid_heights().iter().map(|z| z * z).sum::<f64>()
+            / road.grid_heights().len() as f64)
+            .sqrt();
+        for i in 0..2000 {
+            let x = 0.0973 * i as f64;
+            let (z, dz) = road.at_distance(x);
+            let (ze, dze) = road.exact_at_distance(x);
+            worst = (worst.0.max((z - ze).abs()), worst.1.max((dz - dze).abs()));
+        }
+        assert!(
+            worst.0 < 1e-6 * rms,
+            "height error {} vs rms {rms}",
+            worst.0
+        );
+        assert!(worst.1 < 1e-4 * rms, "slope error {}", worst.1);
+    }
+
+    #[test]
+    fn derivative_matches_finite_differences_and_the_profile_is_periodic() {
+        let road = class_c();
+        // At 20 m/s, |z'''| reaches about 1e5 m/s^3 (the top of the band is 57 Hz), so the central
+        // difference with d = 1e-6 s (a window of 1 s) has a truncation error below 2e-8 m/s.
+        check_derivative(&road, 0.0, 1.0, 2000, 1e-7);
+        check_derivative(&road, 7.0, 8.0, 2000, 1e-7);
+        let (a, da) = road.eval(0.3);
+        let (b, db) = road.eval(0.3 + 200.0 / 20.0);
+        assert!((a - b).abs() < 1e-12 && (da - db).abs() < 1e-10);
+        assert_eq!(road.next_breakpoint(0.0), None);
+    }
+
+    #[test]
+    fn seeds_and_classes_change_the_profile_as_they_should() {
+        let mut o = Iso8608Options::new(Iso8608Class::B, 10.0);
+        o.seed = 1;
+        let b1 = Iso8608::new(o).unwrap();
+        let again = Iso8608::new(o).unwrap();
+        assert_eq!(
+            b1.grid_heights(),
+            again.grid_heights(),
+            "same seed, same road"
+        );
+        o.seed = 2;
+        assert_ne!(b1.grid_heights(), Iso8608::new(o).unwrap().grid_heights());
+        // Same seed one class up: the same phases, amplitudes twice as large (PSD four times).
+        o.seed = 1;
+        o.class = Iso8608Class::C;
+        let c1 = Iso8608::new(o).unwrap();
+        for (zb, zc) in b1.grid_heights().iter().zip(c1.grid_heights()) {
+            assert!((2.0 * zb - zc).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn bad_options_are_errors() {
+        let mut o = Iso8608Options::new(Iso8608Class::A, 0.0);
+        assert_eq!(Iso8608::new(o).unwrap_err().parameter, "speed");
+        o.speed = 10.0;
+        o.n_max = 0.005;
+        assert_eq!(Iso8608::new(o).unwrap_err().parameter, "n_max");
+        o.n_max = 2.83;
+        o.length = 1e9;
+        assert_eq!(Iso8608::new(o).unwrap_err().parameter, "length");
+        o.length = 1.0;
+        o.n_min = 0.011;
+        o.n_max = 0.5;
+        assert_eq!(
+            Iso8608::new(o).unwrap_err().parameter,
+            "length",
+            "no line between 0.011 and 0.5 for 1 m"
+        );
+    }
+}
