@@ -29,10 +29,7 @@ impl Worst {
     fn check(&mut self, got: f64, want: f64, what: &str) {
         let err = (got - want).abs();
         let allowed = (REL_TOL * want.abs()).max(ABS_TOL);
-        assert!(
-            err <= allowed,
-            "{what}: got {got:e}, want {want:e}, error {err:e} > {allowed:e}"
-        );
+        assert!(err <= allowed, "{what}: got {got:e}, want {want:e}, error {err:e} > {allowed:e}");
         if want.abs() > 1e-6 {
             self.relative = self.relative.max(err / want.abs());
         }
@@ -81,10 +78,7 @@ fn paper_limit_formulas_match_every_reference_row() {
     let p = PaperParams::default();
     let mut worst = Worst::default();
     let rows = paper_rows();
-    assert!(
-        rows.iter().any(|r| r.state[0] == 0.0),
-        "the CSV covers Zs = 0"
-    );
+    assert!(rows.iter().any(|r| r.state[0] == 0.0), "the CSV covers Zs = 0");
     for row in &rows {
         let [zs, zu, zs_dot, zu_dot, zr, zr_dot] = row.state;
         let acc = ph::limit_accelerations(&p, zs, zu, zs_dot, zu_dot, zr, zr_dot);
@@ -102,14 +96,10 @@ fn printed_vs_limit(p: &PaperParams, state: [f64; 6]) -> (f64, f64) {
     let [zs, zu, zs_dot, zu_dot, zr, zr_dot] = state;
     let printed = ph::accelerations(p, zs, zu, zs_dot, zu_dot, zr, zr_dot);
     let limit = ph::limit_accelerations(p, zs, zu, zs_dot, zu_dot, zr, zr_dot);
-    let acc = (0..2)
-        .map(|i| (printed[i] - limit[i]).abs() / limit[i].abs())
-        .fold(0.0, f64::max);
+    let acc = (0..2).map(|i| (printed[i] - limit[i]).abs() / limit[i].abs()).fold(0.0, f64::max);
     let printed = ph::outputs(p, zs, zu).as_array();
     let limit = ph::limit_outputs(p, zs, zu).as_array();
-    let out = (0..5)
-        .map(|i| (printed[i] - limit[i]).abs() / limit[i].abs().max(1e-3))
-        .fold(0.0, f64::max);
+    let out = (0..5).map(|i| (printed[i] - limit[i]).abs() / limit[i].abs().max(1e-3)).fold(0.0, f64::max);
     (acc, out)
 }
 
@@ -129,10 +119,7 @@ fn paper_limit_formulas_agree_with_the_printed_ones_while_those_are_well_conditi
             // The printed formulas divide rounding residues of a', j', k', ... (about 1e-18) by
             // S^2 = (2 YP0 Zs)^2, so their error grows like 1/Zs^2; |Zs| >= 1e-3 keeps it < 1e-10.
             if exponent <= 3 {
-                assert!(
-                    acc <= REL_TOL,
-                    "zs = {zs:e}: accelerations differ by {acc:e}"
-                );
+                assert!(acc <= REL_TOL, "zs = {zs:e}: accelerations differ by {acc:e}");
                 assert!(out <= REL_TOL, "zs = {zs:e}: outputs differ by {out:e}");
             }
         }
@@ -142,16 +129,10 @@ fn paper_limit_formulas_agree_with_the_printed_ones_while_those_are_well_conditi
     let mut near = base;
     near[0] = 1e-9;
     let (acc, _) = printed_vs_limit(&p, near);
-    assert!(
-        acc > 1.0,
-        "at Zs = 1e-9 the printed Zs'' is off by a factor > 2, got {acc:e}"
-    );
+    assert!(acc > 1.0, "at Zs = 1e-9 the printed Zs'' is off by a factor > 2, got {acc:e}");
     let [_, zu, zs_dot, zu_dot, zr, zr_dot] = base;
     let at_zero = ph::accelerations(&p, 0.0, zu, zs_dot, zu_dot, zr, zr_dot);
-    assert!(
-        at_zero.iter().all(|a| a.is_nan()),
-        "B < 0 at Zs = 0: {at_zero:?}"
-    );
+    assert!(at_zero.iter().all(|a| a.is_nan()), "B < 0 at Zs = 0: {at_zero:?}");
     assert!(ph::outputs(&p, 0.0, zu).l.is_nan());
 }
 
@@ -213,18 +194,12 @@ fn printed_regrouping_and_derivatives_are_consistent() {
         let c = k.qp + 4.0 * k.ap * zs + 2.0 * k.bp * zs * zs;
         let big_f = k.mp + 2.0 * k.ap * k.fp * zs + k.bp * k.fp * zs * zs;
         assert!((d(up.yc, dn.yc) - a).abs() < 1e-8, "(16): A = dYC/dZs");
-        assert!(
-            (d(up.beta, dn.beta) + k.kp / (e * s * s)).abs() < 1e-8,
-            "(19)"
-        );
+        assert!((d(up.beta, dn.beta) + k.kp / (e * s * s)).abs() < 1e-8, "(19)");
         assert!((d(up.theta, dn.theta) - c / (s * s)).abs() < 1e-8, "(22)");
         assert!((d(up.ytl, dn.ytl) - big_f / (s * s)).abs() < 1e-8, "(25)");
         let (up, dn) = (ph::outputs(&p, zs, zu + h), ph::outputs(&p, zs, zu - h));
         assert!((d(up.yc, dn.yc) + f / e).abs() < 1e-8, "(16): dYC/dZu");
-        assert!(
-            (d(up.beta, dn.beta) - 1.0 / e).abs() < 1e-8,
-            "(19): dbeta/dZu"
-        );
+        assert!((d(up.beta, dn.beta) - 1.0 / e).abs() < 1e-8, "(19): dbeta/dZu");
         assert!((d(up.ytl, dn.ytl) + (f + p.r) / e).abs() < 1e-8, "(26)");
     }
 }
@@ -249,10 +224,7 @@ fn multibody_reference_matches_the_exact_model_rows() {
 
 #[test]
 fn multibody_jacobian_and_bias_match_finite_differences() {
-    let s = BodyState {
-        q: [0.02, 0.431, 0.07, -0.03],
-        v: [0.4, -0.3, 0.9, 1.7],
-    };
+    let s = BodyState { q: [0.02, 0.431, 0.07, -0.03], v: [0.4, -0.3, 0.9, 1.7] };
     let acc = [1.5, -2.0, 30.0, 12.0];
     let g = mb::constraint_jacobian(&s.q);
     let h = 1e-6;
@@ -263,11 +235,7 @@ fn multibody_jacobian_and_bias_match_finite_differences() {
         let (pu, pd) = (mb::constraints(&up), mb::constraints(&dn));
         for i in 0..2 {
             let fd = (pu[i] - pd[i]) / (2.0 * h);
-            assert!(
-                (fd - g[i][j]).abs() < 1e-8,
-                "G[{i}][{j}] = {}, fd {fd}",
-                g[i][j]
-            );
+            assert!((fd - g[i][j]).abs() < 1e-8, "G[{i}][{j}] = {}, fd {fd}", g[i][j]);
         }
     }
     // Phi'' along q(t) = q + v t + acc t^2/2 equals G acc + gamma.
@@ -282,10 +250,7 @@ fn multibody_jacobian_and_bias_match_finite_differences() {
         let h = 1e-3;
         let fd = (4.0 * second(h / 2.0, i) - second(h, i)) / 3.0;
         let exact: f64 = g[i].iter().zip(&acc).map(|(a, b)| a * b).sum::<f64>() + gamma[i];
-        assert!(
-            (fd - exact).abs() < 1e-8 * exact.abs().max(1.0),
-            "Phi''[{i}]: {fd} vs {exact}"
-        );
+        assert!((fd - exact).abs() < 1e-8 * exact.abs().max(1.0), "Phi''[{i}]: {fd} vs {exact}");
     }
 }
 
@@ -332,16 +297,11 @@ fn integrator_is_accurate_and_stops_at_breakpoints() {
     // Harmonic oscillator, with dense output at off-step times.
     let mut f = |_: f64, y: &[f64; 2]| [y[1], -y[0]];
     let samples: Vec<f64> = (0..=200).map(|i| 0.1 * f64::from(i) + 0.0137).collect();
-    let tol = Tolerances {
-        rtol: 1e-12,
-        atol: 1e-12,
-    };
+    let tol = Tolerances { rtol: 1e-12, atol: 1e-12 };
     let run = mb::integrate(&mut f, 0.0, [1.0, 0.0], 20.1, &[], &samples, tol).unwrap();
     let mut worst: f64 = 0.0;
     for (t, y) in samples.iter().zip(&run.samples) {
-        worst = worst
-            .max((y[0] - t.cos()).abs())
-            .max((y[1] + t.sin()).abs());
+        worst = worst.max((y[0] - t.cos()).abs()).max((y[1] + t.sin()).abs());
     }
     assert!(worst < 1e-10, "oscillator error {worst:e}");
     assert!((run.y_end[0] - 20.1f64.cos()).abs() < 1e-10);
@@ -356,18 +316,11 @@ fn integrator_is_accurate_and_stops_at_breakpoints() {
 
 #[test]
 fn multibody_energy_is_conserved_without_damping() {
-    let p = MultibodyParams {
-        bs: 0.0,
-        bt: 0.0,
-        ..MultibodyParams::default()
-    };
+    let p = MultibodyParams { bs: 0.0, bt: 0.0, ..MultibodyParams::default() };
     let start = mb::consistent_state(0.03, -0.02, 0.2, -0.5);
     let e0 = mb::energy(&p, &start, 0.0);
     let samples: Vec<f64> = (0..=200).map(|i| 0.05 * f64::from(i)).collect();
-    let tol = Tolerances {
-        rtol: 1e-12,
-        atol: 1e-12,
-    };
+    let tol = Tolerances { rtol: 1e-12, atol: 1e-12 };
     let run = mb::simulate(&p, &|_| (0.0, 0.0), start, 0.0, 10.0, &[], &samples, tol).unwrap();
     let mut drift: f64 = 0.0;
     let mut residual: f64 = 0.0;
@@ -390,13 +343,7 @@ fn multibody_energy_is_conserved_without_damping() {
 
 #[test]
 fn paper_road_is_the_pair_of_adams_steps() {
-    for (t, want) in [
-        (0.0, 0.0),
-        (15.005, 0.025),
-        (20.0, 0.05),
-        (35.005, 0.025),
-        (45.0, 0.0),
-    ] {
+    for (t, want) in [(0.0, 0.0), (15.005, 0.025), (20.0, 0.05), (35.005, 0.025), (45.0, 0.0)] {
         // 15.005 - 15 is not exactly 0.005 in binary, hence 1e-12 rather than rounding level.
         assert!((mb::paper_road(t).0 - want).abs() < 1e-12, "Zr({t})");
     }
@@ -415,22 +362,10 @@ fn paper_road_is_the_pair_of_adams_steps() {
 fn paper_road_run(tol: f64, samples: &[f64]) -> mb::Trajectory {
     let p = MultibodyParams::default();
     let start = mb::consistent_state(0.0, 0.0, 0.0, 0.0);
-    let tol = Tolerances {
-        rtol: tol,
-        atol: tol,
-    };
+    let tol = Tolerances { rtol: tol, atol: tol };
     let breakpoints = mb::PAPER_ROAD_BREAKPOINTS;
-    mb::simulate(
-        &p,
-        &mb::paper_road,
-        start,
-        0.0,
-        50.0,
-        &breakpoints,
-        samples,
-        tol,
-    )
-    .expect("the paper-road run completes")
+    mb::simulate(&p, &mb::paper_road, start, 0.0, 50.0, &breakpoints, samples, tol)
+        .expect("the paper-road run completes")
 }
 
 #[test]
@@ -440,25 +375,12 @@ fn multibody_runs_the_paper_road() {
     let run = paper_road_run(1e-12, &samples);
     let elapsed = clock.elapsed();
     let zs: Vec<f64> = run.samples.iter().map(|s| s.q[mb::ZS]).collect();
-    let (i_max, &peak) = zs
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.total_cmp(b.1))
-        .unwrap();
-    let (i_min, &trough) = zs
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.total_cmp(b.1))
-        .unwrap();
+    let (i_max, &peak) = zs.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap();
+    let (i_min, &trough) = zs.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).unwrap();
     let residual = run
         .samples
         .iter()
-        .map(|s| {
-            mb::constraints(&s.q)
-                .map(f64::abs)
-                .into_iter()
-                .fold(0.0, f64::max)
-        })
+        .map(|s| mb::constraints(&s.q).map(f64::abs).into_iter().fold(0.0, f64::max))
         .fold(0.0, f64::max);
     println!(
         "paper road 0-50 s: peak Zs {peak:.6} m at {:.3} s, min Zs {trough:.6} m at {:.3} s, \
@@ -481,8 +403,5 @@ fn multibody_runs_the_paper_road() {
     // A looser tolerance gives the same peak: the tight run is converged.
     let loose = paper_road_run(1e-9, &samples[i_max..=i_max]);
     let dz = (loose.samples[0].q[mb::ZS] - peak).abs();
-    assert!(
-        dz < 1e-9,
-        "peak moves by {dz:e} between tolerances 1e-9 and 1e-12"
-    );
+    assert!(dz < 1e-9, "peak moves by {dz:e} between tolerances 1e-9 and 1e-12");
 }

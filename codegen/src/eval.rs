@@ -24,11 +24,7 @@ pub fn eval_dag(pool: &Pool, e: ExprId, env: &dyn Fn(SymbolId) -> Option<f64>) -
 }
 
 /// Evaluates several expressions sharing one cache.
-pub fn eval_many(
-    pool: &Pool,
-    es: &[ExprId],
-    env: &dyn Fn(SymbolId) -> Option<f64>,
-) -> Result<Vec<f64>, EvalError> {
+pub fn eval_many(pool: &Pool, es: &[ExprId], env: &dyn Fn(SymbolId) -> Option<f64>) -> Result<Vec<f64>, EvalError> {
     let mut ev = Evaluator { pool, env, cache: HashMap::new(), symbols: HashMap::new() };
     es.iter().map(|&e| ev.eval(e)).collect()
 }

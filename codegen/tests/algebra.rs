@@ -46,7 +46,9 @@ fn rates(p: &Pool) -> Vec<(SymbolId, SymbolId)> {
 }
 
 fn syms(p: &mut Pool, list: &str) -> Vec<SymbolId> {
-    list.split(',').map(|n| p.declare(n.trim(), SymbolKind::Parameter).or_else(|_| p.lookup(n.trim()).ok_or(())).unwrap()).collect()
+    list.split(',')
+        .map(|n| p.declare(n.trim(), SymbolKind::Parameter).or_else(|_| p.lookup(n.trim()).ok_or(())).unwrap())
+        .collect()
 }
 
 fn run(op: &str, input: &str, p: &mut Pool) -> Result<String, String> {

@@ -13,7 +13,8 @@ fn setup(seed: u64, depth: u32) -> (Pool, Vec<SymbolId>, ExprId) {
 
 fn setup_with(seed: u64, depth: u32, max_pow: u64) -> (Pool, Vec<SymbolId>, ExprId) {
     let mut pool = Pool::new();
-    let vars: Vec<SymbolId> = ["x", "y", "z"].iter().map(|n| pool.declare(n, SymbolKind::Coordinate).unwrap()).collect();
+    let vars: Vec<SymbolId> =
+        ["x", "y", "z"].iter().map(|n| pool.declare(n, SymbolKind::Coordinate).unwrap()).collect();
     let mut rng = SplitMix(seed);
     let e = random_expr_with(&mut pool, &mut rng, &vars, depth, max_pow);
     (pool, vars, e)

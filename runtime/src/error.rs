@@ -71,10 +71,7 @@ impl fmt::Display for IntegrateError {
                 write!(f, "wrong dimension: expected {expected}, found {found}")
             }
             Self::Workspace { needed, found } => {
-                write!(
-                    f,
-                    "workspace too short: {needed} entries needed, {found} given"
-                )
+                write!(f, "workspace too short: {needed} entries needed, {found} given")
             }
             Self::InvalidOption { name, value } => write!(f, "invalid {name}: {value}"),
             Self::NotStarted => f.write_str("the integrator was used before reset"),
@@ -97,10 +94,7 @@ impl core::error::Error for IntegrateError {}
 
 /// A short name for a failure status.
 pub fn status_name(status: Status) -> &'static str {
-    match (
-        status.contains(Status::SINGULAR),
-        status.contains(Status::NON_FINITE),
-    ) {
+    match (status.contains(Status::SINGULAR), status.contains(Status::NON_FINITE)) {
         (true, true) => "singular pose or mass matrix, and a non-finite result",
         (true, false) => "singular pose or mass matrix",
         (false, true) => "non-finite result",
@@ -138,9 +132,7 @@ mod sim {
             inputs: usize,
         },
         /// The initial state has the wrong length (twice the number of coordinates).
-        #[error(
-            "the initial state must have {expected} entries (coordinates then velocities), found {found}"
-        )]
+        #[error("the initial state must have {expected} entries (coordinates then velocities), found {found}")]
         StateLength {
             /// Expected length.
             expected: usize,
@@ -213,16 +205,9 @@ mod sim {
         /// Attaches the time and state of the last accepted step to an integrator error.
         pub(crate) fn from_integrate(error: IntegrateError, t: f64, state: Vec<f64>) -> Self {
             match error {
-                IntegrateError::ModelFailure { t: t_eval, status } => Self::ModelFailure {
-                    t,
-                    state,
-                    t_eval,
-                    status,
-                },
+                IntegrateError::ModelFailure { t: t_eval, status } => Self::ModelFailure { t, state, t_eval, status },
                 IntegrateError::NonFinite { t: t_eval } => Self::NonFinite { t, state, t_eval },
-                IntegrateError::StepSizeTooSmall { h, .. } => {
-                    Self::StepSizeTooSmall { t, state, h }
-                }
+                IntegrateError::StepSizeTooSmall { h, .. } => Self::StepSizeTooSmall { t, state, h },
                 source => Self::Integrate { t, source },
             }
         }
@@ -260,35 +245,16 @@ mod tests {
     fn messages_are_one_line_and_name_the_numbers() {
         let e = IntegrateError::StepSizeTooSmall { t: 15.0, h: 1e-14 };
         assert_eq!(e.to_string(), "step size too small at t = 15: h = 1e-14");
-        let e = IntegrateError::ModelFailure {
-            t: 2.5,
-            status: Status::SINGULAR,
-        };
-        assert_eq!(
-            e.to_string(),
-            "the model failed at t = 2.5: singular pose or mass matrix"
-        );
-        assert_eq!(
-            status_name(Status::SINGULAR.union(Status::NON_FINITE))
-                .lines()
-                .count(),
-            1
-        );
+        let e = IntegrateError::ModelFailure { t: 2.5, status: Status::SINGULAR };
+        assert_eq!(e.to_string(), "the model failed at t = 2.5: singular pose or mass matrix");
+        assert_eq!(status_name(Status::SINGULAR.union(Status::NON_FINITE)).lines().count(), 1);
     }
 
     #[cfg(feature = "std")]
     #[test]
     fn sim_errors_keep_the_last_state() {
-        let e =
-            SimError::from_integrate(IntegrateError::NonFinite { t: 1.5 }, 1.25, vec![1.0, 2.0]);
-        assert_eq!(
-            e,
-            SimError::NonFinite {
-                t: 1.25,
-                state: vec![1.0, 2.0],
-                t_eval: 1.5
-            }
-        );
+        let e = SimError::from_integrate(IntegrateError::NonFinite { t: 1.5 }, 1.25, vec![1.0, 2.0]);
+        assert_eq!(e, SimError::NonFinite { t: 1.25, state: vec![1.0, 2.0], t_eval: 1.5 });
         assert_eq!(e.t(), Some(1.25));
         assert_eq!(e.state(), Some(&[1.0, 2.0][..]));
         assert!(!e.to_string().contains('\n'));

@@ -70,9 +70,7 @@ impl Status {
     /// `SINGULAR` unless `|pivot| > tolerance` in every lane.
     #[inline]
     pub fn pivot<S: Scalar>(pivot: S, tolerance: f64) -> Status {
-        let flag = pivot
-            .abs()
-            .select_lt(S::splat(tolerance), S::splat(1.0), S::splat(0.0));
+        let flag = pivot.abs().select_lt(S::splat(tolerance), S::splat(1.0), S::splat(0.0));
         let mut any = false;
         for lane in 0..S::LANES {
             any |= flag.lane(lane) != 0.0;
@@ -82,11 +80,7 @@ impl Status {
     /// `NON_FINITE` unless every value is finite in every lane.
     #[inline]
     pub fn finite<S: Scalar>(values: &[S]) -> Status {
-        if values.iter().all(|v| v.all_finite()) {
-            Status::OK
-        } else {
-            Status::NON_FINITE
-        }
+        if values.iter().all(|v| v.all_finite()) { Status::OK } else { Status::NON_FINITE }
     }
 }
 

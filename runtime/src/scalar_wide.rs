@@ -153,17 +153,12 @@ mod tests {
         op_f64: impl Fn(f64) -> f64,
     ) {
         for start in 0..VALUES.len() {
-            let args: Vec<f64> = (0..T::LANES)
-                .map(|i| VALUES[(start + i) % VALUES.len()])
-                .collect();
+            let args: Vec<f64> = (0..T::LANES).map(|i| VALUES[(start + i) % VALUES.len()]).collect();
             let r = op_lanes(make(&args));
             for (lane, &a) in args.iter().enumerate() {
                 let expected = op_f64(a);
                 let got = r.lane(lane);
-                assert!(
-                    same(got, expected),
-                    "{name}({a}) lane {lane}: {got} != {expected}"
-                );
+                assert!(same(got, expected), "{name}({a}) lane {lane}: {got} != {expected}");
             }
         }
     }
@@ -176,22 +171,13 @@ mod tests {
     ) {
         for shift in 1..VALUES.len() {
             for start in 0..VALUES.len() {
-                let a: Vec<f64> = (0..T::LANES)
-                    .map(|i| VALUES[(start + i) % VALUES.len()])
-                    .collect();
-                let b: Vec<f64> = (0..T::LANES)
-                    .map(|i| VALUES[(start + shift + i) % VALUES.len()])
-                    .collect();
+                let a: Vec<f64> = (0..T::LANES).map(|i| VALUES[(start + i) % VALUES.len()]).collect();
+                let b: Vec<f64> = (0..T::LANES).map(|i| VALUES[(start + shift + i) % VALUES.len()]).collect();
                 let r = op_lanes(make(&a), make(&b));
                 for lane in 0..T::LANES {
                     let expected = op_f64(a[lane], b[lane]);
                     let got = r.lane(lane);
-                    assert!(
-                        same(got, expected),
-                        "{name}({}, {}) lane {lane}: {got} != {expected}",
-                        a[lane],
-                        b[lane]
-                    );
+                    assert!(same(got, expected), "{name}({}, {}) lane {lane}: {got} != {expected}", a[lane], b[lane]);
                 }
             }
         }
@@ -202,28 +188,13 @@ mod tests {
         check_unary("recip", make, T::recip, <f64 as Scalar>::recip);
         check_unary("sin", make, T::sin, <f64 as Scalar>::sin);
         check_unary("cos", make, T::cos, <f64 as Scalar>::cos);
-        check_unary(
-            "sin_cos.0",
-            make,
-            |x| x.sin_cos().0,
-            |x| Scalar::sin_cos(x).0,
-        );
-        check_unary(
-            "sin_cos.1",
-            make,
-            |x| x.sin_cos().1,
-            |x| Scalar::sin_cos(x).1,
-        );
+        check_unary("sin_cos.0", make, |x| x.sin_cos().0, |x| Scalar::sin_cos(x).0);
+        check_unary("sin_cos.1", make, |x| x.sin_cos().1, |x| Scalar::sin_cos(x).1);
         check_unary("tan", make, T::tan, <f64 as Scalar>::tan);
         check_unary("exp", make, T::exp, <f64 as Scalar>::exp);
         check_unary("ln", make, T::ln, <f64 as Scalar>::ln);
         check_unary("powf", make, |x| x.powf(1.7), |x| Scalar::powf(x, 1.7));
-        check_unary(
-            "powf-int",
-            make,
-            |x| x.powf(-3.0),
-            |x| Scalar::powf(x, -3.0),
-        );
+        check_unary("powf-int", make, |x| x.powf(-3.0), |x| Scalar::powf(x, -3.0));
         check_unary("abs", make, T::abs, <f64 as Scalar>::abs);
         check_unary("neg", make, |x| -x, |x| -x);
         check_binary("atan2", make, T::atan2, <f64 as Scalar>::atan2);
@@ -282,15 +253,10 @@ mod tests {
                 assert!(same(s.lane(lane), v), "splat({v}) lane {lane}");
             }
         }
-        assert!(
-            T::splat(1.0).lane(T::LANES).is_nan(),
-            "out-of-range lane is NaN"
-        );
+        assert!(T::splat(1.0).lane(T::LANES).is_nan(), "out-of-range lane is NaN");
         // all_finite: true only when every lane is finite.
         for start in 0..VALUES.len() {
-            let args: Vec<f64> = (0..T::LANES)
-                .map(|i| VALUES[(start + i) % VALUES.len()])
-                .collect();
+            let args: Vec<f64> = (0..T::LANES).map(|i| VALUES[(start + i) % VALUES.len()]).collect();
             let expected = args.iter().all(|a| a.is_finite());
             assert_eq!(make(&args).all_finite(), expected, "all_finite({args:?})");
         }

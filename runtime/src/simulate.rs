@@ -142,9 +142,7 @@ impl<S: Scalar> Trajectory<S> {
     /// The values of column `name` (see [`columns`](Self::columns)) in lane `lane`.
     pub fn column(&self, name: &str, lane: usize) -> Option<Vec<f64>> {
         let index = self.columns().iter().position(|c| c == name)?;
-        (0..self.len())
-            .map(|i| self.row(i, lane).and_then(|r| r.get(index).copied()))
-            .collect()
+        (0..self.len()).map(|i| self.row(i, lane).and_then(|r| r.get(index).copied())).collect()
     }
 
     /// Row `i` of lane `lane`, in the order of [`columns`](Self::columns).
@@ -165,10 +163,7 @@ impl<S: Scalar> Trajectory<S> {
         writeln!(w, "{}", self.columns().join(","))?;
         for i in 0..self.len() {
             let Some(row) = self.row(i, lane) else {
-                return Err(io::Error::new(
-                    io::ErrorKind::InvalidInput,
-                    format!("no lane {lane}"),
-                ));
+                return Err(io::Error::new(io::ErrorKind::InvalidInput, format!("no lane {lane}")));
             };
             let text: Vec<String> = row.iter().map(|v| v.to_string()).collect();
             writeln!(w, "{}", text.join(","))?;
@@ -179,9 +174,7 @@ impl<S: Scalar> Trajectory<S> {
 
 /// Flattens a state for an error report: component-major, lanes contiguous.
 fn flatten<S: Scalar>(x: &[S]) -> Vec<f64> {
-    x.iter()
-        .flat_map(|v| (0..S::LANES).map(move |lane| v.lane(lane)))
-        .collect()
+    x.iter().flat_map(|v| (0..S::LANES).map(move |lane| v.lane(lane))).collect()
 }
 
 /// Integrates `model` driven by `roads` (one per model input) from `x0 = [q0, q0_dot]` and records the
@@ -191,25 +184,14 @@ fn flatten<S: Scalar>(x: &[S]) -> Vec<f64> {
 /// fixed-step methods keep their grid. The run ends with a [`SimError`] carrying the time and state of
 /// the last accepted step when the model reports a failure, the state becomes non-finite or the step
 /// size collapses.
-pub fn simulate<S, M, R>(
-    model: &M,
-    roads: &[R],
-    x0: &[S],
-    options: &SimOptions,
-) -> Result<Trajectory<S>, SimError>
+pub fn simulate<S, M, R>(model: &M, roads: &[R], x0: &[S], options: &SimOptions) -> Result<Trajectory<S>, SimError>
 where
     S: Scalar,
     M: Model<S>,
     R: Road,
 {
     let o = options;
-    let bad = |name, value, requirement| {
-        Err(SimError::InvalidOption {
-            name,
-            value,
-            requirement,
-        })
-    };
+    let bad = |name, value, requirement| Err(SimError::InvalidOption { name, value, requirement });
     if !o.t0.is_finite() {
         return bad("t0", o.t0, "must be finite");
     }
@@ -217,19 +199,11 @@ where
         return bad("t_end", o.t_end, "must be finite and not before t0");
     }
     if !(o.output_interval > 0.0 && o.output_interval.is_finite()) {
-        return bad(
-            "output_interval",
-            o.output_interval,
-            "must be positive and finite",
-        );
+        return bad("output_interval", o.output_interval, "must be positive and finite");
     }
     let records = ((o.t_end - o.t0) / o.output_interval).floor() + 2.0;
     if records > MAX_RECORDS {
-        return bad(
-            "output_interval",
-            o.output_interval,
-            "gives more than 5e7 recorded points",
-        );
+        return bad("output_interval", o.output_interval, "gives more than 5e7 recorded points");
     }
     let system = ModelSystem::<S, M, R>::new(model, roads).map_err(|e| match e {
         SystemError::InputCount { expected, found } => SimError::InputCount { expected, found },
@@ -237,52 +211,34 @@ where
     })?;
     let n = M::INFO.coordinates.len();
     if x0.len() != 2 * n {
-        return Err(SimError::StateLength {
-            expected: 2 * n,
-            found: x0.len(),
-        });
+        return Err(SimError::StateLength { expected: 2 * n, found: x0.len() });
     }
     let mut rec = Recorder::new(system, o, records as usize);
-    let mut run = Run {
-        t0: o.t0,
-        x0,
-        max_steps: o.max_steps,
-    };
+    let mut run = Run { t0: o.t0, x0, max_steps: o.max_steps };
     match o.method {
         Method::Rk4 { dt } | Method::Euler { dt } => {
             if !(dt > 0.0 && dt.is_finite()) {
                 return bad("dt", dt, "must be positive and finite");
             }
             let steps = ((o.t_end - o.t0) / dt - 1e-9).ceil().max(0.0);
-            let grid = (1..=steps as u64).map(|k| {
-                if k == steps as u64 {
-                    o.t_end
-                } else {
-                    o.t0 + k as f64 * dt
-                }
-            });
+            let grid = (1..=steps as u64).map(|k| if k == steps as u64 { o.t_end } else { o.t0 + k as f64 * dt });
             if let Method::Rk4 { .. } = o.method {
-                let mut integ =
-                    Rk4::new(2 * n, dt).map_err(|e| SimError::Integrate { t: o.t0, source: e })?;
+                let mut integ = Rk4::new(2 * n, dt).map_err(|e| SimError::Integrate { t: o.t0, source: e })?;
                 run.go(&mut integ, &system, grid, &mut rec)?;
             } else {
-                let mut integ = SemiImplicitEuler::new(n, dt)
-                    .map_err(|e| SimError::Integrate { t: o.t0, source: e })?;
+                let mut integ =
+                    SemiImplicitEuler::new(n, dt).map_err(|e| SimError::Integrate { t: o.t0, source: e })?;
                 run.go(&mut integ, &system, grid, &mut rec)?;
             }
         }
         Method::Dopri5(opts) => {
-            let mut stops: Vec<f64> = roads
-                .iter()
-                .flat_map(|r| r.breakpoints(o.t0, o.t_end))
-                .filter(|&b| b > o.t0 && b < o.t_end)
-                .collect();
+            let mut stops: Vec<f64> =
+                roads.iter().flat_map(|r| r.breakpoints(o.t0, o.t_end)).filter(|&b| b > o.t0 && b < o.t_end).collect();
             stops.sort_by(f64::total_cmp);
             stops.dedup();
             rec.trajectory.stops = stops.clone();
             stops.push(o.t_end);
-            let mut integ =
-                Dopri5::new(2 * n, opts).map_err(|e| SimError::Integrate { t: o.t0, source: e })?;
+            let mut integ = Dopri5::new(2 * n, opts).map_err(|e| SimError::Integrate { t: o.t0, source: e })?;
             run.go(&mut integ, &system, stops.into_iter(), &mut rec)?;
         }
     }
@@ -321,11 +277,7 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
         }
         let t = self.t0 + self.next as f64 * self.interval;
         // Grid points within a millionth of an interval of the end count as the end.
-        if t >= self.t_end - 1e-6 * self.interval {
-            Some(self.t_end)
-        } else {
-            Some(t)
-        }
+        if t >= self.t_end - 1e-6 * self.interval { Some(self.t_end) } else { Some(t) }
     }
 
     fn advance(&mut self, t: f64) {
@@ -338,20 +290,9 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
     /// Records `x` at `t`; on failure, the error names the last accepted step `(t_ok, x_ok)`.
     fn record(&mut self, t: f64, x: &[S], t_ok: f64, x_ok: &[S]) -> Result<(), SimError> {
         let n = M::INFO.coordinates.len();
-        let fail = |status: Status| SimError::ModelFailure {
-            t: t_ok,
-            state: flatten(x_ok),
-            t_eval: t,
-            status,
-        };
+        let fail = |status: Status| SimError::ModelFailure { t: t_ok, state: flatten(x_ok), t_eval: t, status };
         let mut qdd = vec![S::splat(0.0); n];
-        let status = crate::integrate::SecondOrderSystem::accelerations(
-            &self.system,
-            t,
-            &x[..n],
-            &x[n..],
-            &mut qdd,
-        );
+        let status = crate::integrate::SecondOrderSystem::accelerations(&self.system, t, &x[..n], &x[n..], &mut qdd);
         if !status.is_ok() {
             return Err(fail(status));
         }
@@ -396,12 +337,7 @@ impl<S: Scalar> Run<'_, S> {
         R: Road,
     {
         let fail = |integ: &I, e| SimError::from_integrate(e, integ.t(), flatten(integ.state()));
-        integ
-            .reset(system, self.t0, self.x0)
-            .map_err(|e| SimError::Integrate {
-                t: self.t0,
-                source: e,
-            })?;
+        integ.reset(system, self.t0, self.x0).map_err(|e| SimError::Integrate { t: self.t0, source: e })?;
         let mut buf = self.x0.to_vec();
         while let Some(t) = rec.next_time() {
             if t > self.t0 {
@@ -446,19 +382,11 @@ mod tests {
 
     #[test]
     fn undamped_quarter_car_follows_its_modes() {
-        let car = QuarterCar {
-            cs: 0.0,
-            ..QuarterCar::<f64>::default()
-        };
+        let car = QuarterCar { cs: 0.0, ..QuarterCar::<f64>::default() };
         let x0 = [0.02, -0.01, 0.0, 0.5];
         let road = [Constant { height: 0.0 }];
         for method in [Method::Rk4 { dt: 1e-4 }, dopri(1e-10, 1e-12)] {
-            let opts = SimOptions {
-                t_end: 2.0,
-                method,
-                output_interval: 0.01,
-                ..SimOptions::default()
-            };
+            let opts = SimOptions { t_end: 2.0, method, output_interval: 0.01, ..SimOptions::default() };
             let tr = simulate(&car, &road, &x0, &opts).unwrap();
             assert_eq!(tr.len(), 201);
             let mut worst: f64 = 0.0;
@@ -476,18 +404,11 @@ mod tests {
 
     #[test]
     fn quarter_car_reaches_the_analytic_harmonic_response() {
-        let car = QuarterCar::<f64> {
-            ct: 3100.0,
-            ..QuarterCar::default()
-        };
+        let car = QuarterCar::<f64> { ct: 3100.0, ..QuarterCar::default() };
         let (amp, freq) = (0.01, 1.5);
         let road = [Sine::new(amp, freq, 0.0).unwrap()];
-        let opts = SimOptions {
-            t_end: 12.0,
-            method: dopri(1e-10, 1e-13),
-            output_interval: 0.005,
-            ..Default::default()
-        };
+        let opts =
+            SimOptions { t_end: 12.0, method: dopri(1e-10, 1e-13), output_interval: 0.005, ..Default::default() };
         let tr = simulate(&car, &road, &[0.0; 4], &opts).unwrap();
         let w = 2.0 * PI * freq;
         let [zs, zu] = car.frequency_response(w);
@@ -520,12 +441,7 @@ mod tests {
     fn paper_road_steps_are_stops_and_the_car_settles_on_the_step() {
         let car = QuarterCar::<f64>::default();
         let road = [paper()];
-        let opts = SimOptions {
-            t_end: 30.0,
-            method: dopri(1e-8, 1e-11),
-            output_interval: 0.01,
-            ..Default::default()
-        };
+        let opts = SimOptions { t_end: 30.0, method: dopri(1e-8, 1e-11), output_interval: 0.01, ..Default::default() };
         let tr = simulate(&car, &road, &[0.0; 4], &opts).unwrap();
         assert_eq!(tr.stops, vec![15.0, 15.01]);
         // Before the step nothing moves; 15 s later both masses sit on the 50 mm step (the slowest
@@ -546,52 +462,16 @@ mod tests {
     fn fixed_step_methods_agree_with_the_adaptive_one() {
         let car = QuarterCar::<f64>::default();
         let road = [Step::cubic(0.1, 0.0, 0.2, 0.03).unwrap()];
-        let base = SimOptions {
-            t_end: 1.0,
-            output_interval: 0.05,
-            ..Default::default()
-        };
-        let reference = simulate(
-            &car,
-            &road,
-            &[0.0; 4],
-            &SimOptions {
-                method: dopri(1e-11, 1e-14),
-                ..base
-            },
-        )
-        .unwrap();
-        let rk4 = simulate(
-            &car,
-            &road,
-            &[0.0; 4],
-            &SimOptions {
-                method: Method::Rk4 { dt: 1e-4 },
-                ..base
-            },
-        )
-        .unwrap();
-        let euler = simulate(
-            &car,
-            &road,
-            &[0.0; 4],
-            &SimOptions {
-                method: Method::Euler { dt: 1e-5 },
-                ..base
-            },
-        )
-        .unwrap();
+        let base = SimOptions { t_end: 1.0, output_interval: 0.05, ..Default::default() };
+        let reference = simulate(&car, &road, &[0.0; 4], &SimOptions { method: dopri(1e-11, 1e-14), ..base }).unwrap();
+        let rk4 = simulate(&car, &road, &[0.0; 4], &SimOptions { method: Method::Rk4 { dt: 1e-4 }, ..base }).unwrap();
+        let euler =
+            simulate(&car, &road, &[0.0; 4], &SimOptions { method: Method::Euler { dt: 1e-5 }, ..base }).unwrap();
         assert_eq!(rk4.len(), 21);
         assert_eq!(euler.len(), 21);
         let diff = |a: &Trajectory<f64>| {
             (0..a.len())
-                .flat_map(|i| {
-                    a.state(i)
-                        .unwrap()
-                        .iter()
-                        .zip(reference.state(i).unwrap())
-                        .map(|(x, y)| (x - y).abs())
-                })
+                .flat_map(|i| a.state(i).unwrap().iter().zip(reference.state(i).unwrap()).map(|(x, y)| (x - y).abs()))
                 .fold(0.0, f64::max)
         };
         // RK4 at 1e-4 s: well below a micrometre; Euler is first order, ~ dt * |x''| ~ 1e-5 * 30.
@@ -607,32 +487,15 @@ mod tests {
         let x0 = [0.01, 0.0, 0.0, 0.0];
         // Output every 0.3 s with steps of 0.001 s: points fall between steps (Hermite interpolation);
         // the last point is t_end = 1.0 even though it is off the output grid.
-        let opts = SimOptions {
-            t_end: 1.0,
-            method: Method::Rk4 { dt: 1e-3 },
-            output_interval: 0.3,
-            ..Default::default()
-        };
+        let opts =
+            SimOptions { t_end: 1.0, method: Method::Rk4 { dt: 1e-3 }, output_interval: 0.3, ..Default::default() };
         let tr = simulate(&car, &road, &x0, &opts).unwrap();
         assert_eq!(tr.t.len(), 5);
         for (a, b) in tr.t.iter().zip([0.0, 0.3, 0.6, 0.9, 1.0]) {
             assert!((a - b).abs() < 1e-12, "{:?}", tr.t);
         }
-        let fine = simulate(
-            &car,
-            &road,
-            &x0,
-            &SimOptions {
-                output_interval: 0.1,
-                ..opts
-            },
-        )
-        .unwrap();
-        let i = fine
-            .t
-            .iter()
-            .position(|&t| (t - 0.3).abs() < 1e-12)
-            .unwrap();
+        let fine = simulate(&car, &road, &x0, &SimOptions { output_interval: 0.1, ..opts }).unwrap();
+        let i = fine.t.iter().position(|&t| (t - 0.3).abs() < 1e-12).unwrap();
         for (a, b) in tr.state(1).unwrap().iter().zip(fine.state(i).unwrap()) {
             assert!((a - b).abs() < 1e-9);
         }
@@ -650,10 +513,7 @@ mod tests {
     fn simd_lanes_are_the_scalar_runs_bit_for_bit_with_fixed_steps() {
         use wide::f64x4;
         let ks = [20000.0, 30000.0, 38404.0, 50000.0];
-        let car4 = QuarterCar::<f64x4> {
-            ks: f64x4::new(ks),
-            ..QuarterCar::default()
-        };
+        let car4 = QuarterCar::<f64x4> { ks: f64x4::new(ks), ..QuarterCar::default() };
         let road = [paper()];
         let opts = SimOptions {
             t0: 14.9,
@@ -664,17 +524,10 @@ mod tests {
         };
         let tr4 = simulate(&car4, &road, &[f64x4::splat(0.0); 4], &opts).unwrap();
         for (lane, &k) in ks.iter().enumerate() {
-            let car = QuarterCar::<f64> {
-                ks: k,
-                ..QuarterCar::default()
-            };
+            let car = QuarterCar::<f64> { ks: k, ..QuarterCar::default() };
             let tr = simulate(&car, &road, &[0.0; 4], &opts).unwrap();
             for i in 0..tr.len() {
-                assert_eq!(
-                    tr4.row(i, lane).unwrap(),
-                    tr.row(i, 0).unwrap(),
-                    "lane {lane}, row {i}"
-                );
+                assert_eq!(tr4.row(i, lane).unwrap(), tr.row(i, 0).unwrap(), "lane {lane}, row {i}");
             }
         }
         assert!(tr4.row(0, 4).is_none());
@@ -684,27 +537,11 @@ mod tests {
     struct Fragile(QuarterCar<f64>);
     impl Model<f64> for Fragile {
         const INFO: &'static ModelInfo = <QuarterCar<f64> as Model<f64>>::INFO;
-        fn accelerations(
-            &self,
-            t: f64,
-            q: &[f64],
-            qd: &[f64],
-            u: &[f64],
-            ud: &[f64],
-            qdd: &mut [f64],
-        ) -> Status {
+        fn accelerations(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], qdd: &mut [f64]) -> Status {
             let s = self.0.accelerations(t, q, qd, u, ud, qdd);
             if q[0] > 0.01 { Status::SINGULAR } else { s }
         }
-        fn outputs(
-            &self,
-            t: f64,
-            q: &[f64],
-            qd: &[f64],
-            u: &[f64],
-            ud: &[f64],
-            out: &mut [f64],
-        ) -> Status {
+        fn outputs(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Status {
             self.0.outputs(t, q, qd, u, ud, out)
         }
         fn param(&self, index: usize) -> f64 {
@@ -719,47 +556,22 @@ mod tests {
     fn model_failures_stop_the_run_with_time_and_state() {
         let model = Fragile(QuarterCar::default());
         let road = [paper()];
-        for method in [
-            Method::Rk4 { dt: 1e-3 },
-            Method::Euler { dt: 1e-3 },
-            dopri(1e-8, 1e-11),
-        ] {
-            let opts = SimOptions {
-                t_end: 20.0,
-                method,
-                output_interval: 0.01,
-                ..Default::default()
-            };
+        for method in [Method::Rk4 { dt: 1e-3 }, Method::Euler { dt: 1e-3 }, dopri(1e-8, 1e-11)] {
+            let opts = SimOptions { t_end: 20.0, method, output_interval: 0.01, ..Default::default() };
             let err = simulate(&model, &road, &[0.0; 4], &opts).unwrap_err();
-            let SimError::ModelFailure {
-                t,
-                ref state,
-                t_eval,
-                status,
-            } = err
-            else {
+            let SimError::ModelFailure { t, ref state, t_eval, status } = err else {
                 panic!("{method:?}: unexpected {err:?}");
             };
             assert_eq!(status, Status::SINGULAR);
-            assert!(
-                t > 15.0 && t < 16.0 && t_eval >= t,
-                "{method:?}: t = {t}, t_eval = {t_eval}"
-            );
+            assert!(t > 15.0 && t < 16.0 && t_eval >= t, "{method:?}: t = {t}, t_eval = {t_eval}");
             assert_eq!(state.len(), 4);
             if t_eval == t {
                 // Semi-implicit Euler evaluates only at the start of a step: the failing evaluation is
                 // of the last accepted state itself.
-                assert!(
-                    matches!(method, Method::Euler { .. }) && state[0] > 0.01,
-                    "{method:?}"
-                );
+                assert!(matches!(method, Method::Euler { .. }) && state[0] > 0.01, "{method:?}");
             } else {
                 // The Runge-Kutta methods evaluate before accepting: the state kept is still valid.
-                assert!(
-                    state[0] <= 0.01 && state[0] > 0.009,
-                    "{method:?}: zs = {}",
-                    state[0]
-                );
+                assert!(state[0] <= 0.01 && state[0] > 0.009, "{method:?}: zs = {}", state[0]);
             }
             assert!(err.to_string().contains("singular"));
         }
@@ -772,91 +584,32 @@ mod tests {
         let opts = SimOptions::default();
         assert_eq!(
             simulate(&car, &road, &[0.0; 3], &opts).unwrap_err(),
-            SimError::StateLength {
-                expected: 4,
-                found: 3
-            }
+            SimError::StateLength { expected: 4, found: 3 }
         );
         let none: [Constant; 0] = [];
         assert_eq!(
             simulate(&car, &none, &[0.0; 4], &opts).unwrap_err(),
-            SimError::InputCount {
-                expected: 1,
-                found: 0
-            }
+            SimError::InputCount { expected: 1, found: 0 }
         );
-        let e = simulate(
-            &car,
-            &road,
-            &[0.0; 4],
-            &SimOptions {
-                t_end: -1.0,
-                ..opts
-            },
-        )
-        .unwrap_err();
+        let e = simulate(&car, &road, &[0.0; 4], &SimOptions { t_end: -1.0, ..opts }).unwrap_err();
         assert!(matches!(e, SimError::InvalidOption { name: "t_end", .. }));
-        let e = simulate(
-            &car,
-            &road,
-            &[0.0; 4],
-            &SimOptions {
-                method: Method::Euler { dt: 0.0 },
-                ..opts
-            },
-        )
-        .unwrap_err();
+        let e =
+            simulate(&car, &road, &[0.0; 4], &SimOptions { method: Method::Euler { dt: 0.0 }, ..opts }).unwrap_err();
         assert!(matches!(e, SimError::InvalidOption { name: "dt", .. }));
-        let e = simulate(
-            &car,
-            &road,
-            &[0.0; 4],
-            &SimOptions {
-                output_interval: 1e-12,
-                t_end: 1e3,
-                ..opts
-            },
-        )
-        .unwrap_err();
-        assert!(matches!(
-            e,
-            SimError::InvalidOption {
-                name: "output_interval",
-                ..
-            }
-        ));
-        let e = simulate(
-            &car,
-            &road,
-            &[f64::NAN; 4],
-            &SimOptions {
-                method: Method::Rk4 { dt: 0.01 },
-                ..opts
-            },
-        )
-        .unwrap_err();
-        assert!(
-            matches!(
-                e,
-                SimError::ModelFailure { .. } | SimError::NonFinite { .. }
-            ),
-            "{e:?}"
-        );
+        let e =
+            simulate(&car, &road, &[0.0; 4], &SimOptions { output_interval: 1e-12, t_end: 1e3, ..opts }).unwrap_err();
+        assert!(matches!(e, SimError::InvalidOption { name: "output_interval", .. }));
+        let e = simulate(&car, &road, &[f64::NAN; 4], &SimOptions { method: Method::Rk4 { dt: 0.01 }, ..opts })
+            .unwrap_err();
+        assert!(matches!(e, SimError::ModelFailure { .. } | SimError::NonFinite { .. }), "{e:?}");
         let e = simulate(
             &car,
             &road,
             &[0.01, 0.0, 0.0, 0.0],
-            &SimOptions {
-                max_steps: 10,
-                method: Method::Rk4 { dt: 0.01 },
-                ..opts
-            },
+            &SimOptions { max_steps: 10, method: Method::Rk4 { dt: 0.01 }, ..opts },
         )
         .unwrap_err();
-        assert!(
-            matches!(e, SimError::TooManySteps { max_steps: 10, .. }),
-            "{e:?}"
-        );
+        assert!(matches!(e, SimError::TooManySteps { max_steps: 10, .. }), "{e:?}");
     }
 
     #[test]
@@ -864,24 +617,11 @@ mod tests {
         // Euler at 0.1 s is far beyond the stability limit of the 90 rad/s wheel hop (2 / w = 0.022 s).
         let car = QuarterCar::<f64>::default();
         let road = [Constant { height: 0.0 }];
-        let opts = SimOptions {
-            t_end: 1e4,
-            method: Method::Euler { dt: 0.1 },
-            output_interval: 1.0,
-            ..Default::default()
-        };
+        let opts =
+            SimOptions { t_end: 1e4, method: Method::Euler { dt: 0.1 }, output_interval: 1.0, ..Default::default() };
         let e = simulate(&car, &road, &[0.01, 0.0, 0.0, 0.0], &opts).unwrap_err();
         let (t, state) = (e.t().unwrap(), e.state().unwrap().to_vec());
-        assert!(
-            matches!(
-                e,
-                SimError::NonFinite { .. } | SimError::ModelFailure { .. }
-            ),
-            "{e:?}"
-        );
-        assert!(
-            t < 1e4 && state.iter().all(|v| v.is_finite()),
-            "{t} {state:?}"
-        );
+        assert!(matches!(e, SimError::NonFinite { .. } | SimError::ModelFailure { .. }), "{e:?}");
+        assert!(t < 1e4 && state.iter().all(|v| v.is_finite()), "{t} {state:?}");
     }
 }

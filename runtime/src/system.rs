@@ -32,16 +32,10 @@ impl fmt::Display for SystemError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Self::InputCount { expected, found } => {
-                write!(
-                    f,
-                    "the model has {expected} input(s) but {found} road(s) were given"
-                )
+                write!(f, "the model has {expected} input(s) but {found} road(s) were given")
             }
             Self::TooManyInputs { inputs } => {
-                write!(
-                    f,
-                    "the model has {inputs} inputs; at most {MAX_INPUTS} are supported"
-                )
+                write!(f, "the model has {inputs} inputs; at most {MAX_INPUTS} are supported")
             }
         }
     }
@@ -72,16 +66,9 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> ModelSystem<'a, S, M, R> {
             return Err(SystemError::TooManyInputs { inputs });
         }
         if roads.len() != inputs {
-            return Err(SystemError::InputCount {
-                expected: inputs,
-                found: roads.len(),
-            });
+            return Err(SystemError::InputCount { expected: inputs, found: roads.len() });
         }
-        Ok(Self {
-            model,
-            roads,
-            _scalar: PhantomData,
-        })
+        Ok(Self { model, roads, _scalar: PhantomData })
     }
 
     /// The model.
@@ -121,9 +108,7 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> ModelSystem<'a, S, M, R> {
             return Status::NON_FINITE;
         }
         let (q, qd) = x.split_at(n);
-        self.with_inputs(t, |u, ud| {
-            self.model.outputs(S::splat(t), q, qd, u, ud, out)
-        })
+        self.with_inputs(t, |u, ud| self.model.outputs(S::splat(t), q, qd, u, ud, out))
     }
 }
 
@@ -137,9 +122,7 @@ impl<S: Scalar, M: Model<S>, R: Road> SecondOrderSystem<S> for ModelSystem<'_, S
         if q.len() != n || qd.len() != n || qdd.len() != n {
             return Status::NON_FINITE;
         }
-        self.with_inputs(t, |u, ud| {
-            self.model.accelerations(S::splat(t), q, qd, u, ud, qdd)
-        })
+        self.with_inputs(t, |u, ud| self.model.accelerations(S::splat(t), q, qd, u, ud, qdd))
     }
 }
 
@@ -173,45 +156,23 @@ mod tests {
     #[test]
     fn the_road_derivative_reaches_the_model() {
         // With tyre damping, zu'' depends on zr': compare against the model called by hand.
-        let car = QuarterCar::<f64> {
-            ct: 3100.0,
-            ..QuarterCar::default()
-        };
+        let car = QuarterCar::<f64> { ct: 3100.0, ..QuarterCar::default() };
         let road = [Sine::new(0.01, 2.0, 0.0).unwrap()];
         let sys = ModelSystem::new(&car, &road).unwrap();
         let mut qdd = [0.0; 2];
-        assert!(
-            sys.accelerations(0.0, &[0.0, 0.0], &[0.0, 0.0], &mut qdd)
-                .is_ok()
-        );
+        assert!(sys.accelerations(0.0, &[0.0, 0.0], &[0.0, 0.0], &mut qdd).is_ok());
         let (zr, zr_dot) = road[0].eval(0.0);
         let mut expected = [0.0; 2];
-        let _ = car.accelerations(
-            0.0,
-            &[0.0, 0.0],
-            &[0.0, 0.0],
-            &[zr],
-            &[zr_dot],
-            &mut expected,
-        );
+        let _ = car.accelerations(0.0, &[0.0, 0.0], &[0.0, 0.0], &[zr], &[zr_dot], &mut expected);
         assert_eq!(qdd, expected);
-        assert!(
-            qdd[1] > 0.0,
-            "a rising road pushes the wheel up through the tyre damper"
-        );
+        assert!(qdd[1] > 0.0, "a rising road pushes the wheel up through the tyre damper");
     }
 
     #[test]
     fn input_count_must_match() {
         let car = QuarterCar::<f64>::default();
         let none: [Constant; 0] = [];
-        assert_eq!(
-            ModelSystem::new(&car, &none).err(),
-            Some(SystemError::InputCount {
-                expected: 1,
-                found: 0
-            })
-        );
+        assert_eq!(ModelSystem::new(&car, &none).err(), Some(SystemError::InputCount { expected: 1, found: 0 }));
         let two = [Constant { height: 0.0 }, Constant { height: 0.0 }];
         assert_eq!(
             ModelSystem::new(&car, &two).err().map(|e| e.to_string()),

@@ -70,11 +70,7 @@ impl ExponentialDecay {
 
 /// Least-squares slope of `ln(error)` against `ln(h)`: the observed order of convergence.
 pub fn convergence_slope(h: &[f64], error: &[f64]) -> f64 {
-    let pts = || {
-        h.iter()
-            .zip(error)
-            .map(|(h, e)| (libm::log(*h), libm::log(*e)))
-    };
+    let pts = || h.iter().zip(error).map(|(h, e)| (libm::log(*h), libm::log(*e)));
     let n = pts().count() as f64;
     let mx = pts().map(|p| p.0).sum::<f64>() / n;
     let my = pts().map(|p| p.1).sum::<f64>() / n;
@@ -110,42 +106,12 @@ pub struct QuarterCar<S = f64> {
 }
 
 const QUARTER_CAR_PARAMS: [ParamInfo; 6] = [
-    ParamInfo {
-        name: "ms",
-        unit: "kg",
-        doc: "sprung mass",
-        default: 439.4,
-    },
-    ParamInfo {
-        name: "mu",
-        unit: "kg",
-        doc: "unsprung mass",
-        default: 42.3,
-    },
-    ParamInfo {
-        name: "ks",
-        unit: "N/m",
-        doc: "suspension stiffness",
-        default: 38404.0,
-    },
-    ParamInfo {
-        name: "cs",
-        unit: "N*s/m",
-        doc: "suspension damping",
-        default: 3593.4,
-    },
-    ParamInfo {
-        name: "kt",
-        unit: "N/m",
-        doc: "tyre stiffness",
-        default: 310000.0,
-    },
-    ParamInfo {
-        name: "ct",
-        unit: "N*s/m",
-        doc: "tyre damping",
-        default: 0.0,
-    },
+    ParamInfo { name: "ms", unit: "kg", doc: "sprung mass", default: 439.4 },
+    ParamInfo { name: "mu", unit: "kg", doc: "unsprung mass", default: 42.3 },
+    ParamInfo { name: "ks", unit: "N/m", doc: "suspension stiffness", default: 38404.0 },
+    ParamInfo { name: "cs", unit: "N*s/m", doc: "suspension damping", default: 3593.4 },
+    ParamInfo { name: "kt", unit: "N/m", doc: "tyre stiffness", default: 310000.0 },
+    ParamInfo { name: "ct", unit: "N*s/m", doc: "tyre damping", default: 0.0 },
 ];
 
 /// What the slices of [`QuarterCar`] mean.
@@ -160,14 +126,7 @@ pub const QUARTER_CAR_INFO: ModelInfo = ModelInfo {
 impl<S: Scalar> Default for QuarterCar<S> {
     fn default() -> Self {
         let p = |i: usize| S::splat(QUARTER_CAR_PARAMS[i].default);
-        Self {
-            ms: p(0),
-            mu: p(1),
-            ks: p(2),
-            cs: p(3),
-            kt: p(4),
-            ct: p(5),
-        }
+        Self { ms: p(0), mu: p(1), ks: p(2), cs: p(3), kt: p(4), ct: p(5) }
     }
 }
 
@@ -238,19 +197,13 @@ impl C {
     }
     fn div(self, o: C) -> C {
         let d = o.0 * o.0 + o.1 * o.1;
-        C(
-            (self.0 * o.0 + self.1 * o.1) / d,
-            (self.1 * o.0 - self.0 * o.1) / d,
-        )
+        C((self.0 * o.0 + self.1 * o.1) / d, (self.1 * o.0 - self.0 * o.1) / d)
     }
     fn sub(self, o: C) -> C {
         C(self.0 - o.0, self.1 - o.1)
     }
     fn phasor(self) -> Phasor {
-        Phasor {
-            amplitude: libm::hypot(self.0, self.1),
-            phase: libm::atan2(self.1, self.0),
-        }
+        Phasor { amplitude: libm::hypot(self.0, self.1), phase: libm::atan2(self.1, self.0) }
     }
 }
 
@@ -323,40 +276,23 @@ mod tests {
             // (K - l M) phi = 0, relative to the size of K phi.
             let r0 = car.ks * (zs - zu) - l * car.ms * zs;
             let r1 = -car.ks * zs + (car.ks + car.kt) * zu - l * car.mu * zu;
-            assert!(
-                r0.abs() < 1e-9 * car.kt && r1.abs() < 1e-9 * car.kt,
-                "{r0} {r1}"
-            );
+            assert!(r0.abs() < 1e-9 * car.kt && r1.abs() < 1e-9 * car.kt, "{r0} {r1}");
         }
         let [(w1, _), (w2, _)] = car.undamped_modes();
         // Vieta: the product and sum of the squared frequencies are fixed by the coefficients.
-        let (p, s) = (
-            car.ks * car.kt / (car.ms * car.mu),
-            car.ks / car.ms + (car.ks + car.kt) / car.mu,
-        );
+        let (p, s) = (car.ks * car.kt / (car.ms * car.mu), car.ks / car.ms + (car.ks + car.kt) / car.mu);
         assert!(((w1 * w2).powi(2) / p - 1.0).abs() < 1e-12);
         assert!(((w1 * w1 + w2 * w2) / s - 1.0).abs() < 1e-12);
         // Body mode within 1% of the ride frequency (1.40 Hz), wheel hop within 1% of
         // sqrt((ks + kt) / mu) / 2 pi (14.44 Hz): the masses differ tenfold, so coupling is weak.
-        assert!(
-            (w1 / (2.0 * PI) / car.ride_frequency() - 1.0).abs() < 0.01,
-            "{}",
-            w1 / (2.0 * PI)
-        );
+        assert!((w1 / (2.0 * PI) / car.ride_frequency() - 1.0).abs() < 0.01, "{}", w1 / (2.0 * PI));
         let hop = ((car.ks + car.kt) / car.mu).sqrt();
-        assert!(
-            (w2 / hop - 1.0).abs() < 0.01 && w1 < w2,
-            "{}",
-            w2 / (2.0 * PI)
-        );
+        assert!((w2 / hop - 1.0).abs() < 0.01 && w1 < w2, "{}", w2 / (2.0 * PI));
     }
 
     #[test]
     fn free_response_starts_at_the_initial_state_and_obeys_the_equations() {
-        let car = QuarterCar {
-            cs: 0.0,
-            ..QuarterCar::<f64>::default()
-        };
+        let car = QuarterCar { cs: 0.0, ..QuarterCar::<f64>::default() };
         let x0 = [0.01, -0.02, 0.3, 0.1];
         let x = car.free_undamped_response(0.0, x0);
         for i in 0..4 {
@@ -373,11 +309,7 @@ mod tests {
         for i in 0..2 {
             assert!(((xp[i] - xm[i]) / (2.0 * h) - x[2 + i]).abs() < 1e-6);
             let fd = (xp[i] - 2.0 * x[i] + xm[i]) / (h * h);
-            assert!(
-                (fd - qdd[i]).abs() < 1e-3 * qdd[i].abs().max(1.0),
-                "{fd} vs {}",
-                qdd[i]
-            );
+            assert!((fd - qdd[i]).abs() < 1e-3 * qdd[i].abs().max(1.0), "{fd} vs {}", qdd[i]);
         }
     }
 
@@ -406,11 +338,7 @@ mod tests {
         assert_eq!(QUARTER_CAR_INFO.output_index("tyre_force"), Some(2));
         let mut qdd = [0.0; 2];
         let status = car.accelerations(0.0, &[0.0], &[0.0, 0.0], &[0.0], &[0.0], &mut qdd);
-        assert_eq!(
-            status,
-            Status::NON_FINITE,
-            "short slices are reported, not indexed"
-        );
+        assert_eq!(status, Status::NON_FINITE, "short slices are reported, not indexed");
     }
 
     #[test]

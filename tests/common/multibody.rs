@@ -69,17 +69,7 @@ pub struct MultibodyParams {
 
 impl Default for MultibodyParams {
     fn default() -> Self {
-        Self {
-            ms: 439.4,
-            mu: 42.3,
-            ks: 38404.0,
-            bs: 3593.4,
-            kt: 310000.0,
-            ktl: 190000.0,
-            bt: 3100.0,
-            r: 0.3,
-            ic: 1.0,
-        }
+        Self { ms: 439.4, mu: 42.3, ks: 38404.0, bs: 3593.4, kt: 310000.0, ktl: 190000.0, bt: 3100.0, r: 0.3, ic: 1.0 }
     }
 }
 
@@ -196,19 +186,9 @@ pub fn constraints(q: &[f64; 4]) -> [f64; 2] {
 /// The constraint Jacobian `G = dPhi/dq` (rows: arm, strut; columns: Zs, Y, Z, beta).
 pub fn constraint_jacobian(q: &[f64; 4]) -> [[f64; 4]; 2] {
     let k = kinematics(q);
-    let arm = [
-        -2.0 * k.w[1],
-        2.0 * k.w[0],
-        2.0 * k.w[1],
-        2.0 * dot(k.w, k.drp),
-    ];
+    let arm = [-2.0 * k.w[1], 2.0 * k.w[0], 2.0 * k.w[1], 2.0 * dot(k.w, k.drp)];
     // d(M - T)/dq: Zs -> (0, 1), Y -> (-1, 0), Z -> (0, -1), beta -> -Rot'(b)(T0 - C0).
-    let strut = [
-        k.u[0],
-        k.u[1],
-        -k.u[0],
-        cross(k.du, k.mt) - cross(k.u, k.drt),
-    ];
+    let strut = [k.u[0], k.u[1], -k.u[0], cross(k.du, k.mt) - cross(k.u, k.drt)];
     [arm, strut]
 }
 
@@ -223,16 +203,12 @@ pub fn constraint_bias(s: &BodyState) -> [f64; 2] {
     let arm = 2.0 * dot(wd, wd) - 2.0 * bd * bd * dot(k.w, k.rp);
     // Strut: Phi = u x (M - T), u'' = Rot' u0 b'' - u b'^2, (M - T)'' = ... + Rot t b'^2.
     let mtd = [-v[Y] - k.drt[0] * bd, v[ZS] - v[Z] - k.drt[1] * bd];
-    let strut =
-        -bd * bd * cross(k.u, k.mt) + 2.0 * bd * cross(k.du, mtd) + bd * bd * cross(k.u, k.rt);
+    let strut = -bd * bd * cross(k.u, k.mt) + 2.0 * bd * cross(k.du, mtd) + bd * bd * cross(k.u, k.rt);
     [arm, strut]
 }
 
 fn mat_vec(g: &[[f64; 4]; 2], v: &[f64; 4]) -> [f64; 2] {
-    [
-        g[0].iter().zip(v).map(|(a, b)| a * b).sum(),
-        g[1].iter().zip(v).map(|(a, b)| a * b).sum(),
-    ]
+    [g[0].iter().zip(v).map(|(a, b)| a * b).sum(), g[1].iter().zip(v).map(|(a, b)| a * b).sum()]
 }
 
 /// The constraint velocities `Phi' = G q'`.
@@ -243,10 +219,7 @@ pub fn constraint_velocity(s: &BodyState) -> [f64; 2] {
 /// Solves `[[a, b], [c, d]] x = rhs` by Cramer's rule.
 fn solve2(a: f64, b: f64, c: f64, d: f64, rhs: [f64; 2]) -> [f64; 2] {
     let det = a * d - b * c;
-    [
-        (rhs[0] * d - b * rhs[1]) / det,
-        (a * rhs[1] - c * rhs[0]) / det,
-    ]
+    [(rhs[0] * d - b * rhs[1]) / det, (a * rhs[1] - c * rhs[0]) / det]
 }
 
 /// Strut deflection l = |M - T| - |M0 - T0| and its gradient with respect to q.
@@ -303,10 +276,7 @@ pub fn body_accelerations(p: &MultibodyParams, s: &BodyState, zr: f64, zr_dot: f
     for r in 0..2 {
         rhs[4 + r] = -gamma[r] - 2.0 * a * phi_dot[r] - a * a * phi[r];
     }
-    let x = kkt
-        .lu()
-        .solve(&rhs)
-        .expect("the KKT matrix is regular for every reachable pose");
+    let x = kkt.lu().solve(&rhs).expect("the KKT matrix is regular for every reachable pose");
     [x[0], x[1], x[2], x[3]]
 }
 
@@ -316,10 +286,7 @@ pub fn pose(zs: f64, zu: f64) -> (f64, f64) {
     let z = ZC0 + zu;
     // Predictor: one linear step from the design pose (at which Phi = 0).
     let g0 = constraint_jacobian(&[0.0, YC0, ZC0, 0.0]);
-    let rhs = [
-        -(g0[0][ZS] * zs + g0[0][Z] * zu),
-        -(g0[1][ZS] * zs + g0[1][Z] * zu),
-    ];
+    let rhs = [-(g0[0][ZS] * zs + g0[0][Z] * zu), -(g0[1][ZS] * zs + g0[1][Z] * zu)];
     let d = solve2(g0[0][Y], g0[0][BETA], g0[1][Y], g0[1][BETA], rhs);
     let (mut y, mut beta) = (YC0 + d[0], d[1]);
 
@@ -348,15 +315,9 @@ pub fn consistent_state(zs: f64, zu: f64, zs_dot: f64, zu_dot: f64) -> BodyState
     let (y, beta) = pose(zs, zu);
     let q = [zs, y, ZC0 + zu, beta];
     let g = constraint_jacobian(&q);
-    let rhs = [
-        -(g[0][ZS] * zs_dot + g[0][Z] * zu_dot),
-        -(g[1][ZS] * zs_dot + g[1][Z] * zu_dot),
-    ];
+    let rhs = [-(g[0][ZS] * zs_dot + g[0][Z] * zu_dot), -(g[1][ZS] * zs_dot + g[1][Z] * zu_dot)];
     let d = solve2(g[0][Y], g[0][BETA], g[1][Y], g[1][BETA], rhs);
-    BodyState {
-        q,
-        v: [zs_dot, d[0], zu_dot, d[1]],
-    }
+    BodyState { q, v: [zs_dot, d[0], zu_dot, d[1]] }
 }
 
 /// `[Zs'', Zu'']` of the exact model at a state given in generalized coordinates, from the DAE.
@@ -396,8 +357,7 @@ pub fn outputs(p: &MultibodyParams, zs: f64, zu: f64) -> ExactOutputs {
 /// Total energy T + V of the bodies for road height `zr`, Eq. (27)–(28) with the exact kinematics.
 pub fn energy(p: &MultibodyParams, s: &BodyState, zr: f64) -> f64 {
     let v = &s.v;
-    let kinetic = 0.5
-        * (p.ms * v[ZS] * v[ZS] + p.mu * (v[Y] * v[Y] + v[Z] * v[Z]) + p.ic * v[BETA] * v[BETA]);
+    let kinetic = 0.5 * (p.ms * v[ZS] * v[ZS] + p.mu * (v[Y] * v[Y] + v[Z] * v[Z]) + p.ic * v[BETA] * v[BETA]);
     let l = strut_deflection(&s.q).0;
     let zt = s.q[Z] - ZC0 - zr;
     let ytl = tyre_lateral(p, &s.q);
@@ -413,10 +373,7 @@ pub fn adams_step(x: f64, x0: f64, h0: f64, x1: f64, h1: f64) -> (f64, f64) {
         (h1, 0.0)
     } else {
         let s = (x - x0) / (x1 - x0);
-        (
-            h0 + (h1 - h0) * s * s * (3.0 - 2.0 * s),
-            (h1 - h0) * 6.0 * s * (1.0 - s) / (x1 - x0),
-        )
+        (h0 + (h1 - h0) * s * s * (3.0 - 2.0 * s), (h1 - h0) * 6.0 * s * (1.0 - s) / (x1 - x0))
     }
 }
 
@@ -507,15 +464,8 @@ mod dop853 {
     pub(super) const A: [&[f64]; 16] = [
         &[],
         &[5.26001519587677318785587544488e-2],
-        &[
-            1.97250569845378994544595329183e-2,
-            5.91751709536136983633785987549e-2,
-        ],
-        &[
-            2.95875854768068491816892993775e-2,
-            0.0,
-            8.87627564304205475450678981324e-2,
-        ],
+        &[1.97250569845378994544595329183e-2, 5.91751709536136983633785987549e-2],
+        &[2.95875854768068491816892993775e-2, 0.0, 8.87627564304205475450678981324e-2],
         &[
             2.41365134159266685502369798665e-1,
             0.0,
@@ -781,13 +731,7 @@ pub struct Tableau {
 
 /// The DOP853 tableau used by [`integrate`].
 pub fn dop853_tableau() -> Tableau {
-    Tableau {
-        c: dop853::C,
-        a: dop853::A,
-        b: dop853::B,
-        e3: dop853::e3(),
-        e5: dop853::E5,
-    }
+    Tableau { c: dop853::C, a: dop853::A, b: dop853::B, e3: dop853::e3(), e5: dop853::E5 }
 }
 
 /// `y + h * sum_j a[j] k[j]`.
@@ -804,12 +748,7 @@ fn combine<const N: usize>(y: &[f64; N], h: f64, a: &[f64], k: &[[f64; N]]) -> [
 }
 
 fn scaled_rms<const N: usize>(x: &[f64; N], scale: &[f64; N]) -> f64 {
-    (x.iter()
-        .zip(scale)
-        .map(|(a, s)| (a / s).powi(2))
-        .sum::<f64>()
-        / N as f64)
-        .sqrt()
+    (x.iter().zip(scale).map(|(a, s)| (a / s).powi(2)).sum::<f64>() / N as f64).sqrt()
 }
 
 /// Hairer's starting step size (HNW I, section II.4).
@@ -824,12 +763,7 @@ fn initial_step<const N: usize>(
     let scale = y.map(|v| tol.atol + tol.rtol * v.abs());
     let d0 = scaled_rms(y, &scale);
     let d1 = scaled_rms(f0, &scale);
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-        1e-6
-    } else {
-        0.01 * d0 / d1
-    }
-    .min(span);
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 }.min(span);
     let y1 = combine(y, h0, &[1.0], std::slice::from_ref(f0));
     let f1 = f(t + h0, &y1);
     let mut diff = [0.0; N];
@@ -837,11 +771,7 @@ fn initial_step<const N: usize>(
         diff[n] = f1[n] - f0[n];
     }
     let d2 = scaled_rms(&diff, &scale) / h0;
-    let h1 = if d1.max(d2) <= 1e-15 {
-        (h0 * 1e-3).max(1e-6)
-    } else {
-        (0.01 / d1.max(d2)).powf(1.0 / 8.0)
-    };
+    let h1 = if d1.max(d2) <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(1.0 / 8.0) };
     (100.0 * h0).min(h1).min(span)
 }
 
@@ -885,11 +815,7 @@ pub fn integrate<const N: usize>(
         next_sample += 1;
     }
 
-    let mut ends: Vec<f64> = breakpoints
-        .iter()
-        .copied()
-        .filter(|&b| b > t0 && b < t_end)
-        .collect();
+    let mut ends: Vec<f64> = breakpoints.iter().copied().filter(|&b| b > t0 && b < t_end).collect();
     ends.sort_by(f64::total_cmp);
     ends.push(t_end);
 
@@ -933,17 +859,10 @@ pub fn integrate<const N: usize>(
                 err5 += (a5 / scale).powi(2);
                 err3 += (a3 / scale).powi(2);
             }
-            let err = if err5 == 0.0 && err3 == 0.0 {
-                0.0
-            } else {
-                h_step * err5 / ((err5 + 0.01 * err3) * N as f64).sqrt()
-            };
+            let err =
+                if err5 == 0.0 && err3 == 0.0 { 0.0 } else { h_step * err5 / ((err5 + 0.01 * err3) * N as f64).sqrt() };
             if !err.is_finite() || err > 1.0 {
-                let factor = if err.is_finite() {
-                    (0.9 * err.powf(-1.0 / 8.0)).max(0.2)
-                } else {
-                    0.2
-                };
+                let factor = if err.is_finite() { (0.9 * err.powf(-1.0 / 8.0)).max(0.2) } else { 0.2 };
                 h = h_step * factor;
                 last_rejected = true;
                 stats.rejected += 1;
@@ -969,8 +888,7 @@ pub fn integrate<const N: usize>(
                 }
                 for (i, d) in D.iter().enumerate() {
                     for n in 0..N {
-                        r[3 + i][n] =
-                            h_step * d.iter().zip(&k).map(|(a, kj)| a * kj[n]).sum::<f64>();
+                        r[3 + i][n] = h_step * d.iter().zip(&k).map(|(a, kj)| a * kj[n]).sum::<f64>();
                     }
                 }
                 while next_sample < samples.len() && samples[next_sample] <= t_new {
@@ -980,20 +898,12 @@ pub fn integrate<const N: usize>(
                 }
             }
 
-            let mut factor = if err == 0.0 {
-                10.0
-            } else {
-                (0.9 * err.powf(-1.0 / 8.0)).min(10.0)
-            };
+            let mut factor = if err == 0.0 { 10.0 } else { (0.9 * err.powf(-1.0 / 8.0)).min(10.0) };
             if last_rejected {
                 factor = factor.min(1.0);
             }
             // After a step shortened to reach a breakpoint, keep the longer proposal.
-            h = if reaches_end && h_step < h {
-                h.max(h_step * factor)
-            } else {
-                h_step * factor
-            };
+            h = if reaches_end && h_step < h { h.max(h_step * factor) } else { h_step * factor };
             last_rejected = false;
             stats.accepted += 1;
             t = t_new;
@@ -1002,11 +912,7 @@ pub fn integrate<const N: usize>(
         }
     }
 
-    Ok(Integration {
-        y_end: y,
-        samples: out,
-        stats,
-    })
+    Ok(Integration { y_end: y, samples: out, stats })
 }
 
 /// A simulated trajectory of the multibody model.
@@ -1021,10 +927,7 @@ pub struct Trajectory {
 }
 
 fn to_body(y: &[f64; 8]) -> BodyState {
-    BodyState {
-        q: [y[0], y[1], y[2], y[3]],
-        v: [y[4], y[5], y[6], y[7]],
-    }
+    BodyState { q: [y[0], y[1], y[2], y[3]], v: [y[4], y[5], y[6], y[7]] }
 }
 
 /// Simulates the DAE from `initial` over `[t0, t_end]` for road `road(t) -> (Zr, Zr')`.
@@ -1052,9 +955,5 @@ pub fn simulate(
     y0[..4].copy_from_slice(&initial.q);
     y0[4..].copy_from_slice(&initial.v);
     let run = integrate(&mut rhs, t0, y0, t_end, breakpoints, samples, tol)?;
-    Ok(Trajectory {
-        end: to_body(&run.y_end),
-        samples: run.samples.iter().map(to_body).collect(),
-        stats: run.stats,
-    })
+    Ok(Trajectory { end: to_body(&run.y_end), samples: run.samples.iter().map(to_body).collect(), stats: run.stats })
 }

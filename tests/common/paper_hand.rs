@@ -58,17 +58,7 @@ pub struct PaperParams {
 impl Default for PaperParams {
     /// Table II of the paper.
     fn default() -> Self {
-        Self {
-            ms: 439.4,
-            mu: 42.3,
-            ks: 38404.0,
-            bs: 3593.4,
-            kt: 310000.0,
-            ktl: 190000.0,
-            bt: 3100.0,
-            r: 0.3,
-            ic: 1.0,
-        }
+        Self { ms: 439.4, mu: 42.3, ks: 38404.0, bs: 3593.4, kt: 310000.0, ktl: 190000.0, bt: 3100.0, r: 0.3, ic: 1.0 }
     }
 }
 
@@ -248,39 +238,20 @@ fn groups(k: &PaperConstants, zs: f64) -> Groups {
     // Eq. (21), then B of Eq. (32).
     let theta = (k.op + k.pp * zs + 2.0 * zs * zs) / s;
     let b = k.l03 * k.l03 + k.k * theta;
-    Groups {
-        s,
-        a,
-        c,
-        e,
-        f,
-        theta,
-        b,
-    }
+    Groups { s, a, c, e, f, theta, b }
 }
 
 /// Solves `[[m11, m12], [m21, m22]] x = rhs` by Cramer's rule.
 fn solve2(m11: f64, m12: f64, m21: f64, m22: f64, rhs: [f64; 2]) -> [f64; 2] {
     let det = m11 * m22 - m12 * m21;
-    [
-        (rhs[0] * m22 - m12 * rhs[1]) / det,
-        (m11 * rhs[1] - m21 * rhs[0]) / det,
-    ]
+    [(rhs[0] * m22 - m12 * rhs[1]) / det, (m11 * rhs[1] - m21 * rhs[0]) / det]
 }
 
 /// Zs'' and Zu'' from the printed Eq. (37) and (40), solved as a 2x2 linear system.
 ///
 /// Literal: no cancellation, so this is 0/0 (NaN or garbage) at Zs = 0 and ill-conditioned for
 /// small |Zs|; use [`limit_accelerations`] there.
-pub fn accelerations(
-    p: &PaperParams,
-    zs: f64,
-    zu: f64,
-    zs_dot: f64,
-    zu_dot: f64,
-    zr: f64,
-    zr_dot: f64,
-) -> [f64; 2] {
+pub fn accelerations(p: &PaperParams, zs: f64, zu: f64, zs_dot: f64, zu_dot: f64, zr: f64, zr_dot: f64) -> [f64; 2] {
     let k = PaperConstants::new(p.r);
     let g = groups(&k, zs);
     let (e, f) = (k.e, k.f);
@@ -299,9 +270,8 @@ pub fn accelerations(
     // Eq. (40).
     let m22 = p.mu + f * f * p.mu / (e * e) + p.ic / (e * e);
     let m21 = -(f * p.mu * g.a / e + k.kp * p.ic / (e * e * s2));
-    let rest2 = -p.ktl * g.e * fre + p.ktl * fre * fre * zu - p.ktl * k.sp * fre
-        + p.kt * (zu - zr)
-        + p.bt * (zu_dot - zr_dot);
+    let rest2 =
+        -p.ktl * g.e * fre + p.ktl * fre * fre * zu - p.ktl * k.sp * fre + p.kt * (zu - zr) + p.bt * (zu_dot - zr_dot);
 
     solve2(m11, m12, m21, m22, [-rest1, -rest2])
 }
@@ -337,8 +307,7 @@ pub fn closed_form_12_14(zs: f64, zu: f64) -> (f64, f64, f64) {
         + sigma
             * ((big_l + f * m / e) * (n - ZP0 * zs)
                 + (m * m + big_l * big_l + big_l * zs) * (f * YP0 / e - ZP0 + 2.0 * zs));
-    let beta = (ZP0 + zu) / e
-        - sigma * (YP0 * m * m / e + m * (n - ZP0 * zs) / e + big_l * YP0 * (big_l + zs) / e);
+    let beta = (ZP0 + zu) / e - sigma * (YP0 * m * m / e + m * (n - ZP0 * zs) / e + big_l * YP0 * (big_l + zs) / e);
     let theta = sigma * (n - ZP0 * zs + YP0 * m - (big_l + zs) * (ZP0 - 2.0 * zs));
     (yc, beta, theta)
 }

@@ -17,10 +17,8 @@ pub struct ReferenceRow {
 }
 
 /// The column names, in file order.
-pub const COLUMNS: [&str; 14] = [
-    "model", "zs", "zu", "zs_dot", "zu_dot", "zr", "zr_dot", "zs_ddot", "zu_ddot", "yc", "beta",
-    "theta", "l", "ytl",
-];
+pub const COLUMNS: [&str; 14] =
+    ["model", "zs", "zu", "zs_dot", "zu_dot", "zr", "zr_dot", "zs_ddot", "zu_ddot", "yc", "beta", "theta", "l", "ytl"];
 
 /// Parses the reference table from its text.
 pub fn parse(text: &str) -> Vec<ReferenceRow> {
@@ -31,10 +29,8 @@ pub fn parse(text: &str) -> Vec<ReferenceRow> {
         .map(|line| {
             let cells: Vec<&str> = line.split(',').collect();
             assert_eq!(cells.len(), COLUMNS.len(), "bad row: {line}");
-            let v: Vec<f64> = cells[1..]
-                .iter()
-                .map(|c| c.trim().parse().unwrap_or_else(|e| panic!("{c}: {e}")))
-                .collect();
+            let v: Vec<f64> =
+                cells[1..].iter().map(|c| c.trim().parse().unwrap_or_else(|e| panic!("{c}: {e}"))).collect();
             ReferenceRow {
                 model: cells[0].to_string(),
                 state: [v[0], v[1], v[2], v[3], v[4], v[5]],
@@ -48,8 +44,7 @@ pub fn parse(text: &str) -> Vec<ReferenceRow> {
 /// Loads `tests/data/reference_states.csv` of this package.
 pub fn load() -> Vec<ReferenceRow> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/reference_states.csv");
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
     parse(&text)
 }
 

@@ -46,7 +46,8 @@ impl Pool {
                     if df == zero {
                         continue;
                     }
-                    let mut parts: Vec<ExprId> = fs.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, &g)| g).collect();
+                    let mut parts: Vec<ExprId> =
+                        fs.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, &g)| g).collect();
                     parts.push(df);
                     terms.push(self.mul(&parts));
                 }

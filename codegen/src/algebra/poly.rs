@@ -85,6 +85,7 @@ impl Poly {
     }
 
     /// Number of terms.
+    #[allow(clippy::len_without_is_empty)] // `is_zero` is the emptiness test of a polynomial.
     pub fn len(&self) -> usize {
         self.terms.len()
     }

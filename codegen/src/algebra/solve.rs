@@ -117,9 +117,16 @@ impl Pool {
                     continue;
                 }
                 let factor = rows[i][col].clone();
-                for c in 0..=n {
-                    let v = pivot.mul(&rows[i][c]).sub(&factor.mul(&rows[r][c]));
-                    rows[i][c] = v.div_exact(&prev).expect("Bareiss division is exact");
+                let (pivot_row, row) = if i < r {
+                    let (a, b) = rows.split_at_mut(r);
+                    (&b[0], &mut a[i])
+                } else {
+                    let (a, b) = rows.split_at_mut(i);
+                    (&a[r], &mut b[0])
+                };
+                for (x, pr) in row.iter_mut().zip(pivot_row.iter()) {
+                    let v = pivot.mul(x).sub(&factor.mul(pr));
+                    *x = v.div_exact(&prev).expect("Bareiss division is exact");
                 }
             }
             // Earlier pivot rows were scaled by pivot/prev; keep them consistent.

@@ -187,7 +187,8 @@ impl Pool {
     /// The expanded `e` without the terms of total degree above `k` in `vars`. With the velocities as
     /// `vars` and `k = 1` this drops every product of velocities.
     pub fn truncate_degree(&mut self, e: ExprId, vars: &[SymbolId], k: u32) -> Result<ExprId, AlgebraError> {
-        let kept: Vec<ExprId> = self.degrees_in(e, vars)?.into_iter().filter(|(d, _)| *d <= k).map(|(_, t)| t).collect();
+        let kept: Vec<ExprId> =
+            self.degrees_in(e, vars)?.into_iter().filter(|(d, _)| *d <= k).map(|(_, t)| t).collect();
         Ok(self.add(&kept))
     }
 }

@@ -42,7 +42,8 @@ impl Pool {
     fn write_expr(&self, out: &mut String, id: ExprId, parent: u8) {
         match self.node(id) {
             Node::Num(r) => {
-                let needs = (r.is_negative() && parent > 0) || (!r.is_integer() && parent >= PREC_MUL && !is_decimal(r));
+                let needs =
+                    (r.is_negative() && parent > 0) || (!r.is_integer() && parent >= PREC_MUL && !is_decimal(r));
                 wrap(out, needs, |out| out.push_str(&format_rational(r)));
             }
             Node::Sym(s) => out.push_str(&self.symbol(*s).name),
@@ -251,7 +252,11 @@ pub(crate) fn format_rational(r: &Rational) -> String {
         let scaled = r * Rational::from_integer(num_traits::pow(BigInt::from(10), places as usize));
         let digits = scaled.to_integer().abs().to_string();
         let places = places as usize;
-        let padded = if digits.len() <= places { format!("{}{}", "0".repeat(places + 1 - digits.len()), digits) } else { digits };
+        let padded = if digits.len() <= places {
+            format!("{}{}", "0".repeat(places + 1 - digits.len()), digits)
+        } else {
+            digits
+        };
         let (int_part, frac_part) = padded.split_at(padded.len() - places);
         let sign = if r.is_negative() { "-" } else { "" };
         return format!("{sign}{int_part}.{frac_part}");

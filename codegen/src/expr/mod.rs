@@ -21,6 +21,10 @@ pub use parse::{ParseError, ParseErrorKind};
 
 use crate::error::AlgebraError;
 
+/// A rewrite step of [`Pool::rebuild`]: given a node's id and its rebuilt children, a replacement, or
+/// `None` to keep the node (with the new children).
+pub type RebuildFn<'a> = dyn FnMut(&mut Pool, ExprId, &[ExprId]) -> Result<Option<ExprId>, AlgebraError> + 'a;
+
 /// Exact rational numbers, the coefficients of every expression.
 pub type Rational = num_rational::BigRational;
 
@@ -218,10 +222,7 @@ impl Pool {
         if let Some(&id) = self.memo.get(&node) {
             return id;
         }
-        debug_assert!(
-            node.children().iter().all(|c| c.index() < self.nodes.len()),
-            "children-first order"
-        );
+        debug_assert!(node.children().iter().all(|c| c.index() < self.nodes.len()), "children-first order");
         let id = ExprId(u32::try_from(self.nodes.len()).expect("more than 2^32 nodes"));
         self.nodes.push(node.clone());
         self.memo.insert(node, id);
@@ -237,11 +238,7 @@ impl Pool {
         if let Some(&id) = self.symbol_ids.get(name) {
             let existing = self.symbols[id.index()].kind;
             if existing != kind {
-                return Err(AlgebraError::SymbolKindConflict {
-                    name: name.to_string(),
-                    existing,
-                    requested: kind,
-                });
+                return Err(AlgebraError::SymbolKindConflict { name: name.to_string(), existing, requested: kind });
             }
             return Ok(id);
         }
@@ -390,7 +387,7 @@ impl Pool {
         if bases.is_empty() {
             return self.num(constant);
         }
-        bases.sort_by(|a, b| a.0.cmp(&b.0));
+        bases.sort_by_key(|a| a.0);
         let mut merged: Vec<(ExprId, Rational)> = Vec::with_capacity(bases.len());
         for (b, c) in bases {
             match merged.last_mut() {
@@ -454,7 +451,7 @@ impl Pool {
                 _ => powers.push((f, Rational::one())),
             }
         }
-        powers.sort_by(|a, b| a.0.cmp(&b.0));
+        powers.sort_by_key(|a| a.0);
         let mut merged: Vec<(ExprId, Rational)> = Vec::with_capacity(powers.len());
         for (b, e) in powers {
             match merged.last_mut() {
@@ -616,10 +613,8 @@ impl Pool {
                 _ => {}
             }
         }
-        if f == Func::Ln {
-            if let Node::Call(Func::Exp, x) = self.node(arg) {
-                return Ok(*x);
-            }
+        if let (Func::Ln, Node::Call(Func::Exp, x)) = (f, self.node(arg)) {
+            return Ok(*x);
         }
         if matches!(f, Func::Sin | Func::Cos | Func::Tan) && self.has_negative_sign(arg) {
             let pos = self.neg(arg);
@@ -708,11 +703,7 @@ impl Pool {
 
     /// Rebuilds `e` bottom-up, replacing each node by `f(pool, node, rebuilt children)`.
     /// Memoised over the DAG, so shared subexpressions are visited once.
-    pub fn rebuild(
-        &mut self,
-        e: ExprId,
-        f: &mut dyn FnMut(&mut Pool, ExprId, &[ExprId]) -> Result<Option<ExprId>, AlgebraError>,
-    ) -> Result<ExprId, AlgebraError> {
+    pub fn rebuild(&mut self, e: ExprId, f: &mut RebuildFn<'_>) -> Result<ExprId, AlgebraError> {
         let order = self.reachable(&[e]);
         let mut map: HashMap<ExprId, ExprId> = HashMap::with_capacity(order.len());
         for id in order {
@@ -806,11 +797,7 @@ impl Pool {
 
 /// `r ^ n` for an integer `n` (`r != 0` when `n < 0`).
 fn rational_powi(r: &Rational, n: i32) -> Rational {
-    if n >= 0 {
-        num_traits::pow(r.clone(), n as usize)
-    } else {
-        num_traits::pow(r.recip(), n.unsigned_abs() as usize)
-    }
+    if n >= 0 { num_traits::pow(r.clone(), n as usize) } else { num_traits::pow(r.recip(), n.unsigned_abs() as usize) }
 }
 
 /// The exact `q`-th root of `r`, if `r` is a perfect `q`-th power (real roots only).

@@ -12,11 +12,7 @@ impl Pool {
     /// The factors of a term as `(base, exponent)` pairs, skipping the numeric coefficient.
     fn factor_list(&self, e: ExprId) -> Vec<(ExprId, Rational)> {
         match self.node(e) {
-            Node::Mul(fs) => fs
-                .iter()
-                .filter(|&&f| self.as_num(f).is_none())
-                .map(|&f| self.split_pow(f))
-                .collect(),
+            Node::Mul(fs) => fs.iter().filter(|&&f| self.as_num(f).is_none()).map(|&f| self.split_pow(f)).collect(),
             Node::Num(_) => Vec::new(),
             _ => vec![self.split_pow(e)],
         }
@@ -77,15 +73,9 @@ impl Pool {
         }
         match (self.node(a), self.node(b)) {
             (Node::Num(x), Node::Num(y)) => x.cmp(y),
-            (Node::Sym(x), Node::Sym(y)) => {
-                self.symbol(*x).name.cmp(&self.symbol(*y).name).then_with(|| x.cmp(y))
-            }
-            (Node::Call(f, x), Node::Call(g, y)) => {
-                f.name().cmp(g.name()).then_with(|| self.cmp_expr(*x, *y))
-            }
-            (Node::Atan2(y1, x1), Node::Atan2(y2, x2)) => {
-                self.cmp_expr(*y1, *y2).then_with(|| self.cmp_expr(*x1, *x2))
-            }
+            (Node::Sym(x), Node::Sym(y)) => self.symbol(*x).name.cmp(&self.symbol(*y).name).then_with(|| x.cmp(y)),
+            (Node::Call(f, x), Node::Call(g, y)) => f.name().cmp(g.name()).then_with(|| self.cmp_expr(*x, *y)),
+            (Node::Atan2(y1, x1), Node::Atan2(y2, x2)) => self.cmp_expr(*y1, *y2).then_with(|| self.cmp_expr(*x1, *x2)),
             (Node::Pow(b1, e1), Node::Pow(b2, e2)) => self.cmp_base(*b1, *b2).then_with(|| e1.cmp(e2)),
             (Node::Mul(xs), Node::Mul(ys)) | (Node::Add(xs), Node::Add(ys)) => {
                 for (x, y) in xs.iter().zip(ys.iter()) {

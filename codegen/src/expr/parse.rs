@@ -119,10 +119,8 @@ fn lex(text: &str) -> Result<Vec<(Tok, Range<usize>)>, ParseError> {
                 }
             }
             let s = &lx.text[start..i];
-            let r = parse_decimal(s).ok_or_else(|| ParseError {
-                kind: ParseErrorKind::BadNumber(s.to_string()),
-                span: start..i,
-            })?;
+            let r = parse_decimal(s)
+                .ok_or_else(|| ParseError { kind: ParseErrorKind::BadNumber(s.to_string()), span: start..i })?;
             lx.toks.push((Tok::Num(r), start..i));
         } else if c.is_ascii_alphabetic() || c == b'_' {
             let start = i;
@@ -329,7 +327,13 @@ impl Parser<'_, '_> {
         }
     }
 
-    fn call(&mut self, name: &str, span: Range<usize>, full: Range<usize>, args: &[ExprId]) -> Result<ExprId, ParseError> {
+    fn call(
+        &mut self,
+        name: &str,
+        span: Range<usize>,
+        full: Range<usize>,
+        args: &[ExprId],
+    ) -> Result<ExprId, ParseError> {
         let arity = |expected: usize| -> Result<(), ParseError> {
             if args.len() == expected {
                 Ok(())
@@ -371,7 +375,9 @@ impl Parser<'_, '_> {
 
     fn unexpected<T>(&self) -> Result<T, ParseError> {
         match self.toks.get(self.pos) {
-            Some((t, span)) => Err(ParseError { kind: ParseErrorKind::UnexpectedToken(tok_text(t)), span: span.clone() }),
+            Some((t, span)) => {
+                Err(ParseError { kind: ParseErrorKind::UnexpectedToken(tok_text(t)), span: span.clone() })
+            }
             None => Err(ParseError { kind: ParseErrorKind::UnexpectedEnd, span: self.end..self.end }),
         }
     }

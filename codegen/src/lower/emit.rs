@@ -39,11 +39,58 @@ impl Default for EmitOptions {
 fn is_keyword(s: &str) -> bool {
     matches!(
         s,
-        "as" | "break" | "const" | "continue" | "crate" | "else" | "enum" | "extern" | "false" | "fn" | "for" | "if"
-            | "impl" | "in" | "let" | "loop" | "match" | "mod" | "move" | "mut" | "pub" | "ref" | "return" | "self"
-            | "Self" | "static" | "struct" | "super" | "trait" | "true" | "type" | "unsafe" | "use" | "where"
-            | "while" | "async" | "await" | "dyn" | "abstract" | "become" | "box" | "do" | "final" | "macro"
-            | "override" | "priv" | "typeof" | "unsized" | "virtual" | "yield" | "try" | "gen" | "_"
+        "as" | "break"
+            | "const"
+            | "continue"
+            | "crate"
+            | "else"
+            | "enum"
+            | "extern"
+            | "false"
+            | "fn"
+            | "for"
+            | "if"
+            | "impl"
+            | "in"
+            | "let"
+            | "loop"
+            | "match"
+            | "mod"
+            | "move"
+            | "mut"
+            | "pub"
+            | "ref"
+            | "return"
+            | "self"
+            | "Self"
+            | "static"
+            | "struct"
+            | "super"
+            | "trait"
+            | "true"
+            | "type"
+            | "unsafe"
+            | "use"
+            | "where"
+            | "while"
+            | "async"
+            | "await"
+            | "dyn"
+            | "abstract"
+            | "become"
+            | "box"
+            | "do"
+            | "final"
+            | "macro"
+            | "override"
+            | "priv"
+            | "typeof"
+            | "unsized"
+            | "virtual"
+            | "yield"
+            | "try"
+            | "gen"
+            | "_"
     )
 }
 
@@ -207,8 +254,8 @@ pub fn emit_statements(
     Ok((body, outs))
 }
 
-/// A function `pub fn name<S: Scalar>(x: &[S; N]) -> [S; M]` computing `ssa`, with inputs in slot
-/// order and outputs in output order.
+/// A function `pub fn name<S: Scalar>(__x: &[S; N]) -> [S; M]` computing `ssa`, with inputs in slot
+/// order and outputs in output order. (`__x` cannot clash with a declared name.)
 pub fn emit_array_fn(ssa: &Ssa, name: &str, opts: &EmitOptions) -> Result<TokenStream, EmitError> {
     let rt = &opts.runtime;
     let s = &opts.scalar;
@@ -218,7 +265,7 @@ pub fn emit_array_fn(ssa: &Ssa, name: &str, opts: &EmitOptions) -> Result<TokenS
     let inputs: Vec<TokenStream> = (0..n_in)
         .map(|i| {
             let i = Literal::usize_unsuffixed(i);
-            quote!(x[#i])
+            quote!(__x[#i])
         })
         .collect();
     let (body, outs) = emit_statements(ssa, &inputs, opts)?;
@@ -227,7 +274,7 @@ pub fn emit_array_fn(ssa: &Ssa, name: &str, opts: &EmitOptions) -> Result<TokenS
         #[doc = #doc]
         #[inline]
         #[allow(clippy::all, unused_variables, unused_parens, non_snake_case)]
-        pub fn #fname<#s: #rt::Scalar>(x: &[#s; #n_in]) -> [#s; #n_out] {
+        pub fn #fname<#s: #rt::Scalar>(__x: &[#s; #n_in]) -> [#s; #n_out] {
             #body
             [#(#outs),*]
         }

@@ -207,7 +207,8 @@ impl Ssa {
     /// Operation counts.
     pub fn op_count(&self) -> OpCount {
         let mut c = OpCount::default();
-        let sins: Vec<Value> = self.insts.iter().filter_map(|i| if let Inst::Sin(a) = i { Some(*a) } else { None }).collect();
+        let sins: Vec<Value> =
+            self.insts.iter().filter_map(|i| if let Inst::Sin(a) = i { Some(*a) } else { None }).collect();
         for inst in &self.insts {
             match inst {
                 Inst::Add(..) | Inst::Sub(..) | Inst::Neg(_) => c.add += 1,
@@ -354,11 +355,11 @@ impl<'p> Lowerer<'p> {
             for id in batch {
                 if let Node::Sym(s) = self.pool.node(id) {
                     let sym = self.pool.symbol(*s);
-                    if let (SymbolKind::Intermediate | SymbolKind::Constant, Some(d)) = (sym.kind, sym.definition) {
-                        if !seen_defs.contains(s) {
-                            seen_defs.push(*s);
-                            all.push(d);
-                        }
+                    if let (SymbolKind::Intermediate | SymbolKind::Constant, Some(d)) = (sym.kind, sym.definition)
+                        && !seen_defs.contains(s)
+                    {
+                        seen_defs.push(*s);
+                        all.push(d);
                     }
                 }
             }
@@ -418,10 +419,11 @@ impl<'p> Lowerer<'p> {
                 continue;
             }
             let v = self.lower_node(id)?;
-            if let Some(n) = self.names.get(&id) {
-                if self.ssa.names[v.index()].is_none() && !matches!(self.ssa.insts[v.index()], Inst::Const(_)) {
-                    self.ssa.names[v.index()] = Some(n.clone());
-                }
+            if let Some(n) = self.names.get(&id)
+                && self.ssa.names[v.index()].is_none()
+                && !matches!(self.ssa.insts[v.index()], Inst::Const(_))
+            {
+                self.ssa.names[v.index()] = Some(n.clone());
             }
             self.done.insert(id, v);
         }
@@ -511,7 +513,7 @@ impl<'p> Lowerer<'p> {
         match n {
             0 => self.push(Inst::Const(1.0)),
             1 => b,
-            _ if n % 2 == 0 => {
+            _ if n.is_multiple_of(2) => {
                 let h = self.powi(b, n / 2);
                 self.push(Inst::Mul(h, h))
             }

@@ -4,21 +4,14 @@ use core::marker::PhantomData;
 
 use super::tableau::{DOPRI5, explicit_stages};
 use super::{
-    IntegrateError, Integrator, OdeSystem, Stats, Stepper, check_len, check_range, check_stop,
-    check_workspace, negligible_gap, parts,
+    IntegrateError, Integrator, OdeSystem, Stats, Stepper, check_len, check_range, check_stop, check_workspace,
+    negligible_gap, parts,
 };
 use crate::Scalar;
 
 /// Error weights `e = b - b_hat` of [`DOPRI5`], as exact fractions (Hairer's `e1..e7`).
-const E: [f64; 7] = [
-    71.0 / 57600.0,
-    0.0,
-    -71.0 / 16695.0,
-    71.0 / 1920.0,
-    -17253.0 / 339200.0,
-    22.0 / 525.0,
-    -1.0 / 40.0,
-];
+const E: [f64; 7] =
+    [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
 
 /// Coefficients of the fourth-order continuous extension (Shampine, "Some practical Runge–Kutta
 /// formulas", Math. Comp. 46 (1986) 135–150, as used by Hairer's DOPRI5; Hairer, Nørsett & Wanner,
@@ -76,11 +69,7 @@ impl Default for Dopri5Options {
 impl Dopri5Options {
     /// These options with the given tolerances.
     pub fn with_tolerances(rtol: f64, atol: f64) -> Self {
-        Self {
-            rtol,
-            atol,
-            ..Self::default()
-        }
+        Self { rtol, atol, ..Self::default() }
     }
 
     fn check(&self) -> Result<(), IntegrateError> {
@@ -158,11 +147,7 @@ impl<S: Scalar, B: AsRef<[S]> + AsMut<[S]>> Dopri5<S, B> {
 
     /// DOPRI5 for a system of dimension `n`, using `work` (at least
     /// [`workspace_len(n)`](Self::workspace_len) entries) as storage.
-    pub fn with_workspace(
-        n: usize,
-        options: Dopri5Options,
-        work: B,
-    ) -> Result<Self, IntegrateError> {
+    pub fn with_workspace(n: usize, options: Dopri5Options, work: B) -> Result<Self, IntegrateError> {
         check_workspace(n, Self::workspace_len(n), work.as_ref().len())?;
         options.check()?;
         Ok(Self {
@@ -234,10 +219,7 @@ where
         check_len(self.n, system.dim())?;
         check_len(self.n, x0.len())?;
         if !t0.is_finite() {
-            return Err(IntegrateError::InvalidOption {
-                name: "t0",
-                value: t0,
-            });
+            return Err(IntegrateError::InvalidOption { name: "t0", value: t0 });
         }
         let [x, k, _, rcont] = parts(self.work.as_mut(), layout(self.n));
         x.copy_from_slice(x0);
@@ -296,14 +278,9 @@ where
             if 0.1 * h <= t.abs() * f64::EPSILON || h < f64::MIN_POSITIVE {
                 return Err(IntegrateError::StepSizeTooSmall { t, h });
             }
-            let t_cap = if lands {
-                t_stop.next_down()
-            } else {
-                f64::INFINITY
-            };
+            let t_cap = if lands { t_stop.next_down() } else { f64::INFINITY };
             let t_new = if lands { t_stop } else { t + h };
-            let staged =
-                explicit_stages(&DOPRI5, system, t, h, t_cap, x, k, tmp, 1, &mut self.stats);
+            let staged = explicit_stages(&DOPRI5, system, t, h, t_cap, x, k, tmp, 1, &mut self.stats);
             // The error estimate, h * sum(e_j k_j), scaled component by component.
             let err = match staged {
                 Ok(()) => {
@@ -321,11 +298,7 @@ where
                         sum += r * r;
                     }
                     let err = (worst_lane(sum) / n as f64).sqrt();
-                    if tmp.iter().all(|v| v.all_finite()) {
-                        err
-                    } else {
-                        f64::NAN
-                    }
+                    if tmp.iter().all(|v| v.all_finite()) { err } else { f64::NAN }
                 }
                 Err(IntegrateError::NonFinite { .. }) => f64::NAN,
                 Err(e) => return Err(e),
@@ -344,8 +317,7 @@ where
             let fac11 = err.powf(expo);
             if err <= 1.0 {
                 // Accepted: PI control of the next step.
-                let fac = (fac11 / self.err_prev.powf(o.beta) / o.safety)
-                    .clamp(1.0 / o.fac_max, 1.0 / o.fac_min);
+                let fac = (fac11 / self.err_prev.powf(o.beta) / o.safety).clamp(1.0 / o.fac_max, 1.0 / o.fac_min);
                 let mut h_new = h / fac;
                 if self.last_rejected {
                     h_new = h_new.min(h);
@@ -411,11 +383,7 @@ impl<S: Scalar, B: AsRef<[S]> + AsMut<[S]>> Integrator<S> for Dopri5<S, B> {
         }
         let rcont = &w[9 * n..14 * n];
         let h = self.t - self.t_prev;
-        let theta = if h > 0.0 {
-            ((t - self.t_prev) / h).max(0.0)
-        } else {
-            0.0
-        };
+        let theta = if h > 0.0 { ((t - self.t_prev) / h).max(0.0) } else { 0.0 };
         let th = S::splat(theta);
         let th1 = S::splat(1.0 - theta);
         for i in 0..n {
@@ -479,11 +447,7 @@ fn initial_step<S: Scalar, F: OdeSystem<S> + ?Sized>(
     let mut h = f64::INFINITY;
     for lane in 0..S::LANES {
         let (f, y) = (dnf.lane(lane), dny.lane(lane));
-        let hl = if f <= 1e-10 || y <= 1e-10 {
-            1e-6
-        } else {
-            0.01 * (y / f).sqrt()
-        };
+        let hl = if f <= 1e-10 || y <= 1e-10 { 1e-6 } else { 0.01 * (y / f).sqrt() };
         h = h.min(hl);
     }
     h = h.min(o.h_max).min(t_stop - t);
@@ -507,19 +471,11 @@ fn initial_step<S: Scalar, F: OdeSystem<S> + ?Sized>(
     for lane in 0..S::LANES {
         let d2 = der2.lane(lane).sqrt() / h;
         let der12 = d2.max(dnf.lane(lane).sqrt());
-        let hl = if der12 <= 1e-15 {
-            (h * 1e-3).max(1e-6)
-        } else {
-            (0.01 / der12).powf(0.2)
-        };
+        let hl = if der12 <= 1e-15 { (h * 1e-3).max(1e-6) } else { (0.01 / der12).powf(0.2) };
         h1 = h1.min(hl);
     }
     let h = (100.0 * h).min(h1).min(o.h_max);
-    if h.is_finite() && h > 0.0 {
-        Ok(h)
-    } else {
-        Ok(1e-6f64.min(o.h_max))
-    }
+    if h.is_finite() && h > 0.0 { Ok(h) } else { Ok(1e-6f64.min(o.h_max)) }
 }
 
 #[cfg(all(test, feature = "std"))]
@@ -539,10 +495,7 @@ mod tests {
         dp.advance_to(&osc, 5.0, &[]).unwrap();
         let exact = osc.exact(5.0, 1.0, 0.0);
         let x = dp.state();
-        (
-            (x[0] - exact[0]).abs().max((x[1] - exact[1]).abs() / w),
-            dp.stats(),
-        )
+        ((x[0] - exact[0]).abs().max((x[1] - exact[1]).abs() / w), dp.stats())
     }
 
     #[test]
@@ -554,17 +507,11 @@ mod tests {
             // accumulate to a few tol (measured 6.2 to 6.4 tol at every tolerance); twice that would
             // mean the control is broken.
             assert!(*err < 12.0 * tol, "tol {tol}: error {err}");
-            assert!(
-                *err > 0.1 * tol,
-                "tol {tol}: error {err} means wasted steps"
-            );
+            assert!(*err > 0.1 * tol, "tol {tol}: error {err} means wasted steps");
         }
         // Tolerance proportionality: the error scales like the tolerance (measured slope 1.001).
         let slope = convergence_slope(&tols, &errors);
-        assert!(
-            (0.9..1.15).contains(&slope),
-            "log-log slope {slope}, errors {errors:?}"
-        );
+        assert!((0.9..1.15).contains(&slope), "log-log slope {slope}, errors {errors:?}");
     }
 
     #[test]
@@ -573,10 +520,7 @@ mod tests {
         let (_, loose) = oscillator_error(1e-6);
         let (_, tight) = oscillator_error(1e-8);
         let ratio = tight.steps as f64 / loose.steps as f64;
-        assert!(
-            (ratio - 2.512).abs() < 0.4,
-            "step ratio {ratio}: {loose:?} vs {tight:?}"
-        );
+        assert!((ratio - 2.512).abs() < 0.4, "step ratio {ratio}: {loose:?} vs {tight:?}");
     }
 
     #[test]
@@ -596,9 +540,7 @@ mod tests {
                 let tj = dp.t_prev() + (dp.t() - dp.t_prev()) * j as f64 / 10.0;
                 dp.interpolate(tj, &mut out).unwrap();
                 let exact = osc.exact(tj, 1.0, 0.0);
-                worst = worst
-                    .max((out[0] - exact[0]).abs())
-                    .max((out[1] - exact[1]).abs());
+                worst = worst.max((out[0] - exact[0]).abs()).max((out[1] - exact[1]).abs());
             }
         }
         // The continuous extension is of order 4, one below the step, so inside a step it is about as
@@ -653,10 +595,7 @@ mod tests {
         dp.reset(&JumpInput, 0.0, &[0.0]).unwrap();
         dp.advance_to(&JumpInput, 2.5, &[]).unwrap();
         let without = dp.stats();
-        assert!(
-            without.rejected > 0,
-            "stepping across the jump must be rejected at least once"
-        );
+        assert!(without.rejected > 0, "stepping across the jump must be rejected at least once");
         assert!((dp.state()[0] - 1.5).abs() < 1e-6);
         assert!(without.rhs_evals > with_event.rhs_evals);
     }
@@ -665,21 +604,14 @@ mod tests {
     fn dopri5_works_lane_wise_on_simd_scalars() {
         use wide::f64x4;
         let omegas = [0.5, 1.0, 2.0, 4.0];
-        let osc = HarmonicOscillator {
-            omega: f64x4::new(omegas),
-        };
+        let osc = HarmonicOscillator { omega: f64x4::new(omegas) };
         let mut dp = Dopri5::new(2, Dopri5Options::with_tolerances(1e-9, 1e-12)).unwrap();
-        dp.reset(&osc, 0.0, &[f64x4::splat(1.0), f64x4::splat(0.0)])
-            .unwrap();
+        dp.reset(&osc, 0.0, &[f64x4::splat(1.0), f64x4::splat(0.0)]).unwrap();
         dp.advance_to(&osc, 4.0, &[]).unwrap();
         for (lane, &w) in omegas.iter().enumerate() {
             let exact = HarmonicOscillator { omega: w }.exact(4.0, 1.0, 0.0);
             let got = dp.state()[0].lane(lane);
-            assert!(
-                (got - exact[0]).abs() < 1e-8,
-                "lane {lane}: {got} vs {}",
-                exact[0]
-            );
+            assert!((got - exact[0]).abs() < 1e-8, "lane {lane}: {got} vs {}", exact[0]);
         }
     }
 
@@ -690,11 +622,7 @@ mod tests {
         dp.reset(&sys, 0.0, &[1.0]).unwrap();
         dp.advance_to(&sys, 4.0, &[]).unwrap();
         let exact = sys.exact(4.0, 1.0);
-        assert!(
-            ((dp.state()[0] - exact) / exact).abs() < 1e-8,
-            "{} vs {exact}",
-            dp.state()[0]
-        );
+        assert!(((dp.state()[0] - exact) / exact).abs() < 1e-8, "{} vs {exact}", dp.state()[0]);
     }
 
     /// `x' = x^2` from `x(0) = 1`: the solution `1 / (1 - t)` blows up at `t = 1`.
@@ -725,10 +653,7 @@ mod tests {
         // solution has its own pole, t + 1 / x, shifted by the accumulated relative error (measured
         // 2.4e-7 at rtol 1e-6).
         let (t, x) = (dp.t(), dp.state()[0]);
-        assert!(
-            (t - 1.0).abs() < 1e-4 && x.is_finite() && x > 1e6,
-            "t = {t}, x = {x}, {err:?}"
-        );
+        assert!((t - 1.0).abs() < 1e-4 && x.is_finite() && x > 1e6, "t = {t}, x = {x}, {err:?}");
     }
 
     /// `x' = 1`, but the model fails once `x > 0.5`.
@@ -739,11 +664,7 @@ mod tests {
         }
         fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) -> Status {
             dx[0] = 1.0;
-            if x[0] > 0.5 {
-                Status::SINGULAR
-            } else {
-                Status::OK
-            }
+            if x[0] > 0.5 { Status::SINGULAR } else { Status::OK }
         }
     }
 
@@ -759,32 +680,19 @@ mod tests {
         // Here x = t: the failing stage was past 0.5, the state kept is the last accepted one, before.
         assert!(t > 0.5 && t <= 1.0, "failed at {t}");
         let x = dp.state()[0];
-        assert!(
-            x <= 0.5 && (x - dp.t()).abs() < 1e-12,
-            "state {x} at t = {}",
-            dp.t()
-        );
+        assert!(x <= 0.5 && (x - dp.t()).abs() < 1e-12, "state {x} at t = {}", dp.t());
     }
 
     #[test]
     fn dopri5_rejects_bad_options() {
-        let bad = Dopri5Options {
-            rtol: -1.0,
-            ..Dopri5Options::default()
-        };
+        let bad = Dopri5Options { rtol: -1.0, ..Dopri5Options::default() };
         assert_eq!(
             Dopri5::<f64, Vec<f64>>::new(1, bad).unwrap_err(),
-            IntegrateError::InvalidOption {
-                name: "rtol",
-                value: -1.0
-            }
+            IntegrateError::InvalidOption { name: "rtol", value: -1.0 }
         );
         let bad = Dopri5Options::with_tolerances(0.0, 0.0);
         assert!(Dopri5::<f64, Vec<f64>>::new(1, bad).is_err());
-        let bad = Dopri5Options {
-            h_init: Some(f64::NAN),
-            ..Dopri5Options::default()
-        };
+        let bad = Dopri5Options { h_init: Some(f64::NAN), ..Dopri5Options::default() };
         assert!(Dopri5::<f64, Vec<f64>>::new(1, bad).is_err());
     }
 }

@@ -4,8 +4,8 @@
 use core::marker::PhantomData;
 
 use super::{
-    IntegrateError, Integrator, SecondOrderSystem, Stats, Stepper, check_len, check_range,
-    check_stop, check_workspace, negligible_gap, parts,
+    IntegrateError, Integrator, SecondOrderSystem, Stats, Stepper, check_len, check_range, check_stop, check_workspace,
+    negligible_gap, parts,
 };
 use crate::Scalar;
 
@@ -51,21 +51,9 @@ impl<S: Scalar, B: AsRef<[S]> + AsMut<[S]>> SemiImplicitEuler<S, B> {
     pub fn with_workspace(n: usize, dt: f64, work: B) -> Result<Self, IntegrateError> {
         check_workspace(n, Self::workspace_len(n), work.as_ref().len())?;
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(IntegrateError::InvalidOption {
-                name: "dt",
-                value: dt,
-            });
+            return Err(IntegrateError::InvalidOption { name: "dt", value: dt });
         }
-        Ok(Self {
-            dt,
-            n,
-            work,
-            t: 0.0,
-            t_prev: 0.0,
-            started: false,
-            stats: Stats::default(),
-            _scalar: PhantomData,
-        })
+        Ok(Self { dt, n, work, t: 0.0, t_prev: 0.0, started: false, stats: Stats::default(), _scalar: PhantomData })
     }
 
     /// The step size.
@@ -92,10 +80,7 @@ where
         check_len(self.n, system.coordinates())?;
         check_len(2 * self.n, x0.len())?;
         if !t0.is_finite() {
-            return Err(IntegrateError::InvalidOption {
-                name: "t0",
-                value: t0,
-            });
+            return Err(IntegrateError::InvalidOption { name: "t0", value: t0 });
         }
         let [x, x_prev, _] = parts(self.work.as_mut(), layout(self.n));
         x.copy_from_slice(x0);
@@ -122,11 +107,7 @@ where
             return Ok(t_stop);
         }
         let lands = t_stop - t <= self.dt * (1.0 + 1e-9);
-        let (h, t_new) = if lands {
-            (t_stop - t, t_stop)
-        } else {
-            (self.dt, t + self.dt)
-        };
+        let (h, t_new) = if lands { (t_stop - t, t_stop) } else { (self.dt, t + self.dt) };
         self.stats.rhs_evals += 1;
         let (q, v) = x.split_at(n);
         let status = system.accelerations(t, q, v, a);
@@ -207,9 +188,7 @@ mod tests {
         e.reset(&osc, 0.0, &[1.0, 0.0]).unwrap();
         e.advance_to(&osc, 3.0, &[]).unwrap();
         let exact = osc.exact(3.0, 1.0, 0.0);
-        (e.state()[0] - exact[0])
-            .abs()
-            .max((e.state()[1] - exact[1]).abs())
+        (e.state()[0] - exact[0]).abs().max((e.state()[1] - exact[1]).abs())
     }
 
     #[test]
@@ -217,10 +196,7 @@ mod tests {
         let dts = [0.01, 0.005, 0.0025, 0.00125];
         let errors: Vec<f64> = dts.iter().map(|&dt| error_at(dt)).collect();
         let slope = convergence_slope(&dts, &errors);
-        assert!(
-            (slope - 1.0).abs() < 0.1,
-            "slope {slope}, errors {errors:?}"
-        );
+        assert!((slope - 1.0).abs() < 0.1, "slope {slope}, errors {errors:?}");
     }
 
     #[test]

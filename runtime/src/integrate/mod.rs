@@ -110,10 +110,7 @@ pub trait Stepper<S: Scalar, F: ?Sized>: Integrator<S> {
     fn advance_to(&mut self, system: &F, t_end: f64, events: &[f64]) -> Result<(), IntegrateError> {
         check_events(events)?;
         if t_end.is_nan() || t_end < self.t() {
-            return Err(IntegrateError::InvalidOption {
-                name: "t_end",
-                value: t_end,
-            });
+            return Err(IntegrateError::InvalidOption { name: "t_end", value: t_end });
         }
         while self.t() < t_end {
             let t = self.t();
@@ -151,10 +148,7 @@ pub(crate) fn parts<S, const K: usize>(buf: &mut [S], sizes: [usize; K]) -> [&mu
 /// Checks a workspace length and the dimension when a method is built.
 pub(crate) fn check_workspace(n: usize, needed: usize, found: usize) -> Result<(), IntegrateError> {
     if n == 0 {
-        return Err(IntegrateError::Dimension {
-            expected: 1,
-            found: 0,
-        });
+        return Err(IntegrateError::Dimension { expected: 1, found: 0 });
     }
     if found < needed {
         return Err(IntegrateError::Workspace { needed, found });
@@ -173,10 +167,7 @@ pub(crate) fn check_len(n: usize, found: usize) -> Result<(), IntegrateError> {
 /// Checks a requested stop: not NaN and not before the current time.
 pub(crate) fn check_stop(t: f64, t_stop: f64) -> Result<(), IntegrateError> {
     if t_stop.is_nan() || t_stop < t {
-        return Err(IntegrateError::InvalidOption {
-            name: "t_stop",
-            value: t_stop,
-        });
+        return Err(IntegrateError::InvalidOption { name: "t_stop", value: t_stop });
     }
     Ok(())
 }
@@ -223,14 +214,8 @@ mod tests {
     #[test]
     fn events_must_be_sorted() {
         assert_eq!(check_events(&[1.0, 2.0, 2.0, 3.0]), Ok(()));
-        assert_eq!(
-            check_events(&[2.0, 1.0]),
-            Err(IntegrateError::UnsortedEvents)
-        );
-        assert_eq!(
-            check_events(&[f64::NAN]),
-            Err(IntegrateError::UnsortedEvents)
-        );
+        assert_eq!(check_events(&[2.0, 1.0]), Err(IntegrateError::UnsortedEvents));
+        assert_eq!(check_events(&[f64::NAN]), Err(IntegrateError::UnsortedEvents));
     }
 
     #[test]

@@ -4,8 +4,8 @@ use core::marker::PhantomData;
 
 use super::tableau::{RK4, combine, explicit_stages};
 use super::{
-    IntegrateError, Integrator, OdeSystem, Stats, Stepper, check_len, check_range, check_stop,
-    check_workspace, negligible_gap, parts,
+    IntegrateError, Integrator, OdeSystem, Stats, Stepper, check_len, check_range, check_stop, check_workspace,
+    negligible_gap, parts,
 };
 use crate::Scalar;
 
@@ -41,10 +41,7 @@ impl<S: Scalar, B: AsRef<[S]> + AsMut<[S]>> Rk4<S, B> {
     pub fn with_workspace(n: usize, dt: f64, work: B) -> Result<Self, IntegrateError> {
         check_workspace(n, Self::workspace_len(n), work.as_ref().len())?;
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(IntegrateError::InvalidOption {
-                name: "dt",
-                value: dt,
-            });
+            return Err(IntegrateError::InvalidOption { name: "dt", value: dt });
         }
         Ok(Self {
             dt,
@@ -88,10 +85,7 @@ where
         check_len(self.n, system.dim())?;
         check_len(self.n, x0.len())?;
         if !t0.is_finite() {
-            return Err(IntegrateError::InvalidOption {
-                name: "t0",
-                value: t0,
-            });
+            return Err(IntegrateError::InvalidOption { name: "t0", value: t0 });
         }
         let [x, x_prev, _, k, _] = parts(self.work.as_mut(), layout(self.n));
         x.copy_from_slice(x0);
@@ -125,11 +119,8 @@ where
         }
         // Land on the stop when it is within a step (the slack absorbs the rounding of `t0 + i * dt`).
         let lands = t_stop - t <= dt * (1.0 + 1e-9);
-        let (h, t_new, t_cap) = if lands {
-            (t_stop - t, t_stop, t_stop.next_down())
-        } else {
-            (dt, t + dt, f64::INFINITY)
-        };
+        let (h, t_new, t_cap) =
+            if lands { (t_stop - t, t_stop, t_stop.next_down()) } else { (dt, t + dt, f64::INFINITY) };
         if fresh {
             k[..n].copy_from_slice(f_end);
         } else {
@@ -155,10 +146,7 @@ where
         let status = system.rhs(t_end_eval, tmp, f_end);
         self.stats = stats;
         if !status.is_ok() {
-            return Err(IntegrateError::ModelFailure {
-                t: t_end_eval,
-                status,
-            });
+            return Err(IntegrateError::ModelFailure { t: t_end_eval, status });
         }
         x_prev.copy_from_slice(x);
         x.copy_from_slice(tmp);
@@ -195,8 +183,7 @@ impl<S: Scalar, B: AsRef<[S]> + AsMut<[S]>> Integrator<S> for Rk4<S, B> {
         check_range(t, self.t_prev, self.t)?;
         let n = self.n;
         let w = self.work.as_ref();
-        let (x, x_prev, f_end, f_prev) =
-            (&w[..n], &w[n..2 * n], &w[2 * n..3 * n], &w[3 * n..4 * n]);
+        let (x, x_prev, f_end, f_prev) = (&w[..n], &w[n..2 * n], &w[2 * n..3 * n], &w[3 * n..4 * n]);
         let h = self.t - self.t_prev;
         if t >= self.t {
             out.copy_from_slice(x);
@@ -220,15 +207,7 @@ impl<S: Scalar, B: AsRef<[S]> + AsMut<[S]>> Integrator<S> for Rk4<S, B> {
 }
 
 /// The cubic Hermite interpolant through `(0, x0, f0)` and `(h, x1, f1)` at `s * h`.
-pub(crate) fn hermite<S: Scalar>(
-    x0: &[S],
-    f0: &[S],
-    x1: &[S],
-    f1: &[S],
-    h: f64,
-    s: f64,
-    out: &mut [S],
-) {
+pub(crate) fn hermite<S: Scalar>(x0: &[S], f0: &[S], x1: &[S], f1: &[S], h: f64, s: f64, out: &mut [S]) {
     let s2 = s * s;
     let h00 = S::splat((1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s));
     let h10 = S::splat(h * s * (1.0 - s) * (1.0 - s));
@@ -259,10 +238,7 @@ mod tests {
         let dts = [0.1, 0.05, 0.025, 0.0125];
         let errors: Vec<f64> = dts.iter().map(|&dt| rk4_error_oscillator(dt)).collect();
         let slope = convergence_slope(&dts, &errors);
-        assert!(
-            (slope - 4.0).abs() < 0.2,
-            "RK4 slope {slope}, errors {errors:?}"
-        );
+        assert!((slope - 4.0).abs() < 0.2, "RK4 slope {slope}, errors {errors:?}");
     }
 
     #[test]
@@ -276,10 +252,7 @@ mod tests {
         let exact = sys.exact(2.0, 2.0);
         let predicted = 2.0 * 1.5f64.powi(5) * 1e-8 / 120.0 * exact;
         let err = rk.state()[0] - exact;
-        assert!(
-            (err / predicted - 1.0).abs() < 0.05,
-            "error {err}, predicted {predicted}"
-        );
+        assert!((err / predicted - 1.0).abs() < 0.05, "error {err}, predicted {predicted}");
         assert_eq!(rk.stats().steps, 200);
         assert_eq!(rk.t(), 2.0);
     }
@@ -302,28 +275,16 @@ mod tests {
             let mut mid = [0.0; 2];
             rk.interpolate(tm, &mut mid).unwrap();
             let exact = osc.exact(tm, 1.0, 0.0);
-            assert!(
-                (mid[0] - exact[0]).abs() < 2.5e-6,
-                "at {tm}: {} vs {}",
-                mid[0],
-                exact[0]
-            );
+            assert!((mid[0] - exact[0]).abs() < 2.5e-6, "at {tm}: {} vs {}", mid[0], exact[0]);
         }
         for e in events {
-            assert!(
-                visited.contains(&e),
-                "stop {e} not hit exactly: {visited:?}"
-            );
+            assert!(visited.contains(&e), "stop {e} not hit exactly: {visited:?}");
         }
         assert_eq!(rk.t(), 2.0);
         let mut out = [0.0; 2];
         assert_eq!(
             rk.interpolate(0.0, &mut out),
-            Err(IntegrateError::OutOfRange {
-                t: 0.0,
-                start: rk.t_prev(),
-                end: 2.0
-            })
+            Err(IntegrateError::OutOfRange { t: 0.0, start: rk.t_prev(), end: 2.0 })
         );
     }
 
@@ -331,36 +292,18 @@ mod tests {
     fn rk4_rejects_bad_options_and_slices() {
         assert_eq!(
             Rk4::<f64, Vec<f64>>::new(2, 0.0).unwrap_err(),
-            IntegrateError::InvalidOption {
-                name: "dt",
-                value: 0.0
-            }
+            IntegrateError::InvalidOption { name: "dt", value: 0.0 }
         );
         assert_eq!(
             Rk4::<f64, _>::with_workspace(2, 0.1, [0.0; 3]).unwrap_err(),
-            IntegrateError::Workspace {
-                needed: 16,
-                found: 3
-            }
+            IntegrateError::Workspace { needed: 16, found: 3 }
         );
         let osc = HarmonicOscillator { omega: 1.0 };
         let mut rk = Rk4::new(2, 0.1).unwrap();
         assert_eq!(rk.step(&osc, 1.0), Err(IntegrateError::NotStarted));
-        assert_eq!(
-            rk.reset(&osc, 0.0, &[1.0]),
-            Err(IntegrateError::Dimension {
-                expected: 2,
-                found: 1
-            })
-        );
+        assert_eq!(rk.reset(&osc, 0.0, &[1.0]), Err(IntegrateError::Dimension { expected: 2, found: 1 }));
         rk.reset(&osc, 0.0, &[1.0, 0.0]).unwrap();
-        assert_eq!(
-            rk.step(&osc, -1.0),
-            Err(IntegrateError::InvalidOption {
-                name: "t_stop",
-                value: -1.0
-            })
-        );
+        assert_eq!(rk.step(&osc, -1.0), Err(IntegrateError::InvalidOption { name: "t_stop", value: -1.0 }));
     }
 
     #[test]

@@ -55,12 +55,7 @@ pub const RK4: ButcherTableau<4> = ButcherTableau {
     reference: "Kutta (1901); Hairer, Norsett & Wanner, Solving ODEs I (1993), Table II.1.2",
     order: 4,
     embedded_order: None,
-    a: [
-        [0.0, 0.0, 0.0, 0.0],
-        [0.5, 0.0, 0.0, 0.0],
-        [0.0, 0.5, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-    ],
+    a: [[0.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
     b: [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
     b_hat: None,
     c: [0.0, 0.5, 0.5, 1.0],
@@ -95,43 +90,11 @@ pub const DOPRI5: ButcherTableau<7> = ButcherTableau {
         [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
-        [
-            19372.0 / 6561.0,
-            -25360.0 / 2187.0,
-            64448.0 / 6561.0,
-            -212.0 / 729.0,
-            0.0,
-            0.0,
-            0.0,
-        ],
-        [
-            9017.0 / 3168.0,
-            -355.0 / 33.0,
-            46732.0 / 5247.0,
-            49.0 / 176.0,
-            -5103.0 / 18656.0,
-            0.0,
-            0.0,
-        ],
-        [
-            35.0 / 384.0,
-            0.0,
-            500.0 / 1113.0,
-            125.0 / 192.0,
-            -2187.0 / 6784.0,
-            11.0 / 84.0,
-            0.0,
-        ],
+        [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0, 0.0],
+        [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0, 0.0],
+        [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0],
     ],
-    b: [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-        0.0,
-    ],
+    b: [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0],
     b_hat: Some([
         5179.0 / 57600.0,
         0.0,
@@ -254,42 +217,21 @@ mod tests {
     fn assert_consistent<const N: usize>(t: &ButcherTableau<N>) {
         for i in 0..N {
             let row: f64 = t.a[i].iter().sum();
-            assert!(
-                (row - t.c[i]).abs() < 1e-15,
-                "{}: row {i} sums to {row}, c = {}",
-                t.name,
-                t.c[i]
-            );
-            assert!(
-                t.a[i][i..].iter().all(|&x| x == 0.0),
-                "{}: row {i} is not explicit",
-                t.name
-            );
+            assert!((row - t.c[i]).abs() < 1e-15, "{}: row {i} sums to {row}, c = {}", t.name, t.c[i]);
+            assert!(t.a[i][i..].iter().all(|&x| x == 0.0), "{}: row {i} is not explicit", t.name);
         }
         // The conditions are sums of a few dozen products of O(1) coefficients: 1e-14 allows for
         // their rounding and nothing else.
         for (tree, r) in order_residuals(t, &t.b, t.order).iter().enumerate() {
-            assert!(
-                r.abs() < 1e-14,
-                "{}: order condition {tree} residual {r}",
-                t.name
-            );
+            assert!(r.abs() < 1e-14, "{}: order condition {tree} residual {r}", t.name);
         }
         if let (Some(b_hat), Some(p)) = (t.b_hat, t.embedded_order) {
             for (tree, r) in order_residuals(t, &b_hat, p).iter().enumerate() {
-                assert!(
-                    r.abs() < 1e-14,
-                    "{}: embedded condition {tree} residual {r}",
-                    t.name
-                );
+                assert!(r.abs() < 1e-14, "{}: embedded condition {tree} residual {r}", t.name);
             }
             // The embedded solution is of order p exactly: some condition of order p + 1 fails.
             let next = order_residuals(t, &b_hat, p + 1);
-            assert!(
-                next.iter().any(|r| r.abs() > 1e-6),
-                "{}: embedded order is higher",
-                t.name
-            );
+            assert!(next.iter().any(|r| r.abs() > 1e-6), "{}: embedded order is higher", t.name);
         }
     }
 
@@ -297,20 +239,13 @@ mod tests {
     fn rk4_satisfies_the_order_conditions_up_to_four() {
         assert_consistent(&RK4);
         // And not those of order five (so the convergence test measures a real 4).
-        assert!(
-            order_residuals(&RK4, &RK4.b, 5)
-                .iter()
-                .any(|r| r.abs() > 1e-3)
-        );
+        assert!(order_residuals(&RK4, &RK4.b, 5).iter().any(|r| r.abs() > 1e-3));
     }
 
     #[test]
     fn dopri5_satisfies_the_order_conditions_up_to_five_and_is_fsal() {
         assert_consistent(&DOPRI5);
-        assert_eq!(
-            DOPRI5.a[6], DOPRI5.b,
-            "the last stage is at the propagated solution"
-        );
+        assert_eq!(DOPRI5.a[6], DOPRI5.b, "the last stage is at the propagated solution");
         assert_eq!(DOPRI5.b[6], 0.0);
     }
 

@@ -21,11 +21,7 @@ impl HalfSine {
         finite("bump", "t0", t0)?;
         positive("bump", "duration", duration)?;
         finite("bump", "height", height)?;
-        Ok(Self {
-            t0,
-            duration,
-            height,
-        })
+        Ok(Self { t0, duration, height })
     }
 
     /// A bump of `height` m (upwards).
@@ -83,13 +79,7 @@ mod tests {
 
     #[test]
     fn bad_bumps_are_errors() {
-        assert_eq!(
-            HalfSine::bump(0.0, 0.0, 1.0).unwrap_err().parameter,
-            "duration"
-        );
-        assert_eq!(
-            HalfSine::bump(f64::NAN, 1.0, 1.0).unwrap_err().parameter,
-            "t0"
-        );
+        assert_eq!(HalfSine::bump(0.0, 0.0, 1.0).unwrap_err().parameter, "duration");
+        assert_eq!(HalfSine::bump(f64::NAN, 1.0, 1.0).unwrap_err().parameter, "t0");
     }
 }

@@ -76,24 +76,14 @@ impl CsvRoad {
             let record = record.map_err(|e| {
                 let line = e.position().map_or(0, |p| p.line());
                 match e.kind() {
-                    ::csv::ErrorKind::Io(io) => CsvError::Io {
-                        path: name.to_string(),
-                        kind: io.kind(),
-                        message: io.to_string(),
-                    },
-                    _ => CsvError::Parse {
-                        path: name.to_string(),
-                        line,
-                        message: e.to_string(),
-                    },
+                    ::csv::ErrorKind::Io(io) => {
+                        CsvError::Io { path: name.to_string(), kind: io.kind(), message: io.to_string() }
+                    }
+                    _ => CsvError::Parse { path: name.to_string(), line, message: e.to_string() },
                 }
             })?;
             let line = record.position().map_or(0, |p| p.line());
-            let parse_error = |message: String| CsvError::Parse {
-                path: name.to_string(),
-                line,
-                message,
-            };
+            let parse_error = |message: String| CsvError::Parse { path: name.to_string(), line, message };
             let fields = (record.get(0), record.get(1));
             let is_header = first && fields.0.is_some_and(|s| s.parse::<f64>().is_err());
             first = false;
@@ -101,10 +91,7 @@ impl CsvRoad {
                 continue;
             }
             let (Some(a), Some(h)) = fields else {
-                return Err(parse_error(format!(
-                    "expected 2 columns, found {}",
-                    record.len()
-                )));
+                return Err(parse_error(format!("expected 2 columns, found {}", record.len())));
             };
             let number = |s: &str, what: &str| -> Result<f64, CsvError> {
                 match s.parse::<f64>() {
@@ -117,12 +104,7 @@ impl CsvRoad {
             if let Some(&previous) = t.last()
                 && a <= previous
             {
-                return Err(CsvError::NotIncreasing {
-                    path: name.to_string(),
-                    line,
-                    value: a,
-                    previous,
-                });
+                return Err(CsvError::NotIncreasing { path: name.to_string(), line, value: a, previous });
             }
             t.push(a);
             z.push(h);
@@ -139,23 +121,15 @@ impl CsvRoad {
                 *ti /= speed;
             }
         }
-        Self::from_points(t, z, interpolation).map_err(|found| CsvError::TooFewPoints {
-            path: name.to_string(),
-            found,
-        })
+        Self::from_points(t, z, interpolation).map_err(|found| CsvError::TooFewPoints { path: name.to_string(), found })
     }
 
     /// A road through the points `(t[i], z[i])`, `t` strictly increasing; `Err(len)` when there are
     /// fewer than two points or the lengths differ.
-    pub fn from_points(
-        t: Vec<f64>,
-        z: Vec<f64>,
-        interpolation: Interpolation,
-    ) -> Result<Self, usize> {
+    pub fn from_points(t: Vec<f64>, z: Vec<f64>, interpolation: Interpolation) -> Result<Self, usize> {
         if t.len() < 2
             || t.len() != z.len()
-            || t.windows(2)
-                .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+            || t.windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
         {
             return Err(t.len().min(z.len()));
         }
@@ -163,12 +137,7 @@ impl CsvRoad {
             Interpolation::Linear => vec![0.0; t.len()],
             Interpolation::Cubic => natural_spline(&t, &z),
         };
-        Ok(Self {
-            t,
-            z,
-            m,
-            interpolation,
-        })
+        Ok(Self { t, z, m, interpolation })
     }
 
     /// The abscissae (s).
@@ -238,8 +207,7 @@ impl Road for CsvRoad {
                 let (m0, m1) = (self.m[i], self.m[i + 1]);
                 let a = (t1 - t) / h;
                 let b = (t - t0) / h;
-                let z =
-                    a * z0 + b * z1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
+                let z = a * z0 + b * z1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
                 let dz = slope + ((1.0 - 3.0 * a * a) * m0 + (3.0 * b * b - 1.0) * m1) * h / 6.0;
                 (z, dz)
             }
@@ -249,10 +217,7 @@ impl Road for CsvRoad {
     fn next_breakpoint(&self, after: f64) -> Option<f64> {
         let n = self.t.len();
         match self.interpolation {
-            Interpolation::Linear => self
-                .t
-                .get(self.t.partition_point(|&ti| ti <= after))
-                .copied(),
+            Interpolation::Linear => self.t.get(self.t.partition_point(|&ti| ti <= after)).copied(),
             Interpolation::Cubic => first_after(after, [self.t[0], self.t[n - 1]]),
         }
     }
@@ -269,11 +234,7 @@ mod tests {
 
     #[test]
     fn linear_profile_with_header_and_comments() {
-        let road = read(
-            "time,height\n# a comment\n0, 0\n1, 0.1\n3, -0.1, extra\n",
-            Interpolation::Linear,
-        )
-        .unwrap();
+        let road = read("time,height\n# a comment\n0, 0\n1, 0.1\n3, -0.1, extra\n", Interpolation::Linear).unwrap();
         assert_eq!(road.times(), &[0.0, 1.0, 3.0]);
         assert_eq!(road.eval(-1.0), (0.0, 0.0));
         let (z, dz) = road.eval(0.5);
@@ -320,55 +281,19 @@ mod tests {
         let e = read("0,0\n1\n", Interpolation::Linear).unwrap_err();
         assert_eq!(
             e,
-            CsvError::Parse {
-                path: "test.csv".into(),
-                line: 2,
-                message: "expected 2 columns, found 1".into()
-            }
+            CsvError::Parse { path: "test.csv".into(), line: 2, message: "expected 2 columns, found 1".into() }
         );
         let e = read("0,0\n1,abc\n", Interpolation::Linear).unwrap_err();
         assert!(matches!(e, CsvError::Parse { line: 2, .. }), "{e:?}");
-        assert!(
-            e.to_string()
-                .contains("height `abc` is not a finite number"),
-            "{e}"
-        );
+        assert!(e.to_string().contains("height `abc` is not a finite number"), "{e}");
         let e = read("0,0\n2,1\n1,1\n", Interpolation::Cubic).unwrap_err();
-        assert_eq!(
-            e,
-            CsvError::NotIncreasing {
-                path: "test.csv".into(),
-                line: 3,
-                value: 1.0,
-                previous: 2.0
-            }
-        );
+        assert_eq!(e, CsvError::NotIncreasing { path: "test.csv".into(), line: 3, value: 1.0, previous: 2.0 });
         let e = read("t,z\n0,0\n", Interpolation::Linear).unwrap_err();
-        assert_eq!(
-            e,
-            CsvError::TooFewPoints {
-                path: "test.csv".into(),
-                found: 1
-            }
-        );
+        assert_eq!(e, CsvError::TooFewPoints { path: "test.csv".into(), found: 1 });
         let e = read("0,nan\n1,0\n", Interpolation::Linear).unwrap_err();
         assert!(matches!(e, CsvError::Parse { line: 1, .. }));
-        let e = CsvRoad::from_path(
-            "/nonexistent/road.csv",
-            Abscissa::Time,
-            Interpolation::Linear,
-        )
-        .unwrap_err();
-        assert!(
-            matches!(
-                e,
-                CsvError::Io {
-                    kind: std::io::ErrorKind::NotFound,
-                    ..
-                }
-            ),
-            "{e:?}"
-        );
+        let e = CsvRoad::from_path("/nonexistent/road.csv", Abscissa::Time, Interpolation::Linear).unwrap_err();
+        assert!(matches!(e, CsvError::Io { kind: std::io::ErrorKind::NotFound, .. }), "{e:?}");
         assert!(!e.to_string().contains('\n'));
         let e = CsvRoad::from_reader(
             "0,0\n1,1\n".as_bytes(),
@@ -382,13 +307,8 @@ mod tests {
 
     #[test]
     fn from_points_checks_its_input() {
-        assert_eq!(
-            CsvRoad::from_points(vec![0.0], vec![0.0], Interpolation::Linear),
-            Err(1)
-        );
-        assert!(
-            CsvRoad::from_points(vec![0.0, 0.0], vec![0.0, 1.0], Interpolation::Linear).is_err()
-        );
+        assert_eq!(CsvRoad::from_points(vec![0.0], vec![0.0], Interpolation::Linear), Err(1));
+        assert!(CsvRoad::from_points(vec![0.0, 0.0], vec![0.0, 1.0], Interpolation::Linear).is_err());
         assert!(CsvRoad::from_points(vec![0.0, 1.0], vec![0.0], Interpolation::Linear).is_err());
     }
 }

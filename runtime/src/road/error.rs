@@ -34,9 +34,7 @@ pub enum CsvError {
         found: usize,
     },
     /// The abscissa does not increase strictly.
-    #[error(
-        "road profile {path}, line {line}: abscissa {value} is not after the previous one, {previous}"
-    )]
+    #[error("road profile {path}, line {line}: abscissa {value} is not after the previous one, {previous}")]
     NotIncreasing {
         /// The file.
         path: String,

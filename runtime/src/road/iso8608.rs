@@ -46,16 +46,7 @@ pub enum Iso8608Class {
 
 impl Iso8608Class {
     /// All classes, best first.
-    pub const ALL: [Self; 8] = [
-        Self::A,
-        Self::B,
-        Self::C,
-        Self::D,
-        Self::E,
-        Self::F,
-        Self::G,
-        Self::H,
-    ];
+    pub const ALL: [Self; 8] = [Self::A, Self::B, Self::C, Self::D, Self::E, Self::F, Self::G, Self::H];
 
     /// The class of a letter `A`..`H` (either case).
     pub fn from_letter(letter: char) -> Option<Self> {
@@ -102,15 +93,7 @@ impl Iso8608Options {
     /// Class and speed with the defaults: 200 m, seed 0, the band 0.011–2.83 cycles/m of ISO 8608's
     /// classification, `w = 2`.
     pub fn new(class: Iso8608Class, speed: f64) -> Self {
-        Self {
-            class,
-            speed,
-            length: 200.0,
-            seed: 0,
-            n_min: 0.011,
-            n_max: 2.83,
-            waviness: 2.0,
-        }
+        Self { class, speed, length: 200.0, seed: 0, n_min: 0.011, n_max: 2.83, waviness: 2.0 }
     }
 }
 
@@ -196,14 +179,7 @@ impl Iso8608 {
         let z = synthesise(0);
         let dz = synthesise(1);
         let ddz = synthesise(2);
-        Ok(Self {
-            options,
-            dx: o.length / grid as f64,
-            z,
-            dz,
-            ddz,
-            lines,
-        })
+        Ok(Self { options, dx: o.length / grid as f64, z, dz, ddz, lines })
     }
 
     /// The options it was made with.
@@ -292,9 +268,7 @@ mod tests {
 
     #[test]
     fn class_reference_values_are_the_standard_ones() {
-        let expected = [
-            16.0, 64.0, 256.0, 1024.0, 4096.0, 16384.0, 65536.0, 262144.0,
-        ];
+        let expected = [16.0, 64.0, 256.0, 1024.0, 4096.0, 16384.0, 65536.0, 262144.0];
         for (class, e) in Iso8608Class::ALL.iter().zip(expected) {
             assert!((class.reference_psd() / 1e-6 - e).abs() < 1e-9, "{class:?}");
             assert_eq!(Iso8608Class::from_letter(class.letter()), Some(*class));
@@ -319,42 +293,26 @@ mod tests {
         let o = *road.options();
         let m = 7001usize;
         let dx = o.length / m as f64;
-        let mut buf: Vec<Complex<f64>> = (0..m)
-            .map(|j| Complex::new(road.at_distance(j as f64 * dx).0, 0.0))
-            .collect();
-        FftPlanner::<f64>::new()
-            .plan_fft_forward(m)
-            .process(&mut buf);
+        let mut buf: Vec<Complex<f64>> = (0..m).map(|j| Complex::new(road.at_distance(j as f64 * dx).0, 0.0)).collect();
+        FftPlanner::<f64>::new().plan_fft_forward(m).process(&mut buf);
         let dn = 1.0 / o.length;
         let psd = |k: usize| 2.0 * buf[k].norm_sqr() / (m as f64 * m as f64) / dn;
         let mut lo = 0.05;
         let mut bands = 0;
         while lo * 2f64.powf(1.0 / 3.0) <= 2.5 {
             let hi = lo * 2f64.powf(1.0 / 3.0);
-            let ks: Vec<usize> = (1..m / 2)
-                .filter(|&k| (lo..hi).contains(&(k as f64 * dn)))
-                .collect();
+            let ks: Vec<usize> = (1..m / 2).filter(|&k| (lo..hi).contains(&(k as f64 * dn))).collect();
             let est: f64 = ks.iter().map(|&k| psd(k)).sum::<f64>() / ks.len() as f64;
-            let model: f64 = ks
-                .iter()
-                .map(|&k| o.class.psd(k as f64 * dn, 2.0))
-                .sum::<f64>()
-                / ks.len() as f64;
+            let model: f64 = ks.iter().map(|&k| o.class.psd(k as f64 * dn, 2.0)).sum::<f64>() / ks.len() as f64;
             let ratio = est / model;
-            assert!(
-                (ratio - 1.0).abs() < 1e-6,
-                "band [{lo:.3}, {hi:.3}): ratio {ratio}"
-            );
+            assert!((ratio - 1.0).abs() < 1e-6, "band [{lo:.3}, {hi:.3}): ratio {ratio}");
             bands += 1;
             lo = hi;
         }
         assert!(bands >= 15, "{bands} bands checked");
         // Outside the band there is (almost) nothing: above 3 cycles/m, less than 1e-6 of Gd there.
         let above: f64 = (((3.0 / dn) as usize)..m / 2).map(psd).fold(0.0, f64::max);
-        assert!(
-            above < 1e-6 * o.class.psd(3.0, 2.0),
-            "leak above the band: {above}"
-        );
+        assert!(above < 1e-6 * o.class.psd(3.0, 2.0), "leak above the band: {above}");
         // And Gd(n0) itself puts the profile in class C, between the class limits 128e-6 and 512e-6.
         let k0 = (N0 / dn).round() as usize;
         let g0: f64 = (k0 - 2..=k0 + 2).map(psd).sum::<f64>() / 5.0;
@@ -368,20 +326,15 @@ mod tests {
         // (2 pi / 8)^6 / 46080 = 5e-6 for the top line alone, which carries a small part of the height
         // (measured: 1.3e-10 m in height, 1.6e-8 in slope, against an RMS height of 14 mm).
         let mut worst = (0.0f64, 0.0f64);
-        let rms: f64 = (road.grid_heights().iter().map(|z| z * z).sum::<f64>()
-            / road.grid_heights().len() as f64)
-            .sqrt();
+        let rms: f64 =
+            (road.grid_heights().iter().map(|z| z * z).sum::<f64>() / road.grid_heights().len() as f64).sqrt();
         for i in 0..2000 {
             let x = 0.0973 * i as f64;
             let (z, dz) = road.at_distance(x);
             let (ze, dze) = road.exact_at_distance(x);
             worst = (worst.0.max((z - ze).abs()), worst.1.max((dz - dze).abs()));
         }
-        assert!(
-            worst.0 < 1e-6 * rms,
-            "height error {} vs rms {rms}",
-            worst.0
-        );
+        assert!(worst.0 < 1e-6 * rms, "height error {} vs rms {rms}", worst.0);
         assert!(worst.1 < 1e-4 * rms, "slope error {}", worst.1);
     }
 
@@ -404,11 +357,7 @@ mod tests {
         o.seed = 1;
         let b1 = Iso8608::new(o).unwrap();
         let again = Iso8608::new(o).unwrap();
-        assert_eq!(
-            b1.grid_heights(),
-            again.grid_heights(),
-            "same seed, same road"
-        );
+        assert_eq!(b1.grid_heights(), again.grid_heights(), "same seed, same road");
         o.seed = 2;
         assert_ne!(b1.grid_heights(), Iso8608::new(o).unwrap().grid_heights());
         // Same seed one class up: the same phases, amplitudes twice as large (PSD four times).
@@ -433,10 +382,6 @@ mod tests {
         o.length = 1.0;
         o.n_min = 0.011;
         o.n_max = 0.5;
-        assert_eq!(
-            Iso8608::new(o).unwrap_err().parameter,
-            "length",
-            "no line between 0.011 and 0.5 for 1 m"
-        );
+        assert_eq!(Iso8608::new(o).unwrap_err().parameter, "length", "no line between 0.011 and 0.5 for 1 m");
     }
 }

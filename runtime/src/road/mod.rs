@@ -116,61 +116,36 @@ pub struct InvalidRoad {
 
 impl fmt::Display for InvalidRoad {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "invalid {} road: {} = {} {}",
-            self.road, self.parameter, self.value, self.requirement
-        )
+        write!(f, "invalid {} road: {} = {} {}", self.road, self.parameter, self.value, self.requirement)
     }
 }
 
 impl core::error::Error for InvalidRoad {}
 
 /// `Ok(value)` when `value` is finite.
-pub(crate) fn finite(
-    road: &'static str,
-    parameter: &'static str,
-    value: f64,
-) -> Result<f64, InvalidRoad> {
+pub(crate) fn finite(road: &'static str, parameter: &'static str, value: f64) -> Result<f64, InvalidRoad> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(InvalidRoad {
-            road,
-            parameter,
-            value,
-            requirement: "must be finite",
-        })
+        Err(InvalidRoad { road, parameter, value, requirement: "must be finite" })
     }
 }
 
 /// `Ok(value)` when `value` is finite and positive.
-pub(crate) fn positive(
-    road: &'static str,
-    parameter: &'static str,
-    value: f64,
-) -> Result<f64, InvalidRoad> {
+pub(crate) fn positive(road: &'static str, parameter: &'static str, value: f64) -> Result<f64, InvalidRoad> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(InvalidRoad {
-            road,
-            parameter,
-            value,
-            requirement: "must be positive and finite",
-        })
+        Err(InvalidRoad { road, parameter, value, requirement: "must be positive and finite" })
     }
 }
 
 /// The smallest of the candidates strictly after `after`.
 pub(crate) fn first_after(after: f64, candidates: impl IntoIterator<Item = f64>) -> Option<f64> {
-    candidates
-        .into_iter()
-        .filter(|&c| c > after)
-        .fold(None, |best, c| match best {
-            Some(b) if b <= c => Some(b),
-            _ => Some(c),
-        })
+    candidates.into_iter().filter(|&c| c > after).fold(None, |best, c| match best {
+        Some(b) if b <= c => Some(b),
+        _ => Some(c),
+    })
 }
 
 #[cfg(test)]
@@ -181,13 +156,7 @@ pub(crate) mod tests {
     /// breakpoints. With step `d`, the difference has truncation error `d^2 / 6 * |z'''|` and rounding
     /// error `eps * |z| / d`; the caller's tolerance accounts for the road's scales.
     #[cfg_attr(not(feature = "std"), allow(dead_code))]
-    pub(crate) fn check_derivative(
-        road: &dyn Road,
-        t_start: f64,
-        t_end: f64,
-        samples: usize,
-        tol: f64,
-    ) {
+    pub(crate) fn check_derivative(road: &dyn Road, t_start: f64, t_end: f64, samples: usize, tol: f64) {
         let d = 1e-6 * (t_end - t_start).max(1.0);
         let breaks: Vec<f64> = {
             let mut v = Vec::new();
@@ -204,23 +173,16 @@ pub(crate) mod tests {
         let mut checked = 0;
         for i in 0..samples {
             // An irrational fraction spreads the points without hitting round numbers.
-            let t =
-                t_start + (t_end - t_start) * ((i as f64 + 0.5) * 0.618_033_988_749_895).fract();
+            let t = t_start + (t_end - t_start) * ((i as f64 + 0.5) * 0.618_033_988_749_895).fract();
             if breaks.iter().any(|&b| (b - t).abs() < 2.0 * d) {
                 continue;
             }
             let (_, dz) = road.eval(t);
             let fd = (road.eval(t + d).0 - road.eval(t - d).0) / (2.0 * d);
-            assert!(
-                (dz - fd).abs() <= tol,
-                "at t = {t}: derivative {dz}, finite difference {fd}"
-            );
+            assert!((dz - fd).abs() <= tol, "at t = {t}: derivative {dz}, finite difference {fd}");
             checked += 1;
         }
-        assert!(
-            checked > samples / 2,
-            "only {checked} of {samples} points were away from breakpoints"
-        );
+        assert!(checked > samples / 2, "only {checked} of {samples} points were away from breakpoints");
     }
 
     #[test]
@@ -239,16 +201,8 @@ pub(crate) mod tests {
 
     #[test]
     fn invalid_road_message_is_one_line() {
-        let e = InvalidRoad {
-            road: "step",
-            parameter: "t1",
-            value: 1.0,
-            requirement: "must exceed t0 = 2",
-        };
-        assert_eq!(
-            e.to_string(),
-            "invalid step road: t1 = 1 must exceed t0 = 2"
-        );
+        let e = InvalidRoad { road: "step", parameter: "t1", value: 1.0, requirement: "must exceed t0 = 2" };
+        assert_eq!(e.to_string(), "invalid step road: t1 = 1 must exceed t0 = 2");
     }
 
     #[cfg(feature = "std")]

@@ -32,12 +32,7 @@ impl Pulse {
                 requirement: "must be in (0, 1]",
             });
         }
-        Ok(Self {
-            amplitude,
-            period,
-            delay,
-            duty,
-        })
+        Ok(Self { amplitude, period, delay, duty })
     }
 
     /// A square wave: a pulse with 50% duty.
@@ -71,11 +66,7 @@ impl Road for Pulse {
             return (self.amplitude, 0.0);
         }
         let (_, start) = self.period_of(t);
-        if t < self.end_of_high(start) {
-            (self.amplitude, 0.0)
-        } else {
-            (0.0, 0.0)
-        }
+        if t < self.end_of_high(start) { (self.amplitude, 0.0) } else { (0.0, 0.0) }
     }
 
     fn next_breakpoint(&self, after: f64) -> Option<f64> {
@@ -90,10 +81,7 @@ impl Road for Pulse {
         }
         let (k, start) = self.period_of(after);
         let next = self.delay + (k + 1.0) * self.period;
-        first_after(
-            after,
-            [start, self.end_of_high(start), next, self.end_of_high(next)],
-        )
+        first_after(after, [start, self.end_of_high(start), next, self.end_of_high(next)])
     }
 }
 
@@ -118,11 +106,7 @@ impl Sine {
             });
         }
         finite("sine", "phase", phase)?;
-        Ok(Self {
-            amplitude,
-            frequency,
-            phase,
-        })
+        Ok(Self { amplitude, frequency, phase })
     }
 }
 
@@ -153,10 +137,7 @@ mod tests {
         assert_eq!(p.eval(35.0).0, 0.0);
         assert_eq!(p.eval(55.0).0, 0.05);
         assert_eq!(p.eval(20.0).1, 0.0);
-        assert_eq!(
-            p.breakpoints(0.0, 100.0),
-            vec![15.0, 35.0, 55.0, 75.0, 95.0]
-        );
+        assert_eq!(p.breakpoints(0.0, 100.0), vec![15.0, 35.0, 55.0, 75.0, 95.0]);
     }
 
     #[test]
@@ -168,19 +149,8 @@ mod tests {
         assert!(b.len() > 190);
         for w in b.windows(2) {
             let mid = 0.5 * (w[0] + w[1]);
-            assert_eq!(
-                p.eval(w[0]).0,
-                p.eval(mid).0,
-                "constant on [{}, {})",
-                w[0],
-                w[1]
-            );
-            assert_eq!(
-                p.eval(w[1].next_down()).0,
-                p.eval(mid).0,
-                "left limit at {}",
-                w[1]
-            );
+            assert_eq!(p.eval(w[0]).0, p.eval(mid).0, "constant on [{}, {})", w[0], w[1]);
+            assert_eq!(p.eval(w[1].next_down()).0, p.eval(mid).0, "left limit at {}", w[1]);
             assert_ne!(p.eval(w[1]).0, p.eval(mid).0, "jump at {}", w[1]);
         }
         check_derivative(&p, 0.0, 30.0, 1000, 0.0);
@@ -196,20 +166,9 @@ mod tests {
 
     #[test]
     fn bad_pulses_are_errors() {
-        assert_eq!(
-            Pulse::new(1.0, 0.0, 0.0, 0.5).unwrap_err().parameter,
-            "period"
-        );
-        assert_eq!(
-            Pulse::new(1.0, 1.0, 0.0, 0.0).unwrap_err().parameter,
-            "duty"
-        );
-        assert_eq!(
-            Pulse::new(1.0, 1.0, f64::INFINITY, 0.5)
-                .unwrap_err()
-                .parameter,
-            "delay"
-        );
+        assert_eq!(Pulse::new(1.0, 0.0, 0.0, 0.5).unwrap_err().parameter, "period");
+        assert_eq!(Pulse::new(1.0, 1.0, 0.0, 0.0).unwrap_err().parameter, "duty");
+        assert_eq!(Pulse::new(1.0, 1.0, f64::INFINITY, 0.5).unwrap_err().parameter, "delay");
     }
 
     #[test]

@@ -17,12 +17,11 @@
 //! | `a+b` | [`Sum`] of the terms |
 
 use super::{
-    Abscissa, BoxedRoad, Constant, CsvRoad, HalfSine, Interpolation, Iso8608, Iso8608Class,
-    Iso8608Options, Pulse, RoadError, Sine, Step, Sum, paper,
+    Abscissa, BoxedRoad, Constant, CsvRoad, HalfSine, Interpolation, Iso8608, Iso8608Class, Iso8608Options, Pulse,
+    RoadError, Sine, Step, Sum, paper,
 };
 
-const KINDS: &str =
-    "paper, flat, const, step, step5, pulse, square, sine, bump, pothole, iso8608, csv";
+const KINDS: &str = "paper, flat, const, step, step5, pulse, square, sine, bump, pothole, iso8608, csv";
 
 /// Parses a road spec (see the module table). Whitespace around terms, names and values is ignored.
 pub fn parse(spec: &str) -> Result<BoxedRoad, RoadError> {
@@ -30,10 +29,7 @@ pub fn parse(spec: &str) -> Result<BoxedRoad, RoadError> {
     if terms.len() == 1 {
         return parse_term(terms[0]);
     }
-    let roads = terms
-        .into_iter()
-        .map(parse_term)
-        .collect::<Result<Vec<_>, _>>()?;
+    let roads = terms.into_iter().map(parse_term).collect::<Result<Vec<_>, _>>()?;
     Ok(Box::new(Sum::new(roads)))
 }
 
@@ -49,65 +45,38 @@ impl Args {
         let mut pairs: Vec<(String, String)> = Vec::new();
         for arg in args {
             let Some((name, value)) = arg.split_once('=') else {
-                return Err(RoadError::Malformed {
-                    kind,
-                    argument: arg.to_string(),
-                });
+                return Err(RoadError::Malformed { kind, argument: arg.to_string() });
             };
             let (name, value) = (name.trim(), value.trim());
             if name.is_empty() {
-                return Err(RoadError::Malformed {
-                    kind,
-                    argument: arg.to_string(),
-                });
+                return Err(RoadError::Malformed { kind, argument: arg.to_string() });
             }
             if pairs.iter().any(|(n, _)| n == name) {
-                return Err(RoadError::DuplicateParameter {
-                    kind,
-                    name: name.to_string(),
-                });
+                return Err(RoadError::DuplicateParameter { kind, name: name.to_string() });
             }
             pairs.push((name.to_string(), value.to_string()));
         }
-        Ok(Self {
-            kind,
-            expected,
-            pairs,
-        })
+        Ok(Self { kind, expected, pairs })
     }
 
     fn take_text(&mut self, names: &[&'static str]) -> Option<String> {
-        let i = self
-            .pairs
-            .iter()
-            .position(|(n, _)| names.contains(&n.as_str()))?;
+        let i = self.pairs.iter().position(|(n, _)| names.contains(&n.as_str()))?;
         Some(self.pairs.remove(i).1)
     }
 
     fn optional(&mut self, names: &[&'static str]) -> Result<Option<f64>, RoadError> {
-        let Some(i) = self
-            .pairs
-            .iter()
-            .position(|(n, _)| names.contains(&n.as_str()))
-        else {
+        let Some(i) = self.pairs.iter().position(|(n, _)| names.contains(&n.as_str())) else {
             return Ok(None);
         };
         let (name, value) = self.pairs.remove(i);
         match value.parse::<f64>() {
             Ok(v) => Ok(Some(v)),
-            Err(_) => Err(RoadError::BadNumber {
-                kind: self.kind,
-                name,
-                value,
-            }),
+            Err(_) => Err(RoadError::BadNumber { kind: self.kind, name, value }),
         }
     }
 
     fn required(&mut self, names: &[&'static str]) -> Result<f64, RoadError> {
-        self.optional(names)?.ok_or(RoadError::MissingParameter {
-            kind: self.kind,
-            name: names[0],
-        })
+        self.optional(names)?.ok_or(RoadError::MissingParameter { kind: self.kind, name: names[0] })
     }
 
     fn or(&mut self, names: &[&'static str], default: f64) -> Result<f64, RoadError> {
@@ -117,11 +86,7 @@ impl Args {
     /// Reports the first argument nobody asked for.
     fn finish(self) -> Result<(), RoadError> {
         match self.pairs.into_iter().next() {
-            Some((name, _)) => Err(RoadError::UnknownParameter {
-                kind: self.kind,
-                name,
-                expected: self.expected,
-            }),
+            Some((name, _)) => Err(RoadError::UnknownParameter { kind: self.kind, name, expected: self.expected }),
             None => Ok(()),
         }
     }
@@ -135,11 +100,7 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
         Some((k, r)) => (k.trim(), r.trim()),
         None => (term, ""),
     };
-    let args: Vec<&str> = if rest.is_empty() {
-        Vec::new()
-    } else {
-        rest.split(',').map(str::trim).collect()
-    };
+    let args: Vec<&str> = if rest.is_empty() { Vec::new() } else { rest.split(',').map(str::trim).collect() };
     let kind_lower = kind.to_ascii_lowercase();
     let road: BoxedRoad = match kind_lower.as_str() {
         "paper" => {
@@ -154,16 +115,10 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
             let mut a = Args::new("const", "h", &args)?;
             let height = a.required(&["h"])?;
             a.finish()?;
-            Box::new(Constant {
-                height: super::finite("const", "h", height)?,
-            })
+            Box::new(Constant { height: super::finite("const", "h", height)? })
         }
         "step" | "step5" => {
-            let name = if kind_lower == "step" {
-                "step"
-            } else {
-                "step5"
-            };
+            let name = if kind_lower == "step" { "step" } else { "step5" };
             let mut a = Args::new(name, "t0, t1, h (or h0, h1)", &args)?;
             let t0 = a.required(&["t0"])?;
             let t1 = a.required(&["t1"])?;
@@ -177,25 +132,13 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
             }
         }
         "pulse" | "square" => {
-            let name = if kind_lower == "pulse" {
-                "pulse"
-            } else {
-                "square"
-            };
-            let expected = if name == "pulse" {
-                "amp, period, delay, duty"
-            } else {
-                "amp, period, delay"
-            };
+            let name = if kind_lower == "pulse" { "pulse" } else { "square" };
+            let expected = if name == "pulse" { "amp, period, delay, duty" } else { "amp, period, delay" };
             let mut a = Args::new(name, expected, &args)?;
             let amp = a.required(&["amp"])?;
             let period = a.required(&["period"])?;
             let delay = a.or(&["delay", "phase"], 0.0)?;
-            let duty = if name == "pulse" {
-                a.or(&["duty"], 0.5)?
-            } else {
-                0.5
-            };
+            let duty = if name == "pulse" { a.or(&["duty"], 0.5)? } else { 0.5 };
             a.finish()?;
             Box::new(Pulse::new(amp, period, delay, duty)?)
         }
@@ -208,24 +151,12 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
             Box::new(Sine::new(amp, freq, phase)?)
         }
         "bump" | "pothole" => {
-            let name = if kind_lower == "bump" {
-                "bump"
-            } else {
-                "pothole"
-            };
-            let expected = if name == "bump" {
-                "t0, length, h, speed"
-            } else {
-                "t0, length, depth, speed"
-            };
+            let name = if kind_lower == "bump" { "bump" } else { "pothole" };
+            let expected = if name == "bump" { "t0, length, h, speed" } else { "t0, length, depth, speed" };
             let mut a = Args::new(name, expected, &args)?;
             let t0 = a.required(&["t0"])?;
             let length = a.required(&["length"])?;
-            let height = if name == "bump" {
-                a.required(&["h"])?
-            } else {
-                a.required(&["depth", "h"])?
-            };
+            let height = if name == "bump" { a.required(&["h"])? } else { a.required(&["depth", "h"])? };
             let duration = match a.optional(&["speed"])? {
                 Some(speed) => length / super::positive(name, "speed", speed)?,
                 None => length,
@@ -242,17 +173,12 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
                 Some((first, rest)) if !first.contains('=') => (Some(*first), rest),
                 _ => (None, &args[..]),
             };
-            let mut a = Args::new(
-                "iso8608",
-                "a class A-H, speed, seed, length, nmin, nmax, w",
-                named,
-            )?;
+            let mut a = Args::new("iso8608", "a class A-H, speed, seed, length, nmin, nmax, w", named)?;
             let class_text = match class_text {
                 Some(c) => c.to_string(),
-                None => a.take_text(&["class"]).ok_or(RoadError::MissingParameter {
-                    kind: "iso8608",
-                    name: "class",
-                })?,
+                None => {
+                    a.take_text(&["class"]).ok_or(RoadError::MissingParameter { kind: "iso8608", name: "class" })?
+                }
             };
             let mut letters = class_text.chars();
             let class = match (letters.next(), letters.next()) {
@@ -286,22 +212,14 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
         }
         "csv" => {
             let Some((path, named)) = args.split_first() else {
-                return Err(RoadError::MissingParameter {
-                    kind: "csv",
-                    name: "path",
-                });
+                return Err(RoadError::MissingParameter { kind: "csv", name: "path" });
             };
             if path.is_empty() {
-                return Err(RoadError::MissingParameter {
-                    kind: "csv",
-                    name: "path",
-                });
+                return Err(RoadError::MissingParameter { kind: "csv", name: "path" });
             }
             let mut a = Args::new("csv", "a path, speed, interp", named)?;
             let abscissa = match a.optional(&["speed"])? {
-                Some(speed) => Abscissa::Distance {
-                    speed: super::positive("csv", "speed", speed)?,
-                },
+                Some(speed) => Abscissa::Distance { speed: super::positive("csv", "speed", speed)? },
                 None => Abscissa::Time,
             };
             let interpolation = match a.take_text(&["interp"]).as_deref() {
@@ -320,10 +238,7 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
             Box::new(CsvRoad::from_path(path, abscissa, interpolation)?)
         }
         _ => {
-            return Err(RoadError::UnknownKind {
-                kind: kind.to_string(),
-                known: KINDS,
-            });
+            return Err(RoadError::UnknownKind { kind: kind.to_string(), known: KINDS });
         }
     };
     Ok(road)
@@ -346,30 +261,15 @@ mod tests {
     #[test]
     fn specs_build_the_roads_they_name() {
         same_road(&*parse("paper").unwrap(), &paper());
-        same_road(
-            &*parse("step:t0=15,t1=15.01,h=0.05 + step:t0=35,t1=35.01,h=-0.05").unwrap(),
-            &paper(),
-        );
-        same_road(
-            &*parse("step5:t0=1,t1=2,h0=0.1,h1=0.2").unwrap(),
-            &Step::quintic(1.0, 0.1, 2.0, 0.2).unwrap(),
-        );
-        same_road(
-            &*parse("sine:amp=0.01,freq=1.5").unwrap(),
-            &Sine::new(0.01, 1.5, 0.0).unwrap(),
-        );
-        same_road(
-            &*parse("square:amp=0.05,period=40,phase=15").unwrap(),
-            &Pulse::new(0.05, 40.0, 15.0, 0.5).unwrap(),
-        );
+        same_road(&*parse("step:t0=15,t1=15.01,h=0.05 + step:t0=35,t1=35.01,h=-0.05").unwrap(), &paper());
+        same_road(&*parse("step5:t0=1,t1=2,h0=0.1,h1=0.2").unwrap(), &Step::quintic(1.0, 0.1, 2.0, 0.2).unwrap());
+        same_road(&*parse("sine:amp=0.01,freq=1.5").unwrap(), &Sine::new(0.01, 1.5, 0.0).unwrap());
+        same_road(&*parse("square:amp=0.05,period=40,phase=15").unwrap(), &Pulse::new(0.05, 40.0, 15.0, 0.5).unwrap());
         same_road(
             &*parse("pulse: amp = 1, period = 2, delay = 0.5, duty = 0.25").unwrap(),
             &Pulse::new(1.0, 2.0, 0.5, 0.25).unwrap(),
         );
-        same_road(
-            &*parse("bump:t0=1,length=0.1,h=0.05").unwrap(),
-            &HalfSine::bump(1.0, 0.1, 0.05).unwrap(),
-        );
+        same_road(&*parse("bump:t0=1,length=0.1,h=0.05").unwrap(), &HalfSine::bump(1.0, 0.1, 0.05).unwrap());
         same_road(
             &*parse("pothole:t0=1,length=2,depth=0.03,speed=10").unwrap(),
             &HalfSine::pothole(1.0, 0.2, 0.03).unwrap(),
@@ -379,10 +279,7 @@ mod tests {
         let mut o = Iso8608Options::new(Iso8608Class::C, 20.0);
         o.seed = 1;
         o.length = 200.0;
-        same_road(
-            &*parse("iso8608:C,speed=20,seed=1,length=200").unwrap(),
-            &Iso8608::new(o).unwrap(),
-        );
+        same_road(&*parse("iso8608:C,speed=20,seed=1,length=200").unwrap(), &Iso8608::new(o).unwrap());
     }
 
     #[test]
@@ -397,10 +294,7 @@ mod tests {
         assert!((road.eval(1.0).0 - 0.1).abs() < 1e-15);
         check_derivative(&*road, 0.0, 2.0, 200, 1e-6);
         let e = parse(&format!("csv:{},interp=quadratic", path.display())).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "csv: `quadratic` is not a valid interpolation (expected linear or cubic)"
-        );
+        assert_eq!(e.to_string(), "csv: `quadratic` is not a valid interpolation (expected linear or cubic)");
         std::fs::remove_dir_all(&dir).unwrap();
         let e = parse("csv:/nonexistent/road.csv").unwrap_err();
         assert!(matches!(e, RoadError::Csv(_)), "{e:?}");
@@ -417,38 +311,21 @@ mod tests {
             ),
             ("step:t0=15,h=0.05", "step: missing parameter `t1`"),
             ("step:t0=15,t1=abc,h=1", "step: `t1=abc` is not a number"),
-            (
-                "step:t0=15,t1=16,h=1,x=2",
-                "step: unknown parameter `x` (expected t0, t1, h (or h0, h1))",
-            ),
+            ("step:t0=15,t1=16,h=1,x=2", "step: unknown parameter `x` (expected t0, t1, h (or h0, h1))"),
             ("step:t0=15,t0=16", "step: parameter `t0` given twice"),
-            (
-                "sine:amp",
-                "sine: malformed argument `amp` (expected name=value)",
-            ),
-            (
-                "step:t0=16,t1=15,h=1",
-                "invalid step road: t1 = 15 must be after t0",
-            ),
-            (
-                "iso8608:Z,speed=20",
-                "iso8608: `Z` is not a valid road class (expected a letter A to H)",
-            ),
+            ("sine:amp", "sine: malformed argument `amp` (expected name=value)"),
+            ("step:t0=16,t1=15,h=1", "invalid step road: t1 = 15 must be after t0"),
+            ("iso8608:Z,speed=20", "iso8608: `Z` is not a valid road class (expected a letter A to H)"),
             ("iso8608:C", "iso8608: missing parameter `speed`"),
             (
                 "iso8608:C,speed=20,seed=1.5",
                 "iso8608: `1.5` is not a valid seed (expected a whole number from 0 to 2^64 - 1)",
             ),
-            (
-                "paper:h=1",
-                "paper: unknown parameter `h` (expected no parameters)",
-            ),
+            ("paper:h=1", "paper: unknown parameter `h` (expected no parameters)"),
             ("csv:", "csv: missing parameter `path`"),
         ];
         for (spec, message) in cases {
-            let e = parse(spec)
-                .err()
-                .unwrap_or_else(|| panic!("`{spec}` parsed"));
+            let e = parse(spec).err().unwrap_or_else(|| panic!("`{spec}` parsed"));
             assert_eq!(e.to_string(), message, "spec `{spec}`");
             assert!(!e.to_string().contains('\n'));
         }

@@ -33,20 +33,9 @@ impl Step {
         finite(road, "t1", t1)?;
         finite(road, "h1", h1)?;
         if t1 <= t0 {
-            return Err(InvalidRoad {
-                road,
-                parameter: "t1",
-                value: t1,
-                requirement: "must be after t0",
-            });
+            return Err(InvalidRoad { road, parameter: "t1", value: t1, requirement: "must be after t0" });
         }
-        Ok(Self {
-            t0,
-            h0,
-            t1,
-            h1,
-            shape,
-        })
+        Ok(Self { t0, h0, t1, h1, shape })
     }
 
     /// Adams `STEP(t, t0, h0, t1, h1)`.
@@ -82,17 +71,11 @@ fn blend(shape: StepShape, t: f64, t0: f64, h0: f64, t1: f64, h1: f64) -> (f64, 
     let s = (t - t0) / w;
     let dh = h1 - h0;
     match shape {
-        StepShape::Cubic => (
-            h0 + dh * s * s * (3.0 - 2.0 * s),
-            dh * 6.0 * s * (1.0 - s) / w,
-        ),
+        StepShape::Cubic => (h0 + dh * s * s * (3.0 - 2.0 * s), dh * 6.0 * s * (1.0 - s) / w),
         StepShape::Quintic => {
             let s3 = s * s * s;
             let u = 1.0 - s;
-            (
-                h0 + dh * s3 * (10.0 + s * (-15.0 + 6.0 * s)),
-                dh * 30.0 * s * s * u * u / w,
-            )
+            (h0 + dh * s3 * (10.0 + s * (-15.0 + 6.0 * s)), dh * 30.0 * s * s * u * u / w)
         }
     }
 }
@@ -130,10 +113,7 @@ mod tests {
         assert!((z - 0.025).abs() < 1e-13);
         assert!((dz - 7.5).abs() < 1e-9);
         let (z, _) = s.eval(15.0025);
-        assert!(
-            (z - 0.05 * 0.0625 * 2.5).abs() < 1e-13,
-            "s = 1/4: s^2 (3 - 2 s) = 0.15625"
-        );
+        assert!((z - 0.05 * 0.0625 * 2.5).abs() < 1e-13, "s = 1/4: s^2 (3 - 2 s) = 0.15625");
     }
 
     #[test]
@@ -178,10 +158,7 @@ mod tests {
         for i in 0..=20 {
             let x = -0.5 + 0.1 * i as f64;
             let s = (x / 1.0).clamp(0.0, 1.0);
-            assert!(
-                (step(x, 0.0, 1.0, 1.0, 3.0).0 - (1.0 + 2.0 * s * s * (3.0 - 2.0 * s))).abs()
-                    < 1e-15
-            );
+            assert!((step(x, 0.0, 1.0, 1.0, 3.0).0 - (1.0 + 2.0 * s * s * (3.0 - 2.0 * s))).abs() < 1e-15);
             let q = 10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5);
             assert!((step5(x, 0.0, 1.0, 1.0, 3.0).0 - (1.0 + 2.0 * q)).abs() < 1e-14);
         }

@@ -49,10 +49,7 @@ impl Road for Sum {
     }
 
     fn next_breakpoint(&self, after: f64) -> Option<f64> {
-        self.roads
-            .iter()
-            .filter_map(|r| r.next_breakpoint(after))
-            .reduce(f64::min)
+        self.roads.iter().filter_map(|r| r.next_breakpoint(after)).reduce(f64::min)
     }
 }
 
