@@ -145,6 +145,9 @@ impl Pool {
             let column = (0..n).find(|c| !pivots.contains(c)).unwrap_or(0);
             return Err(SolveError::Singular { column });
         }
+        if n == 0 {
+            return Ok(Solution { unknowns: Vec::new(), denominator: self.one(), numerators: Vec::new() });
+        }
         // Every pivot row now reads det * x_j = rhs_j.
         let mut den = rows[rank - 1][pivots[rank - 1]].clone();
         let mut nums: Vec<Poly> = (0..n).map(|j| rows[j][n].clone()).collect();

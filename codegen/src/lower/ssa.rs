@@ -588,12 +588,30 @@ impl<'p> Lowerer<'p> {
                 _ => num.push(self.value(f)?),
             }
         }
-        let one = num_traits::One::one();
-        let minus_one = -Rational::from_integer(1.into());
-        let negate = *c == minus_one;
-        if *c != one && !negate {
-            // A coefficient 1/k with a division already present folds into the divisor.
-            let v = self.rational(c)?;
+        // Constant factors (folded constants such as `sqrt(2)` or a constant symbol's value) merge with
+        // the coefficient into one literal.
+        let konst = |lw: &Self, v: Value| match lw.ssa.insts[v.index()] {
+            Inst::Const(k) => Some(k),
+            _ => None,
+        };
+        let mut scale = c.to_f64().unwrap_or(f64::INFINITY);
+        num.retain(|&v| match konst(self, v) {
+            Some(k) => {
+                scale *= k;
+                false
+            }
+            None => true,
+        });
+        den.retain(|&v| match konst(self, v) {
+            Some(k) => {
+                scale /= k;
+                false
+            }
+            None => true,
+        });
+        let negate = scale == -1.0;
+        if scale != 1.0 && !negate {
+            let v = self.konst(scale, &crate::expr::display_rational(c))?;
             num.insert(0, v);
         }
         let mut acc = match num.first() {

@@ -1,0 +1,166 @@
+//! Every structured error of the symbolic core is produced here and asserted on, variant and fields.
+
+use mechgen_codegen::algebra::SolveError;
+use mechgen_codegen::eval::{EvalError, eval_dag};
+use mechgen_codegen::expr::{ParseError, ParseErrorKind, int};
+use mechgen_codegen::lower::{EmitError, EmitOptions, Inst, LowerError, Ssa, Value, emit_array_fn, lower};
+use mechgen_codegen::{AlgebraError, Func, Pool, SymbolKind};
+use num_bigint::BigInt;
+
+#[test]
+fn division_by_exact_zero() {
+    let mut p = Pool::new();
+    let x = p.parse("x").unwrap();
+    let zero = p.zero();
+    assert_eq!(p.div(x, zero), Err(AlgebraError::DivisionByZero));
+    assert_eq!(p.powi(zero, -2), Err(AlgebraError::DivisionByZero));
+    // Substituting a value that zeroes a denominator is caught too.
+    let e = p.parse("1/x").unwrap();
+    let xs = p.lookup("x").unwrap();
+    assert_eq!(p.subst(e, &[(xs, zero)]), Err(AlgebraError::DivisionByZero));
+}
+
+#[test]
+fn log_of_non_positive_number() {
+    let mut p = Pool::new();
+    let m = p.int(-3);
+    assert_eq!(p.call(Func::Ln, m), Err(AlgebraError::LogOfNonPositive));
+    let z = p.zero();
+    assert_eq!(p.call(Func::Ln, z), Err(AlgebraError::LogOfNonPositive));
+}
+
+#[test]
+fn non_finite_constant() {
+    let mut p = Pool::new();
+    let huge = p.num(num_rational::BigRational::from_integer(num_traits::pow(BigInt::from(10), 400)));
+    assert_eq!(p.declare_constant("big", huge), Err(AlgebraError::NonFiniteConstant { name: "big".into() }));
+}
+
+#[test]
+fn constant_depending_on_a_parameter() {
+    let mut p = Pool::new();
+    let e = p.parse("2*ms").unwrap();
+    assert_eq!(p.declare_constant("c", e), Err(AlgebraError::NotConstant { name: "c".into() }));
+}
+
+#[test]
+fn symbol_declared_with_two_kinds() {
+    let mut p = Pool::new();
+    p.declare("zs", SymbolKind::Coordinate).unwrap();
+    assert_eq!(
+        p.declare("zs", SymbolKind::Parameter),
+        Err(AlgebraError::SymbolKindConflict {
+            name: "zs".into(),
+            existing: SymbolKind::Coordinate,
+            requested: SymbolKind::Parameter,
+        })
+    );
+}
+
+#[test]
+fn cyclic_intermediates() {
+    let mut p = Pool::new();
+    let a = p.declare("a", SymbolKind::Intermediate).unwrap();
+    let b = p.declare("b", SymbolKind::Intermediate).unwrap();
+    let da = p.parse("b + 1").unwrap();
+    let db = p.parse("a*2").unwrap();
+    p.declare_intermediate("a", da).unwrap();
+    p.declare_intermediate("b", db).unwrap();
+    let e = p.sym(a);
+    assert_eq!(p.inline_intermediates(e), Err(AlgebraError::CyclicDefinition));
+    let _ = b;
+}
+
+#[test]
+fn not_polynomial() {
+    let mut p = Pool::new();
+    let e = p.parse("x_dot*sin(x_dot)").unwrap();
+    let v = p.lookup("x_dot").unwrap();
+    assert_eq!(p.truncate_degree(e, &[v], 1), Err(AlgebraError::NotPolynomial { variable: "x_dot".into() }));
+    let e = p.parse("sqrt(x_dot)").unwrap();
+    assert_eq!(p.degrees_in(e, &[v]), Err(AlgebraError::NotPolynomial { variable: "x_dot".into() }));
+}
+
+fn solve(text: &str, unknowns: &[&str]) -> Result<(), SolveError> {
+    let mut p = Pool::new();
+    let xs: Vec<_> = unknowns.iter().map(|n| p.declare(n, SymbolKind::Parameter).unwrap()).collect();
+    let eqs: Vec<_> = text.split(';').map(|s| p.parse(s).unwrap()).collect();
+    p.solve_linear(&eqs, &xs).map(|_| ())
+}
+
+#[test]
+fn solve_errors() {
+    assert_eq!(solve("a*x + a*y - 1; b*x + b*y - b/a", &["x", "y"]), Err(SolveError::Singular { column: 1 }));
+    assert_eq!(solve("x + y + z", &["x", "y", "z"]), Err(SolveError::Underdetermined { rank: 1, unknowns: 3 }));
+    assert_eq!(solve("x - 1; x - 2; y", &["x", "y"]), Err(SolveError::Inconsistent { equation: 1 }));
+    assert_eq!(solve("x + y; x*y - 1", &["x", "y"]), Err(SolveError::NonLinear { equation: 1, unknown: 0 }));
+    assert_eq!(solve("x - 1; y*sin(y)", &["x", "y"]), Err(SolveError::NonLinear { equation: 1, unknown: 1 }));
+    // Zero equations for zero unknowns is the empty solution, not an error.
+    assert_eq!(solve("1 - 1", &[]), Ok(()));
+}
+
+#[test]
+fn parse_errors_carry_positions() {
+    let mut p = Pool::new();
+    let cases: &[(&str, ParseErrorKind, std::ops::Range<usize>)] = &[
+        ("a + ", ParseErrorKind::UnexpectedEnd, 4..4),
+        ("a ? b", ParseErrorKind::UnexpectedChar('?'), 2..3),
+        ("a + )", ParseErrorKind::UnexpectedToken(")".into()), 4..5),
+        ("2.3.4", ParseErrorKind::BadNumber("2.3.4".into()), 0..5),
+        ("sinh(x)", ParseErrorKind::UnknownFunction("sinh".into()), 0..4),
+        ("atan2(x)", ParseErrorKind::WrongArity { name: "atan2".into(), expected: 2, found: 1 }, 0..8),
+        ("x^(y + 1)", ParseErrorKind::NonConstantExponent, 2..9),
+        ("1/(x - x)", ParseErrorKind::Algebra(AlgebraError::DivisionByZero), 2..9),
+        ("ln(2 - 2)", ParseErrorKind::Algebra(AlgebraError::LogOfNonPositive), 0..9),
+    ];
+    for (text, kind, span) in cases {
+        assert_eq!(p.parse(text), Err(ParseError { kind: kind.clone(), span: span.clone() }), "{text}");
+    }
+    // A resolver that knows only `zs` rejects everything else with the name's span.
+    let zs = p.declare("zs", SymbolKind::Coordinate).unwrap();
+    let got = p.parse_with("zs + zu", &mut |_, name| (name == "zs").then_some(zs));
+    assert_eq!(got, Err(ParseError { kind: ParseErrorKind::UnknownSymbol("zu".into()), span: 5..7 }));
+    // A multi-byte character is reported with its full span.
+    assert_eq!(p.parse("x + é"), Err(ParseError { kind: ParseErrorKind::UnexpectedChar('é'), span: 4..6 }));
+}
+
+#[test]
+fn lowering_errors() {
+    let mut p = Pool::new();
+    let x = p.declare("x", SymbolKind::Coordinate).unwrap();
+    let e = p.parse("x*k").unwrap();
+    assert_eq!(lower(&p, &[x], &[("f".into(), e)]), Err(LowerError::Unbound("k".into())));
+    let huge = num_rational::BigRational::from_integer(num_traits::pow(BigInt::from(10), 400));
+    let h = p.num(huge);
+    let xe = p.sym(x);
+    let e = p.mul2(h, xe);
+    assert!(matches!(lower(&p, &[x], &[("f".into(), e)]), Err(LowerError::NonFiniteConstant(_))));
+    let _ = int(0);
+}
+
+#[test]
+fn emission_errors() {
+    let mut p = Pool::new();
+    let x = p.declare("x", SymbolKind::Coordinate).unwrap();
+    let e = p.parse("2*x").unwrap();
+    let ssa = lower(&p, &[x], &[("f".into(), e)]).unwrap();
+    assert_eq!(emit_array_fn(&ssa, "fn", &EmitOptions::default()).unwrap_err(), EmitError::BadIdent("fn".into()));
+    assert_eq!(emit_array_fn(&ssa, "2f", &EmitOptions::default()).unwrap_err(), EmitError::BadIdent("2f".into()));
+    // An SSA list built by hand with an infinite constant is refused, not passed to `Literal` (which
+    // would panic).
+    let bad = Ssa {
+        insts: vec![Inst::Input(0), Inst::Const(f64::INFINITY), Inst::Mul(Value(0), Value(1))],
+        names: vec![Some("x".into()), None, None],
+        inputs: vec!["x".into()],
+        outputs: vec![("f".into(), Value(2))],
+    };
+    assert_eq!(emit_array_fn(&bad, "f", &EmitOptions::default()).unwrap_err(), EmitError::NonFiniteConstant("inf".into()));
+}
+
+#[test]
+fn evaluation_of_an_unbound_symbol() {
+    let mut p = Pool::new();
+    let e = p.parse("x + y").unwrap();
+    let x = p.lookup("x").unwrap();
+    assert_eq!(eval_dag(&p, e, &|s| (s == x).then_some(1.0)), Err(EvalError::Unbound("y".into())));
+}
