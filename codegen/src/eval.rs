@@ -1,7 +1,7 @@
 //! The numeric interpreter of the expression DAG in `f64`, for tests and for evaluating a declared
 //! mechanism without compiling it.
 
-use std::collections::HashMap;
+use crate::hash::FxHashMap as HashMap;
 
 use num_traits::ToPrimitive;
 use thiserror::Error;
@@ -19,13 +19,13 @@ pub enum EvalError {
 /// Evaluates `e` with symbol values from `env`. Constants and intermediates without a value in `env`
 /// are evaluated from their definitions.
 pub fn eval_dag(pool: &Pool, e: ExprId, env: &dyn Fn(SymbolId) -> Option<f64>) -> Result<f64, EvalError> {
-    let mut ev = Evaluator { pool, env, cache: HashMap::new(), symbols: HashMap::new() };
+    let mut ev = Evaluator { pool, env, cache: HashMap::default(), symbols: HashMap::default() };
     ev.eval(e)
 }
 
 /// Evaluates several expressions sharing one cache.
 pub fn eval_many(pool: &Pool, es: &[ExprId], env: &dyn Fn(SymbolId) -> Option<f64>) -> Result<Vec<f64>, EvalError> {
-    let mut ev = Evaluator { pool, env, cache: HashMap::new(), symbols: HashMap::new() };
+    let mut ev = Evaluator { pool, env, cache: HashMap::default(), symbols: HashMap::default() };
     es.iter().map(|&e| ev.eval(e)).collect()
 }
 
@@ -67,7 +67,7 @@ impl Evaluator<'_> {
                     Func::Ln => a.ln(),
                 }
             }
-            Node::Atan2(y, x) => c(y).atan2(c(x)),
+            Node::Atan2([y, x]) => c(y).atan2(c(x)),
         })
     }
 

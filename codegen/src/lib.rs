@@ -8,6 +8,7 @@ pub mod algebra;
 pub mod error;
 pub mod eval;
 pub mod expr;
+pub mod hash;
 pub mod lower;
 #[doc(hidden)]
 pub mod testing;

@@ -154,7 +154,10 @@ fn emission_errors() {
         inputs: vec!["x".into()],
         outputs: vec![("f".into(), Value(2))],
     };
-    assert_eq!(emit_array_fn(&bad, "f", &EmitOptions::default()).unwrap_err(), EmitError::NonFiniteConstant("inf".into()));
+    assert_eq!(
+        emit_array_fn(&bad, "f", &EmitOptions::default()).unwrap_err(),
+        EmitError::NonFiniteConstant("inf".into())
+    );
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Lowering and emission: shared reciprocals, constant folding, dead code, user names, operation counts,
 //! and snapshots of the SSA list and the pretty-printed Rust of a small mechanism-like function.
 
-use mechgen_codegen::lower::{EmitOptions, Inst, OpCount, emit_array_fn, emit::pretty, lower};
+use mechgen_codegen::lower::{EmitOptions, Inst, OpCount, emit::pretty, emit_array_fn, lower};
 use mechgen_codegen::{Pool, SymbolId, SymbolKind};
 
 fn coords(p: &mut Pool, names: &[&str]) -> Vec<SymbolId> {
@@ -12,8 +12,11 @@ fn coords(p: &mut Pool, names: &[&str]) -> Vec<SymbolId> {
 fn shared_denominator_is_one_reciprocal() {
     let mut p = Pool::new();
     let v = coords(&mut p, &["a", "b", "x", "y", "z"]);
-    let outs: Vec<(String, _)> =
-        ["x/(a + b)", "y/(a + b)", "2*z/(a + b)"].iter().enumerate().map(|(i, s)| (format!("o{i}"), p.parse(s).unwrap())).collect();
+    let outs: Vec<(String, _)> = ["x/(a + b)", "y/(a + b)", "2*z/(a + b)"]
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (format!("o{i}"), p.parse(s).unwrap()))
+        .collect();
     let ssa = lower(&p, &v, &outs).unwrap();
     let c = ssa.op_count();
     assert_eq!(c.div, 1, "one reciprocal for three uses:\n{ssa}");
@@ -42,7 +45,8 @@ fn constants_fold_and_dead_code_goes() {
     let _unused = p.parse("exp(y)*y^7").unwrap();
     let ssa = lower(&p, &v, &[("f".into(), e)]).unwrap();
     assert_eq!(ssa.op_count(), OpCount { add: 1, mul: 1, div: 0, sqrt: 0, trig: 0, other: 0 }, "{ssa}");
-    let consts: Vec<f64> = ssa.insts.iter().filter_map(|i| if let Inst::Const(k) = i { Some(*k) } else { None }).collect();
+    let consts: Vec<f64> =
+        ssa.insts.iter().filter_map(|i| if let Inst::Const(k) = i { Some(*k) } else { None }).collect();
     assert!(consts.contains(&(3.0 * 2f64.sqrt())), "{consts:?}");
     assert!(consts.contains(&0.5f64.sin()), "{consts:?}");
     // The unused input `y` is dropped as dead code.

@@ -47,11 +47,13 @@ proptest! {
         let f = |dx: f64| eval_at(&pool, e, &vars, &[x + dx, y, z]);
         let f0 = f(0.0);
         prop_assume!(moderate(f0));
-        // Five-point stencil: error O(h^4), rounding O(eps/h).
-        let h = 1e-3;
-        let fd = (f(-2.0 * h) - 8.0 * f(-h) + 8.0 * f(h) - f(2.0 * h)) / (12.0 * h);
+        // Five-point stencil: error O(h^4), rounding O(eps/h). Where two step sizes disagree the
+        // function varies too fast for finite differences at this point, and the case says nothing.
+        let stencil = |h: f64| (f(-2.0 * h) - 8.0 * f(-h) + 8.0 * f(h) - f(2.0 * h)) / (12.0 * h);
+        let (coarse, fd) = (stencil(2e-3), stencil(1e-3));
         let exact = eval_at(&pool, d, &vars, &[x, y, z]);
         prop_assume!(moderate(fd) && moderate(exact));
+        prop_assume!(close(coarse, fd, 1e-7 * 1f64.max(f0.abs())));
         prop_assert!(close(exact, fd, 1e-6 * 1f64.max(f0.abs())), "d/dx {} = {} at ({x},{y},{z}): exact {exact}, fd {fd}", pool.print(e), pool.print(d));
     }
 

@@ -85,7 +85,7 @@ impl Pool {
                 };
                 self.mul2(outer, da)
             }
-            Node::Atan2(y, xx) => {
+            Node::Atan2([y, xx]) => {
                 let (dy, dx) = (d(self, y), d(self, xx));
                 if dy == zero && dx == zero {
                     return Ok(zero);

@@ -6,7 +6,7 @@
 //! `zs/YP0` (EQUATIONS.md section 8). Generators are independent variables here, so identities between
 //! transcendental functions (`sin(x)^2 + cos(x)^2 = 1`) are not recognised.
 
-use std::collections::HashMap;
+use crate::hash::FxHashMap as HashMap;
 
 use num_traits::{ToPrimitive, Zero};
 
@@ -156,7 +156,7 @@ impl PolyCtx {
                 let e = pool.call(f, a)?;
                 self.atom(pool, e)?
             }
-            Node::Atan2(y, x) => {
+            Node::Atan2([y, x]) => {
                 let y = self.from_ratfunc(pool, &self.memo[&y].clone())?;
                 let x = self.from_ratfunc(pool, &self.memo[&x].clone())?;
                 let e = pool.atan2(y, x);
@@ -169,7 +169,7 @@ impl PolyCtx {
     /// rational (`sin(0)` is 0).
     fn atom(&mut self, pool: &mut Pool, e: ExprId) -> Result<RatFunc, AlgebraError> {
         match pool.node(e) {
-            Node::Call(..) | Node::Atan2(..) | Node::Sym(_) => Ok(RatFunc::poly(Poly::var_pow(self.gen_var(e), 1))),
+            Node::Call(..) | Node::Atan2(_) | Node::Sym(_) => Ok(RatFunc::poly(Poly::var_pow(self.gen_var(e), 1))),
             _ => self.to_ratfunc(pool, e),
         }
     }

@@ -90,7 +90,7 @@ impl Pool {
                 self.write_expr(out, *a, 0);
                 out.push(')');
             }
-            Node::Atan2(y, x) => {
+            Node::Atan2([y, x]) => {
                 out.push_str("atan2(");
                 self.write_expr(out, *y, 0);
                 out.push_str(", ");

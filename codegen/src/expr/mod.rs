@@ -10,7 +10,7 @@ mod display;
 mod order;
 mod parse;
 
-use std::collections::HashMap;
+use crate::hash::FxHashMap as HashMap;
 
 use num_bigint::BigInt;
 use num_integer::Integer;
@@ -135,25 +135,26 @@ pub enum Node {
     /// (first), sorted.
     Add(Box<[ExprId]>),
     /// A canonical product: at least two factors, at most one number (first, never 0 or 1), no two with
-    /// the same base, sorted by base.
+    /// the same base, sorted by base. Numbers are not distributed over sums (`2*(x + y)` stays a
+    /// product, so the sum stays shared), except that a scaled sum is flattened into a sum it is a term of.
     Mul(Box<[ExprId]>),
     /// A power with an exact rational exponent, never 0 or 1.
     Pow(ExprId, Rational),
     /// A unary function applied to an argument.
     Call(Func, ExprId),
-    /// `atan2(y, x)`.
-    Atan2(ExprId, ExprId),
+    /// `atan2(y, x)`, as `[y, x]`.
+    Atan2([ExprId; 2]),
 }
 
 impl Node {
     /// The children of the node, in order.
-    pub fn children(&self) -> Vec<ExprId> {
+    pub fn children(&self) -> &[ExprId] {
         match self {
-            Node::Num(_) | Node::Sym(_) => Vec::new(),
-            Node::Add(xs) | Node::Mul(xs) => xs.to_vec(),
-            Node::Pow(b, _) => vec![*b],
-            Node::Call(_, a) => vec![*a],
-            Node::Atan2(y, x) => vec![*y, *x],
+            Node::Num(_) | Node::Sym(_) => &[],
+            Node::Add(xs) | Node::Mul(xs) => xs,
+            Node::Pow(b, _) => std::slice::from_ref(b),
+            Node::Call(_, a) => std::slice::from_ref(a),
+            Node::Atan2(yx) => yx,
         }
     }
 }
@@ -191,10 +192,10 @@ impl Pool {
     pub fn new() -> Pool {
         let mut pool = Pool {
             nodes: Vec::new(),
-            memo: HashMap::new(),
+            memo: HashMap::default(),
             symbols: Vec::new(),
-            symbol_ids: HashMap::new(),
-            diff_memo: HashMap::new(),
+            symbol_ids: HashMap::default(),
+            diff_memo: HashMap::default(),
             zero: ExprId(0),
             one: ExprId(0),
         };
@@ -362,47 +363,91 @@ impl Pool {
         let c = self.num(coeff);
         let mut fs = vec![c];
         match self.node(base) {
-            Node::Mul(bs) if !bs.iter().any(|&f| matches!(self.node(f), Node::Add(_))) => fs.extend(bs.iter().copied()),
-            Node::Sym(_) | Node::Pow(..) | Node::Call(..) | Node::Atan2(..) => fs.push(base),
-            _ => return self.mul(&[c, base]),
+            Node::Mul(bs) => fs.extend(bs.iter().copied()),
+            _ => fs.push(base),
         }
         self.intern(Node::Mul(fs.into()))
     }
 
+    /// The non-numeric factors of a term (its key when like terms are merged).
+    fn term_key<'a>(&'a self, t: &'a ExprId) -> &'a [ExprId] {
+        match self.node(*t) {
+            Node::Mul(fs) => match self.node(fs[0]) {
+                Node::Num(_) => &fs[1..],
+                _ => fs,
+            },
+            _ => std::slice::from_ref(t),
+        }
+    }
+
+    /// The numeric coefficient of a term (1 when it has none).
+    fn term_coeff(&self, t: ExprId) -> Rational {
+        match self.node(t) {
+            Node::Mul(fs) => match self.node(fs[0]) {
+                Node::Num(c) => c.clone(),
+                _ => Rational::one(),
+            },
+            _ => Rational::one(),
+        }
+    }
+
     /// The canonical sum of `terms`.
     pub fn add(&mut self, terms: &[ExprId]) -> ExprId {
-        let mut constant = Rational::zero();
-        let mut bases: Vec<(ExprId, Rational)> = Vec::with_capacity(terms.len());
+        let mut constant: Option<Rational> = None;
+        let mut items: Vec<ExprId> = Vec::with_capacity(terms.len());
         let mut stack: Vec<ExprId> = terms.iter().rev().copied().collect();
         while let Some(t) = stack.pop() {
             match self.node(t) {
-                Node::Num(r) => constant += r,
+                Node::Num(r) => {
+                    if !r.is_zero() {
+                        constant = Some(match constant {
+                            Some(c) => c + r,
+                            None => r.clone(),
+                        });
+                    }
+                }
                 Node::Add(xs) => stack.extend(xs.iter().rev().copied()),
-                _ => {
-                    let (c, b) = self.split_coeff(t);
-                    bases.push((b, c));
+                // A scaled sum inside a sum is flattened: `x + 2*(y + z)` is `x + 2*y + 2*z`.
+                Node::Mul(fs) if fs.len() == 2 && matches!(self.node(fs[1]), Node::Add(_)) => {
+                    match (self.node(fs[0]).clone(), self.node(fs[1]).clone()) {
+                        (Node::Num(c), Node::Add(xs)) => {
+                            for &x in xs.iter() {
+                                stack.push(self.scale(&c, x));
+                            }
+                        }
+                        _ => items.push(t),
+                    }
+                }
+                _ => items.push(t),
+            }
+        }
+        // Like terms have equal keys; merge each run of equal keys.
+        items.sort_by(|a, b| self.term_key(a).cmp(self.term_key(b)));
+        let mut out: Vec<ExprId> = Vec::with_capacity(items.len() + 1);
+        let mut i = 0;
+        while i < items.len() {
+            let mut j = i + 1;
+            while j < items.len() && self.term_key(&items[j]) == self.term_key(&items[i]) {
+                j += 1;
+            }
+            if j == i + 1 {
+                out.push(items[i]);
+            } else {
+                let mut c = Rational::zero();
+                for &t in &items[i..j] {
+                    c += self.term_coeff(t);
+                }
+                if !c.is_zero() {
+                    let key = self.term_key(&items[i]).to_vec();
+                    let base = if key.len() == 1 { key[0] } else { self.intern(Node::Mul(key.into())) };
+                    out.push(self.term(c, base));
                 }
             }
+            i = j;
         }
-        if bases.is_empty() {
-            return self.num(constant);
-        }
-        bases.sort_by_key(|a| a.0);
-        let mut merged: Vec<(ExprId, Rational)> = Vec::with_capacity(bases.len());
-        for (b, c) in bases {
-            match merged.last_mut() {
-                Some((lb, lc)) if *lb == b => *lc += c,
-                _ => merged.push((b, c)),
-            }
-        }
-        merged.retain(|(_, c)| !c.is_zero());
-        merged.sort_by(|a, b| self.cmp_expr(a.0, b.0));
-        let mut out: Vec<ExprId> = Vec::with_capacity(merged.len() + 1);
-        if !constant.is_zero() {
-            out.push(self.num(constant));
-        }
-        for (b, c) in merged {
-            out.push(self.term(c, b));
+        out.sort_by(|&a, &b| self.cmp_expr(a, b));
+        if let Some(c) = constant.filter(|c| !c.is_zero()) {
+            out.insert(0, self.num(c));
         }
         match out.len() {
             0 => self.zero,
@@ -433,10 +478,18 @@ impl Pool {
         self.mul(&[n, a])
     }
 
+    /// The base of a factor (`x` for `x^2`).
+    fn factor_base(&self, f: ExprId) -> ExprId {
+        match self.node(f) {
+            Node::Pow(b, _) => *b,
+            _ => f,
+        }
+    }
+
     /// The canonical product of `factors`.
     pub fn mul(&mut self, factors: &[ExprId]) -> ExprId {
         let mut coeff = Rational::one();
-        let mut powers: Vec<(ExprId, Rational)> = Vec::with_capacity(factors.len());
+        let mut items: Vec<ExprId> = Vec::with_capacity(factors.len());
         let mut stack: Vec<ExprId> = factors.iter().rev().copied().collect();
         while let Some(f) = stack.pop() {
             match self.node(f) {
@@ -444,29 +497,46 @@ impl Pool {
                     if r.is_zero() {
                         return self.zero;
                     }
-                    coeff *= r;
+                    if !r.is_one() {
+                        coeff *= r;
+                    }
                 }
                 Node::Mul(xs) => stack.extend(xs.iter().rev().copied()),
-                Node::Pow(b, e) => powers.push((*b, e.clone())),
-                _ => powers.push((f, Rational::one())),
+                _ => items.push(f),
             }
         }
-        powers.sort_by_key(|a| a.0);
-        let mut merged: Vec<(ExprId, Rational)> = Vec::with_capacity(powers.len());
-        for (b, e) in powers {
-            match merged.last_mut() {
-                Some((lb, le)) if *lb == b => *le += e,
-                _ => merged.push((b, e)),
-            }
-        }
-        merged.retain(|(_, e)| !e.is_zero());
-        // Merged powers may fold to numbers (e.g. 2^(1/2) * 2^(1/2) = 2) or distribute again.
-        let mut rest: Vec<ExprId> = Vec::with_capacity(merged.len());
+        items.sort_by_key(|&f| self.factor_base(f));
+        // Like factors have equal bases; merge each run of equal bases by adding exponents. Merged
+        // powers may fold to numbers (2^(1/2) * 2^(1/2) = 2) or to products that need flattening.
+        let mut rest: Vec<ExprId> = Vec::with_capacity(items.len());
         let mut refold = false;
-        for (b, e) in merged {
-            let p = self.pow_unchecked(b, &e);
+        let mut i = 0;
+        while i < items.len() {
+            let base = self.factor_base(items[i]);
+            let mut j = i + 1;
+            while j < items.len() && self.factor_base(items[j]) == base {
+                j += 1;
+            }
+            let p = if j == i + 1 {
+                items[i]
+            } else {
+                let mut e = Rational::zero();
+                for &f in &items[i..j] {
+                    match self.node(f) {
+                        Node::Pow(_, x) => e += x,
+                        _ => e += Rational::one(),
+                    }
+                }
+                self.pow_unchecked(base, &e)
+            };
+            i = j;
             match self.node(p) {
-                Node::Num(r) => coeff *= r.clone(),
+                Node::Num(r) => {
+                    if r.is_zero() {
+                        return self.zero;
+                    }
+                    coeff *= r.clone();
+                }
                 Node::Mul(_) => {
                     refold = true;
                     rest.push(p);
@@ -483,20 +553,6 @@ impl Pool {
             return self.zero;
         }
         rest.sort_by(|&a, &b| self.cmp_factor(a, b));
-        // A number times a product with a sum factor goes into the first such sum, so `2*(x + y)` is
-        // `2*x + 2*y` and `2*(x + y)*z` is `(2*x + 2*y)*z` however the product was built (the result
-        // depends on the factors only, never on the order of construction).
-        if !coeff.is_one() {
-            let first_sum = rest.iter().enumerate().find_map(|(i, &f)| match self.node(f) {
-                Node::Add(ts) => Some((i, ts.clone())),
-                _ => None,
-            });
-            if let Some((pos, ts)) = first_sum {
-                let scaled: Vec<ExprId> = ts.iter().map(|&t| self.scale(&coeff, t)).collect();
-                rest[pos] = self.add(&scaled);
-                return self.mul(&rest);
-            }
-        }
         let mut out = Vec::with_capacity(rest.len() + 1);
         if !coeff.is_one() {
             out.push(self.num(coeff));
@@ -562,6 +618,14 @@ impl Pool {
                 let parts: Vec<ExprId> = fs.iter().map(|&f| self.pow_unchecked(f, exponent)).collect();
                 self.mul(&parts)
             }
+            Node::Mul(_) => {
+                let flat = self.flatten_scaled_sum(base);
+                if flat == base {
+                    self.intern(Node::Pow(base, exponent.clone()))
+                } else {
+                    self.pow_unchecked(flat, exponent)
+                }
+            }
             _ => self.intern(Node::Pow(base, exponent.clone())),
         }
     }
@@ -616,8 +680,10 @@ impl Pool {
         if let (Func::Ln, Node::Call(Func::Exp, x)) = (f, self.node(arg)) {
             return Ok(*x);
         }
-        if matches!(f, Func::Sin | Func::Cos | Func::Tan) && self.has_negative_sign(arg) {
-            let pos = self.neg(arg);
+        let arg = self.flatten_scaled_sum(arg);
+        if matches!(f, Func::Sin | Func::Cos | Func::Tan) && self.odd_sign(arg) {
+            let minus = self.neg(arg);
+            let pos = self.flatten_scaled_sum(minus);
             let inner = self.intern(Node::Call(f, pos));
             return Ok(if f == Func::Cos { inner } else { self.neg(inner) });
         }
@@ -639,7 +705,7 @@ impl Pool {
         if self.as_num(y).is_some_and(|r| r.is_zero()) && self.as_num(x).is_some_and(|r| r.is_positive()) {
             return self.zero;
         }
-        self.intern(Node::Atan2(y, x))
+        self.intern(Node::Atan2([y, x]))
     }
 
     /// True when the canonical form of `e` reads with a leading minus (`-x`, `-2*x*y`, `-x + y`
@@ -651,6 +717,43 @@ impl Pool {
             Node::Add(ts) => {
                 let first = ts.iter().find(|&&t| self.as_num(t).is_none()).copied().unwrap_or(ts[0]);
                 self.has_negative_sign(first)
+            }
+            _ => false,
+        }
+    }
+
+    /// A scaled sum `c*(x + y)` as the sum `c*x + c*y`; anything else as it is. Applied to function
+    /// arguments and to bases of fractional powers, where (unlike inside products) it cannot depend on
+    /// the order of construction.
+    pub fn flatten_scaled_sum(&mut self, e: ExprId) -> ExprId {
+        if let Node::Mul(fs) = self.node(e)
+            && fs.len() == 2
+            && let (Node::Num(c), Node::Add(ts)) = (self.node(fs[0]), self.node(fs[1]))
+        {
+            let (c, ts) = (c.clone(), ts.clone());
+            let scaled: Vec<ExprId> = ts.iter().map(|&t| self.scale(&c, t)).collect();
+            return self.add(&scaled);
+        }
+        e
+    }
+
+    /// The sign convention of parities (`sin(-x) = -sin(x)`): exactly one of `e` and `-e` has it, for
+    /// every non-zero `e`, so rewriting by parity always terminates in one canonical form.
+    pub fn odd_sign(&self, e: ExprId) -> bool {
+        match self.node(e) {
+            Node::Num(r) => r.is_negative(),
+            Node::Mul(fs) => {
+                let c_neg = self.as_num(fs[0]).is_some_and(|r| r.is_negative());
+                match fs.len() {
+                    2 if self.as_num(fs[0]).is_some() && matches!(self.node(fs[1]), Node::Add(_)) => {
+                        c_neg != self.odd_sign(fs[1])
+                    }
+                    _ => c_neg,
+                }
+            }
+            Node::Add(ts) => {
+                let first = ts.iter().find(|&&t| self.as_num(t).is_none()).copied().unwrap_or(ts[0]);
+                self.odd_sign(first)
             }
             _ => false,
         }
@@ -705,7 +808,7 @@ impl Pool {
     /// Memoised over the DAG, so shared subexpressions are visited once.
     pub fn rebuild(&mut self, e: ExprId, f: &mut RebuildFn<'_>) -> Result<ExprId, AlgebraError> {
         let order = self.reachable(&[e]);
-        let mut map: HashMap<ExprId, ExprId> = HashMap::with_capacity(order.len());
+        let mut map: HashMap<ExprId, ExprId> = HashMap::with_capacity_and_hasher(order.len(), Default::default());
         for id in order {
             let node = self.node(id).clone();
             let kids: Vec<ExprId> = node.children().iter().map(|c| map[c]).collect();
@@ -726,7 +829,7 @@ impl Pool {
             Node::Mul(_) => self.mul(kids),
             Node::Pow(_, e) => self.pow(kids[0], e)?,
             Node::Call(f, _) => self.call(*f, kids[0])?,
-            Node::Atan2(..) => self.atan2(kids[0], kids[1]),
+            Node::Atan2(_) => self.atan2(kids[0], kids[1]),
         })
     }
 
@@ -748,7 +851,7 @@ impl Pool {
 
     /// Replaces every intermediate symbol by its definition, recursively.
     pub fn inline_intermediates(&mut self, e: ExprId) -> Result<ExprId, AlgebraError> {
-        let mut cache: HashMap<SymbolId, ExprId> = HashMap::new();
+        let mut cache: HashMap<SymbolId, ExprId> = HashMap::default();
         self.inline_rec(e, &mut cache, 0)
     }
 

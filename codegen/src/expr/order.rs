@@ -9,19 +9,32 @@ use std::cmp::Ordering;
 use super::{ExprId, Node, Pool, Rational};
 
 impl Pool {
-    /// The factors of a term as `(base, exponent)` pairs, skipping the numeric coefficient.
-    fn factor_list(&self, e: ExprId) -> Vec<(ExprId, Rational)> {
-        match self.node(e) {
-            Node::Mul(fs) => fs.iter().filter(|&&f| self.as_num(f).is_none()).map(|&f| self.split_pow(f)).collect(),
-            Node::Num(_) => Vec::new(),
-            _ => vec![self.split_pow(e)],
+    /// The non-numeric factors of a term: the operands of a product after its coefficient, or the term.
+    fn term_factors<'a>(&'a self, e: &'a ExprId) -> &'a [ExprId] {
+        match self.node(*e) {
+            Node::Mul(fs) => match self.node(fs[0]) {
+                Node::Num(_) => &fs[1..],
+                _ => fs,
+            },
+            Node::Num(_) => &[],
+            _ => std::slice::from_ref(e),
         }
     }
 
-    fn split_pow(&self, e: ExprId) -> (ExprId, Rational) {
+    /// A factor as `(base, exponent)`, `None` standing for exponent 1.
+    fn split_pow(&self, e: ExprId) -> (ExprId, Option<&Rational>) {
         match self.node(e) {
-            Node::Pow(b, x) => (*b, x.clone()),
-            _ => (e, Rational::from_integer(1.into())),
+            Node::Pow(b, x) => (*b, Some(x)),
+            _ => (e, None),
+        }
+    }
+
+    fn cmp_exponent(a: Option<&Rational>, b: Option<&Rational>) -> Ordering {
+        match (a, b) {
+            (None, None) => Ordering::Equal,
+            (Some(x), Some(y)) => x.cmp(y),
+            (Some(x), None) => x.cmp(&Rational::from_integer(1.into())),
+            (None, Some(y)) => Rational::from_integer(1.into()).cmp(y),
         }
     }
 
@@ -30,10 +43,10 @@ impl Pool {
         if a == b {
             return Ordering::Equal;
         }
-        let fa = self.factor_list(a);
-        let fb = self.factor_list(b);
-        for ((ba, xa), (bb, xb)) in fa.iter().zip(fb.iter()) {
-            let o = self.cmp_base(*ba, *bb).then_with(|| xa.cmp(xb));
+        let fa = self.term_factors(&a);
+        let fb = self.term_factors(&b);
+        for (&x, &y) in fa.iter().zip(fb.iter()) {
+            let o = self.cmp_factor(x, y);
             if o != Ordering::Equal {
                 return o;
             }
@@ -48,7 +61,7 @@ impl Pool {
         }
         let (ba, xa) = self.split_pow(a);
         let (bb, xb) = self.split_pow(b);
-        self.cmp_base(ba, bb).then_with(|| xa.cmp(&xb))
+        self.cmp_base(ba, bb).then_with(|| Self::cmp_exponent(xa, xb))
     }
 
     fn rank(&self, e: ExprId) -> u8 {
@@ -56,7 +69,7 @@ impl Pool {
             Node::Num(_) => 0,
             Node::Sym(_) => 1,
             Node::Call(..) => 2,
-            Node::Atan2(..) => 3,
+            Node::Atan2(_) => 3,
             Node::Pow(..) => 4,
             Node::Mul(_) => 5,
             Node::Add(_) => 6,
@@ -75,7 +88,9 @@ impl Pool {
             (Node::Num(x), Node::Num(y)) => x.cmp(y),
             (Node::Sym(x), Node::Sym(y)) => self.symbol(*x).name.cmp(&self.symbol(*y).name).then_with(|| x.cmp(y)),
             (Node::Call(f, x), Node::Call(g, y)) => f.name().cmp(g.name()).then_with(|| self.cmp_expr(*x, *y)),
-            (Node::Atan2(y1, x1), Node::Atan2(y2, x2)) => self.cmp_expr(*y1, *y2).then_with(|| self.cmp_expr(*x1, *x2)),
+            (Node::Atan2([y1, x1]), Node::Atan2([y2, x2])) => {
+                self.cmp_expr(*y1, *y2).then_with(|| self.cmp_expr(*x1, *x2))
+            }
             (Node::Pow(b1, e1), Node::Pow(b2, e2)) => self.cmp_base(*b1, *b2).then_with(|| e1.cmp(e2)),
             (Node::Mul(xs), Node::Mul(ys)) | (Node::Add(xs), Node::Add(ys)) => {
                 for (x, y) in xs.iter().zip(ys.iter()) {

@@ -1,7 +1,7 @@
 //! Lowering of expressions to a flat SSA list: common subexpressions computed once (hash-consing in the
 //! pool plus value numbering here), dead code never emitted, constants folded, numbering deterministic.
 
-use std::collections::HashMap;
+use crate::hash::FxHashMap as HashMap;
 use std::fmt;
 
 use num_traits::{Signed, ToPrimitive};
@@ -311,11 +311,11 @@ impl<'p> Lowerer<'p> {
         let mut lw = Lowerer {
             pool,
             ssa: Ssa::default(),
-            done: HashMap::new(),
-            dedup: HashMap::new(),
-            inputs: HashMap::new(),
-            names: HashMap::new(),
-            uses: HashMap::new(),
+            done: HashMap::default(),
+            dedup: HashMap::default(),
+            inputs: HashMap::default(),
+            names: HashMap::default(),
+            uses: HashMap::default(),
         };
         for (k, &s) in inputs.iter().enumerate() {
             let name = pool.symbol(s).name.clone();
@@ -365,7 +365,7 @@ impl<'p> Lowerer<'p> {
             }
         }
         for id in self.pool.reachable(&all) {
-            for c in self.pool.node(id).children() {
+            for &c in self.pool.node(id).children() {
                 *self.uses.entry(c).or_insert(0) += 1;
             }
         }
@@ -397,16 +397,17 @@ impl<'p> Lowerer<'p> {
         v
     }
 
-    fn konst(&mut self, c: f64, what: &str) -> Result<Value, LowerError> {
+    /// A constant; `what` describes it for the error, and is only called on failure.
+    fn konst(&mut self, c: f64, what: impl FnOnce() -> String) -> Result<Value, LowerError> {
         if !c.is_finite() {
-            return Err(LowerError::NonFiniteConstant(what.to_string()));
+            return Err(LowerError::NonFiniteConstant(what()));
         }
         Ok(self.push(Inst::Const(c)))
     }
 
     fn rational(&mut self, r: &Rational) -> Result<Value, LowerError> {
         let c = r.to_f64().unwrap_or(f64::INFINITY);
-        self.konst(c, &crate::expr::display_rational(r))
+        self.konst(c, || crate::expr::display_rational(r))
     }
 
     /// The value of `e`, lowering it and its operands first.
@@ -477,7 +478,7 @@ impl<'p> Lowerer<'p> {
                     Func::Ln => Inst::Ln(a),
                 })
             }
-            Node::Atan2(y, x) => {
+            Node::Atan2([y, x]) => {
                 let (y, x) = (self.done[y], self.done[x]);
                 self.push(Inst::Atan2(y, x))
             }
@@ -611,7 +612,7 @@ impl<'p> Lowerer<'p> {
         });
         let negate = scale == -1.0;
         if scale != 1.0 && !negate {
-            let v = self.konst(scale, &crate::expr::display_rational(c))?;
+            let v = self.konst(scale, || crate::expr::display_rational(c))?;
             num.insert(0, v);
         }
         let mut acc = match num.first() {
