@@ -8,10 +8,14 @@ pub mod algebra;
 pub mod error;
 pub mod eval;
 pub mod expr;
+pub mod front;
 pub mod hash;
 pub mod lower;
+pub mod mechanics;
 #[doc(hidden)]
 pub mod testing;
 
 pub use error::AlgebraError;
 pub use expr::{ExprId, Func, Node, Pool, Rational, Symbol, SymbolId, SymbolKind};
+
+pub use front::{FileError, compile, compile_file, expand, generate_file};

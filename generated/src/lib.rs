@@ -1,1 +1,8 @@
-//! The solvers shipped with mechgen, emitted by `mechgen generate` from `models/*.mech`.
+//! The solvers shipped with mechgen, emitted by `mechgen generate` from `models/*.mech` and checked in
+//! (`tests/fresh.rs` fails when one is stale).
+#![no_std]
+
+#[path = "mcpherson_paper.rs"]
+mod mcpherson_paper_impl;
+
+pub use mcpherson_paper_impl::mcpherson_paper;

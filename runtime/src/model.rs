@@ -77,6 +77,19 @@ impl Status {
         }
         if any { Status::SINGULAR } else { Status::OK }
     }
+    /// `SINGULAR` unless every pivot is positive in every lane (a NaN pivot is not positive).
+    #[inline]
+    pub fn positive<S: Scalar>(pivots: &[S]) -> Status {
+        let mut bad = false;
+        for p in pivots {
+            let flag = S::splat(0.0).select_lt(*p, S::splat(0.0), S::splat(1.0));
+            for lane in 0..S::LANES {
+                bad |= flag.lane(lane) != 0.0;
+            }
+        }
+        if bad { Status::SINGULAR } else { Status::OK }
+    }
+
     /// `NON_FINITE` unless every value is finite in every lane.
     #[inline]
     pub fn finite<S: Scalar>(values: &[S]) -> Status {

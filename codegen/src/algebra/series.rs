@@ -6,8 +6,8 @@ use crate::expr::{ExprId, Func, Node, Pool, Rational, SymbolId, SymbolKind, int}
 impl Pool {
     /// The Taylor polynomial of `e` of total order `order` in the variables of `point`, about the
     /// values given there: `sum_{j <= order} (1/j!) (d/de)^j e(p + eps (x - p)) |_{eps = 0}`.
+    /// Intermediates are opaque: inline the ones that depend on the variables first.
     pub fn taylor(&mut self, e: ExprId, point: &[(SymbolId, ExprId)], order: u32) -> Result<ExprId, AlgebraError> {
-        let e = self.inline_intermediates(e)?;
         let eps = self.declare("__taylor_eps", SymbolKind::Parameter)?;
         let eps_e = self.sym(eps);
         let mut map = Vec::with_capacity(point.len());

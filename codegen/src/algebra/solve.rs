@@ -65,7 +65,8 @@ impl Solution {
 }
 
 impl Pool {
-    /// Solves the equations `eqs[i] = 0`, linear in `unknowns`, for the unknowns.
+    /// Solves the equations `eqs[i] = 0`, linear in `unknowns`, for the unknowns. Intermediates are
+    /// opaque here (inline them first to see through them).
     pub fn solve_linear(&mut self, eqs: &[ExprId], unknowns: &[SymbolId]) -> Result<Solution, SolveError> {
         let n = unknowns.len();
         let zero = self.zero();
@@ -74,7 +75,6 @@ impl Pool {
         // Rows of [A | b] as rational functions, then cleared of denominators.
         let mut rows: Vec<Vec<Poly>> = Vec::with_capacity(eqs.len());
         for (i, &eq) in eqs.iter().enumerate() {
-            let eq = self.inline_intermediates(eq)?;
             let mut coeffs = Vec::with_capacity(n + 1);
             for (j, &u) in unknowns.iter().enumerate() {
                 let a = self.diff(eq, u)?;

@@ -680,6 +680,20 @@ impl Pool {
         if let (Func::Ln, Node::Call(Func::Exp, x)) = (f, self.node(arg)) {
             return Ok(*x);
         }
+        // sin(atan2(y, x)) = y/sqrt(x^2 + y^2), cos(atan2(y, x)) = x/sqrt(x^2 + y^2): so a constant
+        // defined as L1*sin(theta0) with theta0 = atan2(ZP0, YP0) is exactly ZP0.
+        if let (Func::Sin | Func::Cos, Node::Atan2([y, x])) = (f, self.node(arg)) {
+            let (y, x) = (*y, *x);
+            let x2 = self.pow_unchecked(x, &int(2));
+            let y2 = self.pow_unchecked(y, &int(2));
+            let r2 = self.add2(x2, y2);
+            if self.as_num(r2).is_some_and(|r| r.is_zero()) {
+                return Err(AlgebraError::DivisionByZero);
+            }
+            let inv_r = self.pow_unchecked(r2, &ratio(-1, 2));
+            let side = if f == Func::Sin { y } else { x };
+            return Ok(self.mul2(side, inv_r));
+        }
         let arg = self.flatten_scaled_sum(arg);
         if matches!(f, Func::Sin | Func::Cos | Func::Tan) && self.odd_sign(arg) {
             let minus = self.neg(arg);

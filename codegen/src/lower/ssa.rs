@@ -232,8 +232,16 @@ impl Ssa {
         }
     }
 
+    /// The list restricted to the outputs whose names satisfy `keep`, without the code they do not use.
+    pub fn restricted(&self, keep: impl Fn(&str) -> bool) -> Ssa {
+        let mut s = self.clone();
+        s.outputs.retain(|(n, _)| keep(n));
+        s.dead_code_elimination();
+        s
+    }
+
     /// Removes instructions no output depends on and renumbers the rest in order.
-    fn dead_code_elimination(&mut self) {
+    pub fn dead_code_elimination(&mut self) {
         let mut live = vec![false; self.insts.len()];
         for (_, v) in &self.outputs {
             live[v.index()] = true;

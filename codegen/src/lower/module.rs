@@ -1,0 +1,361 @@
+//! Emission of a whole solver module for a compiled mechanism: `Params` (with the parameter groupings
+//! computed once per parameter set), `rhs`, `mass_matrix`, `outputs`, `dependents`, a fused
+//! `step_rk4`, the static model description and an impl of the runtime's `Model` trait.
+
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use super::emit::{EmitError, EmitOptions, emit_statements, f64_literal, ident};
+use crate::mechanics::compile::{ACC, Compiled, DEP, MASS, OUT, PIVOT};
+
+fn lit(i: usize) -> Literal {
+    Literal::usize_unsuffixed(i)
+}
+
+/// The module of a compiled mechanism.
+pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, EmitError> {
+    let rt = &opts.runtime;
+    let s = &opts.scalar;
+    let m = &c.mechanism;
+    let pool = &m.pool;
+    let lay = c.layout();
+    let n = lay.n;
+    let nu = lay.m;
+    let g = lay.g;
+    let np = m.params.len();
+    let module = ident(&m.name)?;
+    let coord_names: Vec<String> = m.coords.iter().map(|&x| pool.symbol(x).name.clone()).collect();
+    let input_names: Vec<String> = m.inputs.iter().map(|&x| pool.symbol(x).name.clone()).collect();
+    let output_names: Vec<String> = c.derivation.outputs.iter().map(|(o, _)| o.clone()).collect();
+    let dep_names: Vec<String> = c.derivation.dependents.iter().map(|&(d, _)| pool.symbol(d).name.clone()).collect();
+    let n_out = output_names.len();
+    let n_dep = dep_names.len();
+    let display = &m.display_name;
+
+    // Input bindings of the main list.
+    let mut bindings: Vec<TokenStream> = Vec::with_capacity(c.main.inputs.len());
+    bindings.push(quote!(t));
+    for i in 0..n {
+        let i = lit(i);
+        bindings.push(quote!(q[#i]));
+    }
+    for i in 0..n {
+        let i = lit(i);
+        bindings.push(quote!(qd[#i]));
+    }
+    for i in 0..nu {
+        let i = lit(i);
+        bindings.push(quote!(u[#i]));
+    }
+    for i in 0..nu {
+        let i = lit(i);
+        bindings.push(quote!(ud[#i]));
+    }
+    for k in 0..g {
+        let k = lit(k);
+        bindings.push(quote!(p.groupings[#k]));
+    }
+
+    // rhs: accelerations and pivots.
+    let rhs = c.function(&[ACC, PIVOT]);
+    let (rhs_body, rhs_outs) = emit_statements(&rhs, &bindings, opts)?;
+    let (acc_outs, pivot_outs): (Vec<_>, Vec<_>) =
+        rhs.outputs.iter().zip(rhs_outs).partition(|((name, _), _)| name.starts_with(ACC));
+    let acc_outs: Vec<TokenStream> = acc_outs.into_iter().map(|(_, t)| t).collect();
+    let pivot_outs: Vec<TokenStream> = pivot_outs.into_iter().map(|(_, t)| t).collect();
+    let rhs_ops = rhs.op_count();
+    let rhs_ops_text = rhs_ops.to_string();
+    let (adds, muls, divs, sqrts, trigs) = (rhs_ops.add, rhs_ops.mul, rhs_ops.div, rhs_ops.sqrt, rhs_ops.trig);
+
+    // mass_matrix.
+    let mass = c.function(&[MASS]);
+    let (mass_body, mass_outs) = emit_statements(&mass, &bindings, opts)?;
+    let mut mass_entries = vec![vec![quote!(<#s as #rt::Scalar>::splat(0.0f64)); n]; n];
+    for ((name, _), tokens) in mass.outputs.iter().zip(mass_outs) {
+        let mut parts = name[MASS.len()..].split(':').map(|x| x.parse::<usize>().unwrap_or(0));
+        let (i, j) = (parts.next().unwrap_or(0), parts.next().unwrap_or(0));
+        mass_entries[i][j] = tokens.clone();
+        mass_entries[j][i] = tokens;
+    }
+    let mass_rows: Vec<TokenStream> = mass_entries.iter().map(|row| quote!([#(#row),*])).collect();
+
+    // outputs and dependents, in declaration order.
+    let outs = c.function(&[OUT]);
+    let (out_body, out_vals) = emit_statements(&outs, &bindings, opts)?;
+    let deps = c.function(&[DEP]);
+    let (dep_body, dep_vals) = emit_statements(&deps, &bindings, opts)?;
+
+    // Parameters and groupings.
+    let pnames: Vec<proc_macro2::Ident> = m.params.iter().map(|p| ident(&p.name)).collect::<Result<_, _>>()?;
+    let setters: Vec<proc_macro2::Ident> = m.params.iter().map(|p| format_ident!("set_{}", p.name)).collect();
+    let withs: Vec<proc_macro2::Ident> = m.params.iter().map(|p| format_ident!("with_{}", p.name)).collect();
+    let defaults: Vec<Literal> = m.params.iter().map(|p| f64_literal(p.default)).collect::<Result<_, _>>()?;
+    let pdocs: Vec<String> = m
+        .params
+        .iter()
+        .map(|p| {
+            let unit = if p.unit.is_empty() { String::new() } else { format!(" [{}]", p.unit) };
+            format!(
+                " {}{} (default {}).",
+                if p.doc.is_empty() { p.name.as_str() } else { p.doc.as_str() },
+                unit,
+                p.default
+            )
+        })
+        .collect();
+    let pinfo: Vec<TokenStream> = m
+        .params
+        .iter()
+        .zip(&defaults)
+        .map(|(p, d)| {
+            let (name, unit, doc) = (&p.name, &p.unit, &p.doc);
+            quote!(#rt::ParamInfo { name: #name, unit: #unit, doc: #doc, default: #d })
+        })
+        .collect();
+    let gbindings: Vec<TokenStream> = pnames.iter().map(|p| quote!(self.#p)).collect();
+    let (g_body, g_outs) = emit_statements(&c.groupings, &gbindings, opts)?;
+    let gnames: Vec<String> = c.groupings.outputs.iter().map(|(n, _)| n.clone()).collect();
+    let gdoc = format!(
+        " Parameter groupings, computed once per parameter set by `update`: {}.",
+        if gnames.is_empty() { "none".to_string() } else { gnames.join(", ") }
+    );
+    let indices: Vec<Literal> = (0..np).map(lit).collect();
+
+    let doc = format!(
+        " {}\n\n Generated by mechgen from the declaration of `{}`: {} coordinate(s) ({}), {} input(s) ({}), {} parameter(s).\n `rhs` costs {}.",
+        if m.doc.is_empty() { "A mechanism solver." } else { m.doc.as_str() },
+        display,
+        n,
+        coord_names.join(", "),
+        nu,
+        input_names.join(", "),
+        np,
+        rhs_ops_text
+    );
+    let n_l = lit(n);
+    let nu_l = lit(nu);
+    let np_l = lit(np);
+    let g_l = lit(g);
+    let nout_l = lit(n_out);
+    let ndep_l = lit(n_dep);
+    let qi: Vec<TokenStream> = (0..n)
+        .map(|i| {
+            let i = lit(i);
+            quote!(q[#i])
+        })
+        .collect();
+    let qdi: Vec<TokenStream> = (0..n)
+        .map(|i| {
+            let i = lit(i);
+            quote!(qd[#i])
+        })
+        .collect();
+    let ui: Vec<TokenStream> = (0..nu)
+        .map(|i| {
+            let i = lit(i);
+            quote!(u[#i])
+        })
+        .collect();
+    let udi: Vec<TokenStream> = (0..nu)
+        .map(|i| {
+            let i = lit(i);
+            quote!(ud[#i])
+        })
+        .collect();
+    let out_idx: Vec<Literal> = (0..n_out).map(lit).collect();
+    let acc_idx: Vec<Literal> = (0..n).map(lit).collect();
+
+    let doc_lines: Vec<&str> = doc.split('\n').collect();
+    Ok(quote! {
+        #(#[doc = #doc_lines])*
+        #[allow(clippy::all, clippy::pedantic, unused_variables, unused_parens, non_snake_case, dead_code)]
+        pub mod #module {
+            /// The model's name at the command line.
+            pub const NAME: &str = #display;
+            /// Number of generalized coordinates.
+            pub const N: usize = #n_l;
+            /// Number of inputs.
+            pub const INPUTS: usize = #nu_l;
+            /// Number of parameters.
+            pub const PARAMS: usize = #np_l;
+            /// Number of parameter groupings.
+            pub const GROUPINGS: usize = #g_l;
+            /// Operation counts of `rhs`.
+            pub const RHS_OPS: &str = #rhs_ops_text;
+            /// Additions, subtractions and negations in `rhs`.
+            pub const RHS_ADDS: usize = #adds;
+            /// Multiplications in `rhs`.
+            pub const RHS_MULS: usize = #muls;
+            /// Divisions and reciprocals in `rhs`.
+            pub const RHS_DIVS: usize = #divs;
+            /// Square roots in `rhs`.
+            pub const RHS_SQRTS: usize = #sqrts;
+            /// Trigonometric calls in `rhs` (a sin/cos pair counts once).
+            pub const RHS_TRIG: usize = #trigs;
+            /// Names of the generalized coordinates.
+            pub const COORDINATE_NAMES: [&str; #n_l] = [#(#coord_names),*];
+            /// Names of the inputs.
+            pub const INPUT_NAMES: [&str; #nu_l] = [#(#input_names),*];
+            /// Names of the outputs.
+            pub const OUTPUT_NAMES: [&str; #nout_l] = [#(#output_names),*];
+            /// Names of the dependent coordinates.
+            pub const DEPENDENT_NAMES: [&str; #ndep_l] = [#(#dep_names),*];
+            /// The parameters.
+            pub const PARAMETERS: [#rt::ParamInfo; #np_l] = [#(#pinfo),*];
+            /// What the runtime needs to know.
+            pub const INFO: #rt::ModelInfo = #rt::ModelInfo {
+                name: NAME,
+                coordinates: &COORDINATE_NAMES,
+                inputs: &INPUT_NAMES,
+                outputs: &OUTPUT_NAMES,
+                parameters: &PARAMETERS,
+            };
+
+            /// One parameter set (one per lane for SIMD scalars). `Default` is the declared defaults.
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct Params<#s = f64> {
+                #(#[doc = #pdocs] #pnames: #s,)*
+                #[doc = #gdoc]
+                groupings: [#s; #g_l],
+            }
+
+            impl<#s: #rt::Scalar> Default for Params<#s> {
+                fn default() -> Self {
+                    Self::from_values([#(<#s as #rt::Scalar>::splat(#defaults)),*])
+                }
+            }
+
+            impl<#s: #rt::Scalar> Params<#s> {
+                /// A parameter set from values in declaration order.
+                pub fn from_values(values: [#s; #np_l]) -> Self {
+                    let mut p = Params { #(#pnames: values[#indices],)* groupings: [<#s as #rt::Scalar>::splat(0.0f64); #g_l] };
+                    p.update();
+                    p
+                }
+                /// The values in declaration order.
+                pub fn values(&self) -> [#s; #np_l] {
+                    [#(self.#pnames),*]
+                }
+                /// The parameter groupings (see the module summary).
+                pub fn groupings(&self) -> &[#s; #g_l] {
+                    &self.groupings
+                }
+                #(
+                    #[doc = #pdocs]
+                    pub fn #pnames(&self) -> #s { self.#pnames }
+                    /// Sets the parameter and recomputes the groupings.
+                    pub fn #setters(&mut self, value: #s) { self.#pnames = value; self.update(); }
+                    /// The parameter set with this parameter changed.
+                    pub fn #withs(mut self, value: #s) -> Self { self.#setters(value); self }
+                )*
+                fn update(&mut self) {
+                    #g_body
+                    self.groupings = [#(#g_outs),*];
+                }
+            }
+
+            /// The state: coordinates and velocities.
+            #[derive(Clone, Copy, Debug, PartialEq, Default)]
+            pub struct State<#s = f64> {
+                /// Generalized coordinates.
+                pub q: [#s; #n_l],
+                /// Their velocities.
+                pub qd: [#s; #n_l],
+            }
+
+            /// The inputs at one time: values and first derivatives.
+            #[derive(Clone, Copy, Debug, PartialEq, Default)]
+            pub struct Input<#s = f64> {
+                /// Input values.
+                pub u: [#s; #nu_l],
+                /// Their time derivatives.
+                pub ud: [#s; #nu_l],
+            }
+
+            /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)` and a status: `SINGULAR` when a pivot of the
+            /// mass matrix is not positive, `NON_FINITE` when a result is not finite.
+            #[inline]
+            pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
+                #rhs_body
+                let qdd = [#(#acc_outs),*];
+                let status = #rt::Status::positive(&[#(#pivot_outs),*]).union(#rt::Status::finite(&qdd));
+                (qdd, status)
+            }
+
+            /// The mass matrix `M(q)`.
+            #[inline]
+            pub fn mass_matrix<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [[#s; #n_l]; #n_l] {
+                #mass_body
+                [#(#mass_rows),*]
+            }
+
+            /// The declared outputs, in the order of `OUTPUT_NAMES`.
+            #[inline]
+            pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #nout_l] {
+                #out_body
+                [#(#out_vals),*]
+            }
+
+            /// The dependent coordinates, in the order of `DEPENDENT_NAMES`.
+            #[inline]
+            pub fn dependents<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #ndep_l] {
+                #dep_body
+                [#(#dep_vals),*]
+            }
+
+            /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
+            /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
+            #[inline]
+            pub fn step_rk4<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>) -> #rt::Status {
+                let half = dt * <#s as #rt::Scalar>::splat(0.5f64);
+                let sixth = dt * <#s as #rt::Scalar>::splat(1.0f64 / 6.0f64);
+                let q0 = x.q;
+                let v0 = x.qd;
+                let (a1, s1) = rhs(p, t, &q0, &v0, &u0.u, &u0.ud);
+                let q2: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + half * v0[i]);
+                let v2: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + half * a1[i]);
+                let (a2, s2) = rhs(p, t + half, &q2, &v2, &u_half.u, &u_half.ud);
+                let q3: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + half * v2[i]);
+                let v3: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + half * a2[i]);
+                let (a3, s3) = rhs(p, t + half, &q3, &v3, &u_half.u, &u_half.ud);
+                let q4: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + dt * v3[i]);
+                let v4: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + dt * a3[i]);
+                let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
+                let two = <#s as #rt::Scalar>::splat(2.0f64);
+                x.q = ::core::array::from_fn(|i| q0[i] + sixth * (v0[i] + two * (v2[i] + v3[i]) + v4[i]));
+                x.qd = ::core::array::from_fn(|i| v0[i] + sixth * (a1[i] + two * (a2[i] + a3[i]) + a4[i]));
+                s1.union(s2).union(s3).union(s4)
+            }
+
+            impl<#s: #rt::Scalar> #rt::Model<#s> for Params<#s> {
+                const INFO: &'static #rt::ModelInfo = &INFO;
+
+                fn accelerations(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s]) -> #rt::Status {
+                    let (a, status) = rhs(self, t, &[#(#qi),*], &[#(#qdi),*], &[#(#ui),*], &[#(#udi),*]);
+                    #(qdd[#acc_idx] = a[#acc_idx];)*
+                    status
+                }
+
+                fn outputs(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
+                    let o = outputs(self, t, &[#(#qi),*], &[#(#qdi),*], &[#(#ui),*], &[#(#udi),*]);
+                    #(out[#out_idx] = o[#out_idx];)*
+                    #rt::Status::finite(&o)
+                }
+
+                fn param(&self, index: usize) -> #s {
+                    match index {
+                        #(#indices => self.#pnames,)*
+                        _ => <#s as #rt::Scalar>::splat(f64::NAN),
+                    }
+                }
+
+                fn set_param(&mut self, index: usize, value: #s) {
+                    match index {
+                        #(#indices => self.#setters(value),)*
+                        _ => {}
+                    }
+                }
+            }
+        }
+    })
+}

@@ -1,0 +1,57 @@
+//! The checked-in solvers are exactly what `mechgen generate` emits from their declarations, and their
+//! derivation summaries are snapshotted. Run with `UPDATE_GENERATED=1` to rewrite stale files.
+
+use std::path::{Path, PathBuf};
+
+/// `(declaration, emitted file)` relative to the workspace root.
+const MODELS: &[(&str, &str)] = &[("generated/models/mcpherson_paper.mech", "generated/src/mcpherson_paper.rs")];
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
+}
+
+/// The command that regenerates one file, as the banner names it.
+pub fn command(mech: &str, out: &str) -> String {
+    format!("mechgen generate {mech} -o {out}")
+}
+
+#[test]
+fn generated_is_fresh() {
+    let update = std::env::var_os("UPDATE_GENERATED").is_some();
+    for &(mech, out) in MODELS {
+        let text = std::fs::read_to_string(root().join(mech)).expect("declaration");
+        let code = match mechgen_codegen::generate_file(&text, mech, &command(mech, out)) {
+            Ok(code) => code,
+            Err(errors) => panic!("{mech} does not compile: {errors:?}"),
+        };
+        let path = root().join(out);
+        let committed = std::fs::read_to_string(&path).unwrap_or_default();
+        if update {
+            std::fs::write(&path, &code).expect("write");
+        } else {
+            assert!(
+                committed == code,
+                "{out} is stale: run `cargo run -- generate {mech} -o {out}` (or UPDATE_GENERATED=1 cargo test -p mechgen-generated)"
+            );
+        }
+    }
+}
+
+#[test]
+fn derivation_summaries() {
+    for &(mech, _) in MODELS {
+        let text = std::fs::read_to_string(root().join(mech)).expect("declaration");
+        let compiled = mechgen_codegen::compile_file(&text, mech).expect("compiles");
+        let name = Path::new(mech).file_stem().unwrap().to_string_lossy().to_string();
+        insta::assert_snapshot!(format!("{name}_summary"), compiled.summary());
+    }
+}
+
+#[test]
+fn emitted_code_snapshots() {
+    for &(_, out) in MODELS {
+        let code = std::fs::read_to_string(root().join(out)).expect("generated file");
+        let name = Path::new(out).file_stem().unwrap().to_string_lossy().to_string();
+        insta::assert_snapshot!(format!("{name}_code"), code);
+    }
+}
