@@ -1,0 +1,12 @@
+mechgen::mechanism! {
+    model oscillator;
+    coordinates x;
+    parameter m: "kg" = 1.0;
+    parameter k: "N/m" = 100;
+    dependent y1, y2;
+    constraint y1 + y2 = x;
+    constraint 2*y1 + 2*y2 = 2*x;
+    kinetic = 1/2*m*(x_dot^2 + y1_dot^2);
+}
+
+fn main() {}
