@@ -1,0 +1,202 @@
+//! `mechgen eval (--model NAME | --mech FILE.mech) --states IN.csv [-o OUT.csv]`: accelerations,
+//! dependent coordinates and outputs at given states, at full precision.
+
+use std::io::Write as _;
+use std::path::PathBuf;
+
+use super::CliError;
+use super::format::exact;
+use super::generate::{mech_error, read_mech};
+use super::output::Output;
+
+/// Arguments of `mechgen eval`.
+#[derive(Debug, clap::Args)]
+#[command(group = clap::ArgGroup::new("source").required(true).args(["model", "mech"]))]
+pub struct Args {
+    /// A shipped model (see `mechgen models`).
+    #[arg(long)]
+    pub model: Option<String>,
+    /// A declaration, evaluated through the interpreter without compiling it.
+    #[arg(long)]
+    pub mech: Option<PathBuf>,
+    /// CSV whose header names the coordinates, their velocities and the inputs with their derivatives,
+    /// in any order (`zs,zu,zs_dot,zu_dot,zr,zr_dot`).
+    #[arg(long)]
+    pub states: PathBuf,
+    /// Parameter overrides, `name=value`.
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub params: Vec<String>,
+    /// Where to write the result (standard output when absent).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// What one evaluation needs to know about a model.
+struct Columns {
+    coords: Vec<String>,
+    inputs: Vec<String>,
+    results: Vec<String>,
+}
+
+fn parse_param(text: &str) -> Result<(String, f64), CliError> {
+    let (name, value) =
+        text.split_once('=').ok_or_else(|| CliError::input(format!("--param `{text}`: expected NAME=VALUE")))?;
+    let v: f64 =
+        value.trim().parse().map_err(|_| CliError::input(format!("--param `{text}`: `{value}` is not a number")))?;
+    if !v.is_finite() {
+        return Err(CliError::input(format!("--param `{text}`: the value must be finite")));
+    }
+    Ok((name.trim().to_string(), v))
+}
+
+/// Reads the states: one row per state, the columns found by name.
+fn read_states(path: &std::path::Path, cols: &Columns) -> Result<(Vec<String>, Vec<Vec<f64>>), CliError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))?;
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let mut needed: Vec<String> = Vec::new();
+    needed.extend(cols.coords.iter().cloned());
+    needed.extend(cols.coords.iter().map(|c| format!("{c}_dot")));
+    needed.extend(cols.inputs.iter().cloned());
+    needed.extend(cols.inputs.iter().map(|u| format!("{u}_dot")));
+    let mut index = Vec::with_capacity(needed.len());
+    for n in &needed {
+        match header.iter().position(|h| h == n) {
+            Some(i) => index.push(i),
+            None => {
+                return Err(CliError::input(format!(
+                    "{}: missing column `{n}` (needed: {})",
+                    path.display(),
+                    needed.join(",")
+                )));
+            }
+        }
+    }
+    let mut rows = Vec::new();
+    for (line, rec) in reader.records().enumerate() {
+        let rec = rec.map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+        let mut row = Vec::with_capacity(index.len());
+        for (&i, name) in index.iter().zip(&needed) {
+            let cell = rec.get(i).unwrap_or("");
+            let v: f64 = cell.parse().map_err(|_| {
+                CliError::input(format!(
+                    "{}: row {}: `{cell}` in column `{name}` is not a number",
+                    path.display(),
+                    line + 2
+                ))
+            })?;
+            if !v.is_finite() {
+                return Err(CliError::input(format!(
+                    "{}: row {}: column `{name}` is not finite",
+                    path.display(),
+                    line + 2
+                )));
+            }
+            row.push(v);
+        }
+        rows.push(row);
+    }
+    Ok((needed, rows))
+}
+
+/// Runs `mechgen eval`.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let overrides: Vec<(String, f64)> = args.params.iter().map(|p| parse_param(p)).collect::<Result<_, _>>()?;
+    let (cols, eval): (Columns, Box<dyn Fn(&[f64]) -> Result<Vec<f64>, String>>) = match (&args.model, &args.mech) {
+        (Some(name), _) => {
+            let mut model = crate::registry::find(name).map_err(CliError::input)?;
+            for (n, v) in &overrides {
+                model.set_param(n, *v).map_err(CliError::input)?;
+            }
+            let info = model.info();
+            let n = info.coordinates.len();
+            let m = info.inputs.len();
+            let k = info.outputs.len();
+            let mut results: Vec<String> = info.coordinates.iter().map(|c| format!("{c}_ddot")).collect();
+            results.extend(info.outputs.iter().map(|o| o.to_string()));
+            let cols = Columns {
+                coords: info.coordinates.iter().map(|s| s.to_string()).collect(),
+                inputs: info.inputs.iter().map(|s| s.to_string()).collect(),
+                results,
+            };
+            let f = move |s: &[f64]| -> Result<Vec<f64>, String> {
+                let (q, rest) = s.split_at(n);
+                let (qd, rest) = rest.split_at(n);
+                let (u, ud) = rest.split_at(m);
+                let mut qdd = vec![0.0; n];
+                let st = model.accelerations(0.0, q, qd, u, ud, &mut qdd);
+                let mut out = vec![0.0; k];
+                let st2 = model.outputs(0.0, q, qd, u, ud, &mut out);
+                if !st.is_ok() || !st2.is_ok() {
+                    return Err(format!("the model failed ({st:?}) at state {s:?}"));
+                }
+                qdd.extend(out);
+                Ok(qdd)
+            };
+            (cols, Box::new(f))
+        }
+        (None, Some(path)) => {
+            let text = read_mech(path)?;
+            let compiled = mechgen::codegen::compile_file(&text, &path.display().to_string()).map_err(mech_error)?;
+            let mech = &compiled.mechanism;
+            let mut params: Vec<f64> = mech.params.iter().map(|p| p.default).collect();
+            for (n, v) in &overrides {
+                let i = mech.params.iter().position(|p| &p.name == n).ok_or_else(|| {
+                    let known: Vec<&str> = mech.params.iter().map(|p| p.name.as_str()).collect();
+                    CliError::input(format!("unknown parameter `{n}` (parameters: {})", known.join(", ")))
+                })?;
+                params[i] = *v;
+            }
+            let name = |s| mech.pool.symbol(s).name.clone();
+            let coords: Vec<String> = mech.coords.iter().map(|&s| name(s)).collect();
+            let inputs: Vec<String> = mech.inputs.iter().map(|&s| name(s)).collect();
+            let mut results: Vec<String> = coords.iter().map(|c| format!("{c}_ddot")).collect();
+            results.extend(compiled.derivation.dependents.iter().map(|&(d, _)| name(d)));
+            results.extend(compiled.derivation.outputs.iter().map(|(o, _)| o.clone()));
+            let mut keys: Vec<String> = coords.iter().map(|c| format!("acc:{c}")).collect();
+            keys.extend(compiled.derivation.dependents.iter().map(|&(d, _)| format!("dep:{}", name(d))));
+            keys.extend(compiled.derivation.outputs.iter().map(|(o, _)| format!("out:{o}")));
+            let (n, m) = (coords.len(), inputs.len());
+            let groupings = compiled.groupings_of(&params);
+            let cols = Columns { coords, inputs, results };
+            let f = move |s: &[f64]| -> Result<Vec<f64>, String> {
+                let (q, rest) = s.split_at(n);
+                let (qd, rest) = rest.split_at(n);
+                let (u, ud) = rest.split_at(m);
+                let vals = compiled.eval(&groupings, 0.0, q, qd, u, ud);
+                keys.iter()
+                    .map(|k| vals.iter().find(|(n, _)| n == k).map(|v| v.1).ok_or_else(|| format!("no value for {k}")))
+                    .collect()
+            };
+            (cols, Box::new(f))
+        }
+        (None, None) => return Err(CliError::input("give --model NAME or --mech FILE.mech")),
+    };
+    let (names, rows) = read_states(&args.states, &cols)?;
+    let mut text = String::new();
+    text.push_str(&names.iter().chain(cols.results.iter()).cloned().collect::<Vec<_>>().join(","));
+    text.push('\n');
+    for row in &rows {
+        let res = eval(row).map_err(|e| CliError::Numerical(e))?;
+        let cells: Vec<String> = row.iter().chain(res.iter()).map(|&v| exact(v)).collect();
+        text.push_str(&cells.join(","));
+        text.push('\n');
+    }
+    match &args.output {
+        Some(path) => {
+            let mut out = Output::create(path)?;
+            out.write_with(|f| f.write_all(text.as_bytes()))?;
+            out.commit()
+        }
+        None => std::io::stdout()
+            .lock()
+            .write_all(text.as_bytes())
+            .map_err(|e| CliError::input(format!("cannot write to standard output: {e}"))),
+    }
+}
