@@ -34,7 +34,7 @@
 //! assert!((qdd[0] + 4.0).abs() < 1e-12);
 //! // Integrate a step of the base with the runtime's driver.
 //! let roads = [road::parse("step:t0=0.1,t1=0.11,h=0.01").unwrap()];
-//! let run = simulate(&p, &roads, &[0.0, 0.0], &SimOptions { t_end: 2.0, ..SimOptions::default() }).unwrap();
+//! let run = simulate(&p, &roads, &[0.0, 0.0], &SimOptions { t_end: 4.0, ..SimOptions::default() }).unwrap();
 //! let x = run.column("x", 0).unwrap();
 //! assert!((x.last().unwrap() - 0.01).abs() < 1e-4); // settled on the raised base
 //! ```
@@ -45,3 +45,5 @@ pub use mechgen_codegen as codegen;
 pub use mechgen_generated as models;
 pub use mechgen_macros::mechanism;
 pub use mechgen_runtime as runtime;
+
+pub mod registry;

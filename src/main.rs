@@ -1,2 +1,57 @@
-//! The `mechgen` command-line tool.
-fn main() {}
+//! The `mechgen` command-line tool: lists, simulates and sweeps the registered models and redraws the
+//! paper's figures. Every failure is one line on stderr (`error: ...`) and a non-zero exit status:
+//! 2 for bad input, 1 when a simulation fails numerically.
+
+mod cli;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    quiet_panics();
+    let parsed = cli::Cli::try_parse();
+    let args = match parsed {
+        Ok(args) => args,
+        Err(e) => return usage_error(&e),
+    };
+    match cli::run(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+/// Help and version go to stdout as clap renders them; usage errors become one line, exit status 2.
+fn usage_error(e: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = e.print();
+            ExitCode::from(if e.use_stderr() { 2 } else { 0 })
+        }
+        _ => {
+            let subcommand = std::env::args()
+                .nth(1)
+                .filter(|a| ["models", "simulate", "sweep", "figures", "eval", "generate"].contains(&a.as_str()));
+            eprintln!("error: {}", cli::clap_error_line(e, subcommand.as_deref()));
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// A panic is a bug: report it as one line, without the backtrace hint, instead of the default text.
+fn quiet_panics() {
+    std::panic::set_hook(Box::new(|info| {
+        let message = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_string());
+        let place = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+        eprintln!("error: internal error (a bug in mechgen): {}{place}", message.replace('\n', "; "));
+    }));
+}

@@ -2,6 +2,9 @@
 //! against the exact limits at Zs = 0 (EQUATIONS.md section 8), against the independent reference
 //! states, and against the same declaration expanded inline by `mechgen::mechanism!`.
 
+// Parallel arrays (generated, hand-derived, reference) are compared index by index.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::paper_hand::{self, PaperParams};

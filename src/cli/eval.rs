@@ -31,6 +31,9 @@ pub struct Args {
     pub output: Option<PathBuf>,
 }
 
+/// Results (accelerations, dependents, outputs) of one state `[q, q_dot, u, u_dot]`.
+type Evaluator = Box<dyn Fn(&[f64]) -> Result<Vec<f64>, String>>;
+
 /// What one evaluation needs to know about a model.
 struct Columns {
     coords: Vec<String>,
@@ -108,9 +111,9 @@ fn read_states(path: &std::path::Path, cols: &Columns) -> Result<(Vec<String>, V
 /// Runs `mechgen eval`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let overrides: Vec<(String, f64)> = args.params.iter().map(|p| parse_param(p)).collect::<Result<_, _>>()?;
-    let (cols, eval): (Columns, Box<dyn Fn(&[f64]) -> Result<Vec<f64>, String>>) = match (&args.model, &args.mech) {
+    let (cols, eval): (Columns, Evaluator) = match (&args.model, &args.mech) {
         (Some(name), _) => {
-            let mut model = crate::registry::find(name).map_err(CliError::input)?;
+            let mut model = mechgen::registry::find(name).map_err(CliError::input)?;
             for (n, v) in &overrides {
                 model.set_param(n, *v).map_err(CliError::input)?;
             }
@@ -183,7 +186,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     text.push_str(&names.iter().chain(cols.results.iter()).cloned().collect::<Vec<_>>().join(","));
     text.push('\n');
     for row in &rows {
-        let res = eval(row).map_err(|e| CliError::Numerical(e))?;
+        let res = eval(row).map_err(CliError::Numerical)?;
         let cells: Vec<String> = row.iter().chain(res.iter()).map(|&v| exact(v)).collect();
         text.push_str(&cells.join(","));
         text.push('\n');

@@ -1,0 +1,394 @@
+//! `mechgen figures`: the paper's Figs. 6-9 (Hurel, Mandow & García-Cerezo 2012) redrawn for every
+//! registered model that has what each figure needs, one panel per model side by side with the other
+//! models drawn faintly behind, as PNG and SVG with the numbers behind each figure as CSV.
+//!
+//! | figure | what | needs |
+//! |---|---|---|
+//! | 6 | sprung-mass displacement Zs (m) against time on the road of eq. (41), 0-50 s | coordinate `zs`, one input |
+//! | 7 | sprung-mass acceleration (mm/s²) around the bump, 14.8-17 s (the paper prints 3-5 s; EQUATIONS.md A13) | coordinate `zs`, one input |
+//! | 8 | wheel vertical motion Zu (m) against camber angle (degree), kinematic sweep zs = 0, Zu ±0.1 m | coordinate `zu`, output `beta` |
+//! | 9 | wheel vertical motion Zu (m) against track width variation (m), same sweep | coordinate `zu`, output `ytl` |
+//!
+//! Track width variation is read as the lateral shift of the tyre contact point, the `ytl` output
+//! (eq. (23): YC - R beta - YC0 in the paper model; EQUATIONS.md section 11 for the exact one).
+
+use std::path::{Path, PathBuf};
+
+use mechgen::registry::{self, ModelEntry};
+use mechgen_runtime::integrate::Dopri5Options;
+use mechgen_runtime::{Method, SimOptions};
+
+use super::CliError;
+use super::format::Table;
+use super::output::{self, Output};
+use plotters::style::RGBColor;
+
+use super::plot::{self, Figure, PALETTE, Panel, Series};
+use super::simulate::{parse_roads, run_model, trajectory_table};
+use super::sweep::kinematic_sweep;
+
+/// The models the paper's figures compare, drawn first and in this order when registered.
+pub const PAPER_MODELS: [&str; 2] = ["mcpherson-paper", "mcpherson-exact"];
+
+const T_END: f64 = 50.0;
+const OUTPUT_INTERVAL: f64 = 1e-3;
+/// Fig. 6 is drawn and tabulated every this many recorded points (10 ms).
+const FIG6_STRIDE: usize = 10;
+/// The window of Fig. 7 (s).
+const FIG7_WINDOW: (f64, f64) = (14.8, 17.0);
+/// Wheel travel of Figs. 8 and 9 (m) and its number of points.
+const SWEEP: (f64, f64, usize) = (-0.1, 0.1, 201);
+
+/// Arguments of `mechgen figures`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Writes figN.png, figN.svg and figN.csv for N = 6..9 into DIR (created if missing). \
+                        A figure that no registered model can draw is skipped with a note.")]
+pub struct Args {
+    /// Directory for the figures.
+    #[arg(short, long, value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+/// Runs `mechgen figures`.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let dir = &args.output;
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::Input(format!("cannot write figures to {}: it is not a directory", dir.display())));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| output::write_error(dir, &e))?;
+    for line in draw_all(&registry::models(), dir)? {
+        super::say(&line);
+    }
+    Ok(())
+}
+
+/// Draws every figure that some of `models` can, into `dir`; returns one report line per figure.
+pub fn draw_all(models: &[ModelEntry], dir: &Path) -> Result<Vec<String>, CliError> {
+    let models = paper_order(models);
+    let names = |ms: &[ModelEntry]| ms.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ");
+    let registered = names(&models);
+    let mut report = Vec::new();
+
+    let dynamic: Vec<ModelEntry> =
+        models.iter().filter(|m| m.info.coordinates.contains(&"zs") && m.info.inputs.len() == 1).copied().collect();
+    if dynamic.is_empty() {
+        for fig in ["fig6", "fig7"] {
+            report.push(format!("{fig}: skipped: no registered model has a coordinate `zs` and one road input"));
+        }
+    } else {
+        let runs = dynamic.iter().map(paper_run).collect::<Result<Vec<_>, _>>()?;
+        let (figure, table) = fig6(&dynamic, &runs);
+        report.push(written(
+            "fig6",
+            "sprung mass displacement on the paper road",
+            &dynamic,
+            save(dir, "fig6", &figure, &table)?,
+        ));
+        let (figure, table) = fig7(&dynamic, &runs);
+        report.push(written(
+            "fig7",
+            "sprung mass acceleration at the bump",
+            &dynamic,
+            save(dir, "fig7", &figure, &table)?,
+        ));
+    }
+
+    for (fig, output, what) in [("fig8", "beta", "camber angle"), ("fig9", "ytl", "track width variation")] {
+        let able: Vec<ModelEntry> = models
+            .iter()
+            .filter(|m| m.info.coordinates.contains(&"zu") && m.info.outputs.contains(&output))
+            .copied()
+            .collect();
+        if able.is_empty() {
+            report.push(format!(
+                "{fig}: skipped: no registered model has a `{output}` output for the {what} \
+                 (the McPherson models {} will; registered: {registered})",
+                PAPER_MODELS.join(" and ")
+            ));
+            continue;
+        }
+        let sweeps = able
+            .iter()
+            .map(|m| kinematic_sweep(m.instantiate().as_ref(), SWEEP.0, SWEEP.1, SWEEP.2))
+            .collect::<Result<Vec<_>, _>>()?;
+        let (figure, table) = kinematic_figure(output, &able, &sweeps);
+        report.push(written(
+            fig,
+            &format!("wheel vertical motion against {what}"),
+            &able,
+            save(dir, fig, &figure, &table)?,
+        ));
+    }
+    Ok(report)
+}
+
+/// The paper's models first (in [`PAPER_MODELS`] order), then the others in registry order.
+fn paper_order(models: &[ModelEntry]) -> Vec<ModelEntry> {
+    let rank = |m: &ModelEntry| PAPER_MODELS.iter().position(|p| *p == m.name()).unwrap_or(PAPER_MODELS.len());
+    let mut v = models.to_vec();
+    v.sort_by_key(rank);
+    v
+}
+
+fn written(fig: &str, what: &str, models: &[ModelEntry], files: Vec<PathBuf>) -> String {
+    let files: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+    let models: Vec<&str> = models.iter().map(|m| m.name()).collect();
+    format!("{fig}: {what} ({}): {}", models.join(", "), files.join(", "))
+}
+
+/// The paper scenario: eq. (41) from rest, 0-50 s, Dormand–Prince at rtol 1e-9.
+fn paper_run(model: &ModelEntry) -> Result<Table, CliError> {
+    let instance = model.instantiate();
+    let roads = parse_roads(model.info, &["paper".to_string()])?;
+    let options = SimOptions {
+        t0: 0.0,
+        t_end: T_END,
+        method: Method::Dopri5(Dopri5Options::with_tolerances(1e-9, 1e-12)),
+        output_interval: OUTPUT_INTERVAL,
+        ..SimOptions::default()
+    };
+    let tr = run_model(instance.as_ref(), &roads, &options)?;
+    Ok(trajectory_table(&tr, OUTPUT_INTERVAL))
+}
+
+fn column<'a>(table: &'a Table, name: &str) -> &'a [f64] {
+    table.get(name).unwrap_or(&[])
+}
+
+/// Panels whose data spans differ by more than this factor get their own axis ranges; otherwise all
+/// panels share them, so that the models compare at a glance.
+const SHARED_RANGE_RATIO: f64 = 3.0;
+
+/// One panel per model: its curve in colour, the others faint behind it (cut at the axes).
+fn side_by_side(
+    models: &[ModelEntry],
+    curves: &[(Vec<f64>, Vec<f64>)],
+    base: &Panel,
+    extra: impl Fn(&mut Panel),
+) -> Vec<Panel> {
+    let own: Vec<Panel> = curves
+        .iter()
+        .map(|(x, y)| {
+            let mut p = base.clone();
+            p.series.push(Series::line("", x.clone(), y.clone(), PALETTE[0]));
+            extra(&mut p);
+            p
+        })
+        .collect();
+    let range = |p: &Panel, x: bool, fixed: Option<(f64, f64)>, pad: f64| {
+        fixed.or_else(|| p.data_range(x).map(|r| plot::padded(r, pad)))
+    };
+    let shared = |x: bool| {
+        let widths: Vec<f64> = own.iter().filter_map(|p| p.data_range(x)).map(|(lo, hi)| hi - lo).collect();
+        let (lo, hi) = plot::finite_range(widths).unwrap_or((1.0, 1.0));
+        lo > 0.0 && hi <= SHARED_RANGE_RATIO * lo
+    };
+    let (share_x, share_y) = (shared(true), shared(false));
+    let mut all = base.clone();
+    all.series = own.iter().flat_map(|p| p.series.clone()).collect();
+    models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let mut p = base.clone();
+            p.title = Some(m.name().to_string());
+            p.x_range = range(if share_x { &all } else { &own[i] }, true, base.x_range, 0.04);
+            p.y_range = range(if share_y { &all } else { &own[i] }, false, base.y_range, 0.06);
+            extra(&mut p);
+            for (j, (other, (x, y))) in models.iter().zip(curves).enumerate() {
+                if j != i {
+                    p.series.push(Series::line(other.name(), x.clone(), y.clone(), color_of(other.name())).faint());
+                }
+            }
+            let (x, y) = &curves[i];
+            p.series.push(Series::line(m.name(), x.clone(), y.clone(), color_of(m.name())));
+            p
+        })
+        .collect()
+}
+
+/// A model's colour, the same in every figure: fixed for the shipped models, derived from the name
+/// for the others.
+fn color_of(name: &str) -> RGBColor {
+    match name {
+        "mcpherson-paper" => PALETTE[0],
+        "mcpherson-exact" => PALETTE[1],
+        "quarter-car-linear" => PALETTE[2],
+        other => PALETTE[3 + other.bytes().map(usize::from).sum::<usize>() % (PALETTE.len() - 3)],
+    }
+}
+
+fn figure(title: &str, panels: Vec<Panel>) -> Figure {
+    // One panel gets more room, so that the title fits and the curve is not a thumbnail.
+    let panel_size = match panels.len() {
+        0 | 1 => (960, 600),
+        2 => (760, 560),
+        _ => (640, 500),
+    };
+    Figure { title: title.to_string(), columns: panels.len().clamp(1, 3), panel_size, panels }
+}
+
+fn fig6(models: &[ModelEntry], runs: &[Table]) -> (Figure, Table) {
+    let pick = |v: &[f64]| v.iter().step_by(FIG6_STRIDE).copied().collect::<Vec<f64>>();
+    let t = pick(column(&runs[0], "t"));
+    let zr = pick(column(&runs[0], "zr"));
+    let curves: Vec<(Vec<f64>, Vec<f64>)> = runs.iter().map(|r| (t.clone(), pick(column(r, "zs")))).collect();
+    let mut base = Panel::new("Time (s)", "Sprung mass displacement (m)");
+    base.x_range = Some((0.0, T_END));
+    let road = Series::line("road Zr, eq. (41)", t.clone(), zr.clone(), plot::GREY).dashed().width(1);
+    let panels = side_by_side(models, &curves, &base, |p| p.series.push(road.clone()));
+    let mut table = Table::default();
+    table.push("t", t);
+    table.push("zr", zr);
+    for (m, (_, zs)) in models.iter().zip(curves) {
+        table.push(format!("zs:{}", m.name()), zs);
+    }
+    (figure("Fig. 6: Zs response to the paper road (50 mm up at 15 s, down at 35 s)", panels), table)
+}
+
+fn fig7(models: &[ModelEntry], runs: &[Table]) -> (Figure, Table) {
+    let t_all = column(&runs[0], "t");
+    let window: Vec<usize> =
+        (0..t_all.len()).filter(|&i| t_all[i] >= FIG7_WINDOW.0 - 1e-9 && t_all[i] <= FIG7_WINDOW.1 + 1e-9).collect();
+    let t: Vec<f64> = window.iter().map(|&i| t_all[i]).collect();
+    let curves: Vec<(Vec<f64>, Vec<f64>)> = runs
+        .iter()
+        .map(|r| {
+            let a = column(r, "zs_ddot");
+            (t.clone(), window.iter().map(|&i| a.get(i).map_or(f64::NAN, |v| v * 1e3)).collect())
+        })
+        .collect();
+    let mut base = Panel::new("Time (s)", "Sprung mass acceleration (mm/s²)");
+    base.x_range = Some(FIG7_WINDOW);
+    let panels = side_by_side(models, &curves, &base, |_| {});
+    let mut table = Table::default();
+    table.push("t", t);
+    for (m, (_, a)) in models.iter().zip(curves) {
+        table.push(format!("zs_ddot_mm_s2:{}", m.name()), a);
+    }
+    (figure("Fig. 7: sprung mass acceleration at the 50 mm step up (t = 15 s)", panels), table)
+}
+
+fn kinematic_figure(output: &str, models: &[ModelEntry], sweeps: &[Table]) -> (Figure, Table) {
+    let (scale, x_label, column_name, title) = if output == "beta" {
+        (
+            180.0 / std::f64::consts::PI,
+            "Camber angle (degree)",
+            "camber_deg",
+            "Fig. 8: wheel vertical motion vs camber angle",
+        )
+    } else {
+        (
+            1.0,
+            "Track width variation (m)",
+            "track_width_variation_m",
+            "Fig. 9: wheel vertical motion vs track width variation",
+        )
+    };
+    let zu = column(&sweeps[0], "zu").to_vec();
+    let curves: Vec<(Vec<f64>, Vec<f64>)> =
+        sweeps.iter().map(|s| (column(s, output).iter().map(|v| v * scale).collect(), zu.clone())).collect();
+    let mut base = Panel::new(x_label, "Wheel vertical motion (m)");
+    base.y_range = Some(plot::padded((SWEEP.0, SWEEP.1), 0.05));
+    let panels = side_by_side(models, &curves, &base, |_| {});
+    let mut table = Table::default();
+    table.push("zu", zu);
+    for (m, (x, _)) in models.iter().zip(curves) {
+        table.push(format!("{column_name}:{}", m.name()), x);
+    }
+    (figure(&format!("{title} (kinematic sweep, Zs = 0)"), panels), table)
+}
+
+/// Writes `stem.png`, `stem.svg` and `stem.csv` into `dir`, all or none.
+fn save(dir: &Path, stem: &str, figure: &Figure, table: &Table) -> Result<Vec<PathBuf>, CliError> {
+    let paths: Vec<PathBuf> = ["png", "svg", "csv"].iter().map(|e| dir.join(format!("{stem}.{e}"))).collect();
+    let mut outs = paths.iter().map(|p| Output::create(p)).collect::<Result<Vec<_>, _>>()?;
+    plot::save(figure, &mut outs[0])?;
+    plot::save(figure, &mut outs[1])?;
+    outs[2].write_with(|f| table.write_csv(f))?;
+    output::commit_all(outs)?;
+    Ok(paths)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mechgen::registry::register;
+    use mechgen_runtime::testing::QuarterCar;
+    use mechgen_runtime::{Model, ModelInfo, Status};
+
+    /// The quarter car with the McPherson outputs of the paper model's exact limit (EQUATIONS.md
+    /// section 8) bolted on: enough to draw every figure before the generated solvers exist.
+    /// `V` tells two variants apart (the second has a 10 % shorter lever `e`).
+    #[derive(Clone, Default)]
+    struct MockMcPherson<const V: u8>(QuarterCar<f64>);
+
+    const OUTPUTS: &[&str] = &["yc", "beta", "theta", "l", "ytl"];
+    const INFO_A: ModelInfo = ModelInfo { name: "mcpherson-paper", outputs: OUTPUTS, ..QUARTER };
+    const INFO_B: ModelInfo = ModelInfo { name: "mcpherson-exact", outputs: OUTPUTS, ..QUARTER };
+    const QUARTER: ModelInfo = mechgen_runtime::testing::QUARTER_CAR_INFO;
+
+    impl<const V: u8> Model<f64> for MockMcPherson<V> {
+        const INFO: &'static ModelInfo = if V == 0 { &INFO_A } else { &INFO_B };
+        fn accelerations(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], qdd: &mut [f64]) -> Status {
+            self.0.accelerations(t, q, qd, u, ud, qdd)
+        }
+        fn outputs(&self, _t: f64, q: &[f64], _qd: &[f64], _u: &[f64], _ud: &[f64], out: &mut [f64]) -> Status {
+            let (yp0, zp0, yc0, zc0, r) = (0.2490, -0.0608, 0.4279, 0.0388, 0.3);
+            let e = (yp0 - yc0) * if V == 0 { 1.0 } else { 0.9 };
+            let f = zp0 - zc0;
+            let (zs, zu) = (q[0], q[1]);
+            let a = zp0 / yp0;
+            out.copy_from_slice(&[
+                yc0 + a * zs - f / e * zu,
+                zu / e,
+                zs / yp0,
+                (0.58736f64.powi(2) + 0.28632 * zs / yp0).sqrt() - 0.58736,
+                a * zs - (f + r) / e * zu,
+            ]);
+            Status::OK
+        }
+        fn param(&self, index: usize) -> f64 {
+            self.0.param(index)
+        }
+        fn set_param(&mut self, index: usize, value: f64) {
+            self.0.set_param(index, value)
+        }
+    }
+
+    #[test]
+    fn every_figure_is_drawn_side_by_side_when_the_mcpherson_models_are_registered() {
+        let models = [
+            register::<QuarterCar<f64>>("linear"),
+            register::<MockMcPherson<1>>("mock exact"),
+            register::<MockMcPherson<0>>("mock paper"),
+        ];
+        let keep = std::env::var_os("MECHGEN_FIGURES_DIR").map(PathBuf::from);
+        let temp = tempfile::tempdir().unwrap();
+        let dir = keep.as_deref().unwrap_or(temp.path());
+        let report = draw_all(&models, dir).unwrap();
+        assert_eq!(report.len(), 4, "{report:#?}");
+        for (line, fig) in report.iter().zip(["fig6", "fig7", "fig8", "fig9"]) {
+            assert!(line.starts_with(fig) && !line.contains("skipped"), "{line}");
+        }
+        assert!(report[0].contains("(mcpherson-paper, mcpherson-exact, quarter-car-linear)"), "{}", report[0]);
+        assert!(report[2].contains("(mcpherson-paper, mcpherson-exact)"), "{}", report[2]);
+        let csv = std::fs::read_to_string(dir.join("fig8.csv")).unwrap();
+        assert_eq!(csv.lines().next().unwrap(), "zu,camber_deg:mcpherson-paper,camber_deg:mcpherson-exact");
+        assert_eq!(csv.lines().count(), 202);
+        for stem in ["fig6", "fig7", "fig8", "fig9"] {
+            let png = std::fs::read(dir.join(format!("{stem}.png"))).unwrap();
+            assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        }
+    }
+
+    #[test]
+    fn figures_without_a_capable_model_are_skipped_with_a_note() {
+        let temp = tempfile::tempdir().unwrap();
+        let report = draw_all(&[register::<QuarterCar<f64>>("linear")], temp.path()).unwrap();
+        assert!(report[0].starts_with("fig6: sprung mass displacement"), "{}", report[0]);
+        assert!(report[2].starts_with("fig8: skipped: no registered model has a `beta` output"), "{}", report[2]);
+        assert!(report[3].contains("mcpherson-paper and mcpherson-exact will"), "{}", report[3]);
+        assert!(!temp.path().join("fig8.png").exists());
+    }
+}

@@ -1,0 +1,599 @@
+//! Plots as data: a [`Figure`] is a title and a grid of [`Panel`]s of line [`Series`], drawn by one
+//! function for PNG (plotters' bitmap backend) and SVG.
+//!
+//! Text goes through plotters' pure-Rust `ab_glyph` path, which has no system font: DejaVu Sans is
+//! compiled into the binary (`assets/fonts`, Bitstream Vera licence) and registered on first use.
+
+use std::io::Write;
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::chart::SeriesAnno;
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{FontStyle, register_font};
+
+use super::CliError;
+use super::output::Output;
+
+const FONT: &str = "sans-serif";
+static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Most points drawn per series; longer series are thinned keeping each bucket's extremes.
+const MAX_DRAWN_POINTS: usize = 4000;
+
+/// Line colours (the Tableau 10 palette, which stays distinct for colour-blind readers).
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+/// A neutral colour for reference curves (road input, other models).
+pub const GREY: RGBColor = RGBColor(150, 150, 150);
+
+/// The file formats a plot can be written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlotFormat {
+    /// Portable Network Graphics, drawn by plotters' bitmap backend.
+    Png,
+    /// Scalable Vector Graphics.
+    Svg,
+}
+
+impl PlotFormat {
+    /// The format named by `path`'s extension.
+    pub fn of(path: &Path) -> Result<Self, CliError> {
+        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("png") => Ok(Self::Png),
+            Some("svg") => Ok(Self::Svg),
+            _ => Err(CliError::Input(format!("cannot plot to {}: use a .png or .svg file name", path.display()))),
+        }
+    }
+}
+
+/// One line of a panel.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend entry (`None`: not in the legend).
+    pub label: Option<String>,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates.
+    pub y: Vec<f64>,
+    /// Line colour.
+    pub color: RGBColor,
+    /// Opacity, 1 for opaque.
+    pub opacity: f64,
+    /// Line width (px).
+    pub width: u32,
+    /// Dashed instead of solid.
+    pub dashed: bool,
+}
+
+impl Series {
+    /// A solid line of width 2.
+    pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, color: RGBColor) -> Self {
+        Self { label: Some(label.into()), x, y, color, opacity: 1.0, width: 2, dashed: false }
+    }
+
+    /// The same line, dashed.
+    pub fn dashed(mut self) -> Self {
+        self.dashed = true;
+        self
+    }
+
+    /// The same line, faint (for reference curves behind the main ones).
+    pub fn faint(mut self) -> Self {
+        self.opacity = 0.45;
+        self.width = 1;
+        self
+    }
+
+    /// The same line with another width.
+    pub fn width(mut self, width: u32) -> Self {
+        self.width = width;
+        self
+    }
+}
+
+/// Where a panel's legend goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Legend {
+    /// The corner with the fewest data points under it (top right on a tie).
+    Auto,
+    /// Top right corner.
+    UpperRight,
+    /// Top left corner.
+    UpperLeft,
+    /// Bottom right corner.
+    LowerRight,
+    /// Bottom left corner.
+    LowerLeft,
+}
+
+/// One chart of a figure.
+#[derive(Clone, Debug)]
+pub struct Panel {
+    /// Caption above the chart.
+    pub title: Option<String>,
+    /// Horizontal axis description, with unit.
+    pub x_label: String,
+    /// Vertical axis description, with unit.
+    pub y_label: String,
+    /// Horizontal range; `None` fits the data.
+    pub x_range: Option<(f64, f64)>,
+    /// Vertical range; `None` fits the data with a margin.
+    pub y_range: Option<(f64, f64)>,
+    /// The lines, drawn in order (later ones on top).
+    pub series: Vec<Series>,
+    /// Legend position.
+    pub legend: Legend,
+}
+
+impl Panel {
+    /// An empty panel with axis labels.
+    pub fn new(x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+        Self {
+            title: None,
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            x_range: None,
+            y_range: None,
+            series: Vec::new(),
+            legend: Legend::Auto,
+        }
+    }
+
+    /// The smallest and largest finite ordinate (or abscissa with `x`) of all series.
+    pub fn data_range(&self, x: bool) -> Option<(f64, f64)> {
+        let values = self.series.iter().flat_map(|s| if x { &s.x } else { &s.y }).copied();
+        finite_range(values)
+    }
+}
+
+/// A titled grid of panels.
+#[derive(Clone, Debug)]
+pub struct Figure {
+    /// Title above the grid.
+    pub title: String,
+    /// Grid columns (rows follow from the number of panels).
+    pub columns: usize,
+    /// Size of one panel (px).
+    pub panel_size: (u32, u32),
+    /// The panels, row by row.
+    pub panels: Vec<Panel>,
+}
+
+impl Figure {
+    fn size(&self) -> (u32, u32) {
+        let cols = self.columns.max(1);
+        let rows = self.panels.len().div_ceil(cols).max(1);
+        (self.panel_size.0 * cols as u32, self.panel_size.1 * rows as u32 + TITLE_HEIGHT)
+    }
+}
+
+const TITLE_HEIGHT: u32 = 44;
+const X_LABELS: usize = 9;
+const Y_LABELS: usize = 8;
+
+/// The smallest and largest finite value.
+pub fn finite_range(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
+    values.into_iter().filter(|v| v.is_finite()).fold(None, |r, v| match r {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+    })
+}
+
+/// `range` widened by `fraction` of its width on each side, and made non-empty.
+pub fn padded((lo, hi): (f64, f64), fraction: f64) -> (f64, f64) {
+    let width = hi - lo;
+    if width > 1e-12 * lo.abs().max(hi.abs()) && width > 0.0 {
+        (lo - fraction * width, hi + fraction * width)
+    } else {
+        let half = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
+        (lo - half, hi + half)
+    }
+}
+
+/// Writes `figure` to `out` in the format of its extension.
+pub fn save(figure: &Figure, out: &mut Output) -> Result<(), CliError> {
+    register_fonts();
+    let format = PlotFormat::of(out.path())?;
+    let size = figure.size();
+    let fail = |e: String| CliError::Input(format!("cannot draw {}: {e}", out.path().display()));
+    match format {
+        PlotFormat::Png => {
+            let root = BitMapBackend::new(out.temp_path(), size).into_drawing_area();
+            draw(&root, figure, true).map_err(|e| fail(e.to_string()))?;
+        }
+        PlotFormat::Svg => {
+            let mut text = String::new();
+            {
+                let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
+                draw(&root, figure, false).map_err(|e| fail(e.to_string()))?;
+            }
+            out.write_with(|f| f.write_all(text.as_bytes()))?;
+        }
+    }
+    Ok(())
+}
+
+fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The font is compiled in and known to parse (a test checks it), so failure cannot happen at
+        // run time; if it ever did, plotters would report the missing font as a drawing error.
+        let _ = register_font(FONT, FontStyle::Normal, DEJAVU_SANS);
+    });
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+fn draw_line<'a, 'c, DB: DrawingBackend + 'a>(
+    chart: &'c mut Chart<'a, DB>,
+    points: Vec<(f64, f64)>,
+    style: ShapeStyle,
+    dashed: bool,
+) -> Result<&'c mut SeriesAnno<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    if dashed {
+        chart.draw_series(DashedLineSeries::new(points, 9, 6, style))
+    } else {
+        chart.draw_series(LineSeries::new(points, style))
+    }
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, figure: &Figure, bitmap: bool) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let (width, _) = root.dim_in_pixel();
+    let (title, body) = root.split_vertically(TITLE_HEIGHT);
+    title.draw_text(
+        &figure.title,
+        &TextStyle::from((FONT, 24).into_font()).color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center)),
+        (width as i32 / 2, TITLE_HEIGHT as i32 / 2 + 2),
+    )?;
+    let cols = figure.columns.max(1);
+    let rows = figure.panels.len().div_ceil(cols).max(1);
+    for (area, panel) in body.split_evenly((rows, cols)).iter().zip(&figure.panels) {
+        draw_panel(area, panel, bitmap)?;
+    }
+    root.present()
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel, bitmap: bool) -> DrawResult<DB> {
+    let x_range = panel.x_range.or_else(|| panel.data_range(true)).map_or((0.0, 1.0), |r| padded(r, 0.0));
+    let y_range = panel.y_range.unwrap_or_else(|| panel.data_range(false).map_or((-1.0, 1.0), |r| padded(r, 0.06)));
+    let x_fmt = tick_formatter(x_range, X_LABELS);
+    let y_fmt = tick_formatter(y_range, Y_LABELS);
+    let mut builder = ChartBuilder::on(area);
+    builder.margin_top(6).margin_bottom(8).margin_left(10).margin_right(24);
+    builder.x_label_area_size(54).y_label_area_size(y_label_width(y_range, &y_fmt));
+    if let Some(title) = &panel.title {
+        builder.caption(title, (FONT, 19));
+    }
+    let mut chart = builder.build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .axis_desc_style((FONT, 17))
+        .label_style((FONT, 14))
+        .x_labels(X_LABELS)
+        .y_labels(Y_LABELS)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .bold_line_style(BLACK.mix(0.12))
+        .light_line_style(BLACK.mix(0.04))
+        .axis_style(BLACK.mix(0.7))
+        .draw()?;
+    let mut labelled = false;
+    let (width_px, height_px) = chart.plotting_area().dim_in_pixel();
+    let pixel =
+        ((x_range.1 - x_range.0) / f64::from(width_px.max(1)), (y_range.1 - y_range.0) / f64::from(height_px.max(1)));
+    for s in &panel.series {
+        let style = ShapeStyle { color: s.color.mix(s.opacity), filled: false, stroke_width: s.width };
+        // plotters does not clip to the plotting area, so lines that leave a fixed range are cut here.
+        let pieces = clip(&thin(&s.x, &s.y, MAX_DRAWN_POINTS), x_range, y_range);
+        // Wide bitmap lines become polygons in plotters, and at a sharp spike (up and straight back
+        // down) their inner join lands far outside the chart. Bitmaps get stacked 1 px lines instead;
+        // SVG strokes its lines natively.
+        let (offsets, line_style) = if bitmap && s.width > 1 {
+            (stroke_offsets(s.width), ShapeStyle { stroke_width: 1, ..style })
+        } else {
+            (vec![(0, 0)], style)
+        };
+        let mut strokes: Vec<Vec<(f64, f64)>> = Vec::new();
+        for piece in &pieces {
+            for &(ox, oy) in &offsets {
+                let (dx, dy) = (f64::from(ox) * pixel.0, f64::from(oy) * pixel.1);
+                strokes.push(piece.iter().map(|&(x, y)| (x + dx, y + dy)).collect());
+            }
+        }
+        // The legend entry hangs on the last stroke drawn (an empty one when nothing is inside).
+        let last = strokes.pop().unwrap_or_default();
+        for stroke in strokes {
+            draw_line(&mut chart, stroke, line_style, s.dashed)?;
+        }
+        let drawn = draw_line(&mut chart, last, line_style, s.dashed)?;
+        if let Some(label) = &s.label {
+            labelled = true;
+            let legend_style = ShapeStyle { stroke_width: s.width.max(2), ..style };
+            let mark = move |(x, y): (i32, i32)| vec![(x, y), (x + 26, y)];
+            let entry = drawn.label(label.as_str());
+            if s.dashed {
+                entry.legend(move |p| DashedPathElement::new(mark(p), 7, 4, legend_style));
+            } else {
+                entry.legend(move |p| PathElement::new(mark(p), legend_style));
+            }
+        }
+    }
+    if labelled {
+        let corner = if panel.legend == Legend::Auto { emptiest_corner(panel, x_range, y_range) } else { panel.legend };
+        let position = match corner {
+            Legend::Auto | Legend::UpperRight => SeriesLabelPosition::UpperRight,
+            Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Legend::LowerRight => SeriesLabelPosition::LowerRight,
+            Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+        };
+        chart
+            .configure_series_labels()
+            .position(position)
+            .margin(12)
+            .legend_area_size(34)
+            .label_font((FONT, 15))
+            .background_style(WHITE.mix(0.88))
+            .border_style(BLACK.mix(0.35))
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// The corner of the plotted ranges that the fewest points fall in (the legend box covers about 40 % of
+/// the width and 30 % of the height there).
+fn emptiest_corner(panel: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> Legend {
+    let (w, h) = (x1 - x0, y1 - y0);
+    let corners = [
+        (Legend::UpperRight, x1 - 0.4 * w, x1, y1 - 0.3 * h, y1),
+        (Legend::UpperLeft, x0, x0 + 0.4 * w, y1 - 0.3 * h, y1),
+        (Legend::LowerRight, x1 - 0.4 * w, x1, y0, y0 + 0.3 * h),
+        (Legend::LowerLeft, x0, x0 + 0.4 * w, y0, y0 + 0.3 * h),
+    ];
+    let count = |&(_, a, b, c, d): &(Legend, f64, f64, f64, f64)| {
+        panel
+            .series
+            .iter()
+            .flat_map(|s| thin(&s.x, &s.y, MAX_DRAWN_POINTS))
+            .filter(|&(x, y)| x >= a && x <= b && y >= c && y <= d)
+            .count()
+    };
+    let counts: Vec<usize> = corners.iter().map(count).collect();
+    let best = (0..corners.len()).min_by_key(|&i| (counts[i], i)).unwrap_or(0);
+    corners[best].0
+}
+
+/// Tick labels with as many decimals as the tick spacing needs, and no `-0`.
+fn tick_formatter(range: (f64, f64), labels: usize) -> impl Fn(&f64) -> String {
+    let step = tick_step(range, labels);
+    let decimals = if step > 0.0 && step.is_finite() { (-step.log10() - 1e-9).ceil().clamp(0.0, 12.0) } else { 3.0 };
+    let decimals = decimals as usize;
+    move |v: &f64| {
+        let s = format!("{v:.decimals$}");
+        if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s }
+    }
+}
+
+/// The spacing plotters gives at most `max_points` ticks over `range`: the smallest of 1, 2 and 5
+/// times a power of ten that fits (the rule of its `compute_f64_key_points`, replayed here because
+/// a label formatter sees one value at a time).
+fn tick_step((lo, hi): (f64, f64), max_points: usize) -> f64 {
+    let width = hi - lo;
+    if !(width > 0.0 && width.is_finite()) || max_points == 0 {
+        return f64::NAN;
+    }
+    let rem = |a: f64, b: f64| {
+        let r = a - (a / b).floor() * b;
+        if (r - b).abs() < f64::EPSILON { 0.0 } else { r }
+    };
+    let mut scale = 10f64.powf(width.log10().floor());
+    if 1 + (width / scale).floor() as usize > max_points {
+        scale *= 10.0;
+    }
+    'outer: for _ in 0..64 {
+        let old = scale;
+        for nxt in [2.0, 5.0, 10.0] {
+            let step = old / nxt;
+            let mut left = lo - rem(lo, step);
+            if left < lo {
+                left += step;
+            }
+            let right = hi - rem(hi, step);
+            if (1.0 + (right - left) / step).round() as usize > max_points {
+                break 'outer;
+            }
+            scale = step;
+        }
+    }
+    scale
+}
+
+fn y_label_width(range: (f64, f64), fmt: &impl Fn(&f64) -> String) -> u32 {
+    let longest = [range.0, range.1, 0.5 * (range.0 + range.1)].iter().map(|v| fmt(v).len()).max().unwrap_or(4);
+    40 + 9 * longest as u32
+}
+
+/// Pixel offsets of the 1 px lines that together draw a line `width` px wide (a cross around the
+/// line, so that steep and flat stretches look equally thick).
+fn stroke_offsets(width: u32) -> Vec<(i32, i32)> {
+    let mut offsets = vec![(0, 0)];
+    for k in 1..width as i32 {
+        let d = if k % 2 == 1 { (k + 1) / 2 } else { -(k / 2) };
+        offsets.push((d, 0));
+        offsets.push((0, d));
+    }
+    offsets
+}
+
+/// The parts of a polyline inside the rectangle `x` × `y`, as separate polylines.
+pub fn clip(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let inside = |p: &(f64, f64)| p.0 >= x.0 && p.0 <= x.1 && p.1 >= y.0 && p.1 <= y.1;
+    if points.len() == 1 {
+        return if inside(&points[0]) { vec![points.to_vec()] } else { Vec::new() };
+    }
+    let mut pieces = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    for w in points.windows(2) {
+        match clip_segment(w[0], w[1], x, y) {
+            Some((a, b)) => {
+                if current.last() != Some(&a) {
+                    if !current.is_empty() {
+                        pieces.push(std::mem::take(&mut current));
+                    }
+                    current.push(a);
+                }
+                current.push(b);
+                if b != w[1] {
+                    pieces.push(std::mem::take(&mut current));
+                }
+            }
+            None if !current.is_empty() => pieces.push(std::mem::take(&mut current)),
+            None => {}
+        }
+    }
+    if !current.is_empty() {
+        pieces.push(current);
+    }
+    pieces
+}
+
+/// The part of segment `p`–`q` inside the rectangle (Liang–Barsky), if any.
+fn clip_segment(p: (f64, f64), q: (f64, f64), x: (f64, f64), y: (f64, f64)) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (pk, qk) in [(-dx, p.0 - x.0), (dx, x.1 - p.0), (-dy, p.1 - y.0), (dy, y.1 - p.1)] {
+        if pk == 0.0 {
+            if qk < 0.0 {
+                return None;
+            }
+        } else {
+            let r = qk / pk;
+            if pk < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    if t0 > t1 {
+        return None;
+    }
+    let a = if t0 > 0.0 { (p.0 + t0 * dx, p.1 + t0 * dy) } else { p };
+    let b = if t1 < 1.0 { (p.0 + t1 * dx, p.1 + t1 * dy) } else { q };
+    Some((a, b))
+}
+
+/// At most about `max` points of `(x, y)`, keeping the first and last point of each bucket and its
+/// extremes in time order, so peaks survive the thinning. Non-finite points are dropped.
+pub fn thin(x: &[f64], y: &[f64], max: usize) -> Vec<(f64, f64)> {
+    let points: Vec<(f64, f64)> =
+        x.iter().zip(y).map(|(&a, &b)| (a, b)).filter(|(a, b)| a.is_finite() && b.is_finite()).collect();
+    let buckets = (max / 4).max(1);
+    if points.len() <= max {
+        return points;
+    }
+    let size = points.len().div_ceil(buckets);
+    let mut out = Vec::with_capacity(4 * buckets);
+    for chunk in points.chunks(size) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in chunk.iter().enumerate() {
+            if p.1 < chunk[lo].1 {
+                lo = i;
+            }
+            if p.1 > chunk[hi].1 {
+                hi = i;
+            }
+        }
+        let mut keep = [0, lo.min(hi), lo.max(hi), chunk.len() - 1];
+        keep.sort_unstable();
+        let mut last = usize::MAX;
+        for k in keep {
+            if k != last {
+                out.push(chunk[k]);
+                last = k;
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_font_parses() {
+        assert!(ab_glyph_parses(DEJAVU_SANS));
+    }
+
+    fn ab_glyph_parses(bytes: &'static [u8]) -> bool {
+        register_font("mechgen-test", FontStyle::Normal, bytes).is_ok()
+    }
+
+    #[test]
+    fn thinning_keeps_the_extremes_and_the_ends() {
+        let x: Vec<f64> = (0..100_000).map(|i| i as f64 * 1e-3).collect();
+        let mut y: Vec<f64> = x.iter().map(|t| (t * 3.0).sin()).collect();
+        y[54_321] = 7.0;
+        y[777] = -9.0;
+        let p = thin(&x, &y, 1000);
+        assert!(p.len() <= 1000, "{}", p.len());
+        assert_eq!(p.first(), Some(&(0.0, 0.0)));
+        assert_eq!(p.last().map(|q| q.0), x.last().copied());
+        assert!(p.iter().any(|q| q.1 == 7.0) && p.iter().any(|q| q.1 == -9.0));
+        assert!(p.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+
+    #[test]
+    fn lines_are_cut_where_they_leave_the_plotting_area() {
+        let zigzag = [(0.0, 0.0), (1.0, 2.0), (2.0, 0.0), (3.0, 0.5)];
+        let pieces = clip(&zigzag, (0.0, 3.0), (0.0, 1.0));
+        assert_eq!(pieces, vec![vec![(0.0, 0.0), (0.5, 1.0)], vec![(1.5, 1.0), (2.0, 0.0), (3.0, 0.5)]]);
+        assert!(clip(&[(5.0, 5.0), (6.0, 6.0)], (0.0, 1.0), (0.0, 1.0)).is_empty());
+        assert_eq!(clip(&zigzag[..1], (0.0, 1.0), (0.0, 1.0)), vec![vec![(0.0, 0.0)]]);
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_data_is_not() {
+        let mut p = Panel::new("x", "y");
+        // A line from the lower left to the upper right leaves the other two corners free.
+        p.series.push(Series::line("a", vec![0.0, 1.0], vec![0.0, 1.0], GREY));
+        p.series[0].x = (0..=100).map(|i| i as f64 / 100.0).collect();
+        p.series[0].y = p.series[0].x.clone();
+        assert_eq!(emptiest_corner(&p, (0.0, 1.0), (0.0, 1.0)), Legend::UpperLeft);
+        p.series[0].y = p.series[0].x.iter().map(|x| 1.0 - x).collect();
+        assert_eq!(emptiest_corner(&p, (0.0, 1.0), (0.0, 1.0)), Legend::UpperRight);
+    }
+
+    #[test]
+    fn ticks_have_the_decimals_the_spacing_needs() {
+        assert_eq!(tick_step((-0.03, 0.07), 8), 0.02);
+        assert_eq!(tick_step((0.394, 0.433), 8), 0.005);
+        assert_eq!(tick_step((-1.7, 4.2), 9), 1.0);
+        assert_eq!(tick_step((0.0, 50.0), 9), 10.0);
+        assert_eq!(tick_formatter((-0.03, 0.07), 8)(&0.02), "0.02");
+        assert_eq!(tick_formatter((-1.7, 4.2), 9)(&-1.0), "-1");
+        assert_eq!(tick_formatter((14.8, 17.0), 9)(&15.5), "15.5");
+        assert_eq!(tick_formatter((-1.0, 1.0), 8)(&-0.0001), "0.0");
+        assert_eq!(padded((0.0, 0.0), 0.05), (-1.0, 1.0));
+        assert_eq!(padded((0.0, 10.0), 0.1), (-1.0, 11.0));
+    }
+}

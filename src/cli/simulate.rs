@@ -1,0 +1,454 @@
+//! `mechgen simulate`: integrates a registered model driven by road specs and writes the run as CSV,
+//! with an optional plot (PNG or SVG) and a JSON summary of its step-response metrics.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::ValueEnum;
+use mechgen::registry::{self, DynModel};
+use mechgen_runtime::error::status_name;
+use mechgen_runtime::integrate::Dopri5Options;
+use mechgen_runtime::road::{self, BoxedRoad, Road};
+use mechgen_runtime::{Method, ModelInfo, SimError, SimOptions, Trajectory};
+
+use super::CliError;
+use super::format::{Table, short, tidy};
+use super::output::Output;
+use super::plot::{self, Figure, GREY, PALETTE, Panel, Series};
+use super::progress::Progress;
+use super::summary::{self, MethodSummary, Summary};
+
+/// Default end time (s) on the paper's road, which ends its second step at 35.01 s.
+pub const PAPER_T_END: f64 = 50.0;
+/// Default length of a run (s) on any other road.
+pub const DEFAULT_DURATION: f64 = 10.0;
+/// Default fixed step (s).
+pub const DEFAULT_DT: f64 = 1e-3;
+/// Default relative tolerance of Dormand–Prince.
+pub const DEFAULT_RTOL: f64 = 1e-8;
+
+/// Integration methods.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Integrator {
+    /// Classic 4th-order Runge–Kutta, fixed step (default when --dt is given).
+    Rk4,
+    /// Dormand–Prince 5(4), adaptive, stops exactly on road breakpoints (the default).
+    Dopri5,
+    /// Semi-implicit (symplectic) Euler, fixed step, as in a real-time loop.
+    Euler,
+}
+
+const ROAD_HELP: &str = "\
+Road specs (--road SPEC; join terms with +, e.g. paper+iso8608:B,speed=15):
+  paper                                     eq. (41): 50 mm up at 15-15.01 s, down at 35-35.01 s
+  flat, const:h=H                           a level road
+  step:t0=T0,t1=T1,h=H   step5:...          Adams STEP (cubic) and STEP5 (quintic), also h0=,h1=
+  pulse:amp=,period=,delay=,duty=           Simulink-style pulse; square:amp=,period=,delay=
+  sine:amp=,freq=[,phase=]                  a sine (m, Hz, rad)
+  bump:t0=,length=,h=[,speed=]              half-sine bump; pothole:t0=,length=,depth=[,speed=]
+  iso8608:C,speed=V[,seed=,length=]         ISO 8608 random profile of class A-H at V m/s
+  csv:FILE[,speed=V][,interp=linear|cubic]  time (or distance with speed) and height columns
+
+CSV columns: t, the coordinates, their _dot and _ddot, the inputs, then the model outputs (SI units).
+The state starts at rest at zero.";
+
+/// Arguments of `mechgen simulate`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = ROAD_HELP)]
+pub struct Args {
+    /// Model to simulate (see `mechgen models`).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// Road spec driving the model's input; repeat once per input for models with several.
+    #[arg(long = "road", value_name = "SPEC", default_value = "paper")]
+    pub roads: Vec<String>,
+    /// Start time (s).
+    #[arg(long, value_name = "S", default_value_t = 0.0, allow_negative_numbers = true)]
+    pub t0: f64,
+    /// End time (s) [default: 50 on the paper road, else t0 + 10].
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub t_end: Option<f64>,
+    /// Fixed step (s) for rk4 or euler [default: 0.001; implies rk4].
+    #[arg(long, value_name = "S", allow_negative_numbers = true, conflicts_with_all = ["rtol", "atol"])]
+    pub dt: Option<f64>,
+    /// Relative tolerance of dopri5 [default: 1e-8].
+    #[arg(long, value_name = "R", allow_negative_numbers = true)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of dopri5 [default: rtol / 1000].
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    pub atol: Option<f64>,
+    /// Integration method [default: dopri5, or rk4 when --dt is given].
+    #[arg(long, value_enum, value_name = "METHOD")]
+    pub integrator: Option<Integrator>,
+    /// Set a model parameter (repeatable), e.g. --param ks=30000.
+    #[arg(long = "param", short = 'p', value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    pub params: Vec<String>,
+    /// Spacing of the recorded points (s).
+    #[arg(long, value_name = "S", default_value_t = 1e-3, allow_negative_numbers = true)]
+    pub output_interval: f64,
+    /// Where to write the run (CSV).
+    #[arg(short, long, value_name = "OUT.csv")]
+    pub output: PathBuf,
+    /// Also plot the run (.png or .svg).
+    #[arg(long, value_name = "OUT.png|OUT.svg")]
+    pub plot: Option<PathBuf>,
+    /// Also write step-response metrics (JSON).
+    #[arg(long, value_name = "OUT.json")]
+    pub summary: Option<PathBuf>,
+}
+
+/// Runs `mechgen simulate`.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let mut model = registry::find(&args.model).map_err(CliError::input)?;
+    apply_params(model.as_mut(), &args.params)?;
+    let info = model.info();
+    let roads = parse_roads(info, &args.roads)?;
+    let (method, method_summary) = method(args)?;
+    let t_end = args.t_end.unwrap_or_else(|| {
+        if args.roads.iter().any(|r| is_paper(r)) && args.t0 < PAPER_T_END {
+            PAPER_T_END
+        } else {
+            args.t0 + DEFAULT_DURATION
+        }
+    });
+    check_times(args.t0, t_end, args.output_interval)?;
+    let options =
+        SimOptions { t0: args.t0, t_end, method, output_interval: args.output_interval, ..SimOptions::default() };
+
+    // Open every output before the run so that a bad path fails in a moment, not after the run.
+    if let Some(p) = &args.plot {
+        plot::PlotFormat::of(p)?;
+    }
+    let mut csv = Output::create(&args.output)?;
+    let mut plot_out = args.plot.as_deref().map(Output::create).transpose()?;
+    let mut summary_out = args.summary.as_deref().map(Output::create).transpose()?;
+
+    let started = Instant::now();
+    let trajectory = run_model(model.as_ref(), &roads, &options)?;
+    let wall = started.elapsed().as_secs_f64();
+    let table = trajectory_table(&trajectory, args.output_interval);
+
+    csv.write_with(|f| table.write_csv(f))?;
+    if let Some(out) = &mut summary_out {
+        let s = summarize(model.as_ref(), &args.roads, &roads, &trajectory, &table, &options, method_summary, wall);
+        let text = serde_json::to_string_pretty(&s).map_err(CliError::input)?;
+        out.write_with(|f| writeln!(f, "{text}"))?;
+    }
+    if let Some(out) = &mut plot_out {
+        let title = format!("{} on road `{}` ({})", info.name, args.roads.join("`, `"), method_label(method_summary));
+        plot::save(&run_figure(info, &table, &title), out)?;
+    }
+    let mut written = vec![csv.path().display().to_string()];
+    written.extend(plot_out.iter().chain(&summary_out).map(|o| o.path().display().to_string()));
+    csv.commit()?;
+    super::output::commit_all(plot_out.into_iter().chain(summary_out))?;
+    let stats = trajectory.stats;
+    super::say(&format!(
+        "{}: {} to {} s, {} steps, {} evaluations in {:.3} s; wrote {}",
+        info.name,
+        short(args.t0),
+        short(t_end),
+        stats.steps,
+        stats.rhs_evals,
+        wall,
+        written.join(", ")
+    ));
+    Ok(())
+}
+
+/// Applies `name=value` settings to `model`.
+pub fn apply_params(model: &mut dyn DynModel, params: &[String]) -> Result<(), CliError> {
+    for p in params {
+        let Some((name, value)) = p.split_once('=') else {
+            return Err(CliError::Input(format!("--param `{p}` is not of the form name=value")));
+        };
+        let (name, value) = (name.trim(), value.trim());
+        let v: f64 =
+            value.parse().map_err(|_| CliError::Input(format!("--param {name}: `{value}` is not a number")))?;
+        if !v.is_finite() {
+            return Err(CliError::Input(format!("--param {name}: the value must be finite, got {value}")));
+        }
+        model.set_param(name, v).map_err(CliError::input)?;
+    }
+    Ok(())
+}
+
+/// True when a road spec has the paper's scenario as one of its terms.
+fn is_paper(spec: &str) -> bool {
+    spec.split('+').any(|t| t.trim().eq_ignore_ascii_case("paper"))
+}
+
+/// One road per model input, from the specs.
+pub fn parse_roads(info: &ModelInfo, specs: &[String]) -> Result<Vec<BoxedRoad>, CliError> {
+    if specs.len() != info.inputs.len() {
+        return Err(CliError::Input(format!(
+            "model `{}` has {} input(s) ({}) but {} --road spec(s) were given",
+            info.name,
+            info.inputs.len(),
+            info.inputs.join(", "),
+            specs.len()
+        )));
+    }
+    specs.iter().map(|s| road::parse(s).map_err(|e| CliError::Input(format!("road `{s}`: {e}")))).collect()
+}
+
+fn method(args: &Args) -> Result<(Method, MethodSummary), CliError> {
+    let integrator = args.integrator.unwrap_or(if args.dt.is_some() { Integrator::Rk4 } else { Integrator::Dopri5 });
+    let positive = |name: &str, v: f64| {
+        if v > 0.0 && v.is_finite() {
+            Ok(v)
+        } else {
+            Err(CliError::Input(format!("--{name} must be positive and finite, got {v}")))
+        }
+    };
+    match integrator {
+        Integrator::Rk4 | Integrator::Euler => {
+            if args.rtol.is_some() || args.atol.is_some() {
+                return Err(CliError::Input(format!(
+                    "--rtol and --atol apply to dopri5, not to {}",
+                    if integrator == Integrator::Rk4 { "rk4" } else { "euler" }
+                )));
+            }
+            let dt = positive("dt", args.dt.unwrap_or(DEFAULT_DT))?;
+            Ok(if integrator == Integrator::Rk4 {
+                (Method::Rk4 { dt }, MethodSummary::Rk4 { dt })
+            } else {
+                (Method::Euler { dt }, MethodSummary::Euler { dt })
+            })
+        }
+        Integrator::Dopri5 => {
+            if args.dt.is_some() {
+                return Err(CliError::Input("--dt applies to rk4 and euler; dopri5 takes --rtol".into()));
+            }
+            let rtol = positive("rtol", args.rtol.unwrap_or(DEFAULT_RTOL))?;
+            let atol = args.atol.unwrap_or(rtol / 1000.0);
+            if !(atol >= 0.0 && atol.is_finite()) {
+                return Err(CliError::Input(format!("--atol must be finite and not negative, got {atol}")));
+            }
+            Ok((Method::Dopri5(Dopri5Options::with_tolerances(rtol, atol)), MethodSummary::Dopri5 { rtol, atol }))
+        }
+    }
+}
+
+/// Checks the time window and output spacing, naming the options as the user typed them.
+pub fn check_times(t0: f64, t_end: f64, output_interval: f64) -> Result<(), CliError> {
+    if !t0.is_finite() {
+        return Err(CliError::Input(format!("--t0 must be finite, got {t0}")));
+    }
+    if !(t_end.is_finite() && t_end > t0) {
+        return Err(CliError::Input(format!("--t-end must be finite and after --t0 = {t0}, got {t_end}")));
+    }
+    if !(output_interval > 0.0 && output_interval.is_finite()) {
+        return Err(CliError::Input(format!("--output-interval must be positive and finite, got {output_interval}")));
+    }
+    Ok(())
+}
+
+/// Runs `model` from rest through [`DynModel::simulate_observed`], with a progress bar on a terminal.
+pub fn run_model(model: &dyn DynModel, roads: &[BoxedRoad], options: &SimOptions) -> Result<Trajectory<f64>, CliError> {
+    let info = model.info();
+    let refs: Vec<&dyn Road> = roads.iter().map(|r| &**r as &dyn Road).collect();
+    let x0 = vec![0.0; 2 * info.coordinates.len()];
+    let progress = Progress::new(&format!("simulating {}", info.name), options.t0, options.t_end);
+    let result = model.simulate_observed(&refs, &x0, options, &|t| progress.update(t));
+    progress.finish();
+    result.map_err(|e| sim_error(&e, info))
+}
+
+/// A one-line report of a failed run: bad options are input errors; numerical failures name the time
+/// and the state.
+pub fn sim_error(e: &SimError, info: &ModelInfo) -> CliError {
+    match e {
+        SimError::InvalidOption { .. }
+        | SimError::InputCount { .. }
+        | SimError::TooManyInputs { .. }
+        | SimError::StateLength { .. } => CliError::Input(format!("cannot simulate {}: {e}", info.name)),
+        _ => {
+            let names = state_names(info);
+            let state = |x: &[f64]| -> String {
+                let pairs: Vec<String> = names.iter().zip(x).map(|(n, v)| format!("{n} = {}", short(*v))).collect();
+                pairs.join(", ")
+            };
+            let what = match e {
+                SimError::ModelFailure { t, state: x, t_eval, status } => format!(
+                    "the model failed at t = {} s ({}); last good state at t = {} s: {}",
+                    short(*t_eval),
+                    status_name(*status),
+                    short(*t),
+                    state(x)
+                ),
+                SimError::NonFinite { t, state: x, t_eval } => format!(
+                    "the state became non-finite at t = {} s; last finite state at t = {} s: {}",
+                    short(*t_eval),
+                    short(*t),
+                    state(x)
+                ),
+                SimError::StepSizeTooSmall { t, state: x, h } => {
+                    format!("the step size fell to {h:e} s at t = {} s; state: {}", short(*t), state(x))
+                }
+                SimError::TooManySteps { t, state: x, max_steps } => {
+                    format!("more than {max_steps} steps before t = {} s; state: {}", short(*t), state(x))
+                }
+                other => other.to_string(),
+            };
+            CliError::Numerical(format!("simulation of {} failed: {what}", info.name))
+        }
+    }
+}
+
+fn state_names(info: &ModelInfo) -> Vec<String> {
+    let mut names: Vec<String> = info.coordinates.iter().map(|c| c.to_string()).collect();
+    names.extend(info.coordinates.iter().map(|c| format!("{c}_dot")));
+    names
+}
+
+/// The run as CSV columns: `t`, coordinates, `_dot`, `_ddot`, inputs, outputs.
+///
+/// Times are printed rounded to far below the output spacing so that the grid reads `0.3`, not
+/// `0.30000000000000004`.
+pub fn trajectory_table(tr: &Trajectory<f64>, output_interval: f64) -> Table {
+    let info = tr.info;
+    let n = info.coordinates.len();
+    let m = info.inputs.len();
+    let k = info.outputs.len();
+    let mut table = Table::default();
+    table.push("t", tr.t.iter().map(|&t| tidy(t, output_interval)).collect());
+    let column = |f: &dyn Fn(usize) -> f64| (0..tr.len()).map(f).collect::<Vec<f64>>();
+    for j in 0..n {
+        table.push(info.coordinates[j], column(&|i| tr.state(i).map_or(f64::NAN, |x| x[j])));
+    }
+    for j in 0..n {
+        table.push(format!("{}_dot", info.coordinates[j]), column(&|i| tr.state(i).map_or(f64::NAN, |x| x[n + j])));
+    }
+    for j in 0..n {
+        table.push(format!("{}_ddot", info.coordinates[j]), column(&|i| tr.acceleration(i).map_or(f64::NAN, |a| a[j])));
+    }
+    for j in 0..m {
+        table.push(info.inputs[j], column(&|i| tr.input(i).map_or(f64::NAN, |u| u[j])));
+    }
+    for j in 0..k {
+        table.push(info.outputs[j], column(&|i| tr.output(i).map_or(f64::NAN, |o| o[j])));
+    }
+    table
+}
+
+#[allow(clippy::too_many_arguments)]
+fn summarize(
+    model: &dyn DynModel,
+    specs: &[String],
+    roads: &[BoxedRoad],
+    tr: &Trajectory<f64>,
+    table: &Table,
+    options: &SimOptions,
+    method: MethodSummary,
+    wall: f64,
+) -> Summary {
+    let info = model.info();
+    let last_breakpoint = roads
+        .iter()
+        .flat_map(|r| r.breakpoints(options.t0, options.t_end))
+        .filter(|&b| b < options.t_end)
+        .fold(None, |m: Option<f64>, b| Some(m.map_or(b, |m| m.max(b))));
+    let t = table.get("t").unwrap_or(&[]);
+    let mut coordinates = BTreeMap::new();
+    for q in info.coordinates {
+        let x = table.get(q).unwrap_or(&[]);
+        let a = table.get(&format!("{q}_ddot")).unwrap_or(&[]);
+        coordinates.insert(q.to_string(), summary::coordinate(t, x, a, last_breakpoint.unwrap_or(options.t0)));
+    }
+    let rms = table.names.iter().zip(&table.columns).skip(1).map(|(n, c)| (n.clone(), summary::rms(c))).collect();
+    let parameters =
+        info.parameters.iter().map(|p| (p.name.to_string(), model.param(p.name).unwrap_or(f64::NAN))).collect();
+    Summary {
+        model: info.name.to_string(),
+        roads: specs.to_vec(),
+        method,
+        t0: options.t0,
+        t_end: options.t_end,
+        output_interval: options.output_interval,
+        points: tr.len(),
+        steps: tr.stats.steps,
+        rejected_steps: tr.stats.rejected,
+        rhs_evaluations: tr.stats.rhs_evals,
+        wall_time_s: wall,
+        parameters,
+        last_breakpoint,
+        coordinates,
+        rms,
+    }
+}
+
+fn method_label(m: MethodSummary) -> String {
+    match m {
+        MethodSummary::Rk4 { dt } => format!("rk4, dt = {} s", short(dt)),
+        MethodSummary::Euler { dt } => format!("euler, dt = {} s", short(dt)),
+        MethodSummary::Dopri5 { rtol, .. } => format!("dopri5, rtol = {}", short(rtol)),
+    }
+}
+
+/// What a coordinate, input or output is, for legends.
+pub fn describe(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "zs" => "sprung mass (chassis)",
+        "zu" => "unsprung mass (wheel centre)",
+        "zr" => "road",
+        "yc" => "lateral position of the wheel centre",
+        "beta" => "camber angle",
+        "theta" => "control-arm rotation",
+        "l" => "strut deflection",
+        "ytl" => "tyre lateral deflection",
+        "suspension_deflection" => "zs - zu",
+        "tyre_deflection" => "zu - zr",
+        "tyre_force" => "vertical tyre force on the wheel",
+        "motion_ratio" => "dl/dzu",
+        _ => return None,
+    })
+}
+
+fn legend_label(name: &str) -> String {
+    match describe(name) {
+        Some(d) => format!("{name}: {d}"),
+        None => name.to_string(),
+    }
+}
+
+/// Time histories: displacements with the road, the acceleration of the first coordinate, and the
+/// camber angle when the model has one.
+fn run_figure(info: &ModelInfo, table: &Table, title: &str) -> Figure {
+    let t = table.get("t").unwrap_or(&[]).to_vec();
+    let mm = |name: &str| table.get(name).unwrap_or(&[]).iter().map(|v| v * 1e3).collect::<Vec<f64>>();
+    let mut panels = Vec::new();
+
+    let mut displacement = Panel::new("Time (s)", "Displacement (mm)");
+    for (j, q) in info.coordinates.iter().enumerate() {
+        displacement.series.push(Series::line(legend_label(q), t.clone(), mm(q), PALETTE[j % PALETTE.len()]));
+    }
+    for u in info.inputs {
+        displacement.series.push(Series::line(legend_label(u), t.clone(), mm(u), GREY).dashed().width(2));
+    }
+    panels.push(displacement);
+
+    let lead = if info.coordinates.contains(&"zs") { "zs" } else { info.coordinates.first().copied().unwrap_or("") };
+    if let Some(a) = table.get(&format!("{lead}_ddot")) {
+        let mut acc = Panel::new("Time (s)", "Acceleration (m/s²)");
+        let label = match describe(lead) {
+            Some(d) => format!("{lead}_ddot: {d}"),
+            None => format!("{lead}_ddot"),
+        };
+        acc.series.push(Series::line(label, t.clone(), a.to_vec(), PALETTE[0]));
+        panels.push(acc);
+    }
+    if let Some(beta) = table.get("beta") {
+        let mut camber = Panel::new("Time (s)", "Camber angle (deg)");
+        camber.series.push(Series::line(
+            "beta: camber angle",
+            t.clone(),
+            beta.iter().map(|b| b.to_degrees()).collect(),
+            PALETTE[4],
+        ));
+        panels.push(camber);
+    }
+    Figure { title: title.to_string(), columns: 1, panel_size: (1200, 360), panels }
+}

@@ -1,0 +1,213 @@
+//! `mechgen sweep`: the kinematic sweep of a model. The chassis is held at zs = 0, every velocity and
+//! the road input are zero, and the wheel travel zu runs over a range; every output is recorded, plus
+//! the motion ratio dl/dzu by central differences when the model has a strut deflection `l`.
+
+use std::path::PathBuf;
+
+use mechgen::registry::{self, DynModel};
+use mechgen_runtime::error::status_name;
+
+use super::CliError;
+use super::format::{Table, short, tidy};
+use super::output::{self, Output};
+use super::plot::{self, Figure, PALETTE, Panel, Series};
+use super::simulate::{apply_params, describe};
+
+/// Arguments of `mechgen sweep`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Model to sweep (see `mechgen models`).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// Wheel travel range LO:HI (m).
+    #[arg(long, value_name = "LO:HI", default_value = "-0.1:0.1", allow_hyphen_values = true)]
+    pub zu: String,
+    /// Number of points (at least 3), LO and HI included.
+    #[arg(long, value_name = "N", default_value_t = 201)]
+    pub n: usize,
+    /// Set a model parameter (repeatable), e.g. --param ks=30000.
+    #[arg(long = "param", short = 'p', value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    pub params: Vec<String>,
+    /// Where to write the sweep (CSV: zu, then every output, then motion_ratio if there is an `l`).
+    #[arg(short, long, value_name = "OUT.csv")]
+    pub output: PathBuf,
+    /// Also plot every column against the wheel travel (.png or .svg).
+    #[arg(long, value_name = "OUT.png|OUT.svg")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Runs `mechgen sweep`.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let mut model = registry::find(&args.model).map_err(CliError::input)?;
+    apply_params(model.as_mut(), &args.params)?;
+    let (lo, hi) = parse_range(&args.zu)?;
+    if args.n < 3 {
+        return Err(CliError::Input(format!("--n must be at least 3, got {}", args.n)));
+    }
+    if let Some(p) = &args.plot {
+        plot::PlotFormat::of(p)?;
+    }
+    let mut csv = Output::create(&args.output)?;
+    let mut plot_out = args.plot.as_deref().map(Output::create).transpose()?;
+    let table = kinematic_sweep(model.as_ref(), lo, hi, args.n)?;
+    csv.write_with(|f| table.write_csv(f))?;
+    if let Some(out) = &mut plot_out {
+        plot::save(&sweep_figure(model.info().name, &table), out)?;
+    }
+    let mut written = vec![csv.path().display().to_string()];
+    written.extend(plot_out.iter().map(|o| o.path().display().to_string()));
+    csv.commit()?;
+    output::commit_all(plot_out)?;
+    super::say(&format!(
+        "{}: {} points, zu from {} to {} m; wrote {}",
+        model.info().name,
+        args.n,
+        short(lo),
+        short(hi),
+        written.join(", ")
+    ));
+    Ok(())
+}
+
+/// Parses `LO:HI` (finite, LO < HI).
+pub fn parse_range(text: &str) -> Result<(f64, f64), CliError> {
+    let bad = || CliError::Input(format!("--zu `{text}` is not a range LO:HI with LO < HI (e.g. -0.1:0.1)"));
+    let (a, b) = text.split_once(':').ok_or_else(bad)?;
+    let lo: f64 = a.trim().parse().map_err(|_| bad())?;
+    let hi: f64 = b.trim().parse().map_err(|_| bad())?;
+    if lo.is_finite() && hi.is_finite() && lo < hi { Ok((lo, hi)) } else { Err(bad()) }
+}
+
+/// The outputs of `model` at `n` wheel travels from `lo` to `hi`, with zs = 0 and everything else zero.
+pub fn kinematic_sweep(model: &dyn DynModel, lo: f64, hi: f64, n: usize) -> Result<Table, CliError> {
+    let info = model.info();
+    let Some(iu) = info.coordinates.iter().position(|c| *c == "zu") else {
+        return Err(CliError::Input(format!(
+            "model `{}` has no wheel-travel coordinate `zu` (coordinates: {})",
+            info.name,
+            info.coordinates.join(", ")
+        )));
+    };
+    let nq = info.coordinates.len();
+    let nu = info.inputs.len();
+    let step = (hi - lo) / (n - 1) as f64;
+    let zu: Vec<f64> = (0..n).map(|i| if i + 1 == n { hi } else { tidy(lo + step * i as f64, step) }).collect();
+    let mut columns = vec![Vec::with_capacity(n); info.outputs.len()];
+    let (mut q, qd, u, ud) = (vec![0.0; nq], vec![0.0; nq], vec![0.0; nu], vec![0.0; nu]);
+    let mut out = vec![0.0; info.outputs.len()];
+    for &z in &zu {
+        q[iu] = z;
+        let status = model.outputs(0.0, &q, &qd, &u, &ud, &mut out);
+        if !status.is_ok() {
+            return Err(CliError::Numerical(format!(
+                "{}: the outputs failed at zu = {} m ({})",
+                info.name,
+                short(z),
+                status_name(status)
+            )));
+        }
+        for (c, v) in columns.iter_mut().zip(&out) {
+            c.push(*v);
+        }
+    }
+    let mut table = Table::default();
+    table.push("zu", zu.clone());
+    for (name, c) in info.outputs.iter().zip(columns) {
+        table.push(*name, c);
+    }
+    if let Some(l) = table.get("l") {
+        let ratio = derivative(&zu, l);
+        table.push("motion_ratio", ratio);
+    }
+    Ok(table)
+}
+
+/// dy/dx on a grid: central differences inside, second-order one-sided ones at the ends.
+pub fn derivative(x: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    if n < 3 {
+        return vec![f64::NAN; n];
+    }
+    let mut d = Vec::with_capacity(n);
+    // Three-point one-sided formula on a possibly uneven grid (exact for quadratics).
+    let one_sided = |i0: usize, i1: usize, i2: usize| {
+        let (h1, h2) = (x[i1] - x[i0], x[i2] - x[i0]);
+        let (d1, d2) = ((y[i1] - y[i0]) / h1, (y[i2] - y[i0]) / h2);
+        (d1 * h2 - d2 * h1) / (h2 - h1)
+    };
+    d.push(one_sided(0, 1, 2));
+    for i in 1..n - 1 {
+        d.push((y[i + 1] - y[i - 1]) / (x[i + 1] - x[i - 1]));
+    }
+    d.push(one_sided(n - 1, n - 2, n - 3));
+    d
+}
+
+/// The unit of a known output, and the factor and unit it is plotted in.
+pub fn output_unit(name: &str) -> (&'static str, f64, &'static str) {
+    match name {
+        "beta" | "theta" => ("rad", 180.0 / std::f64::consts::PI, "deg"),
+        "yc" | "l" | "ytl" | "suspension_deflection" | "tyre_deflection" | "zu" | "zs" => ("m", 1.0, "m"),
+        "tyre_force" => ("N", 1.0, "N"),
+        "motion_ratio" => ("m/m", 1.0, "m/m"),
+        _ => ("", 1.0, ""),
+    }
+}
+
+fn sweep_figure(model: &str, table: &Table) -> Figure {
+    let zu = table.get("zu").unwrap_or(&[]).to_vec();
+    let mut panels = Vec::new();
+    for (j, (name, values)) in table.names.iter().zip(&table.columns).enumerate().skip(1) {
+        let (_, factor, unit) = output_unit(name);
+        let y_label = if unit.is_empty() { name.clone() } else { format!("{name} ({unit})") };
+        let mut panel = Panel::new("Wheel travel zu (m)", y_label);
+        let mut title = match describe(name) {
+            Some(d) => format!("{name}: {d}"),
+            None => name.clone(),
+        };
+        if let Some(first) = values.first().filter(|f| values.iter().all(|v| v == *f)) {
+            title.push_str(&format!(" (constant {})", short(first * factor)));
+        }
+        panel.title = Some(title);
+        let y: Vec<f64> = values.iter().map(|v| v * factor).collect();
+        let mut s = Series::line(name.clone(), zu.clone(), y, PALETTE[(j - 1) % PALETTE.len()]);
+        s.label = None;
+        panel.series.push(s);
+        panels.push(panel);
+    }
+    let columns = if panels.len() <= 4 { 2 } else { 3 };
+    Figure {
+        title: format!("{model}: kinematic sweep (zs = 0, velocities and road at zero)"),
+        columns,
+        panel_size: (560, 380),
+        panels,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn derivatives_are_exact_for_quadratics_and_ranges_parse() {
+        let x: Vec<f64> = (0..7).map(|i| -0.1 + 0.2 * i as f64 / 6.0).collect();
+        let y: Vec<f64> = x.iter().map(|v| 3.0 * v * v - 2.0 * v + 1.0).collect();
+        for (xi, di) in x.iter().zip(derivative(&x, &y)) {
+            assert!((di - (6.0 * xi - 2.0)).abs() < 1e-12, "{xi}: {di}");
+        }
+        assert_eq!(parse_range("-0.1:0.1").unwrap(), (-0.1, 0.1));
+        assert!(parse_range("0.1:-0.1").is_err());
+        assert!(parse_range("0.1").is_err());
+        assert!(parse_range("nan:1").is_err());
+    }
+
+    #[test]
+    fn the_quarter_car_sweep_has_its_outputs_and_no_motion_ratio() {
+        let car = registry::find("quarter-car-linear").unwrap();
+        let t = kinematic_sweep(car.as_ref(), -0.1, 0.1, 5).unwrap();
+        assert_eq!(t.names, ["zu", "suspension_deflection", "tyre_deflection", "tyre_force"]);
+        assert_eq!(t.get("zu").unwrap(), &[-0.1, -0.05, 0.0, 0.05, 0.1]);
+        assert_eq!(t.get("tyre_deflection").unwrap()[1], -0.05);
+        assert_eq!(t.get("suspension_deflection").unwrap()[4], -0.1);
+    }
+}

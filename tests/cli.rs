@@ -1,0 +1,477 @@
+//! Runs the built `mechgen` binary: every subcommand on good input (CSV headers and contents, plot file
+//! signatures, the summary against the CSV), and every kind of bad input (exit status 2, one line on
+//! stderr, no panic, and no output file or temporary file left behind).
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs `mechgen args...` in `dir`.
+fn mechgen(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mechgen")).args(args).current_dir(dir).output().expect("the binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Asserts success with a quiet stderr (no progress bar off a terminal) and returns stdout.
+fn ok(dir: &Path, args: &[&str]) -> String {
+    let o = mechgen(dir, args);
+    assert!(o.status.success(), "mechgen {args:?} failed: {}", stderr(&o));
+    assert_eq!(stderr(&o), "", "mechgen {args:?} wrote to stderr");
+    stdout(&o)
+}
+
+/// Asserts failure with status `code`, exactly one line on stderr that starts with `error: ` and
+/// contains `needle`, nothing on stdout, and nothing left in `dir` but the files in `keep`.
+fn fails(dir: &Path, code: i32, args: &[&str], needle: &str, keep: &[&str]) -> String {
+    let o = mechgen(dir, args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(code), "mechgen {args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "mechgen {args:?}: not one line: {err:?}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(err.contains(needle), "mechgen {args:?}: `{needle}` not in {err:?}");
+    assert!(!err.contains("panicked") && !err.contains("RUST_BACKTRACE"), "{err}");
+    assert_eq!(stdout(&o), "", "mechgen {args:?} printed to stdout");
+    let mut left: Vec<String> = files(dir).into_iter().filter(|f| !keep.contains(&f.as_str())).collect();
+    left.sort();
+    assert!(left.is_empty(), "mechgen {args:?} left {left:?} behind");
+    err
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect()
+}
+
+/// A CSV file as its header and rows of numbers.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
+    let rows = lines.map(|l| l.split(',').map(|v| v.parse().unwrap_or_else(|_| panic!("`{v}` in {l}"))).collect());
+    (header, rows.collect())
+}
+
+fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
+    let j = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    rows.iter().map(|r| r[j]).collect()
+}
+
+fn assert_png(path: &Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(bytes.len() > 1000 && bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{} is not a PNG", path.display());
+}
+
+fn assert_svg(path: &Path) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(text.starts_with("<svg") && text.trim_end().ends_with("</svg>"), "{} is not an SVG", path.display());
+}
+
+fn tempdir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+const QUARTER_CAR_HEADER: &str =
+    "t,zs,zu,zs_dot,zu_dot,zs_ddot,zu_ddot,zr,suspension_deflection,tyre_deflection,tyre_force";
+
+#[test]
+fn models_lists_the_quarter_car_on_one_line() {
+    let dir = tempdir();
+    let text = ok(dir.path(), &["models"]);
+    assert!(text.lines().all(|l| l.contains("coordinates: ") && l.contains("outputs: ")), "{text}");
+    let line = text.lines().find(|l| l.starts_with("quarter-car-linear ")).expect("listed");
+    for part in ["coordinates: zs, zu", "inputs: zr", "outputs: 3", "quarter car"] {
+        assert!(line.contains(part), "{line}");
+    }
+    let text = ok(dir.path(), &["models", "--params"]);
+    assert!(text.contains("--param ks=38404 N/m  suspension stiffness"), "{text}");
+}
+
+#[test]
+fn simulate_on_the_paper_road_writes_csv_plot_and_summary() {
+    let dir = tempdir();
+    let d = dir.path();
+    let say = ok(
+        d,
+        &[
+            "simulate",
+            "--model",
+            "quarter-car-linear",
+            "--road",
+            "paper",
+            "--output-interval",
+            "0.01",
+            "-o",
+            "run.csv",
+            "--plot",
+            "run.png",
+            "--summary",
+            "run.json",
+        ],
+    );
+    assert!(say.contains("wrote run.csv, run.png, run.json"), "{say}");
+    let text = std::fs::read_to_string(d.join("run.csv")).unwrap();
+    assert_eq!(text.lines().next(), Some(QUARTER_CAR_HEADER));
+    let (header, rows) = read_csv(&d.join("run.csv"));
+    // The paper road's default end is 50 s; the grid keeps round times.
+    assert_eq!(rows.len(), 5001);
+    let t = column(&header, &rows, "t");
+    assert_eq!((t[0], t[1], t[1500], t[5000]), (0.0, 0.01, 15.0, 50.0));
+    let zs = column(&header, &rows, "zs");
+    let zr = column(&header, &rows, "zr");
+    // At rest before the bump, on the 50 mm step in between, back near 0 after the step down.
+    assert!(zs[..1500].iter().all(|v| *v == 0.0));
+    assert_eq!(zr[2500], 0.05);
+    assert!((zs[3400] - 0.05).abs() < 1e-6, "{}", zs[3400]);
+    assert!(zs[5000].abs() < 1e-6 && zr[5000] == 0.0, "{}", zs[5000]);
+    // The suspension deflection output is zs - zu in every row.
+    let zu = column(&header, &rows, "zu");
+    let defl = column(&header, &rows, "suspension_deflection");
+    assert!((0..rows.len()).all(|i| (defl[i] - (zs[i] - zu[i])).abs() < 1e-15));
+    assert_png(&d.join("run.png"));
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("run.json")).unwrap()).unwrap();
+    let s = &summary["coordinates"]["zs"];
+    let csv_max = zs.iter().copied().fold(f64::MIN, f64::max);
+    let csv_min = zs.iter().copied().fold(f64::MAX, f64::min);
+    assert_eq!(s["max"].as_f64(), Some(csv_max));
+    assert_eq!(s["min"].as_f64(), Some(csv_min));
+    assert!(csv_max > 0.06 && csv_max < 0.08, "overshoot of the 50 mm step: {csv_max}");
+    assert_eq!(summary["last_breakpoint"].as_f64(), Some(35.01));
+    assert_eq!(summary["points"].as_u64(), Some(5001));
+    assert_eq!(summary["method"]["integrator"], "dopri5");
+    let settle = s["settling_time_2pct"].as_f64().unwrap();
+    assert!(settle > 0.2 && settle < 5.0, "{settle}");
+    let overshoot = s["overshoot"].as_f64().unwrap();
+    assert!((overshoot - (s["final"].as_f64().unwrap() - csv_min)).abs() < 1e-15, "{overshoot}");
+    let zs_ddot = column(&header, &rows, "zs_ddot");
+    let peak = zs_ddot.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert_eq!(s["peak_abs_acceleration"].as_f64(), Some(peak));
+    let rms_zr = (zr.iter().map(|v| v * v).sum::<f64>() / zr.len() as f64).sqrt();
+    assert!((summary["rms"]["zr"].as_f64().unwrap() - rms_zr).abs() < 1e-15);
+}
+
+#[test]
+fn fixed_step_runs_take_parameters_and_plot_svg() {
+    let dir = tempdir();
+    let d = dir.path();
+    let base = ["simulate", "--model", "quarter-car-linear", "--road", "step:t0=0.1,t1=0.11,h=0.02", "--t-end", "1.5"];
+    let run = |extra: &[&str], out: &str| {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--output-interval", "0.005", "-o", out]);
+        ok(d, &args);
+        read_csv(&d.join(out))
+    };
+    let (header, rk4) = run(&["--dt", "0.001", "--plot", "rk4.svg", "--summary", "rk4.json"], "rk4.csv");
+    let (_, euler) = run(&["--integrator", "euler", "--dt", "0.0001"], "euler.csv");
+    let (_, dopri) = run(&["--integrator", "dopri5", "--rtol", "1e-10"], "dopri.csv");
+    let (_, soft) = run(&["--param", "ks=20000", "-p", "cs=1000"], "soft.csv");
+    assert_eq!(header.join(","), QUARTER_CAR_HEADER);
+    assert_eq!(rk4.len(), 301);
+    assert_svg(&d.join("rk4.svg"));
+    let zs = |rows: &[Vec<f64>]| column(&header, rows, "zs");
+    let worst = |a: &[f64], b: &[f64]| a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    assert!(worst(&zs(&rk4), &zs(&dopri)) < 1e-7, "rk4 vs dopri5: {}", worst(&zs(&rk4), &zs(&dopri)));
+    assert!(worst(&zs(&euler), &zs(&dopri)) < 1e-4, "euler vs dopri5: {}", worst(&zs(&euler), &zs(&dopri)));
+    assert!(worst(&zs(&soft), &zs(&dopri)) > 1e-3, "the parameters changed nothing");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("rk4.json")).unwrap()).unwrap();
+    assert_eq!(summary["method"], serde_json::json!({"integrator": "rk4", "dt": 0.001}));
+    assert_eq!(summary["parameters"]["ks"].as_f64(), Some(38404.0));
+    assert_eq!(summary["steps"].as_u64(), Some(1500));
+}
+
+#[test]
+fn sweep_writes_every_output_against_wheel_travel() {
+    let dir = tempdir();
+    let d = dir.path();
+    ok(d, &["sweep", "--model", "quarter-car-linear", "-o", "sweep.csv", "--plot", "sweep.png"]);
+    let (header, rows) = read_csv(&d.join("sweep.csv"));
+    assert_eq!(header.join(","), "zu,suspension_deflection,tyre_deflection,tyre_force");
+    assert_eq!(rows.len(), 201);
+    let zu = column(&header, &rows, "zu");
+    assert_eq!((zu[0], zu[100], zu[150], zu[200]), (-0.1, 0.0, 0.05, 0.1));
+    let defl = column(&header, &rows, "suspension_deflection");
+    assert!((0..201).all(|i| defl[i] == -zu[i]), "zs = 0 throughout");
+    assert_png(&d.join("sweep.png"));
+    ok(d, &["sweep", "--model", "quarter-car-linear", "--zu", "-0.05:0.05", "--n", "11", "-o", "small.csv"]);
+    let (_, rows) = read_csv(&d.join("small.csv"));
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>()[..3], [-0.05, -0.04, -0.03]);
+}
+
+/// Each registered model's name and outputs, from `mechgen models --params`.
+fn registered(dir: &Path) -> Vec<(String, Vec<String>)> {
+    let text = ok(dir, &["models", "--params"]);
+    let mut models: Vec<(String, Vec<String>)> = Vec::new();
+    for line in text.lines() {
+        if let Some(outputs) = line.strip_prefix("    outputs: ") {
+            let last = models.last_mut().expect("a model line comes first");
+            last.1 = outputs.split(", ").map(str::to_string).collect();
+        } else if !line.starts_with(' ') {
+            models.push((line.split_whitespace().next().unwrap().to_string(), Vec::new()));
+        }
+    }
+    models
+}
+
+#[test]
+fn figures_draws_what_the_registered_models_allow_and_notes_the_rest() {
+    let dir = tempdir();
+    let out = dir.path().join("figs");
+    let models = registered(dir.path());
+    let say = ok(dir.path(), &["figures", "-o", "figs"]);
+    for stem in ["fig6", "fig7"] {
+        assert_png(&out.join(format!("{stem}.png")));
+        assert_svg(&out.join(format!("{stem}.svg")));
+        assert!(say.contains(&format!("{stem}: ")), "{say}");
+    }
+    let (header, rows) = read_csv(&out.join("fig6.csv"));
+    assert_eq!(&header[..2], ["t", "zr"]);
+    assert!(header.contains(&"zs:quarter-car-linear".to_string()), "{header:?}");
+    assert_eq!(header.len(), 2 + models.len(), "every model has zs: {header:?}");
+    assert_eq!(rows.len(), 5001);
+    let (header, rows) = read_csv(&out.join("fig7.csv"));
+    let j = header.iter().position(|h| h == "zs_ddot_mm_s2:quarter-car-linear").expect("quarter car in fig7");
+    let peak = rows.iter().map(|r| r[j]).fold(f64::MIN, f64::max);
+    assert!(peak > 10_000.0 && peak < 30_000.0, "peak sprung-mass acceleration {peak} mm/s^2");
+    for (stem, output, column) in [("fig8", "beta", "camber_deg"), ("fig9", "ytl", "track_width_variation_m")] {
+        let able: Vec<&str> =
+            models.iter().filter(|(_, outs)| outs.iter().any(|o| o == output)).map(|(n, _)| n.as_str()).collect();
+        if able.is_empty() {
+            assert!(say.contains(&format!("{stem}: skipped: no registered model has")), "{say}");
+            assert!(!out.join(format!("{stem}.png")).exists());
+            continue;
+        }
+        assert_png(&out.join(format!("{stem}.png")));
+        assert_svg(&out.join(format!("{stem}.svg")));
+        let (header, rows) = read_csv(&out.join(format!("{stem}.csv")));
+        assert_eq!(header[0], "zu");
+        for name in &able {
+            assert!(header.contains(&format!("{column}:{name}")), "{stem}: {header:?}");
+        }
+        assert_eq!(rows.len(), 201);
+    }
+}
+
+#[test]
+fn the_paper_model_has_the_mcpherson_columns_and_its_kinematics() {
+    let dir = tempdir();
+    let d = dir.path();
+    let args = ["simulate", "--model", "mcpherson-paper", "--t0", "14.9", "--t-end", "15.5", "-o", "p.csv"];
+    ok(d, &[&args[..], &["--plot", "p.png"]].concat());
+    let (header, rows) = read_csv(&d.join("p.csv"));
+    assert_eq!(header.join(","), "t,zs,zu,zs_dot,zu_dot,zs_ddot,zu_ddot,zr,yc,beta,theta,l,ytl");
+    assert_eq!(rows[0][8], 0.4279, "yc at rest is YC0");
+    assert_png(&d.join("p.png"));
+    ok(d, &["sweep", "--model", "mcpherson-paper", "--n", "21", "-o", "s.csv"]);
+    let (header, rows) = read_csv(&d.join("s.csv"));
+    assert_eq!(header.join(","), "zu,yc,beta,theta,l,ytl,motion_ratio");
+    // The paper's strut length depends on zs only (EQUATIONS.md section 8): no motion ratio.
+    assert!(rows.iter().all(|r| r[6].abs() < 1e-12), "{rows:?}");
+    // Camber rate 1/e = -5.590 rad/m.
+    let rate = (rows[20][2] - rows[0][2]) / 0.2;
+    assert!((rate + 5.590).abs() < 1e-3, "{rate}");
+    fails(
+        d,
+        2,
+        &["simulate", "--model", "mcpherson-paper", "-p", "r=0.3", "-o", "x.csv"],
+        "has no parameter `r`",
+        &["p.csv", "p.png", "s.csv"],
+    );
+}
+
+#[test]
+fn help_and_version_succeed() {
+    let dir = tempdir();
+    let help = ok(dir.path(), &["--help"]);
+    for word in ["models", "simulate", "sweep", "figures", "Exit status"] {
+        assert!(help.contains(word), "{help}");
+    }
+    let help = ok(dir.path(), &["simulate", "--help"]);
+    for word in ["--road <SPEC>", "--dt <S>", "--integrator <METHOD>", "--param <NAME=VALUE>", "iso8608"] {
+        assert!(help.contains(word), "{help}");
+    }
+    assert!(ok(dir.path(), &["--version"]).starts_with("mechgen "));
+}
+
+const SIM: [&str; 4] = ["simulate", "--model", "quarter-car-linear", "-o"];
+
+fn sim<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args: Vec<&str> = SIM.to_vec();
+    args.push("out.csv");
+    args.extend_from_slice(&["--t-end", "0.2"]);
+    args.extend_from_slice(extra);
+    args
+}
+
+#[test]
+fn bad_models_parameters_and_options_are_one_line_errors_with_status_2() {
+    let dir = tempdir();
+    let d = dir.path();
+    let cases: &[(&[&str], &str)] = &[
+        (&["simulate", "--model", "nope", "-o", "out.csv"], "unknown model `nope` (known models: "),
+        (&sim(&["--param", "kk=1"]), "has no parameter `kk` (parameters: ms, mu, ks, cs, kt, ct)"),
+        (&sim(&["--param", "ks"]), "--param `ks` is not of the form name=value"),
+        (&sim(&["--param", "ks=soft"]), "--param ks: `soft` is not a number"),
+        (&sim(&["--param", "ks=inf"]), "must be finite"),
+        (&sim(&["--dt", "0"]), "--dt must be positive and finite, got 0"),
+        (&sim(&["--dt", "-0.001"]), "--dt must be positive and finite, got -0.001"),
+        (&sim(&["--dt", "nan"]), "--dt must be positive and finite, got NaN"),
+        (&sim(&["--dt", "inf", "--integrator", "euler"]), "--dt must be positive and finite, got inf"),
+        (&sim(&["--dt", "0.001", "--integrator", "dopri5"]), "--dt applies to rk4 and euler"),
+        (&sim(&["--rtol", "0"]), "--rtol must be positive and finite"),
+        (&sim(&["--rtol", "1e-6", "--integrator", "rk4"]), "--rtol and --atol apply to dopri5"),
+        (&sim(&["--dt", "0.001", "--rtol", "1e-6"]), "cannot be used with"),
+        (&sim(&["--t0", "1"]), "--t-end must be finite and after --t0 = 1, got 0.2"),
+        (&sim(&["--output-interval", "0"]), "--output-interval must be positive and finite"),
+        (&sim(&["--output-interval", "1e-12"]), "gives more than 5e7 recorded points"),
+        (&sim(&["--integrator", "rk5"]), "invalid value 'rk5' for '--integrator <METHOD>'"),
+        (&sim(&["--dt", "fast"]), "invalid value 'fast' for '--dt <S>'"),
+        (&sim(&["--t_end", "1"]), "unexpected argument '--t_end' found"),
+        (&["simulate", "--model", "quarter-car-linear"], "required arguments were not provided: --output <OUT.csv>"),
+        (&["simulate", "-o", "out.csv", "--model"], "a value is required for '--model <NAME>'"),
+        (&["frobnicate"], "unrecognized subcommand 'frobnicate'"),
+        (
+            &["sweep", "--model", "quarter-car-linear", "--zu", "0.1:-0.1", "-o", "out.csv"],
+            "--zu `0.1:-0.1` is not a range",
+        ),
+        (&["sweep", "--model", "quarter-car-linear", "--n", "2", "-o", "out.csv"], "--n must be at least 3"),
+        (&["sweep", "--model", "nope", "-o", "out.csv"], "unknown model `nope`"),
+        (&["sweep", "--model", "quarter-car-linear", "-p", "zz=1", "-o", "out.csv"], "has no parameter `zz`"),
+    ];
+    for (args, needle) in cases {
+        fails(d, 2, args, needle, &[]);
+    }
+    // Usage errors point to the help of their subcommand.
+    let err = fails(d, 2, &sim(&["--t_end", "1"]), "similar argument exists: '--t-end'", &[]);
+    assert!(err.contains("see `mechgen simulate --help`"), "{err}");
+}
+
+#[test]
+fn bad_road_specs_and_road_files_are_one_line_errors_with_status_2() {
+    let dir = tempdir();
+    let d = dir.path();
+    std::fs::write(d.join("bad.csv"), "t,z\n0,0\n1,oops\n").unwrap();
+    std::fs::write(d.join("backwards.csv"), "t,z\n0,0\n2,0.1\n1,0\n").unwrap();
+    let keep = ["bad.csv", "backwards.csv"];
+    let cases: &[(&str, &str)] = &[
+        ("gravel", "road `gravel`: unknown road kind `gravel` (known: paper, flat"),
+        ("step:t0=15,h=0.05", "step: missing parameter `t1`"),
+        ("step:t0=2,t1=1,h=0.05", "invalid step road: t1 = 1 must be after t0"),
+        ("paper+", "empty road spec"),
+        ("csv:missing.csv", "cannot read road profile missing.csv"),
+        ("csv:bad.csv", "road profile bad.csv, line 3"),
+        ("csv:backwards.csv", "is not after the previous one"),
+    ];
+    for (spec, needle) in cases {
+        fails(d, 2, &sim(&["--road", spec]), needle, &keep);
+    }
+    fails(d, 2, &sim(&["--road", "paper", "--road", "flat"]), "has 1 input(s) (zr) but 2 --road spec(s)", &keep);
+    // A good CSV road works.
+    std::fs::write(d.join("good.csv"), "t,z\n0,0\n0.1,0.01\n10,0.01\n").unwrap();
+    ok(d, &sim(&["--road", "csv:good.csv"]));
+    let (header, rows) = read_csv(&d.join("out.csv"));
+    assert_eq!(column(&header, &rows, "zr")[100], 0.01);
+}
+
+#[test]
+fn unwritable_outputs_fail_before_the_run_and_leave_nothing_behind() {
+    let dir = tempdir();
+    let d = dir.path();
+    std::fs::create_dir(d.join("sub")).unwrap();
+    std::fs::write(d.join("file"), "not a directory").unwrap();
+    let keep = ["sub", "file"];
+    fails(
+        d,
+        2,
+        &[&SIM[..], &["no/such/dir/out.csv"]].concat(),
+        "cannot write no/such/dir/out.csv: directory no/such/dir does not exist",
+        &keep,
+    );
+    fails(d, 2, &[&SIM[..], &["sub"]].concat(), "cannot write sub: it is a directory", &keep);
+    // Neither the CSV nor the summary appears when the plot cannot be written.
+    fails(d, 2, &sim(&["--summary", "s.json", "--plot", "no/plot.png"]), "cannot write no/plot.png", &keep);
+    fails(d, 2, &sim(&["--plot", "run.jpg"]), "cannot plot to run.jpg: use a .png or .svg file name", &keep);
+    fails(d, 2, &sim(&["--summary", "file/s.json"]), "cannot write file/s.json", &keep);
+    fails(d, 2, &["sweep", "--model", "quarter-car-linear", "-o", "no/s.csv"], "cannot write no/s.csv", &keep);
+    fails(d, 2, &["figures", "-o", "file"], "cannot write figures to file: it is not a directory", &keep);
+    assert!(files(&d.join("sub")).is_empty());
+}
+
+#[test]
+fn a_numerical_failure_names_the_time_and_the_state_with_status_1() {
+    let dir = tempdir();
+    let d = dir.path();
+    // Semi-implicit Euler at 50 ms is far beyond the stability limit of the 90 rad/s wheel hop.
+    let args = [
+        &SIM[..],
+        &["out.csv", "--road", "step:t0=0.1,t1=0.2,h=0.05", "--integrator", "euler", "--dt", "0.05"],
+        &["--t-end", "1000", "--output-interval", "0.05", "--plot", "out.png", "--summary", "out.json"],
+    ]
+    .concat();
+    let err = fails(d, 1, &args, "simulation of quarter-car-linear failed: the ", &[]);
+    // The model reports the non-finite acceleration (or the driver the non-finite state), with the
+    // last accepted state.
+    assert!(err.contains("non-finite"), "{err}");
+    for part in [" at t = ", " s: zs = ", ", zu = ", ", zs_dot = ", ", zu_dot = "] {
+        assert!(err.contains(part), "{part} not in {err}");
+    }
+}
+
+#[test]
+fn existing_outputs_are_replaced_whole_and_kept_when_a_run_fails() {
+    let dir = tempdir();
+    let d = dir.path();
+    std::fs::write(d.join("out.csv"), "old").unwrap();
+    fails(d, 2, &sim(&["--dt", "0"]), "--dt must be positive", &["out.csv"]);
+    assert_eq!(std::fs::read_to_string(d.join("out.csv")).unwrap(), "old");
+    ok(d, &sim(&[]));
+    let text = std::fs::read_to_string(d.join("out.csv")).unwrap();
+    assert!(text.starts_with(QUARTER_CAR_HEADER) && text.lines().count() == 202, "{}", text.lines().count());
+    assert_eq!(files(d), ["out.csv"]);
+}
+
+#[test]
+fn eval_prints_accelerations_and_outputs_at_given_states() {
+    let dir = tempdir();
+    let d = dir.path();
+    std::fs::write(d.join("states.csv"), "zr_dot,zr,zu_dot,zs_dot,zu,zs\n0,0,0,0,0,0\n0,0.01,0,0,0,0.02\n").unwrap();
+    let text = ok(d, &["eval", "--model", "quarter-car-linear", "--states", "states.csv"]);
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("zs,zu,zs_dot,zu_dot,zr,zr_dot,zs_ddot,zu_ddot,suspension_deflection,tyre_deflection,tyre_force")
+    );
+    assert_eq!(lines.next(), Some("0,0,0,0,0,0,0,0,0,0,0"));
+    // zs'' = -ks zs / ms; zu'' = (ks zs + kt zr) / mu; the tyre pushes with kt zr.
+    let row: Vec<f64> = lines.next().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    assert!((row[6] + 38404.0 * 0.02 / 439.4).abs() < 1e-12, "{row:?}");
+    assert!((row[7] - (38404.0 * 0.02 + 310000.0 * 0.01) / 42.3).abs() < 1e-9, "{row:?}");
+    ok(d, &["eval", "--model", "quarter-car-linear", "--states", "states.csv", "-o", "out.csv"]);
+    assert_eq!(std::fs::read_to_string(d.join("out.csv")).unwrap(), text);
+    std::fs::write(d.join("short.csv"), "zs,zu\n0,0\n").unwrap();
+    let keep = ["states.csv", "out.csv", "short.csv"];
+    fails(d, 2, &["eval", "--model", "nope", "--states", "states.csv"], "unknown model `nope`", &keep);
+    fails(d, 2, &["eval", "--model", "quarter-car-linear", "--states", "none.csv"], "cannot read none.csv", &keep);
+    fails(d, 2, &["eval", "--model", "quarter-car-linear", "--states", "short.csv"], "missing column `zs_dot`", &keep);
+}
+
+#[test]
+fn generate_emits_the_shipped_declaration() {
+    let dir = tempdir();
+    let d = dir.path();
+    let mech = Path::new(env!("CARGO_MANIFEST_DIR")).join("generated/models/mcpherson_paper.mech");
+    let mech = mech.to_str().unwrap();
+    let code = ok(d, &["generate", mech]);
+    assert!(code.starts_with("// Generated by `mechgen generate "), "{}", &code[..200.min(code.len())]);
+    assert!(code.contains("pub mod mcpherson_paper"));
+    ok(d, &["generate", mech, "-o", "paper.rs"]);
+    assert!(std::fs::read_to_string(d.join("paper.rs")).unwrap().contains("pub mod mcpherson_paper"));
+    fails(d, 2, &["generate", "none.mech"], "cannot read none.mech", &["paper.rs"]);
+}
