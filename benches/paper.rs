@@ -27,14 +27,23 @@ fn states() -> Vec<[f64; 6]> {
         .map(|_| {
             let zs = 0.001 + 0.079 * next();
             let sign = if next() < 0.5 { -1.0 } else { 1.0 };
-            [sign * zs, 0.16 * next() - 0.08, 2.0 * next() - 1.0, 2.0 * next() - 1.0, 0.1 * next() - 0.05, 2.0 * next() - 1.0]
+            [
+                sign * zs,
+                0.16 * next() - 0.08,
+                2.0 * next() - 1.0,
+                2.0 * next() - 1.0,
+                0.1 * next() - 0.05,
+                2.0 * next() - 1.0,
+            ]
         })
         .collect()
 }
 
 fn bench(c: &mut Criterion) {
     let tokens = proc_macro2::TokenStream::from_str(DECLARATION).unwrap();
-    c.bench_function("paper/macro_expansion", |b| b.iter(|| black_box(mechgen::codegen::expand(black_box(tokens.clone())))));
+    c.bench_function("paper/macro_expansion", |b| {
+        b.iter(|| black_box(mechgen::codegen::expand(black_box(tokens.clone()))))
+    });
 
     let xs = states();
     let p = paper::Params::<f64>::default();

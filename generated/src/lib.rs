@@ -2,6 +2,8 @@
 //! (`tests/fresh.rs` fails when one is stale).
 #![no_std]
 
+// The emitted files are prettyplease output; rustfmt would reformat them and make them stale.
+#[rustfmt::skip]
 #[path = "mcpherson_paper.rs"]
 mod mcpherson_paper_impl;
 

@@ -62,10 +62,10 @@ fn docs(input: ParseStream) -> syn::Result<String> {
 /// Tokens up to (not including) the next top-level `;` or `=`, as an expression.
 fn expr_until(input: ParseStream, stop_at_eq: bool, at: Span) -> syn::Result<ExprTokens> {
     let mut tokens = Vec::new();
-    while !input.is_empty()
-        && !input.peek(Token![;])
-        && !(stop_at_eq && input.peek(Token![=]) && !input.peek(Token![==]))
-    {
+    let at_end = |input: ParseStream| {
+        input.is_empty() || input.peek(Token![;]) || (stop_at_eq && input.peek(Token![=]) && !input.peek(Token![==]))
+    };
+    while !at_end(input) {
         let tt: TokenTree = input.parse()?;
         tokens.push(tt);
     }
@@ -189,8 +189,11 @@ impl Parse for Declaration {
     }
 }
 
+/// Byte ranges of the expression text and the span of the token each came from.
+pub type SpanMap = Vec<(std::ops::Range<usize>, Span)>;
+
 /// The text of expression tokens for the expression parser, and the byte range of each token in it.
-pub fn tokens_to_text(e: &ExprTokens) -> Result<(String, Vec<(std::ops::Range<usize>, Span)>), syn::Error> {
+pub fn tokens_to_text(e: &ExprTokens) -> Result<(String, SpanMap), syn::Error> {
     let mut text = String::new();
     let mut map = Vec::new();
     fn walk(

@@ -247,12 +247,10 @@ fn split_invariant(ssa: &Ssa, first_invariant: usize) -> (Ssa, Ssa) {
     };
     let mut mmap = vec![Value(u32::MAX); n];
     for k in 0..n {
-        if !inv[k] {
-            if let Inst::Input(i) = ssa.insts[k] {
-                mmap[k] = Value(main.insts.len() as u32);
-                main.insts.push(Inst::Input(i));
-                main.names.push(ssa.names[k].clone());
-            }
+        if let (false, Inst::Input(i)) = (inv[k], ssa.insts[k]) {
+            mmap[k] = Value(main.insts.len() as u32);
+            main.insts.push(Inst::Input(i));
+            main.names.push(ssa.names[k].clone());
         }
     }
     for (slot, &k) in hoisted.iter().enumerate() {

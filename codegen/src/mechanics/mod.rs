@@ -110,6 +110,9 @@ pub struct Derivation {
     pub outputs: Vec<(String, ExprId)>,
 }
 
+/// The solved dependents and the shared denominator, if one remains.
+type SolvedConstraints = (Vec<(SymbolId, ExprId)>, Option<ExprId>);
+
 fn algebra(span: Span, e: AlgebraError) -> syn::Error {
     syn::Error::new(span, e)
 }
@@ -182,10 +185,10 @@ impl Mechanism {
         let to_zero: Vec<(SymbolId, ExprId)> = self.accs.iter().map(|&a| (a, zero)).collect();
         let mut mass = vec![vec![zero; n]; n];
         let mut bias = Vec::with_capacity(n);
-        for i in 0..n {
-            for j in 0..n {
-                let m = self.pool.diff(el[i], self.accs[j]).map_err(|e| algebra(span, e))?;
-                mass[i][j] = self.pool.subst(m, &to_zero).map_err(|e| algebra(span, e))?;
+        for (i, row) in mass.iter_mut().enumerate() {
+            for (entry, &acc) in row.iter_mut().zip(&self.accs) {
+                let m = self.pool.diff(el[i], acc).map_err(|e| algebra(span, e))?;
+                *entry = self.pool.subst(m, &to_zero).map_err(|e| algebra(span, e))?;
             }
             let h = self.pool.subst(el[i], &to_zero).map_err(|e| algebra(span, e))?;
             let h = if self.drop_velocity_products { self.drop_products(h)? } else { h };
@@ -201,7 +204,7 @@ impl Mechanism {
 
     /// Solves the (linear) constraints for the dependent coordinates and defines them, cancelling
     /// removable singularities exactly (EQUATIONS.md section 8).
-    fn solve_constraints(&mut self) -> Result<(Vec<(SymbolId, ExprId)>, Option<ExprId>), syn::Error> {
+    fn solve_constraints(&mut self) -> Result<SolvedConstraints, syn::Error> {
         if self.dependents.is_empty() {
             return Ok((Vec::new(), None));
         }
