@@ -1,0 +1,48 @@
+//! Accuracy of the runtime's integrators on the paper scenario (50 mm step up at 15 s, down at 35 s,
+//! 0-50 s) with the shipped paper model: Dormand-Prince 5(4) at rtol 1e-10 against an independent
+//! integrator (the DOP853 of tests/common/multibody.rs) driving the hand-written exact-limit equations of
+//! EQUATIONS.md section 8, and RK4 at dt = 1 ms against that Dormand-Prince run.
+
+mod common;
+
+use common::multibody::{PAPER_ROAD_BREAKPOINTS, Tolerances, integrate, paper_road};
+use common::paper_hand::{PaperParams, limit_accelerations};
+use mechgen::models::mcpherson_paper as paper;
+use mechgen::runtime::integrate::Dopri5Options;
+use mechgen::runtime::{Method, SimOptions, road, simulate};
+
+fn run(method: Method) -> (Vec<f64>, Vec<f64>) {
+    let p = paper::Params::<f64>::default();
+    let roads = [road::parse("paper").unwrap()];
+    let options = SimOptions { t0: 0.0, t_end: 50.0, method, output_interval: 0.01, ..SimOptions::default() };
+    let traj = simulate(&p, &roads, &[0.0; 4], &options).unwrap();
+    (traj.column("t", 0).unwrap(), traj.column("zs", 0).unwrap())
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn dopri5_matches_an_independent_integrator_and_rk4_is_close() {
+    let (t, dp) = run(Method::Dopri5(Dopri5Options::with_tolerances(1e-10, 1e-13)));
+    let hp = PaperParams::default();
+    let mut f = |t: f64, y: &[f64; 4]| -> [f64; 4] {
+        let (zr, zr_dot) = paper_road(t);
+        let a = limit_accelerations(&hp, y[0], y[1], y[2], y[3], zr, zr_dot);
+        [y[2], y[3], a[0], a[1]]
+    };
+    let tol = Tolerances { rtol: 1e-12, atol: 1e-14 };
+    let reference = integrate(&mut f, 0.0, [0.0; 4], 50.0, &PAPER_ROAD_BREAKPOINTS, &t, tol).unwrap();
+    let zs_ref: Vec<f64> = reference.samples.iter().map(|y| y[0]).collect();
+    let d_ref = max_diff(&dp, &zs_ref);
+    eprintln!("max |dZs| dopri5(1e-10) vs independent DOP853(1e-12): {d_ref:.3e} m");
+    assert!(d_ref <= 1e-7, "{d_ref}");
+    let peak = dp.iter().copied().fold(f64::MIN, f64::max);
+    assert!(peak > 0.04 && peak < 0.05, "peak zs {peak}");
+
+    let (_, rk) = run(Method::Rk4 { dt: 1e-3 });
+    let d_rk = max_diff(&rk, &dp);
+    eprintln!("max |dZs| rk4(1 ms) vs dopri5(1e-10): {d_rk:.3e} m");
+    assert!(d_rk <= 1e-8, "{d_rk}");
+}
