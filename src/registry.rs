@@ -52,6 +52,12 @@ pub trait DynModel {
     /// The declared outputs (see [`Model::outputs`]).
     fn outputs(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Status;
 
+    /// Names of the dependent coordinates (see [`Model::dependent_names`]).
+    fn dependent_names(&self) -> &'static [&'static str];
+
+    /// The dependent coordinates at a state (see [`Model::dependents`]).
+    fn dependents(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Status;
+
     /// The value of the parameter called `name`.
     fn param(&self, name: &str) -> Result<f64, UnknownParameter>;
 
@@ -86,6 +92,14 @@ impl<M: Model<f64> + Clone + Default + 'static> DynModel for M {
 
     fn outputs(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Status {
         <M as Model<f64>>::outputs(self, t, q, qd, u, ud, out)
+    }
+
+    fn dependent_names(&self) -> &'static [&'static str] {
+        <M as Model<f64>>::dependent_names(self)
+    }
+
+    fn dependents(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Status {
+        <M as Model<f64>>::dependents(self, t, q, qd, u, ud, out)
     }
 
     fn param(&self, name: &str) -> Result<f64, UnknownParameter> {

@@ -43,3 +43,42 @@ fn every_ui_case_fails_the_same_way_through_the_file_door() {
     }
     assert!(cases >= 12, "only {cases} cases");
 }
+
+/// `eval` through the generated solver and through the interpreter of the declaration agree exactly,
+/// and both reproduce the independent reference states.
+#[test]
+fn eval_of_the_shipped_model_and_of_its_declaration_agree_with_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = std::fs::read_to_string("tests/data/reference_states.csv").unwrap();
+    let mut states = String::from("zu,zs,zs_dot,zu_dot,zr,zr_dot\n"); // any column order
+    let mut expected: Vec<Vec<f64>> = Vec::new();
+    for line in reference.lines().skip(1).filter(|l| l.starts_with("mcpherson-paper,")) {
+        let v: Vec<f64> = line.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+        states.push_str(&format!("{},{},{},{},{},{}\n", v[1], v[0], v[2], v[3], v[4], v[5]));
+        expected.push(v);
+    }
+    let input = dir.path().join("states.csv");
+    std::fs::write(&input, states).unwrap();
+    let mut outputs = Vec::new();
+    for source in [["--model", "mcpherson-paper"], ["--mech", "generated/models/mcpherson_paper.mech"]] {
+        let out = dir.path().join("out.csv");
+        let status = Command::new(env!("CARGO_BIN_EXE_mechgen"))
+            .args(["eval", source[0], source[1], "--states", input.to_str().unwrap(), "-o", out.to_str().unwrap()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        outputs.push(std::fs::read_to_string(&out).unwrap());
+    }
+    assert_eq!(outputs[0], outputs[1], "generated and interpreted eval differ");
+    let mut lines = outputs[0].lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    for (line, want) in lines.zip(&expected) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        for (name, k) in [("zs_ddot", 6), ("zu_ddot", 7), ("yc", 8), ("beta", 9), ("theta", 10), ("l", 11), ("ytl", 12)]
+        {
+            let (a, b) = (v[col(name)], want[k]);
+            assert!((a - b).abs() <= 1e-9 * b.abs() || (a - b).abs() <= 1e-12, "{name}: {a} vs {b}");
+        }
+    }
+}

@@ -627,6 +627,37 @@ pub mod mcpherson_paper {
             out[4] = o[4];
             ::mechgen_runtime::Status::finite(&o)
         }
+        fn dependent_names(&self) -> &'static [&'static str] {
+            &DEPENDENT_NAMES
+        }
+        fn dependents(
+            &self,
+            t: S,
+            q: &[S],
+            qd: &[S],
+            u: &[S],
+            ud: &[S],
+            out: &mut [S],
+        ) -> ::mechgen_runtime::Status {
+            let d = dependents(
+                self,
+                t,
+                &[q[0], q[1]],
+                &[qd[0], qd[1]],
+                &[u[0]],
+                &[ud[0]],
+            );
+            out[0] = d[0];
+            out[1] = d[1];
+            out[2] = d[2];
+            out[3] = d[3];
+            out[4] = d[4];
+            out[5] = d[5];
+            out[6] = d[6];
+            out[7] = d[7];
+            out[8] = d[8];
+            ::mechgen_runtime::Status::finite(&d)
+        }
         fn param(&self, index: usize) -> S {
             match index {
                 0 => self.ms,

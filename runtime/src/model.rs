@@ -112,6 +112,18 @@ pub trait Model<S: Scalar = f64> {
     /// The declared outputs (`out.len() == INFO.outputs.len()`).
     fn outputs(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], out: &mut [S]) -> Status;
 
+    /// Names of the dependent coordinates (the values that [`Model::dependents`] writes); none unless
+    /// the model has constraints.
+    fn dependent_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// The dependent coordinates at a state (`out.len() == self.dependent_names().len()`).
+    fn dependents(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], out: &mut [S]) -> Status {
+        let _ = (t, q, qd, u, ud, out);
+        Status::OK
+    }
+
     /// Value of parameter `index` (order of `INFO.parameters`).
     fn param(&self, index: usize) -> S;
 

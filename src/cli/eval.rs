@@ -121,7 +121,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             let n = info.coordinates.len();
             let m = info.inputs.len();
             let k = info.outputs.len();
+            let deps = model.dependent_names();
+            let nd = deps.len();
+            // A dependent with an output of the same name is the output's column.
+            let shown: Vec<usize> = (0..nd).filter(|&i| !info.outputs.contains(&deps[i])).collect();
             let mut results: Vec<String> = info.coordinates.iter().map(|c| format!("{c}_ddot")).collect();
+            results.extend(shown.iter().map(|&i| deps[i].to_string()));
             results.extend(info.outputs.iter().map(|o| o.to_string()));
             let cols = Columns {
                 coords: info.coordinates.iter().map(|s| s.to_string()).collect(),
@@ -134,11 +139,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 let (u, ud) = rest.split_at(m);
                 let mut qdd = vec![0.0; n];
                 let st = model.accelerations(0.0, q, qd, u, ud, &mut qdd);
+                let mut dep = vec![0.0; nd];
+                let st1 = model.dependents(0.0, q, qd, u, ud, &mut dep);
                 let mut out = vec![0.0; k];
                 let st2 = model.outputs(0.0, q, qd, u, ud, &mut out);
-                if !st.is_ok() || !st2.is_ok() {
+                if !st.is_ok() || !st1.is_ok() || !st2.is_ok() {
                     return Err(format!("the model failed ({st:?}) at state {s:?}"));
                 }
+                qdd.extend(shown.iter().map(|&i| dep[i]));
                 qdd.extend(out);
                 Ok(qdd)
             };
@@ -160,10 +168,13 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             let coords: Vec<String> = mech.coords.iter().map(|&s| name(s)).collect();
             let inputs: Vec<String> = mech.inputs.iter().map(|&s| name(s)).collect();
             let mut results: Vec<String> = coords.iter().map(|c| format!("{c}_ddot")).collect();
-            results.extend(compiled.derivation.dependents.iter().map(|&(d, _)| name(d)));
-            results.extend(compiled.derivation.outputs.iter().map(|(o, _)| o.clone()));
+            let outputs: Vec<String> = compiled.derivation.outputs.iter().map(|(o, _)| o.clone()).collect();
+            let shown: Vec<String> =
+                compiled.derivation.dependents.iter().map(|&(d, _)| name(d)).filter(|d| !outputs.contains(d)).collect();
+            results.extend(shown.iter().cloned());
+            results.extend(outputs.iter().cloned());
             let mut keys: Vec<String> = coords.iter().map(|c| format!("acc:{c}")).collect();
-            keys.extend(compiled.derivation.dependents.iter().map(|&(d, _)| format!("dep:{}", name(d))));
+            keys.extend(shown.iter().map(|d| format!("dep:{d}")));
             keys.extend(compiled.derivation.outputs.iter().map(|(o, _)| format!("out:{o}")));
             let (n, m) = (coords.len(), inputs.len());
             let groupings = compiled.groupings_of(&params);

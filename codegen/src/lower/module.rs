@@ -164,6 +164,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
         .collect();
     let out_idx: Vec<Literal> = (0..n_out).map(lit).collect();
     let acc_idx: Vec<Literal> = (0..n).map(lit).collect();
+    let dep_idx: Vec<Literal> = (0..n_dep).map(lit).collect();
 
     let doc_lines: Vec<&str> = doc.split('\n').collect();
     Ok(quote! {
@@ -340,6 +341,16 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                     let o = outputs(self, t, &[#(#qi),*], &[#(#qdi),*], &[#(#ui),*], &[#(#udi),*]);
                     #(out[#out_idx] = o[#out_idx];)*
                     #rt::Status::finite(&o)
+                }
+
+                fn dependent_names(&self) -> &'static [&'static str] {
+                    &DEPENDENT_NAMES
+                }
+
+                fn dependents(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
+                    let d = dependents(self, t, &[#(#qi),*], &[#(#qdi),*], &[#(#ui),*], &[#(#udi),*]);
+                    #(out[#dep_idx] = d[#dep_idx];)*
+                    #rt::Status::finite(&d)
                 }
 
                 fn param(&self, index: usize) -> #s {
