@@ -25,7 +25,7 @@
 use core::cell::Cell;
 use core::fmt;
 
-use mechgen_generated::mcpherson_paper;
+use mechgen_generated::{mcpherson_exact, mcpherson_paper};
 use mechgen_runtime::road::Road;
 use mechgen_runtime::testing::QuarterCar;
 use mechgen_runtime::{Model, ModelInfo, SimError, SimOptions, Status, Trajectory};
@@ -35,6 +35,9 @@ const OBSERVE_EVERY: u32 = 512;
 
 /// The table of registered models, in the order `mechgen models` lists them.
 const MODELS: &[ModelEntry] = &[
+    register::<mcpherson_exact::Params<f64>>(
+        "McPherson quarter car with exact planar kinematics (EQUATIONS.md section 11), full Euler-Lagrange",
+    ),
     register::<mcpherson_paper::Params<f64>>(
         "McPherson quarter car as printed (Hurel et al. 2012), its 0/0 at zs = 0 cancelled exactly",
     ),
@@ -305,7 +308,10 @@ mod tests {
             "model `quarter-car-linear` has no parameter `kk` (parameters: ms, mu, ks, cs, kt, ct)"
         );
         let e = find("mcpherson").unwrap_err();
-        assert_eq!(e.to_string(), "unknown model `mcpherson` (known models: mcpherson-paper, quarter-car-linear)");
+        assert_eq!(
+            e.to_string(),
+            "unknown model `mcpherson` (known models: mcpherson-exact, mcpherson-paper, quarter-car-linear)"
+        );
     }
 
     #[test]

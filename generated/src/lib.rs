@@ -8,3 +8,9 @@
 mod mcpherson_paper_impl;
 
 pub use mcpherson_paper_impl::mcpherson_paper;
+
+#[rustfmt::skip]
+#[path = "mcpherson_exact.rs"]
+mod mcpherson_exact_impl;
+
+pub use mcpherson_exact_impl::mcpherson_exact;

@@ -4,7 +4,10 @@
 use std::path::{Path, PathBuf};
 
 /// `(declaration, emitted file)` relative to the workspace root.
-const MODELS: &[(&str, &str)] = &[("generated/models/mcpherson_paper.mech", "generated/src/mcpherson_paper.rs")];
+const MODELS: &[(&str, &str)] = &[
+    ("generated/models/mcpherson_paper.mech", "generated/src/mcpherson_paper.rs"),
+    ("generated/models/mcpherson_exact.mech", "generated/src/mcpherson_exact.rs"),
+];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()

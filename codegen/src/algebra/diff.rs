@@ -30,6 +30,9 @@ impl Pool {
             Node::Sym(s) if s == x => self.one(),
             Node::Sym(s) => {
                 let sym = self.symbol(s);
+                if let Some(partials) = &sym.partials {
+                    return Ok(partials.iter().find(|(v, _)| *v == x).map_or(zero, |(_, d)| *d));
+                }
                 match (sym.kind, sym.definition) {
                     (SymbolKind::Intermediate, Some(def)) => self.diff(def, x)?,
                     _ => zero,

@@ -82,6 +82,9 @@ pub struct Symbol {
     pub kind: SymbolKind,
     /// The exact value of a constant or the definition of an intermediate.
     pub definition: Option<ExprId>,
+    /// For an implicitly defined symbol (a dependent coordinate of nonlinear constraints): its partial
+    /// derivatives, which differentiation uses instead of differentiating the definition.
+    pub partials: Option<Vec<(SymbolId, ExprId)>>,
 }
 
 /// Unary functions.
@@ -244,7 +247,7 @@ impl Pool {
             return Ok(id);
         }
         let id = SymbolId(u32::try_from(self.symbols.len()).expect("more than 2^32 symbols"));
-        self.symbols.push(Symbol { name: name.to_string(), kind, definition: None });
+        self.symbols.push(Symbol { name: name.to_string(), kind, definition: None, partials: None });
         self.symbol_ids.insert(name.to_string(), id);
         Ok(id)
     }
@@ -269,6 +272,14 @@ impl Pool {
         let id = self.declare(name, SymbolKind::Intermediate)?;
         self.symbols[id.index()].definition = Some(definition);
         Ok(id)
+    }
+
+    /// Gives an intermediate the partial derivatives that differentiation uses for it (the implicit
+    /// function theorem's `J = -Phi_x^-1 Phi_q` for dependents of nonlinear constraints). Clears the
+    /// derivative memo, whose entries may have treated the symbol as independent.
+    pub fn set_partials(&mut self, id: SymbolId, partials: Vec<(SymbolId, ExprId)>) {
+        self.symbols[id.index()].partials = Some(partials);
+        self.diff_memo.clear();
     }
 
     /// The symbol of an id.

@@ -85,6 +85,8 @@ pub struct Declaration {
     pub constants: Vec<NamedExpr>,
     /// Dependent coordinates.
     pub dependents: Vec<Ident>,
+    /// Their values at the design point (`dependent YC = YC0;`), needed for nonlinear constraints.
+    pub design: Vec<Option<ExprTokens>>,
     /// Constraints defining the dependent coordinates.
     pub constraints: Vec<Constraint>,
     /// Span of the `dependent` statement.

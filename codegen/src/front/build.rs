@@ -225,10 +225,13 @@ pub fn build(decl: &Declaration) -> Result<Mechanism, syn::Error> {
         }
     }
     let mut dependents = Vec::new();
-    for d in &decl.dependents {
+    let mut design = Vec::new();
+    for (d, value) in decl.dependents.iter().zip(&decl.design) {
+        let v = value.as_ref().and_then(|v| b.expr(v));
         if let Some(s) = b.declare(d, SymbolKind::Intermediate) {
             b.scope.rate_bases.insert(d.to_string(), s);
             dependents.push(s);
+            design.push(v);
         }
     }
     // Intermediates may use dependents and each other, in declaration order.
@@ -326,6 +329,7 @@ pub fn build(decl: &Declaration) -> Result<Mechanism, syn::Error> {
         input_rates,
         params,
         dependents,
+        design,
         constraints,
         pending_rates: std::mem::take(&mut b.scope.pending_rates),
         kinetic: kinetic.map(|k| k.0).unwrap_or(zero),

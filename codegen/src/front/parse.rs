@@ -8,7 +8,7 @@
 //! /// Sprung mass.
 //! parameter ms: "kg" = 439.4;
 //! constant YP0 = 0.2490;
-//! dependent YC, beta;
+//! dependent YC = YC0, beta = 0;      // design values: needed when a constraint is nonlinear
 //! constraint YP - YC - f*beta = e;
 //! let l = sqrt(B) - L03;
 //! kinetic = 1/2*ms*zs_dot^2 + ...;
@@ -76,6 +76,19 @@ fn expr_until(input: ParseStream, stop_at_eq: bool, at: Span) -> syn::Result<Exp
     Ok(ExprTokens { tokens, span })
 }
 
+/// Tokens up to the next top-level `,` or `;`.
+fn expr_until_comma(input: ParseStream, at: Span) -> syn::Result<ExprTokens> {
+    let mut tokens = Vec::new();
+    while !input.is_empty() && !input.peek(Token![;]) && !input.peek(Token![,]) {
+        tokens.push(input.parse::<TokenTree>()?);
+    }
+    let span = tokens.first().map_or(at, TokenTree::span);
+    if tokens.is_empty() {
+        return Err(syn::Error::new(at, "expected a design value"));
+    }
+    Ok(ExprTokens { tokens, span })
+}
+
 fn ident_list(input: ParseStream) -> syn::Result<Vec<Ident>> {
     let mut out = vec![input.call(syn::ext::IdentExt::parse_any)?];
     while input.peek(Token![,]) {
@@ -127,7 +140,19 @@ impl Parse for Declaration {
             } else if la.peek(kw::dependent) {
                 let k: kw::dependent = input.parse()?;
                 d.dependents_span.get_or_insert(k.span);
-                d.dependents.extend(ident_list(input)?);
+                loop {
+                    d.dependents.push(input.call(syn::ext::IdentExt::parse_any)?);
+                    if input.peek(Token![=]) {
+                        input.parse::<Token![=]>()?;
+                        d.design.push(Some(expr_until_comma(input, k.span)?));
+                    } else {
+                        d.design.push(None);
+                    }
+                    if !input.peek(Token![,]) {
+                        break;
+                    }
+                    input.parse::<Token![,]>()?;
+                }
             } else if la.peek(kw::constraint) {
                 let k: kw::constraint = input.parse()?;
                 let lhs = expr_until(input, true, k.span)?;

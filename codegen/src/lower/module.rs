@@ -6,7 +6,7 @@ use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
 use super::emit::{EmitError, EmitOptions, emit_statements, f64_literal, ident};
-use crate::mechanics::compile::{ACC, Compiled, DEP, MASS, OUT, PIVOT};
+use crate::mechanics::compile::{ACC, Compiled, DEP, MASS, NZPIVOT, OUT, PIVOT};
 
 fn lit(i: usize) -> Literal {
     Literal::usize_unsuffixed(i)
@@ -57,12 +57,22 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
     }
 
     // rhs: accelerations and pivots.
-    let rhs = c.function(&[ACC, PIVOT]);
+    let rhs = c.function(&[ACC, PIVOT, NZPIVOT]);
     let (rhs_body, rhs_outs) = emit_statements(&rhs, &bindings, opts)?;
-    let (acc_outs, pivot_outs): (Vec<_>, Vec<_>) =
-        rhs.outputs.iter().zip(rhs_outs).partition(|((name, _), _)| name.starts_with(ACC));
-    let acc_outs: Vec<TokenStream> = acc_outs.into_iter().map(|(_, t)| t).collect();
-    let pivot_outs: Vec<TokenStream> = pivot_outs.into_iter().map(|(_, t)| t).collect();
+    let mut acc_outs: Vec<TokenStream> = Vec::new();
+    let mut pivot_outs: Vec<TokenStream> = Vec::new();
+    let mut nz_checks: Vec<TokenStream> = Vec::new();
+    for ((name, _), t) in rhs.outputs.iter().zip(rhs_outs) {
+        if name.starts_with(ACC) {
+            acc_outs.push(t);
+        } else if let Some(k) = name.strip_prefix(NZPIVOT) {
+            let k: usize = k.parse().unwrap_or(0);
+            let tol = f64_literal(c.derivation.nonzero_pivots.get(k).map_or(0.0, |p| p.1))?;
+            nz_checks.push(quote!(.union(#rt::Status::pivot(#t, #tol))));
+        } else {
+            pivot_outs.push(t);
+        }
+    }
     let rhs_ops = rhs.op_count();
     let rhs_ops_text = rhs_ops.to_string();
     let (adds, muls, divs, sqrts, trigs) = (rhs_ops.add, rhs_ops.mul, rhs_ops.div, rhs_ops.sqrt, rhs_ops.trig);
@@ -279,7 +289,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
             pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
                 #rhs_body
                 let qdd = [#(#acc_outs),*];
-                let status = #rt::Status::positive(&[#(#pivot_outs),*]).union(#rt::Status::finite(&qdd));
+                let status = #rt::Status::positive(&[#(#pivot_outs),*]) #(#nz_checks)* .union(#rt::Status::finite(&qdd));
                 (qdd, status)
             }
 

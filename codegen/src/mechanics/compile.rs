@@ -13,6 +13,8 @@ use super::{Derivation, Mechanism};
 pub const ACC: &str = "acc:";
 /// Pivot outputs (must stay positive).
 pub const PIVOT: &str = "pivot:";
+/// Pivots that must stay away from zero (`nzpivot:k`, tolerance in the derivation).
+pub const NZPIVOT: &str = "nzpivot:";
 /// Mass-matrix outputs `mass:i:j` (upper triangle).
 pub const MASS: &str = "mass:";
 /// Declared outputs.
@@ -91,6 +93,9 @@ impl Compiled {
         for (k, &p) in derivation.pivots.iter().enumerate() {
             outputs.push((format!("{PIVOT}{k}"), p));
         }
+        for (k, &(p, _)) in derivation.nonzero_pivots.iter().enumerate() {
+            outputs.push((format!("{NZPIVOT}{k}"), p));
+        }
         for (i, row) in derivation.mass.iter().enumerate() {
             for (j, &e) in row.iter().enumerate().skip(i) {
                 outputs.push((format!("{MASS}{i}:{j}"), e));
@@ -157,6 +162,14 @@ impl Compiled {
                 let _ = writeln!(s, "  {} = {}", p.symbol(d).name, p.print(e));
             }
         }
+        if self.derivation.newton_iterations > 0 {
+            let _ = writeln!(
+                s,
+                "pose: {} Newton iterations from a Taylor start; singular when |det_Phi_x| <= {:e}",
+                self.derivation.newton_iterations,
+                self.derivation.nonzero_pivots.first().map_or(0.0, |p| p.1)
+            );
+        }
         if let Some(d) = self.derivation.shared_denominator {
             let def = p.as_sym(d).and_then(|x| p.symbol(x).definition).unwrap_or(d);
             let _ = writeln!(s, "shared denominator: S = {}", p.print(def));
@@ -170,7 +183,7 @@ impl Compiled {
         let _ = writeln!(s, "\nparameter groupings (computed once per parameter set):");
         let _ = write!(s, "{}", indent(&self.groupings.to_string()));
         let _ = writeln!(s, "  # {}", self.groupings.op_count());
-        let rhs = self.function(&[ACC, PIVOT]);
+        let rhs = self.function(&[ACC, PIVOT, NZPIVOT]);
         let _ = writeln!(s, "\nrhs: {}", rhs.op_count());
         let _ = writeln!(s, "mass_matrix: {}", self.function(&[MASS]).op_count());
         let _ = writeln!(s, "outputs: {}", self.function(&[OUT]).op_count());

@@ -69,6 +69,8 @@ pub struct Mechanism {
     pub params: Vec<Param>,
     /// Dependent coordinates (intermediates defined by the constraints).
     pub dependents: Vec<SymbolId>,
+    /// Their design values (needed to solve nonlinear constraints).
+    pub design: Vec<Option<ExprId>>,
     /// Constraint equations `lhs - rhs = 0` with the span of each.
     pub constraints: Vec<(ExprId, Span)>,
     /// `X_dot` symbols to define as the time derivative of `X`.
@@ -102,6 +104,11 @@ pub struct Derivation {
     pub accelerations: Vec<ExprId>,
     /// Pivots that must stay positive (the determinant for `n ≤ 3`, the LDLᵀ pivots otherwise).
     pub pivots: Vec<ExprId>,
+    /// Pivots that must stay away from zero, with their tolerance (the constraint Jacobian's determinant
+    /// of nonlinear constraints: zero at a toggle pose).
+    pub nonzero_pivots: Vec<(ExprId, f64)>,
+    /// Newton iterations of the emitted pose solve (0 for linear constraints).
+    pub newton_iterations: usize,
     /// The solved dependent coordinates.
     pub dependents: Vec<(SymbolId, ExprId)>,
     /// The shared denominator of the constraint solution, when one remains after cancellation.
@@ -110,8 +117,12 @@ pub struct Derivation {
     pub outputs: Vec<(String, ExprId)>,
 }
 
-/// The solved dependents and the shared denominator, if one remains.
-type SolvedConstraints = (Vec<(SymbolId, ExprId)>, Option<ExprId>);
+/// The solved dependents, the shared denominator if one remains, the non-zero pivots and the number of
+/// Newton iterations.
+type SolvedConstraints = (Vec<(SymbolId, ExprId)>, Option<ExprId>, Vec<(ExprId, f64)>, usize);
+
+/// Newton iterations of the emitted pose solve, from the Taylor start.
+pub const NEWTON_ITERATIONS: usize = 3;
 
 fn algebra(span: Span, e: AlgebraError) -> syn::Error {
     syn::Error::new(span, e)
@@ -155,7 +166,7 @@ impl Mechanism {
             let name = self.name_of(s);
             self.pool.declare_intermediate(&name, d).map_err(|e| algebra(span, e))?;
         }
-        let (dependents, shared) = self.solve_constraints()?;
+        let (dependents, shared, nonzero_pivots, newton_iterations) = self.solve_constraints()?;
         // Rates of dependents and intermediates, now that their definitions are known.
         let rates = self.rates();
         for (rate, base) in self.pending_rates.clone() {
@@ -199,14 +210,24 @@ impl Mechanism {
         for o in self.outputs.clone() {
             outputs.push((o.name.clone(), self.simplify(o.expr, o.span)?));
         }
-        Ok(Derivation { mass, bias, accelerations, pivots, dependents, shared_denominator: shared, outputs })
+        Ok(Derivation {
+            mass,
+            bias,
+            accelerations,
+            pivots,
+            nonzero_pivots,
+            newton_iterations,
+            dependents,
+            shared_denominator: shared,
+            outputs,
+        })
     }
 
     /// Solves the (linear) constraints for the dependent coordinates and defines them, cancelling
     /// removable singularities exactly (EQUATIONS.md section 8).
     fn solve_constraints(&mut self) -> Result<SolvedConstraints, syn::Error> {
         if self.dependents.is_empty() {
-            return Ok((Vec::new(), None));
+            return Ok((Vec::new(), None, Vec::new(), 0));
         }
         let mut eqs = Vec::with_capacity(self.constraints.len());
         for (eq, sp) in self.constraints.clone() {
@@ -218,7 +239,18 @@ impl Mechanism {
         }
         let deps = self.dependents.clone();
         let dep_span = self.constraints.first().map_or(self.name_span, |c| c.1);
-        let sol = self.pool.solve_linear(&eqs, &deps).map_err(|e| match e {
+        let linear = self.pool.solve_linear(&eqs, &deps);
+        if let Err(SolveError::NonLinear { equation, .. }) = &linear {
+            if self.design.iter().all(Option::is_some) {
+                return self.solve_nonlinear(&eqs);
+            }
+            let sp = self.constraints[*equation].1;
+            return Err(syn::Error::new(
+                sp,
+                "this constraint is nonlinear in the dependent coordinates: give each dependent its design value (`dependent y = ...;`) so the pose can be solved by Newton's method",
+            ));
+        }
+        let sol = linear.map_err(|e| match e {
             SolveError::Singular { column } => syn::Error::new(
                 dep_span,
                 format!("the constraints are singular: they do not determine `{}`", self.name_of(deps[column])),
@@ -276,7 +308,201 @@ impl Mechanism {
             self.pool.declare_intermediate(&name, value).map_err(|e| algebra(dep_span, e))?;
             out.push((deps[k], value));
         }
-        Ok((out, shared))
+        Ok((out, shared, Vec::new(), 0))
+    }
+
+    /// Nonlinear constraints `Phi(x, q) = 0`: the dependents become implicit functions with partial
+    /// derivatives `J = -Phi_x^-1 Phi_q` (the implicit-function theorem, emitted symbolically) and a
+    /// definition that is a fixed number of unrolled Newton steps from a Taylor start. When the
+    /// constraints depend on the coordinates only through one linear combination `s = c . q` (found
+    /// numerically, then proved symbolically), the start is a quadratic in `s` whose coefficients are
+    /// computed at generation time; otherwise it is the first-order Taylor polynomial in `q`.
+    #[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
+    fn solve_nonlinear(&mut self, eqs: &[ExprId]) -> Result<SolvedConstraints, syn::Error> {
+        let span = self.constraints.first().map_or(self.name_span, |c| c.1);
+        let err = |e| algebra(span, e);
+        let xs = self.dependents.clone();
+        let nx = xs.len();
+        if nx > 3 {
+            return Err(syn::Error::new(
+                span,
+                "at most 3 dependent coordinates of nonlinear constraints are supported",
+            ));
+        }
+        let mut x0 = Vec::with_capacity(nx);
+        for d in self.design.clone() {
+            let v = d.expect("checked by the caller");
+            x0.push(self.pool.fold_constants(v).map_err(err)?);
+        }
+        let qs = self.coords.clone();
+        let mut phix = vec![vec![self.pool.zero(); nx]; nx];
+        let mut phiq = vec![vec![self.pool.zero(); qs.len()]; nx];
+        for i in 0..nx {
+            for j in 0..nx {
+                phix[i][j] = self.pool.diff(eqs[i], xs[j]).map_err(err)?;
+            }
+            for (k, &q) in qs.iter().enumerate() {
+                phiq[i][k] = self.pool.diff(eqs[i], q).map_err(err)?;
+            }
+        }
+        // The design point: x = x0, q = 0.
+        let zero = self.pool.zero();
+        let mut at_design: Vec<(SymbolId, ExprId)> = xs.iter().copied().zip(x0.iter().copied()).collect();
+        at_design.extend(qs.iter().map(|&q| (q, zero)));
+        at_design.extend(self.inputs.iter().chain(&self.input_rates).map(|&u| (u, zero)));
+        let params: Vec<(SymbolId, f64)> = self.params.iter().map(|p| (p.symbol, p.default)).collect();
+        let numeric = |this: &mut Self, e: ExprId| -> Result<f64, syn::Error> {
+            let v = this.pool.inline_intermediates(e).map_err(err)?;
+            let v = this.pool.subst(v, &at_design).map_err(err)?;
+            let v = this.pool.fold_constants(v).map_err(err)?;
+            crate::eval::eval_dag(&this.pool, v, &|s| params.iter().find(|p| p.0 == s).map(|p| p.1))
+                .map_err(|e| syn::Error::new(span, format!("cannot evaluate at the design point: {e}")))
+        };
+        for (i, &eq) in eqs.iter().enumerate() {
+            let r = numeric(self, eq)?;
+            if r.is_nan() || r.abs() > 1e-12 {
+                return Err(syn::Error::new(
+                    self.constraints[i].1,
+                    format!("the design values do not satisfy this constraint (residual {r:e})"),
+                ));
+            }
+        }
+        // J = -Phi_x^-1 Phi_q with one shared determinant.
+        let (det, adj) = adjugate(&mut self.pool, &phix).map_err(err)?;
+        let det_name = if self.pool.lookup("det_Phi_x").is_none() { "det_Phi_x" } else { "__det_Phi_x" };
+        let det_sym = self.pool.declare_intermediate(det_name, det).map_err(err)?;
+        let det_e = self.pool.sym(det_sym);
+        let det0 = numeric(self, det)?;
+        if det0.is_nan() || det0 == 0.0 {
+            return Err(syn::Error::new(span, "the constraints are singular at the design point"));
+        }
+        let inv_det = self.pool.powi(det_e, -1).map_err(err)?;
+        let names: Vec<String> = xs.iter().map(|&x| self.name_of(x)).collect();
+        let qnames: Vec<String> = qs.iter().map(|&q| self.name_of(q)).collect();
+        let mut jac = vec![vec![zero; qs.len()]; nx];
+        for j in 0..nx {
+            for k in 0..qs.len() {
+                let mut terms = Vec::with_capacity(nx);
+                for i in 0..nx {
+                    terms.push(self.pool.mul2(adj[j][i], phiq[i][k]));
+                }
+                let sum = self.pool.add(&terms);
+                let neg = self.pool.neg(sum);
+                let value = self.pool.mul2(neg, inv_det);
+                let sym =
+                    self.pool.declare_intermediate(&format!("d{}_d{}", names[j], qnames[k]), value).map_err(err)?;
+                jac[j][k] = self.pool.sym(sym);
+            }
+        }
+        // An invariant combination s = c . q, from the numeric Jacobian at the design point.
+        let mut g = vec![vec![0.0; qs.len()]; nx];
+        for i in 0..nx {
+            for k in 0..qs.len() {
+                g[i][k] = numeric(self, phiq[i][k])?;
+            }
+        }
+        let reduced = self.invariant_combination(&g, &phiq).map_err(err)?;
+        for (j, &x) in xs.iter().enumerate() {
+            let partials: Vec<(SymbolId, ExprId)> = qs.iter().copied().zip(jac[j].iter().copied()).collect();
+            self.pool.set_partials(x, partials);
+        }
+        // The Newton start.
+        let mut start = x0.clone();
+        match reduced {
+            Some((c, k_star)) => {
+                let mut s_terms = Vec::new();
+                for (k, ck) in c.iter().enumerate() {
+                    let q = self.pool.sym(qs[k]);
+                    s_terms.push(self.pool.scale(ck, q));
+                }
+                let s_e = self.pool.add(&s_terms);
+                for j in 0..nx {
+                    let d1 = jac[j][k_star];
+                    let d2 = self.pool.diff(d1, qs[k_star]).map_err(err)?;
+                    let (a1, a2) = (numeric(self, d1)?, numeric(self, d2)?);
+                    let a1 = self.pool.num(exact_f64(a1));
+                    let a2 = self.pool.num(exact_f64(a2 / 2.0));
+                    let s2 = self.pool.powi(s_e, 2).map_err(err)?;
+                    let t1 = self.pool.mul2(a1, s_e);
+                    let t2 = self.pool.mul2(a2, s2);
+                    start[j] = self.pool.add(&[x0[j], t1, t2]);
+                }
+            }
+            None => {
+                for j in 0..nx {
+                    let mut terms = vec![x0[j]];
+                    for (k, &q) in qs.iter().enumerate() {
+                        let a = numeric(self, jac[j][k])?;
+                        let a = self.pool.num(exact_f64(a));
+                        let qe = self.pool.sym(q);
+                        terms.push(self.pool.mul2(a, qe));
+                    }
+                    start[j] = self.pool.add(&terms);
+                }
+            }
+        }
+        // Unrolled Newton steps: x <- x - Phi_x(x)^-1 Phi(x).
+        let mut x = start;
+        for _ in 0..NEWTON_ITERATIONS {
+            let map: Vec<(SymbolId, ExprId)> = xs.iter().copied().zip(x.iter().copied()).collect();
+            let mut a = vec![vec![zero; nx]; nx];
+            let mut r = vec![zero; nx];
+            for i in 0..nx {
+                r[i] = self.pool.subst(eqs[i], &map).map_err(err)?;
+                for j in 0..nx {
+                    a[i][j] = self.pool.subst(phix[i][j], &map).map_err(err)?;
+                }
+            }
+            let (d, ad) = adjugate(&mut self.pool, &a).map_err(err)?;
+            let inv = self.pool.powi(d, -1).map_err(err)?;
+            let mut next = Vec::with_capacity(nx);
+            for j in 0..nx {
+                let mut terms = Vec::with_capacity(nx);
+                for i in 0..nx {
+                    terms.push(self.pool.mul2(ad[j][i], r[i]));
+                }
+                let sum = self.pool.add(&terms);
+                let delta = self.pool.mul2(sum, inv);
+                next.push(self.pool.sub(x[j], delta));
+            }
+            x = next;
+        }
+        let mut out = Vec::with_capacity(nx);
+        for j in 0..nx {
+            self.pool.declare_intermediate(&names[j], x[j]).map_err(err)?;
+            out.push((xs[j], x[j]));
+        }
+        Ok((out, None, vec![(det_e, 1e-9 * det0.abs())], NEWTON_ITERATIONS))
+    }
+
+    /// `c` (with `c[k] = 1`) such that every row of `Phi_q` is proportional to `c` at the design
+    /// point and symbolically everywhere, and the index `k`; `None` when there is no such combination.
+    fn invariant_combination(
+        &mut self,
+        g: &[Vec<f64>],
+        phiq: &[Vec<ExprId>],
+    ) -> Result<Option<(Vec<crate::expr::Rational>, usize)>, AlgebraError> {
+        let n = g.first().map_or(0, Vec::len);
+        if n < 2 {
+            return Ok(None);
+        }
+        let Some(row) = g.iter().max_by(|a, b| norm(a).total_cmp(&norm(b))) else { return Ok(None) };
+        let k_star = (0..n).max_by(|&a, &b| row[a].abs().total_cmp(&row[b].abs())).unwrap_or(0);
+        if row[k_star] == 0.0 {
+            return Ok(None);
+        }
+        let c: Vec<crate::expr::Rational> = row.iter().map(|v| small_rational(v / row[k_star])).collect();
+        for prow in phiq {
+            for k in 0..n {
+                // c[k] * dPhi/dq[k*] - c[k*] * dPhi/dq[k] == 0, with c[k*] = 1.
+                let a = self.pool.scale(&c[k], prow[k_star]);
+                let e = self.pool.sub(a, prow[k]);
+                if !self.pool.is_zero(e)? {
+                    return Ok(None);
+                }
+            }
+        }
+        Ok(Some((c, k_star)))
     }
 
     /// Replaces intermediates other than `keep` by their definitions.
@@ -486,5 +712,92 @@ impl Mechanism {
             x[i] = self.pool.sym(s);
         }
         Ok((x, d))
+    }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum()
+}
+
+/// The exact rational of an `f64`.
+fn exact_f64(v: f64) -> crate::expr::Rational {
+    crate::expr::Rational::from_float(v).unwrap_or_default()
+}
+
+/// A rational with a small denominator near `v` (continued fractions), for a combination such as
+/// `zu - zs` read off floating-point gradients; the caller proves it symbolically.
+fn small_rational(v: f64) -> crate::expr::Rational {
+    let (mut h0, mut h1, mut k0, mut k1) = (0i64, 1i64, 1i64, 0i64);
+    let mut x = v;
+    for _ in 0..12 {
+        let a = x.floor();
+        if a.abs() > 1e9 {
+            break;
+        }
+        let a = a as i64;
+        let (h2, k2) = (a * h1 + h0, a * k1 + k0);
+        (h0, h1, k0, k1) = (h1, h2, k1, k2);
+        if k1 != 0 && (h1 as f64 / k1 as f64 - v).abs() < 1e-12 * v.abs().max(1.0) {
+            break;
+        }
+        let frac = x - a as f64;
+        if frac.abs() < 1e-12 {
+            break;
+        }
+        x = 1.0 / frac;
+    }
+    if k1 == 0 { crate::expr::int(0) } else { crate::expr::ratio(h1, k1) }
+}
+
+/// The determinant and the adjugate of a square matrix of expressions (`n <= 3`), so that
+/// `A^-1 = adj / det`.
+#[allow(clippy::needless_range_loop)] // Cofactor formulas read best with explicit indices.
+fn adjugate(pool: &mut Pool, a: &[Vec<ExprId>]) -> Result<(ExprId, Vec<Vec<ExprId>>), AlgebraError> {
+    let n = a.len();
+    let minor = |pool: &mut Pool, skip_r: usize, skip_c: usize| -> Result<ExprId, AlgebraError> {
+        let m: Vec<Vec<ExprId>> = (0..n)
+            .filter(|&r| r != skip_r)
+            .map(|r| (0..n).filter(|&c| c != skip_c).map(|c| a[r][c]).collect())
+            .collect();
+        determinant(pool, &m)
+    };
+    let det = determinant(pool, a)?;
+    let mut adj = vec![vec![pool.zero(); n]; n];
+    if n == 1 {
+        adj[0][0] = pool.one();
+        return Ok((det, adj));
+    }
+    for r in 0..n {
+        for c in 0..n {
+            let m = minor(pool, r, c)?;
+            // adj[c][r] = (-1)^(r+c) M_rc
+            adj[c][r] = if (r + c) % 2 == 0 { m } else { pool.neg(m) };
+        }
+    }
+    Ok((det, adj))
+}
+
+/// The determinant by cofactor expansion along the first row.
+fn determinant(pool: &mut Pool, a: &[Vec<ExprId>]) -> Result<ExprId, AlgebraError> {
+    let n = a.len();
+    match n {
+        0 => Ok(pool.one()),
+        1 => Ok(a[0][0]),
+        2 => {
+            let p = pool.mul2(a[0][0], a[1][1]);
+            let q = pool.mul2(a[0][1], a[1][0]);
+            Ok(pool.sub(p, q))
+        }
+        _ => {
+            let mut terms = Vec::with_capacity(n);
+            for c in 0..n {
+                let m: Vec<Vec<ExprId>> =
+                    (1..n).map(|r| (0..n).filter(|&k| k != c).map(|k| a[r][k]).collect()).collect();
+                let d = determinant(pool, &m)?;
+                let t = pool.mul2(a[0][c], d);
+                terms.push(if c % 2 == 0 { t } else { pool.neg(t) });
+            }
+            Ok(pool.add(&terms))
+        }
     }
 }

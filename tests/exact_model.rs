@@ -1,0 +1,173 @@
+//! The shipped exact McPherson model (nonlinear constraints solved by unrolled Newton steps, full
+//! Euler-Lagrange) against the independent multibody formulation of tests/common/multibody.rs: pose,
+//! Jacobians, accelerations, the paper road over 50 s, and energy in an undamped free decay.
+
+mod common;
+
+use common::multibody::{self, MultibodyParams, PAPER_ROAD_BREAKPOINTS, Tolerances};
+use common::reference_csv;
+use mechgen::models::mcpherson_exact as exact;
+use mechgen::runtime::integrate::Dopri5Options;
+use mechgen::runtime::{Method, SimOptions, road, simulate};
+
+// Table I, written out again so the checks below share nothing with the declaration.
+const YC0: f64 = 0.4279;
+const ZC0: f64 = 0.0388;
+const YP0: f64 = 0.2490;
+const ZP0: f64 = -0.0608;
+const YT0: f64 = 0.2179;
+const ZT0: f64 = 0.3782;
+const YM0: f64 = 0.2049;
+const ZM0: f64 = 0.5249;
+
+fn pose(zs: f64, zu: f64) -> (f64, f64) {
+    let p = exact::Params::<f64>::default();
+    let d = exact::dependents(&p, 0.0, &[zs, zu], &[0.0; 2], &[0.0], &[0.0]);
+    (d[0], d[1])
+}
+
+/// The two constraints of EQUATIONS.md section 11, by hand.
+fn residuals(zs: f64, zu: f64, yc: f64, beta: f64) -> [f64; 2] {
+    let (c, s) = (beta.cos(), beta.sin());
+    let rot = |y: f64, z: f64| (c * y + s * z, -s * y + c * z);
+    let zc = ZC0 + zu;
+    let (py, pz) = rot(YP0 - YC0, ZP0 - ZC0);
+    let (ty, tz) = rot(YT0 - YC0, ZT0 - ZC0);
+    let len = ((YM0 - YT0).powi(2) + (ZM0 - ZT0).powi(2)).sqrt();
+    let (uy, uz) = rot((YM0 - YT0) / len, (ZM0 - ZT0) / len);
+    let (yp, zp) = (yc + py, zc + pz);
+    let (yt, zt) = (yc + ty, zc + tz);
+    let arm = yp * yp + (zp - zs).powi(2) - (YP0 * YP0 + ZP0 * ZP0);
+    let strut = uy * (ZM0 + zs - zt) - uz * (YM0 - yt);
+    [arm, strut]
+}
+
+#[test]
+fn pose_residual_over_the_travel_range() {
+    let mut worst = 0f64;
+    for i in 0..=480 {
+        let d = -0.12 + 0.24 * i as f64 / 480.0;
+        for zs in [-0.05, 0.0, 0.03] {
+            let (yc, beta) = pose(zs, zs + d);
+            let r = residuals(zs, zs + d, yc, beta);
+            worst = worst.max(r[0].abs()).max(r[1].abs());
+        }
+    }
+    eprintln!("worst constraint residual over |zu - zs| <= 0.12: {worst:.2e}");
+    assert!(worst <= 1e-12, "{worst}");
+}
+
+#[test]
+fn kinematic_sweep_matches_the_reference_pose_solver() {
+    let mut worst = 0f64;
+    for i in 0..=200 {
+        let zu = -0.1 + 0.2 * i as f64 / 200.0;
+        let (yc, beta) = pose(0.0, zu);
+        let (y_ref, b_ref) = multibody::pose(0.0, zu);
+        worst = worst.max((yc - y_ref).abs()).max((beta - b_ref).abs());
+    }
+    eprintln!("worst pose difference to the multibody pose solver: {worst:.2e}");
+    assert!(worst <= 1e-12, "{worst}");
+}
+
+#[test]
+fn pose_jacobian_matches_finite_differences() {
+    // The velocities of the dependents are J q_dot (implicit-function theorem); compare with central
+    // differences of the pose.
+    let p = exact::Params::<f64>::default();
+    for &(zs, zu) in &[(0.0, 0.0), (0.02, -0.05), (-0.03, 0.07)] {
+        let h = 1e-6;
+        for (k, (dzs, dzu)) in [(1.0, 0.0), (0.0, 1.0)].into_iter().enumerate() {
+            let (yp, bp) = pose(zs + h * dzs, zu + h * dzu);
+            let (ym, bm) = pose(zs - h * dzs, zu - h * dzu);
+            let fd = [(yp - ym) / (2.0 * h), (bp - bm) / (2.0 * h)];
+            let qd = if k == 0 { [1.0, 0.0] } else { [0.0, 1.0] };
+            let o = exact::outputs(&p, 0.0, &[zs, zu], &qd, &[0.0], &[0.0]);
+            // kinetic_energy with unit velocity along q_k: 1/2 ms qd0^2 + 1/2 mu (YC_dot^2 + zu_dot^2) + 1/2 IC beta_dot^2.
+            let i_ke = exact::OUTPUT_NAMES.iter().position(|n| *n == "kinetic_energy").unwrap();
+            let ke_fd =
+                0.5 * 439.4 * qd[0] * qd[0] + 0.5 * 42.3 * (fd[0] * fd[0] + qd[1] * qd[1]) + 0.5 * 1.0 * fd[1] * fd[1];
+            assert!((o[i_ke] - ke_fd).abs() <= 1e-8 * ke_fd, "T along q{k} at ({zs}, {zu}): {} vs {ke_fd}", o[i_ke]);
+        }
+    }
+}
+
+#[test]
+fn matches_reference_states_and_the_multibody_accelerations() {
+    let p = exact::Params::<f64>::default();
+    let mp = MultibodyParams::default();
+    for row in reference_csv::rows_of("mcpherson-exact") {
+        let [zs, zu, zs_dot, zu_dot, zr, zr_dot] = row.state;
+        let (qdd, status) = exact::rhs(&p, 0.0, &[zs, zu], &[zs_dot, zu_dot], &[zr], &[zr_dot]);
+        assert!(status.is_ok());
+        let mb = multibody::accelerations(&mp, zs, zu, zs_dot, zu_dot, zr, zr_dot);
+        for i in 0..2 {
+            let b = row.accelerations[i];
+            assert!((qdd[i] - b).abs() <= 1e-9 * b.abs() || (qdd[i] - b).abs() <= 1e-12, "acc {i}: {} vs {b}", qdd[i]);
+            assert!(
+                (qdd[i] - mb[i]).abs() <= 1e-9 * mb[i].abs().max(1e-3),
+                "acc {i} vs multibody: {} vs {}",
+                qdd[i],
+                mb[i]
+            );
+        }
+        let out = exact::outputs(&p, 0.0, &[zs, zu], &[zs_dot, zu_dot], &[zr], &[zr_dot]);
+        for (k, name) in ["yc", "beta", "theta", "l", "ytl"].iter().enumerate() {
+            let i = exact::OUTPUT_NAMES.iter().position(|n| n == name).unwrap();
+            let b = row.outputs[k];
+            assert!((out[i] - b).abs() <= 1e-9 * b.abs() || (out[i] - b).abs() <= 1e-12, "{name}: {} vs {b}", out[i]);
+        }
+    }
+}
+
+#[test]
+fn paper_road_agrees_with_the_multibody_reference() {
+    let p = exact::Params::<f64>::default();
+    let roads = [road::parse("paper").unwrap()];
+    let opts = SimOptions {
+        t0: 0.0,
+        t_end: 50.0,
+        method: Method::Dopri5(Dopri5Options::with_tolerances(1e-12, 1e-14)),
+        output_interval: 0.01,
+        ..SimOptions::default()
+    };
+    let run = simulate(&p, &roads, &[0.0; 4], &opts).unwrap();
+    let t = run.column("t", 0).unwrap();
+    let zs = run.column("zs", 0).unwrap();
+    let zu = run.column("zu", 0).unwrap();
+    let mp = MultibodyParams::default();
+    let start = multibody::consistent_state(0.0, 0.0, 0.0, 0.0);
+    let tol = Tolerances { rtol: 1e-12, atol: 1e-14 };
+    let reference =
+        multibody::simulate(&mp, &multibody::paper_road, start, 0.0, 50.0, &PAPER_ROAD_BREAKPOINTS, &t, tol).unwrap();
+    let mut dzs = 0f64;
+    let mut dzu = 0f64;
+    for (i, s) in reference.samples.iter().enumerate() {
+        dzs = dzs.max((zs[i] - s.q[0]).abs());
+        dzu = dzu.max((zu[i] - (s.q[2] - ZC0)).abs());
+    }
+    eprintln!("paper road, 0-50 s: max |dZs| = {dzs:.2e} m, max |dZu| = {dzu:.2e} m");
+    assert!(dzs <= 1e-8 && dzu <= 1e-8, "{dzs} {dzu}");
+    let peak = zs.iter().copied().fold(f64::MIN, f64::max);
+    assert!((peak - 0.073159).abs() < 1e-5, "peak zs {peak}");
+}
+
+#[test]
+fn energy_is_conserved_in_an_undamped_free_decay() {
+    let p = exact::Params::<f64>::default().with_bs(0.0).with_bt(0.0);
+    let roads = [road::parse("flat").unwrap()];
+    let opts = SimOptions {
+        t0: 0.0,
+        t_end: 10.0,
+        method: Method::Dopri5(Dopri5Options::with_tolerances(1e-13, 1e-15)),
+        output_interval: 0.05,
+        ..SimOptions::default()
+    };
+    let run = simulate(&p, &roads, &[0.03, -0.02, 0.2, -0.5], &opts).unwrap();
+    let ke = run.column("kinetic_energy", 0).unwrap();
+    let pe = run.column("potential_energy", 0).unwrap();
+    let e0 = ke[0] + pe[0];
+    let drift = ke.iter().zip(&pe).map(|(k, v)| ((k + v) - e0).abs() / e0).fold(0.0, f64::max);
+    eprintln!("undamped free decay, 10 s: E0 = {e0:.6} J, max relative drift {drift:.2e}");
+    assert!(drift <= 1e-9, "{drift}");
+}
