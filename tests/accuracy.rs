@@ -5,8 +5,10 @@
 
 mod common;
 
+use common::multibody::{self, MultibodyParams};
 use common::multibody::{PAPER_ROAD_BREAKPOINTS, Tolerances, integrate, paper_road};
 use common::paper_hand::{PaperParams, limit_accelerations};
+use mechgen::models::mcpherson_exact as exact;
 use mechgen::models::mcpherson_paper as paper;
 use mechgen::runtime::integrate::Dopri5Options;
 use mechgen::runtime::{Method, SimOptions, road, simulate};
@@ -45,4 +47,37 @@ fn dopri5_matches_an_independent_integrator_and_rk4_is_close() {
     let d_rk = max_diff(&rk, &dp);
     eprintln!("max |dZs| rk4(1 ms) vs dopri5(1e-10): {d_rk:.3e} m");
     assert!(d_rk <= 1e-8, "{d_rk}");
+}
+
+#[test]
+fn exact_model_dopri5_matches_the_multibody_reference_and_rk4_is_close() {
+    let p = exact::Params::<f64>::default();
+    let roads = [road::parse("paper").unwrap()];
+    let run_with = |method| {
+        let options = SimOptions { t0: 0.0, t_end: 50.0, method, output_interval: 0.01, ..SimOptions::default() };
+        let traj = simulate(&p, &roads, &[0.0; 4], &options).unwrap();
+        (traj.column("t", 0).unwrap(), traj.column("zs", 0).unwrap())
+    };
+    let (t, dp) = run_with(Method::Dopri5(Dopri5Options::with_tolerances(1e-10, 1e-13)));
+    let start = multibody::consistent_state(0.0, 0.0, 0.0, 0.0);
+    let tol = Tolerances { rtol: 1e-12, atol: 1e-14 };
+    let reference = multibody::simulate(
+        &MultibodyParams::default(),
+        &paper_road,
+        start,
+        0.0,
+        50.0,
+        &PAPER_ROAD_BREAKPOINTS,
+        &t,
+        tol,
+    )
+    .unwrap();
+    let zs_ref: Vec<f64> = reference.samples.iter().map(|s| s.q[0]).collect();
+    let d_ref = max_diff(&dp, &zs_ref);
+    eprintln!("exact model: max |dZs| dopri5(1e-10) vs multibody DOP853(1e-12): {d_ref:.3e} m");
+    assert!(d_ref <= 1e-7, "{d_ref}");
+    let (_, rk) = run_with(Method::Rk4 { dt: 1e-3 });
+    let d_rk = max_diff(&rk, &dp);
+    eprintln!("exact model: max |dZs| rk4(1 ms) vs dopri5(1e-10): {d_rk:.3e} m");
+    assert!(d_rk <= 1e-7, "{d_rk}");
 }

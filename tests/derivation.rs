@@ -93,3 +93,41 @@ fn fused_step_rk4_equals_the_runtime_rk4_driver() {
     }
     assert_eq!(<chain4::Params<f64> as Model<f64>>::INFO.coordinates, &["x1", "x2", "x3", "x4"]);
 }
+
+mechgen::mechanism! {
+    /// A bead on a unit circle driven along x: the pose y(x) is singular (a toggle) at x = 1.
+    model toggle;
+    coordinates x;
+    parameter m: "kg" = 1.0;
+    dependent y = 1;
+    constraint x^2 + y^2 = 1;
+    kinetic = 1/2*m*(x_dot^2 + y_dot^2);
+    potential = 0;
+    output height = y;
+}
+
+#[test]
+fn a_singular_pose_is_reported_by_status_not_as_a_silent_nan() {
+    let p = toggle::Params::<f64>::default();
+    let (qdd, status) = toggle::rhs(&p, 0.0, &[0.3], &[0.2], &[], &[]);
+    assert!(status.is_ok(), "{status:?}");
+    // y = sqrt(1 - x^2) from three Newton steps off the quadratic start: exact to rounding near x = 0.
+    let h = toggle::outputs(&p, 0.0, &[0.3], &[0.2], &[], &[])[0];
+    assert!((h - (1.0f64 - 0.09).sqrt()).abs() < 1e-12, "{h}");
+    // The exact equation of motion: (1 + x^2/y^2) x'' + x x'^2 / y^4 = 0.
+    let y2: f64 = 0.91;
+    let want = -(0.3 * 0.04 / (y2 * y2)) / (1.0 + 0.09 / y2);
+    assert!((qdd[0] - want).abs() < 1e-10, "{} vs {want}", qdd[0]);
+    let (_, status) = toggle::rhs(&p, 0.0, &[1.0], &[0.1], &[], &[]);
+    assert!(status.contains(mechgen::runtime::Status::SINGULAR), "{status:?}");
+    // Through the driver it becomes an error with the time and the state.
+    let opts = mechgen::runtime::SimOptions {
+        t_end: 20.0,
+        method: mechgen::runtime::Method::Rk4 { dt: 1e-3 },
+        ..Default::default()
+    };
+    let err =
+        mechgen::runtime::simulate(&p, &[] as &[mechgen::runtime::road::BoxedRoad], &[0.0, 0.1], &opts).unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("t ="), "{text}");
+}

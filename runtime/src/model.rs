@@ -50,7 +50,8 @@ pub struct Status(u8);
 impl Status {
     /// Everything was computed.
     pub const OK: Status = Status(0);
-    /// A pose or mass matrix was singular (a pivot fell below its tolerance in some lane).
+    /// A pose or mass matrix was singular (a pivot fell below its tolerance in some lane), or a pose was
+    /// not found (a constraint residual stayed above its tolerance).
     pub const SINGULAR: Status = Status(1);
     /// A result was not finite in some lane.
     pub const NON_FINITE: Status = Status(2);
@@ -88,6 +89,18 @@ impl Status {
             }
         }
         if bad { Status::SINGULAR } else { Status::OK }
+    }
+
+    /// `SINGULAR` unless `|residual| <= tolerance` in every lane (a pose that Newton's method did not
+    /// find: a toggle, or a start too far from the solution; a NaN residual fails too).
+    #[inline]
+    pub fn small<S: Scalar>(residual: S, tolerance: f64) -> Status {
+        let flag = S::splat(tolerance).select_lt(residual.abs(), S::splat(1.0), S::splat(0.0));
+        let mut any = false;
+        for lane in 0..S::LANES {
+            any |= flag.lane(lane) != 0.0 || !residual.lane(lane).is_finite();
+        }
+        if any { Status::SINGULAR } else { Status::OK }
     }
 
     /// `NON_FINITE` unless every value is finite in every lane.

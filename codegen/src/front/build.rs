@@ -339,6 +339,7 @@ pub fn build(decl: &Declaration) -> Result<Mechanism, syn::Error> {
         forces: forces.into_iter().map(|f| f.unwrap_or(zero)).collect(),
         drop_velocity_products,
         small_angle,
+        residual_checks: Vec::new(),
         outputs,
         pool: b.pool,
     })

@@ -6,7 +6,7 @@ use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
 use super::emit::{EmitError, EmitOptions, emit_statements, f64_literal, ident};
-use crate::mechanics::compile::{ACC, Compiled, DEP, MASS, NZPIVOT, OUT, PIVOT};
+use crate::mechanics::compile::{ACC, Compiled, DEP, MASS, NZPIVOT, OUT, PIVOT, RESID};
 
 fn lit(i: usize) -> Literal {
     Literal::usize_unsuffixed(i)
@@ -57,7 +57,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
     }
 
     // rhs: accelerations and pivots.
-    let rhs = c.function(&[ACC, PIVOT, NZPIVOT]);
+    let rhs = c.function(&[ACC, PIVOT, NZPIVOT, RESID]);
     let (rhs_body, rhs_outs) = emit_statements(&rhs, &bindings, opts)?;
     let mut acc_outs: Vec<TokenStream> = Vec::new();
     let mut pivot_outs: Vec<TokenStream> = Vec::new();
@@ -69,6 +69,10 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
             let k: usize = k.parse().unwrap_or(0);
             let tol = f64_literal(c.derivation.nonzero_pivots.get(k).map_or(0.0, |p| p.1))?;
             nz_checks.push(quote!(.union(#rt::Status::pivot(#t, #tol))));
+        } else if let Some(k) = name.strip_prefix(RESID) {
+            let k: usize = k.parse().unwrap_or(0);
+            let tol = f64_literal(c.derivation.residual_checks.get(k).map_or(0.0, |p| p.1))?;
+            nz_checks.push(quote!(.union(#rt::Status::small(#t, #tol))));
         } else {
             pivot_outs.push(t);
         }

@@ -15,6 +15,8 @@ pub const ACC: &str = "acc:";
 pub const PIVOT: &str = "pivot:";
 /// Pivots that must stay away from zero (`nzpivot:k`, tolerance in the derivation).
 pub const NZPIVOT: &str = "nzpivot:";
+/// Constraint residuals that must stay small (`resid:k`, tolerance in the derivation).
+pub const RESID: &str = "resid:";
 /// Mass-matrix outputs `mass:i:j` (upper triangle).
 pub const MASS: &str = "mass:";
 /// Declared outputs.
@@ -95,6 +97,9 @@ impl Compiled {
         }
         for (k, &(p, _)) in derivation.nonzero_pivots.iter().enumerate() {
             outputs.push((format!("{NZPIVOT}{k}"), p));
+        }
+        for (k, &(r, _)) in derivation.residual_checks.iter().enumerate() {
+            outputs.push((format!("{RESID}{k}"), r));
         }
         for (i, row) in derivation.mass.iter().enumerate() {
             for (j, &e) in row.iter().enumerate().skip(i) {
@@ -183,7 +188,7 @@ impl Compiled {
         let _ = writeln!(s, "\nparameter groupings (computed once per parameter set):");
         let _ = write!(s, "{}", indent(&self.groupings.to_string()));
         let _ = writeln!(s, "  # {}", self.groupings.op_count());
-        let rhs = self.function(&[ACC, PIVOT, NZPIVOT]);
+        let rhs = self.function(&[ACC, PIVOT, NZPIVOT, RESID]);
         let _ = writeln!(s, "\nrhs: {}", rhs.op_count());
         let _ = writeln!(s, "mass_matrix: {}", self.function(&[MASS]).op_count());
         let _ = writeln!(s, "outputs: {}", self.function(&[OUT]).op_count());

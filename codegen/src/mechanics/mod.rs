@@ -89,6 +89,8 @@ pub struct Mechanism {
     pub drop_velocity_products: bool,
     /// Symbols whose `sin`/`cos` are replaced by first-order series.
     pub small_angle: Vec<SymbolId>,
+    /// Residual checks of a nonlinear pose solve (filled by the derivation).
+    pub residual_checks: Vec<(ExprId, f64)>,
     /// Outputs.
     pub outputs: Vec<Output>,
 }
@@ -107,6 +109,8 @@ pub struct Derivation {
     /// Pivots that must stay away from zero, with their tolerance (the constraint Jacobian's determinant
     /// of nonlinear constraints: zero at a toggle pose).
     pub nonzero_pivots: Vec<(ExprId, f64)>,
+    /// Constraint residuals at the emitted pose that must stay below their tolerance.
+    pub residual_checks: Vec<(ExprId, f64)>,
     /// Newton iterations of the emitted pose solve (0 for linear constraints).
     pub newton_iterations: usize,
     /// The solved dependent coordinates.
@@ -167,6 +171,7 @@ impl Mechanism {
             self.pool.declare_intermediate(&name, d).map_err(|e| algebra(span, e))?;
         }
         let (dependents, shared, nonzero_pivots, newton_iterations) = self.solve_constraints()?;
+        let residual_checks = std::mem::take(&mut self.residual_checks);
         // Rates of dependents and intermediates, now that their definitions are known.
         let rates = self.rates();
         for (rate, base) in self.pending_rates.clone() {
@@ -216,6 +221,7 @@ impl Mechanism {
             accelerations,
             pivots,
             nonzero_pivots,
+            residual_checks,
             newton_iterations,
             dependents,
             shared_denominator: shared,
@@ -471,6 +477,14 @@ impl Mechanism {
         for j in 0..nx {
             self.pool.declare_intermediate(&names[j], x[j]).map_err(err)?;
             out.push((xs[j], x[j]));
+        }
+        // The residual at the emitted pose, against a tolerance scaled by the constraint's gradient.
+        for i in 0..nx {
+            let mut scale = 1f64;
+            for j in 0..nx {
+                scale = scale.max(numeric(self, phix[i][j])?.abs());
+            }
+            self.residual_checks.push((eqs[i], 1e-9 * scale));
         }
         Ok((out, None, vec![(det_e, 1e-9 * det0.abs())], NEWTON_ITERATIONS))
     }
