@@ -171,3 +171,37 @@ fn energy_is_conserved_in_an_undamped_free_decay() {
     eprintln!("undamped free decay, 10 s: E0 = {e0:.6} J, max relative drift {drift:.2e}");
     assert!(drift <= 1e-9, "{drift}");
 }
+
+#[test]
+fn motion_ratio_wheel_rate_and_instant_centre() {
+    let p = exact::Params::<f64>::default();
+    let idx = |name: &str| exact::OUTPUT_NAMES.iter().position(|n| *n == name).unwrap();
+    let out = |zs: f64, zu: f64| exact::outputs(&p, 0.0, &[zs, zu], &[0.0; 2], &[0.0], &[0.0]);
+    for &(zs, zu) in &[(0.0, 0.0), (0.0, 0.06), (0.01, -0.05)] {
+        let o = out(zs, zu);
+        let h = 1e-5;
+        let (op, om) = (out(zs, zu + h), out(zs, zu - h));
+        let fd_ratio = (op[idx("l")] - om[idx("l")]) / (2.0 * h);
+        assert!(
+            (o[idx("motion_ratio")] - fd_ratio).abs() < 1e-8,
+            "motion ratio {} vs {fd_ratio}",
+            o[idx("motion_ratio")]
+        );
+        let ks = 38404.0;
+        let force = |o: &[f64]| ks * o[idx("l")] * o[idx("motion_ratio")];
+        let fd_rate = (force(&op) - force(&om)) / (2.0 * h);
+        assert!(
+            (o[idx("wheel_rate")] - fd_rate).abs() < 1e-5 * fd_rate.abs(),
+            "wheel rate {} vs {fd_rate}",
+            o[idx("wheel_rate")]
+        );
+        // The wheel centre moves perpendicular to the line from the instant centre.
+        let (y1, _) = pose(zs, zu + h);
+        let (y0, _) = pose(zs, zu - h);
+        let v = [(y1 - y0) / (2.0 * h), 1.0];
+        let r = [o[idx("yc")] - o[idx("ic_y")], ZC0 + zu - o[idx("ic_z")]];
+        let cos =
+            (v[0] * r[0] + v[1] * r[1]) / ((v[0] * v[0] + v[1] * v[1]).sqrt() * (r[0] * r[0] + r[1] * r[1]).sqrt());
+        assert!(cos.abs() < 1e-6, "C velocity not perpendicular to IC-C: cos = {cos}");
+    }
+}

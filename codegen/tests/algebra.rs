@@ -224,6 +224,7 @@ const CASES: &[(&str, &str, &str)] = &[
     ("print", "(2/3)^-2", "9/4"),
     // 3. Partial derivatives.
     ("d x", "sin(x)^2", "2*cos(x)*sin(x)"),
+    ("print", "d(x^3*y, x) + d(x*y, y)", "x + 3*x^2*y"),
     ("d x", "x^3", "3*x^2"),
     ("d x", "x*y", "y"),
     ("d x", "y", "0"),
@@ -310,7 +311,7 @@ const CASES: &[(&str, &str, &str)] = &[
     // 2. Parse errors with byte positions.
     ("parse-error", "x + ", "at byte 4: unexpected end of expression"),
     ("parse-error", "x + $y", "at byte 4: unexpected character `$`"),
-    ("parse-error", "foo(x)", "at byte 0: unknown function `foo` (known: sin, cos, tan, exp, ln, sqrt, atan2)"),
+    ("parse-error", "foo(x)", "at byte 0: unknown function `foo` (known: sin, cos, tan, exp, ln, sqrt, atan2, d)"),
     ("parse-error", "sin(x, y)", "at byte 0: `sin` takes 1 argument(s), found 2"),
     ("parse-error", "x / (y - y)", "at byte 4: division by an exact zero"),
     ("parse-error", "x^y", "at byte 2: exponent must be an exact number"),

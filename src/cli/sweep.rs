@@ -28,7 +28,7 @@ pub struct Args {
     /// Set a model parameter (repeatable), e.g. --param ks=30000.
     #[arg(long = "param", short = 'p', value_name = "NAME=VALUE", allow_hyphen_values = true)]
     pub params: Vec<String>,
-    /// Where to write the sweep (CSV: zu, then every output, then motion_ratio if there is an `l`).
+    /// Where to write the sweep (CSV: zu, then every output, then motion_ratio by differences of `l` unless the model declares it).
     #[arg(short, long, value_name = "OUT.csv")]
     pub output: PathBuf,
     /// Also plot every column against the wheel travel (.png or .svg).
@@ -115,7 +115,8 @@ pub fn kinematic_sweep(model: &dyn DynModel, lo: f64, hi: f64, n: usize) -> Resu
     for (name, c) in info.outputs.iter().zip(columns) {
         table.push(*name, c);
     }
-    if let Some(l) = table.get("l") {
+    // A model that declares its own (exact) motion ratio keeps it; otherwise central differences of l.
+    if let (Some(l), None) = (table.get("l"), table.get("motion_ratio")) {
         let ratio = derivative(&zu, l);
         table.push("motion_ratio", ratio);
     }

@@ -170,6 +170,9 @@ pub struct Pool {
     symbols: Vec<Symbol>,
     symbol_ids: HashMap<String, SymbolId>,
     pub(crate) diff_memo: HashMap<(ExprId, SymbolId), ExprId>,
+    /// When set, `d(e, x)` in parsed text becomes a fresh intermediate recorded here, defined later as
+    /// `∂e/∂x` (a declaration's derivatives must see the partials of its implicit dependents).
+    pub(crate) deferred: Option<Vec<(SymbolId, ExprId, SymbolId)>>,
     zero: ExprId,
     one: ExprId,
 }
@@ -199,6 +202,7 @@ impl Pool {
             symbols: Vec::new(),
             symbol_ids: HashMap::default(),
             diff_memo: HashMap::default(),
+            deferred: None,
             zero: ExprId(0),
             one: ExprId(0),
         };
@@ -280,6 +284,16 @@ impl Pool {
     pub fn set_partials(&mut self, id: SymbolId, partials: Vec<(SymbolId, ExprId)>) {
         self.symbols[id.index()].partials = Some(partials);
         self.diff_memo.clear();
+    }
+
+    /// From now on, `d(e, x)` in parsed text is deferred (see [`Pool::take_deferred`]).
+    pub fn defer_derivatives(&mut self) {
+        self.deferred.get_or_insert_with(Vec::new);
+    }
+
+    /// The deferred derivatives `(symbol, e, x)` parsed so far; define each symbol as `∂e/∂x`.
+    pub fn take_deferred(&mut self) -> Vec<(SymbolId, ExprId, SymbolId)> {
+        self.deferred.as_mut().map(std::mem::take).unwrap_or_default()
     }
 
     /// The symbol of an id.

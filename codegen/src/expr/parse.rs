@@ -3,7 +3,7 @@
 //! Grammar, loosest first: `a + b`, `a - b`; `a * b`, `a / b`; unary `-a`, `+a`; `a ^ b` (right
 //! associative, the exponent must evaluate to an exact number); numbers (decimal literals such as
 //! `0.4279` or `1.5e-3` are exact rationals), names, calls `f(a, ...)` and parentheses. Functions:
-//! `sin`, `cos`, `tan`, `exp`, `ln`, `sqrt`, `atan2`.
+//! `sin`, `cos`, `tan`, `exp`, `ln`, `sqrt`, `atan2`, and the partial derivative `d(e, x)`.
 
 use std::fmt;
 use std::ops::Range;
@@ -40,6 +40,8 @@ pub enum ParseErrorKind {
     UnknownSymbol(String),
     /// An exponent that is not an exact number.
     NonConstantExponent,
+    /// The variable of `d(e, x)` is not a symbol.
+    NotASymbol,
     /// An algebra failure while building the expression (division by an exact zero, ...).
     Algebra(AlgebraError),
 }
@@ -61,13 +63,14 @@ impl fmt::Display for ParseErrorKind {
             ParseErrorKind::UnexpectedToken(t) => write!(f, "unexpected `{t}`"),
             ParseErrorKind::BadNumber(t) => write!(f, "malformed number `{t}`"),
             ParseErrorKind::UnknownFunction(n) => {
-                write!(f, "unknown function `{n}` (known: sin, cos, tan, exp, ln, sqrt, atan2)")
+                write!(f, "unknown function `{n}` (known: sin, cos, tan, exp, ln, sqrt, atan2, d)")
             }
             ParseErrorKind::WrongArity { name, expected, found } => {
                 write!(f, "`{name}` takes {expected} argument(s), found {found}")
             }
             ParseErrorKind::UnknownSymbol(n) => write!(f, "undeclared symbol `{n}`"),
             ParseErrorKind::NonConstantExponent => write!(f, "exponent must be an exact number"),
+            ParseErrorKind::NotASymbol => write!(f, "the second argument of `d(e, x)` must be a symbol"),
             ParseErrorKind::Algebra(e) => write!(f, "{e}"),
         }
     }
@@ -345,6 +348,24 @@ impl Parser<'_, '_> {
             }
         };
         match name {
+            "d" => {
+                arity(2)?;
+                let Some(x) = self.pool.as_sym(args[1]) else {
+                    return Err(ParseError { kind: ParseErrorKind::NotASymbol, span: full });
+                };
+                if self.pool.deferred.is_some() {
+                    let k = self.pool.deferred.as_ref().map_or(0, Vec::len);
+                    let name = format!("__d{k}");
+                    let declared = self.pool.declare(&name, SymbolKind::Intermediate);
+                    let s = self.alg(declared, full.clone())?;
+                    if let Some(list) = self.pool.deferred.as_mut() {
+                        list.push((s, args[0], x));
+                    }
+                    return Ok(self.pool.sym(s));
+                }
+                let r = self.pool.diff(args[0], x);
+                self.alg(r, full)
+            }
             "sqrt" => {
                 arity(1)?;
                 Ok(self.pool.sqrt(args[0]))

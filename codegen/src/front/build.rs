@@ -164,6 +164,7 @@ pub fn build(decl: &Declaration) -> Result<Mechanism, syn::Error> {
     let Some(name) = decl.name.clone() else {
         return Err(syn::Error::new(Span::call_site(), "missing `model NAME;`: every mechanism needs a name"));
     };
+    b.pool.defer_derivatives();
     let time = b.pool.declare("t", SymbolKind::Time).expect("fresh pool");
     b.scope.names.insert("t".into(), time);
     b.declared.insert("t".into(), Span::call_site());

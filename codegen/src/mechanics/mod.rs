@@ -180,6 +180,12 @@ impl Mechanism {
             let name = self.name_of(rate);
             self.pool.declare_intermediate(&name, d).map_err(|e| algebra(span, e))?;
         }
+        // Derivatives written `d(e, x)`, now that implicit dependents have their partials.
+        for (sym, e, x) in self.pool.take_deferred() {
+            let d = self.pool.diff(e, x).map_err(|e| algebra(span, e))?;
+            let name = self.name_of(sym);
+            self.pool.declare_intermediate(&name, d).map_err(|e| algebra(span, e))?;
+        }
         let kinetic = self.simplify(self.kinetic, self.kinetic_span)?;
         let potential = self.simplify(self.potential, span)?;
         let dissipation = self.simplify(self.dissipation, span)?;
