@@ -25,7 +25,7 @@
 use core::cell::Cell;
 use core::fmt;
 
-use mechgen_generated::{mcpherson_exact, mcpherson_paper};
+use mechgen_generated::{mcpherson_exact, mcpherson_paper, mcpherson_variant};
 use mechgen_runtime::road::Road;
 use mechgen_runtime::testing::QuarterCar;
 use mechgen_runtime::{Model, ModelInfo, SimError, SimOptions, Status, Trajectory};
@@ -37,6 +37,9 @@ const OBSERVE_EVERY: u32 = 512;
 const MODELS: &[ModelEntry] = &[
     register::<mcpherson_exact::Params<f64>>(
         "McPherson quarter car with exact planar kinematics (EQUATIONS.md section 11), full Euler-Lagrange",
+    ),
+    register::<mcpherson_variant::Params<f64>>(
+        "McPherson, exact kinematics, a longer-arm what-if variant of Table I declared by hardpoints only",
     ),
     register::<mcpherson_paper::Params<f64>>(
         "McPherson quarter car as printed (Hurel et al. 2012), its 0/0 at zs = 0 cancelled exactly",
@@ -310,7 +313,7 @@ mod tests {
         let e = find("mcpherson").unwrap_err();
         assert_eq!(
             e.to_string(),
-            "unknown model `mcpherson` (known models: mcpherson-exact, mcpherson-paper, quarter-car-linear)"
+            "unknown model `mcpherson` (known models: mcpherson-exact, mcpherson-variant, mcpherson-paper, quarter-car-linear)"
         );
     }
 

@@ -205,3 +205,61 @@ fn motion_ratio_wheel_rate_and_instant_centre() {
         assert!(cos.abs() < 1e-6, "C velocity not perpendicular to IC-C: cos = {cos}");
     }
 }
+
+/// The hardpoint-level declaration of Table I, as a user would write it without constraint equations.
+const TABLE_ONE_BY_HARDPOINTS: &str = r#"
+model table1;
+geometry mcpherson(Q = (0, 0), P = (0.2490, -0.0608), C = (0.4279, 0.0388), T = (0.2179, 0.3782), M = (0.2049, 0.5249));
+parameter ms: "kg" = 439.4;
+parameter mu: "kg" = 42.3;
+parameter ks: "N/m" = 38404;
+parameter bs: "N*s/m" = 3593.4;
+parameter kt: "N/m" = 310000;
+parameter ktl: "N/m" = 190000;
+parameter bt: "N*s/m" = 3100;
+parameter R: "m" = 0.3;
+parameter IC: "kg*m^2" = 1.0;
+"#;
+
+#[test]
+fn a_hardpoint_declaration_of_table_one_is_the_exact_model() {
+    let c = mechgen::codegen::compile_file(TABLE_ONE_BY_HARDPOINTS, "table1.mech").unwrap();
+    let params: Vec<f64> = c.mechanism.params.iter().map(|p| p.default).collect();
+    let g = c.groupings_of(&params);
+    let p = exact::Params::<f64>::default();
+    let mut seed = 3u64;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for _ in 0..50 {
+        let s = [0.1 * next(), 0.1 * next(), next(), next(), 0.05 * next(), next()];
+        let vals = c.eval(&g, 0.0, &s[0..2], &s[2..4], &s[4..5], &s[5..6]);
+        let get = |n: &str| vals.iter().find(|(k, _)| k == n).unwrap().1;
+        let (qdd, _) = exact::rhs(&p, 0.0, &[s[0], s[1]], &[s[2], s[3]], &[s[4]], &[s[5]]);
+        assert!((get("acc:zs") - qdd[0]).abs() <= 1e-12 * qdd[0].abs().max(1.0));
+        assert!((get("acc:zu") - qdd[1]).abs() <= 1e-12 * qdd[1].abs().max(1.0));
+    }
+}
+
+#[test]
+fn the_variant_geometry_is_a_different_working_suspension() {
+    use mechgen::models::mcpherson_variant as variant;
+    let p = variant::Params::<f64>::default();
+    let (qdd, status) = variant::rhs(&p, 0.0, &[0.0; 2], &[0.0; 2], &[0.0], &[0.0]);
+    assert!(
+        status.is_ok() && qdd[0].abs() < 1e-9 && qdd[1].abs() < 1e-9,
+        "the design state is an equilibrium: {qdd:?}"
+    );
+    let idx = |name: &str| variant::OUTPUT_NAMES.iter().position(|n| *n == name).unwrap();
+    let v = variant::outputs(&p, 0.0, &[0.0, 0.08], &[0.0; 2], &[0.0], &[0.0]);
+    let e = exact::outputs(&exact::Params::<f64>::default(), 0.0, &[0.0, 0.08], &[0.0; 2], &[0.0], &[0.0]);
+    let ie = |name: &str| exact::OUTPUT_NAMES.iter().position(|n| *n == name).unwrap();
+    assert!((v[idx("beta")] - e[ie("beta")]).abs() > 1e-4, "another geometry, another camber curve");
+    // The pose is still found over the whole travel: the status stays OK.
+    for i in 0..=24 {
+        let zu = -0.12 + 0.01 * i as f64;
+        let (_, status) = variant::rhs(&p, 0.0, &[0.0, zu], &[0.0; 2], &[0.0], &[0.0]);
+        assert!(status.is_ok(), "zu = {zu}: {status:?}");
+    }
+}

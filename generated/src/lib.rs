@@ -14,3 +14,9 @@ pub use mcpherson_paper_impl::mcpherson_paper;
 mod mcpherson_exact_impl;
 
 pub use mcpherson_exact_impl::mcpherson_exact;
+
+#[rustfmt::skip]
+#[path = "mcpherson_variant.rs"]
+mod mcpherson_variant_impl;
+
+pub use mcpherson_variant_impl::mcpherson_variant;

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 const MODELS: &[(&str, &str)] = &[
     ("generated/models/mcpherson_paper.mech", "generated/src/mcpherson_paper.rs"),
     ("generated/models/mcpherson_exact.mech", "generated/src/mcpherson_exact.rs"),
+    ("generated/models/mcpherson_variant.mech", "generated/src/mcpherson_variant.rs"),
 ];
 
 fn root() -> PathBuf {

@@ -105,4 +105,6 @@ pub struct Declaration {
     pub options: Vec<OptionDecl>,
     /// Outputs, in declaration order.
     pub outputs: Vec<NamedExpr>,
+    /// Where a `geometry` statement generated items.
+    pub geometry: Option<Span>,
 }

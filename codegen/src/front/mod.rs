@@ -4,6 +4,7 @@
 
 pub mod ast;
 pub mod build;
+pub mod geometry;
 pub mod parse;
 
 use std::fmt;

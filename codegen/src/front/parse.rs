@@ -41,6 +41,7 @@ mod kw {
     syn::custom_keyword!(force);
     syn::custom_keyword!(option);
     syn::custom_keyword!(output);
+    syn::custom_keyword!(geometry);
 }
 
 /// Doc comments (`/// ...`, which arrive as `#[doc = "..."]`) before a statement.
@@ -200,6 +201,53 @@ impl Parse for Declaration {
                         ));
                     }
                 }
+            } else if la.peek(kw::geometry) {
+                let k: kw::geometry = input.parse()?;
+                let kind: Ident = input.parse()?;
+                if kind != "mcpherson" {
+                    return Err(syn::Error::new(kind.span(), format!("unknown geometry `{kind}` (known: mcpherson)")));
+                }
+                let content;
+                syn::parenthesized!(content in input);
+                let mut points: Vec<(String, (String, String))> = Vec::new();
+                while !content.is_empty() {
+                    let name: Ident = content.parse()?;
+                    content.parse::<Token![=]>()?;
+                    let pair;
+                    syn::parenthesized!(pair in content);
+                    let y = expr_until_comma(&pair, name.span())?;
+                    pair.parse::<Token![,]>()?;
+                    let z = expr_until_comma(&pair, name.span())?;
+                    let text = |e: &ExprTokens| tokens_to_text(e).map(|t| t.0);
+                    if points.iter().any(|p| p.0 == name.to_string()) {
+                        return Err(syn::Error::new(name.span(), format!("hardpoint `{name}` given twice")));
+                    }
+                    points.push((name.to_string(), (text(&y)?, text(&z)?)));
+                    if !content.is_empty() {
+                        content.parse::<Token![,]>()?;
+                    }
+                }
+                let mut ordered = Vec::with_capacity(5);
+                for want in super::geometry::MCPHERSON_POINTS {
+                    match points.iter().find(|p| p.0 == want) {
+                        Some(p) => ordered.push(p.1.clone()),
+                        None => {
+                            return Err(syn::Error::new(
+                                k.span,
+                                format!("geometry mcpherson needs hardpoint `{want}` (Q, P, C, T, M)"),
+                            ));
+                        }
+                    }
+                }
+                if let Some(extra) = points.iter().find(|p| !super::geometry::MCPHERSON_POINTS.contains(&p.0.as_str()))
+                {
+                    return Err(syn::Error::new(k.span, format!("unknown hardpoint `{}` (Q, P, C, T, M)", extra.0)));
+                }
+                let arr: [(String, String); 5] =
+                    ordered.try_into().map_err(|_| syn::Error::new(k.span, "five hardpoints"))?;
+                let g = super::geometry::mcpherson(&arr, k.span)?;
+                d.merge(g, k.span)?;
+                d.geometry = Some(k.span);
             } else if la.peek(kw::output) {
                 let k: kw::output = input.parse()?;
                 let name: Ident = input.parse()?;
@@ -210,7 +258,49 @@ impl Parse for Declaration {
             }
             input.parse::<Token![;]>()?;
         }
+        if let Some(span) = d.geometry {
+            let missing: Vec<&str> = super::geometry::MCPHERSON_PARAMS
+                .iter()
+                .copied()
+                .filter(|p| !d.params.iter().any(|x| x.name == *p))
+                .collect();
+            if !missing.is_empty() {
+                return Err(syn::Error::new(
+                    span,
+                    format!("geometry mcpherson needs the parameters {}", missing.join(", ")),
+                ));
+            }
+        }
         Ok(d)
+    }
+}
+
+impl Declaration {
+    /// Adds the items of a generated declaration (a geometry) to this one.
+    fn merge(&mut self, g: Declaration, span: Span) -> syn::Result<()> {
+        self.coordinates.extend(g.coordinates);
+        self.inputs.extend(g.inputs);
+        self.params.extend(g.params);
+        self.constants.extend(g.constants);
+        self.dependents.extend(g.dependents);
+        self.design.extend(g.design);
+        self.dependents_span = self.dependents_span.or(g.dependents_span);
+        self.constraints.extend(g.constraints);
+        self.lets.extend(g.lets);
+        for (slot, e) in
+            [(&mut self.kinetic, g.kinetic), (&mut self.potential, g.potential), (&mut self.dissipation, g.dissipation)]
+        {
+            if e.is_some() {
+                if slot.is_some() {
+                    return Err(syn::Error::new(span, "the geometry declares the energies; do not declare them again"));
+                }
+                *slot = e;
+            }
+        }
+        self.forces.extend(g.forces);
+        self.options.extend(g.options);
+        self.outputs.extend(g.outputs);
+        Ok(())
     }
 }
 
