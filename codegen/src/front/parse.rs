@@ -219,7 +219,7 @@ impl Parse for Declaration {
                     pair.parse::<Token![,]>()?;
                     let z = expr_until_comma(&pair, name.span())?;
                     let text = |e: &ExprTokens| tokens_to_text(e).map(|t| t.0);
-                    if points.iter().any(|p| p.0 == name.to_string()) {
+                    if points.iter().any(|p| name == p.0) {
                         return Err(syn::Error::new(name.span(), format!("hardpoint `{name}` given twice")));
                     }
                     points.push((name.to_string(), (text(&y)?, text(&z)?)));
