@@ -5,6 +5,7 @@ use std::hint::black_box;
 use std::str::FromStr;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use mechgen::models::mcpherson_exact as exact;
 use mechgen::models::mcpherson_paper as paper;
 
 #[allow(dead_code, clippy::all)]
@@ -53,6 +54,41 @@ fn bench(c: &mut Criterion) {
             for s in black_box(&xs) {
                 let (qdd, _) = paper::rhs(&p, 0.0, &[s[0], s[1]], &[s[2], s[3]], &[s[4]], &[s[5]]);
                 acc += qdd[0] + qdd[1];
+            }
+            black_box(acc)
+        })
+    });
+    let pe = exact::Params::<f64>::default();
+    c.bench_function("exact/rhs_generated_4096", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for s in black_box(&xs) {
+                let (qdd, _) = exact::rhs(&pe, 0.0, &[s[0], s[1]], &[s[2], s[3]], &[s[4]], &[s[5]]);
+                acc += qdd[0] + qdd[1];
+            }
+            black_box(acc)
+        })
+    });
+    c.bench_function("exact/step_rk4_4096", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for s in black_box(&xs) {
+                let mut x = exact::State { q: [s[0], s[1]], qd: [s[2], s[3]] };
+                let u = exact::Input { u: [s[4]], ud: [s[5]] };
+                let _ = exact::step_rk4(&pe, 0.0, 1e-3, &mut x, &u, &u, &u);
+                acc += x.q[0] + x.qd[1];
+            }
+            black_box(acc)
+        })
+    });
+    c.bench_function("paper/step_rk4_4096", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for s in black_box(&xs) {
+                let mut x = paper::State { q: [s[0], s[1]], qd: [s[2], s[3]] };
+                let u = paper::Input { u: [s[4]], ud: [s[5]] };
+                let _ = paper::step_rk4(&p, 0.0, 1e-3, &mut x, &u, &u, &u);
+                acc += x.q[0] + x.qd[1];
             }
             black_box(acc)
         })

@@ -75,7 +75,8 @@ impl Inst {
         }
     }
 
-    fn map_operands(&self, f: impl Fn(Value) -> Value) -> Inst {
+    /// The instruction with each operand replaced by `f(operand)`.
+    pub fn map_operands(&self, f: impl Fn(Value) -> Value) -> Inst {
         match *self {
             Inst::Input(k) => Inst::Input(k),
             Inst::Const(c) => Inst::Const(c),

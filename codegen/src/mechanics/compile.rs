@@ -297,23 +297,5 @@ fn split_invariant(ssa: &Ssa, first_invariant: usize) -> (Ssa, Ssa) {
 }
 
 fn remap(inst: &Inst, map: &[Value]) -> Inst {
-    let f = |v: Value| map[v.index()];
-    match *inst {
-        Inst::Input(i) => Inst::Input(i),
-        Inst::Const(c) => Inst::Const(c),
-        Inst::Add(a, b) => Inst::Add(f(a), f(b)),
-        Inst::Sub(a, b) => Inst::Sub(f(a), f(b)),
-        Inst::Mul(a, b) => Inst::Mul(f(a), f(b)),
-        Inst::Div(a, b) => Inst::Div(f(a), f(b)),
-        Inst::Atan2(a, b) => Inst::Atan2(f(a), f(b)),
-        Inst::Neg(a) => Inst::Neg(f(a)),
-        Inst::Recip(a) => Inst::Recip(f(a)),
-        Inst::Sqrt(a) => Inst::Sqrt(f(a)),
-        Inst::Sin(a) => Inst::Sin(f(a)),
-        Inst::Cos(a) => Inst::Cos(f(a)),
-        Inst::Tan(a) => Inst::Tan(f(a)),
-        Inst::Exp(a) => Inst::Exp(f(a)),
-        Inst::Ln(a) => Inst::Ln(f(a)),
-        Inst::Powf(a, p) => Inst::Powf(f(a), p),
-    }
+    inst.map_operands(|v| map[v.index()])
 }
