@@ -69,6 +69,19 @@ fn bench(c: &mut Criterion) {
             black_box(acc)
         })
     });
+    // Warm start from the pose of a state 0.1 mm of travel away (a previous RK stage).
+    let guesses: Vec<[f64; 2]> = xs.iter().map(|s| exact::solve_pose(&pe, &[s[0] + 5e-5, s[1] - 1e-4])).collect();
+    c.bench_function("exact/rhs_warm_4096", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (s, g) in black_box(&xs).iter().zip(&guesses) {
+                let mut pose = *g;
+                let (qdd, _) = exact::rhs_warm(&pe, 0.0, &[s[0], s[1]], &[s[2], s[3]], &[s[4]], &[s[5]], &mut pose);
+                acc += qdd[0] + qdd[1];
+            }
+            black_box(acc)
+        })
+    });
     c.bench_function("exact/step_rk4_4096", |b| {
         b.iter(|| {
             let mut acc = 0.0;

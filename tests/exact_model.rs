@@ -234,7 +234,7 @@ fn a_hardpoint_declaration_of_table_one_is_the_exact_model() {
     };
     for _ in 0..50 {
         let s = [0.1 * next(), 0.1 * next(), next(), next(), 0.05 * next(), next()];
-        let vals = c.eval(&g, 0.0, &s[0..2], &s[2..4], &s[4..5], &s[5..6]);
+        let vals = c.eval(&params, &g, 0.0, &s[0..2], &s[2..4], &s[4..5], &s[5..6]);
         let get = |n: &str| vals.iter().find(|(k, _)| k == n).unwrap().1;
         let (qdd, _) = exact::rhs(&p, 0.0, &[s[0], s[1]], &[s[2], s[3]], &[s[4]], &[s[5]]);
         assert!((get("acc:zs") - qdd[0]).abs() <= 1e-12 * qdd[0].abs().max(1.0));
@@ -262,4 +262,26 @@ fn the_variant_geometry_is_a_different_working_suspension() {
         let (_, status) = variant::rhs(&p, 0.0, &[0.0, zu], &[0.0; 2], &[0.0], &[0.0]);
         assert!(status.is_ok(), "zu = {zu}: {status:?}");
     }
+}
+
+#[test]
+fn warm_started_pose_gives_the_same_accelerations() {
+    let p = exact::Params::<f64>::default();
+    for &(zs, zu) in &[(0.0, 0.0), (0.02, -0.06), (-0.03, 0.08), (0.0, 0.11)] {
+        let (qd, u, ud) = ([0.3, -0.7], [0.01], [0.2]);
+        let (cold, s1) = exact::rhs(&p, 0.0, &[zs, zu], &qd, &u, &ud);
+        let exact_pose = exact::solve_pose(&p, &[zs, zu]);
+        // From the pose of a nearby state (a previous RK stage: 0.1 mm of travel away).
+        let mut pose = exact::solve_pose(&p, &[zs + 5e-5, zu - 1e-4]);
+        let (warm, s2) = exact::rhs_warm(&p, 0.0, &[zs, zu], &qd, &u, &ud, &mut pose);
+        assert!(s1.is_ok() && s2.is_ok());
+        for i in 0..2 {
+            assert!((cold[i] - warm[i]).abs() <= 1e-12 * cold[i].abs().max(1.0), "{} vs {}", cold[i], warm[i]);
+            assert!((pose[i] - exact_pose[i]).abs() <= 1e-14, "pose {i}");
+        }
+    }
+    // A warm start from a pose far away is reported, not used.
+    let mut far = [0.2, 1.2];
+    let (_, status) = exact::rhs_warm(&p, 0.0, &[0.0, 0.05], &[0.0; 2], &[0.0], &[0.0], &mut far);
+    assert!(!status.is_ok(), "{status:?}");
 }

@@ -289,7 +289,7 @@ fn the_interpreter_agrees_with_the_generated_solver() {
             rng.uniform(-0.05, 0.05),
             rng.uniform(-1.0, 1.0),
         ];
-        let vals = c.eval(&g, 0.0, &s[0..2], &s[2..4], &s[4..5], &s[5..6]);
+        let vals = c.eval(&params, &g, 0.0, &s[0..2], &s[2..4], &s[4..5], &s[5..6]);
         let get = |n: &str| vals.iter().find(|(k, _)| k == n).unwrap().1;
         let (qdd, out) = generated(s[0], s[1], s[2], s[3], s[4], s[5]);
         assert!(rel(get("acc:zs"), qdd[0]) <= 1e-12 && rel(get("acc:zu"), qdd[1]) <= 1e-12);

@@ -183,7 +183,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 let (q, rest) = s.split_at(n);
                 let (qd, rest) = rest.split_at(n);
                 let (u, ud) = rest.split_at(m);
-                let vals = compiled.eval(&groupings, 0.0, q, qd, u, ud);
+                let vals = compiled.eval(&params, &groupings, 0.0, q, qd, u, ud);
                 keys.iter()
                     .map(|k| vals.iter().find(|(n, _)| n == k).map(|v| v.1).ok_or_else(|| format!("no value for {k}")))
                     .collect()

@@ -341,6 +341,7 @@ pub fn build(decl: &Declaration) -> Result<Mechanism, syn::Error> {
         drop_velocity_products,
         small_angle,
         residual_checks: Vec::new(),
+        warm: None,
         outputs,
         pool: b.pool,
     })

@@ -51,6 +51,10 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
         let i = lit(i);
         bindings.push(quote!(ud[#i]));
     }
+    for k in 0..lay.d {
+        let k = lit(k);
+        bindings.push(quote!(pose[#k]));
+    }
     for k in 0..g {
         let k = lit(k);
         bindings.push(quote!(p.groupings[#k]));
@@ -181,6 +185,89 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
     let dep_idx: Vec<Literal> = (0..n_dep).map(lit).collect();
 
     let doc_lines: Vec<&str> = doc.split('\n').collect();
+    let rhs_core = quote! {
+        #rhs_body
+        let qdd = [#(#acc_outs),*];
+        let status = #rt::Status::positive(&[#(#pivot_outs),*]) #(#nz_checks)* .union(#rt::Status::finite(&qdd));
+        (qdd, status)
+    };
+    let (prelude, rhs_fns) = match &c.pose {
+        None => (
+            quote!(),
+            quote! {
+                /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)` and a status: `SINGULAR` when a pivot of the
+                /// mass matrix is not positive, `NON_FINITE` when a result is not finite.
+                #[inline]
+                pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
+                    #rhs_core
+                }
+            },
+        ),
+        Some((cold, warm)) => {
+            let nd = lit(lay.d);
+            let mut cold_bind: Vec<TokenStream> = qi.clone();
+            cold_bind.extend(pnames.iter().map(|p| quote!(p.#p)));
+            let (cold_body, cold_outs) = emit_statements(cold, &cold_bind, opts)?;
+            let mut warm_bind: Vec<TokenStream> = qi.clone();
+            warm_bind.extend((0..lay.d).map(|k| {
+                let k = lit(k);
+                quote!(guess[#k])
+            }));
+            warm_bind.extend(pnames.iter().map(|p| quote!(p.#p)));
+            let (warm_body, warm_outs) = emit_statements(warm, &warm_bind, opts)?;
+            let iters = c.derivation.newton_iterations;
+            let warm_iters = crate::mechanics::WARM_ITERATIONS;
+            let cold_doc = format!(
+                " The pose (`DEPENDENT_NAMES`): {iters} Newton steps from the Taylor start computed at generation time."
+            );
+            let warm_doc = format!(
+                " The pose after {warm_iters} Newton steps from `guess` (a warm start, e.g. the previous pose)."
+            );
+            (
+                quote!(let pose = solve_pose(p, q);),
+                quote! {
+                    #[doc = #cold_doc]
+                    #[inline]
+                    pub fn solve_pose<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
+                        #cold_body
+                        [#(#cold_outs),*]
+                    }
+
+                    #[doc = #warm_doc]
+                    #[inline]
+                    pub fn solve_pose_from<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l], guess: &[#s; #nd]) -> [#s; #nd] {
+                        #warm_body
+                        [#(#warm_outs),*]
+                    }
+
+                    /// Accelerations at a given pose, with a status: `SINGULAR` when the pose does not satisfy
+                    /// the constraints or is singular, or a mass-matrix pivot is not positive; `NON_FINITE` when
+                    /// a result is not finite.
+                    #[inline]
+                    pub fn rhs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #n_l], #rt::Status) {
+                        #rhs_core
+                    }
+
+                    /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved from the Taylor start.
+                    #[inline]
+                    pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
+                        let pose = solve_pose(p, q);
+                        rhs_at_pose(p, t, q, qd, u, ud, &pose)
+                    }
+
+                    /// Accelerations with a warm-started pose: `pose` holds the previous pose and receives the
+                    /// new one. Newton converges quadratically, so the guess must be close (a previous stage or
+                    /// step, within about 0.1 mm of travel) for the fewer steps to reach full precision; the
+                    /// status reports a pose the warm start did not find.
+                    #[inline]
+                    pub fn rhs_warm<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &mut [#s; #nd]) -> ([#s; #n_l], #rt::Status) {
+                        *pose = solve_pose_from(p, q, pose);
+                        rhs_at_pose(p, t, q, qd, u, ud, pose)
+                    }
+                },
+            )
+        }
+    };
     Ok(quote! {
         #(#[doc = #doc_lines])*
         #[allow(clippy::all, clippy::pedantic, unused_variables, unused_parens, non_snake_case, dead_code)]
@@ -287,19 +374,12 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                 pub ud: [#s; #nu_l],
             }
 
-            /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)` and a status: `SINGULAR` when a pivot of the
-            /// mass matrix is not positive, `NON_FINITE` when a result is not finite.
-            #[inline]
-            pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
-                #rhs_body
-                let qdd = [#(#acc_outs),*];
-                let status = #rt::Status::positive(&[#(#pivot_outs),*]) #(#nz_checks)* .union(#rt::Status::finite(&qdd));
-                (qdd, status)
-            }
+            #rhs_fns
 
             /// The mass matrix `M(q)`.
             #[inline]
             pub fn mass_matrix<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [[#s; #n_l]; #n_l] {
+                #prelude
                 #mass_body
                 [#(#mass_rows),*]
             }
@@ -307,6 +387,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
             /// The declared outputs, in the order of `OUTPUT_NAMES`.
             #[inline]
             pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #nout_l] {
+                #prelude
                 #out_body
                 [#(#out_vals),*]
             }
@@ -314,6 +395,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
             /// The dependent coordinates, in the order of `DEPENDENT_NAMES`.
             #[inline]
             pub fn dependents<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #ndep_l] {
+                #prelude
                 #dep_body
                 [#(#dep_vals),*]
             }

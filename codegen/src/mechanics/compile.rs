@@ -33,8 +33,12 @@ pub struct Compiled {
     pub derivation: Derivation,
     /// Parameter groupings: inputs are the parameters, outputs the groupings (named).
     pub groupings: Ssa,
-    /// Everything else: inputs are `t`, `q`, `q̇`, `u`, `u̇`, then the groupings.
+    /// Everything else: inputs are `t`, `q`, `q̇`, `u`, `u̇`, the pose (dependents of nonlinear
+    /// constraints, if any), then the groupings.
     pub main: Ssa,
+    /// For nonlinear constraints, the pose solve from the Taylor start (inputs `q`, then the parameters)
+    /// and from a warm start (inputs `q`, the start, then the parameters).
+    pub pose: Option<(Ssa, Ssa)>,
 }
 
 /// Input slot layout of [`Compiled::main`].
@@ -46,6 +50,8 @@ pub struct Layout {
     pub m: usize,
     /// Number of groupings.
     pub g: usize,
+    /// Number of pose inputs (dependents of nonlinear constraints; 0 otherwise).
+    pub d: usize,
 }
 
 impl Layout {
@@ -69,9 +75,13 @@ impl Layout {
     pub fn ud(&self, i: usize) -> usize {
         1 + 2 * self.n + self.m + i
     }
+    /// Slot of pose value `k`.
+    pub fn pose(&self, k: usize) -> usize {
+        1 + 2 * self.n + 2 * self.m + k
+    }
     /// Slot of grouping `k`.
     pub fn grouping(&self, k: usize) -> usize {
-        1 + 2 * self.n + 2 * self.m + k
+        1 + 2 * self.n + 2 * self.m + self.d + k
     }
 }
 
@@ -85,6 +95,11 @@ impl Compiled {
         inputs.extend(&m.vels);
         inputs.extend(&m.inputs);
         inputs.extend(&m.input_rates);
+        // With nonlinear constraints the pose is an input of the main list, solved by its own lists.
+        let nonlinear = derivation.warm.is_some();
+        if nonlinear {
+            inputs.extend(derivation.dependents.iter().map(|d| d.0));
+        }
         let n_state = inputs.len();
         inputs.extend(m.params.iter().map(|p| p.symbol));
         let mut outputs: Vec<(String, ExprId)> = Vec::new();
@@ -120,12 +135,39 @@ impl Compiled {
         }
         let combined = lw.lower(&outputs)?;
         let (groupings, main) = split_invariant(&combined, n_state);
-        Ok(Compiled { mechanism, derivation, groupings, main })
+        let pose = match &derivation.warm {
+            Some((starts, warm)) => {
+                let params: Vec<SymbolId> = m.params.iter().map(|p| p.symbol).collect();
+                let mut cold_in = m.coords.clone();
+                cold_in.extend(&params);
+                let cold_out: Vec<(String, ExprId)> =
+                    derivation.dependents.iter().map(|&(d, e)| (pool.symbol(d).name.clone(), e)).collect();
+                let cold = Lowerer::new(pool, &cold_in).lower(&cold_out)?;
+                let mut warm_in = m.coords.clone();
+                warm_in.extend(starts);
+                warm_in.extend(&params);
+                let warm_out: Vec<(String, ExprId)> = derivation
+                    .dependents
+                    .iter()
+                    .zip(warm)
+                    .map(|(&(d, _), &e)| (pool.symbol(d).name.clone(), e))
+                    .collect();
+                let warm = Lowerer::new(pool, &warm_in).lower(&warm_out)?;
+                Some((cold, warm))
+            }
+            None => None,
+        };
+        Ok(Compiled { mechanism, derivation, groupings, main, pose })
     }
 
     /// The input layout of [`Compiled::main`].
     pub fn layout(&self) -> Layout {
-        Layout { n: self.mechanism.coords.len(), m: self.mechanism.inputs.len(), g: self.groupings.outputs.len() }
+        Layout {
+            n: self.mechanism.coords.len(),
+            m: self.mechanism.inputs.len(),
+            g: self.groupings.outputs.len(),
+            d: if self.pose.is_some() { self.derivation.dependents.len() } else { 0 },
+        }
     }
 
     /// The list of one function: the outputs whose names start with one of `prefixes`.
@@ -139,12 +181,30 @@ impl Compiled {
     }
 
     /// Evaluates everything at a state: the outputs of [`Compiled::main`] by name.
-    pub fn eval(&self, groupings: &[f64], t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64]) -> Vec<(String, f64)> {
+    ///
+    /// `params` are the parameter values in declaration order and `groupings` their groupings
+    /// ([`Compiled::groupings_of`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval(
+        &self,
+        params: &[f64],
+        groupings: &[f64],
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &[f64],
+        ud: &[f64],
+    ) -> Vec<(String, f64)> {
         let mut x = vec![t];
         x.extend_from_slice(q);
         x.extend_from_slice(qd);
         x.extend_from_slice(u);
         x.extend_from_slice(ud);
+        if let Some((cold, _)) = &self.pose {
+            let mut pin = q.to_vec();
+            pin.extend_from_slice(params);
+            x.extend(cold.eval(&pin));
+        }
         x.extend_from_slice(groupings);
         let vals = self.main.eval(&x);
         self.main.outputs.iter().map(|(n, _)| n.clone()).zip(vals).collect()

@@ -91,6 +91,8 @@ pub struct Mechanism {
     pub small_angle: Vec<SymbolId>,
     /// Residual checks of a nonlinear pose solve (filled by the derivation).
     pub residual_checks: Vec<(ExprId, f64)>,
+    /// The warm-start pose of a nonlinear pose solve (filled by the derivation).
+    pub warm: Option<(Vec<SymbolId>, Vec<ExprId>)>,
     /// Outputs.
     pub outputs: Vec<Output>,
 }
@@ -113,6 +115,9 @@ pub struct Derivation {
     pub residual_checks: Vec<(ExprId, f64)>,
     /// Newton iterations of the emitted pose solve (0 for linear constraints).
     pub newton_iterations: usize,
+    /// For nonlinear constraints: the symbols of the Newton start (defined as the Taylor start), and the
+    /// pose after [`WARM_ITERATIONS`] Newton steps from a start given at run time (a warm start).
+    pub warm: Option<(Vec<SymbolId>, Vec<ExprId>)>,
     /// The solved dependent coordinates.
     pub dependents: Vec<(SymbolId, ExprId)>,
     /// The shared denominator of the constraint solution, when one remains after cancellation.
@@ -127,6 +132,8 @@ type SolvedConstraints = (Vec<(SymbolId, ExprId)>, Option<ExprId>, Vec<(ExprId, 
 
 /// Newton iterations of the emitted pose solve, from the Taylor start.
 pub const NEWTON_ITERATIONS: usize = 3;
+/// Newton iterations from a warm start (the previous pose): one fewer, as the start is closer.
+pub const WARM_ITERATIONS: usize = 2;
 
 fn algebra(span: Span, e: AlgebraError) -> syn::Error {
     syn::Error::new(span, e)
@@ -172,6 +179,7 @@ impl Mechanism {
         }
         let (dependents, shared, nonzero_pivots, newton_iterations) = self.solve_constraints()?;
         let residual_checks = std::mem::take(&mut self.residual_checks);
+        let warm = self.warm.take();
         // Rates of dependents and intermediates, now that their definitions are known.
         let rates = self.rates();
         for (rate, base) in self.pending_rates.clone() {
@@ -229,6 +237,7 @@ impl Mechanism {
             nonzero_pivots,
             residual_checks,
             newton_iterations,
+            warm,
             dependents,
             shared_denominator: shared,
             outputs,
@@ -453,9 +462,45 @@ impl Mechanism {
                 }
             }
         }
-        // Unrolled Newton steps: x <- x - Phi_x(x)^-1 Phi(x).
-        let mut x = start;
-        for _ in 0..NEWTON_ITERATIONS {
+        // The start as named symbols: the Taylor start by definition, an input for a warm start.
+        let mut starts = Vec::with_capacity(nx);
+        for j in 0..nx {
+            starts.push(self.pool.declare_intermediate(&format!("__start_{}", names[j]), start[j]).map_err(err)?);
+        }
+        let start_syms: Vec<ExprId> = starts.iter().map(|&s| self.pool.sym(s)).collect();
+        let warm = self.newton(eqs, &phix, start_syms.clone(), WARM_ITERATIONS).map_err(err)?;
+        self.warm = Some((starts, warm));
+        let x = self.newton(eqs, &phix, start_syms, NEWTON_ITERATIONS).map_err(err)?;
+        let mut out = Vec::with_capacity(nx);
+        for j in 0..nx {
+            self.pool.declare_intermediate(&names[j], x[j]).map_err(err)?;
+            out.push((xs[j], x[j]));
+        }
+        // The residual at the emitted pose, against a tolerance scaled by the constraint's gradient.
+        for i in 0..nx {
+            let mut scale = 1f64;
+            for j in 0..nx {
+                scale = scale.max(numeric(self, phix[i][j])?.abs());
+            }
+            self.residual_checks.push((eqs[i], 1e-9 * scale));
+        }
+        Ok((out, None, vec![(det_e, 1e-9 * det0.abs())], NEWTON_ITERATIONS))
+    }
+
+    /// `iterations` unrolled Newton steps `x <- x - Phi_x(x)^-1 Phi(x)` from `x`.
+    #[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
+    fn newton(
+        &mut self,
+        eqs: &[ExprId],
+        phix: &[Vec<ExprId>],
+        mut x: Vec<ExprId>,
+        iterations: usize,
+    ) -> Result<Vec<ExprId>, AlgebraError> {
+        let xs = self.dependents.clone();
+        let nx = xs.len();
+        let zero = self.pool.zero();
+        let err = |e| e;
+        for _ in 0..iterations {
             let map: Vec<(SymbolId, ExprId)> = xs.iter().copied().zip(x.iter().copied()).collect();
             let mut a = vec![vec![zero; nx]; nx];
             let mut r = vec![zero; nx];
@@ -479,20 +524,7 @@ impl Mechanism {
             }
             x = next;
         }
-        let mut out = Vec::with_capacity(nx);
-        for j in 0..nx {
-            self.pool.declare_intermediate(&names[j], x[j]).map_err(err)?;
-            out.push((xs[j], x[j]));
-        }
-        // The residual at the emitted pose, against a tolerance scaled by the constraint's gradient.
-        for i in 0..nx {
-            let mut scale = 1f64;
-            for j in 0..nx {
-                scale = scale.max(numeric(self, phix[i][j])?.abs());
-            }
-            self.residual_checks.push((eqs[i], 1e-9 * scale));
-        }
-        Ok((out, None, vec![(det_e, 1e-9 * det0.abs())], NEWTON_ITERATIONS))
+        Ok(x)
     }
 
     /// `c` (with `c[k] = 1`) such that every row of `Phi_q` is proportional to `c` at the design
