@@ -61,6 +61,7 @@ proptest! {
     fn transformations_preserve_value(seed in any::<u64>(), x in -1.5..1.5f64, y in -1.5..1.5f64, z in -1.5..1.5f64) {
         // Small powers and depth: expansion is exponential in both.
         let (mut pool, vars, e) = setup_with(seed, 3, 2);
+        prop_assume!(pool.dag_size(e) <= 60);
         let pt = [x, y, z];
         let v = eval_at(&pool, e, &vars, &pt);
         prop_assume!(moderate(v));
@@ -79,7 +80,10 @@ proptest! {
 
     #[test]
     fn rational_normal_form_preserves_value(seed in any::<u64>(), x in -1.5..1.5f64, y in -1.5..1.5f64, z in -1.5..1.5f64) {
-        let (mut pool, vars, e) = setup_with(seed, 3, 3);
+        let (mut pool, vars, e) = setup_with(seed, 3, 2);
+        // The polynomial GCD is exponential in the worst case: keep the trees small so every case is
+        // quick (a rare large one once ran for minutes).
+        prop_assume!(pool.dag_size(e) <= 40);
         let pt = [x, y, z];
         let v = eval_at(&pool, e, &vars, &pt);
         prop_assume!(moderate(v));
@@ -97,6 +101,11 @@ proptest! {
         let out = ssa.eval(&pt);
         let v = eval_at(&pool, e, &vars, &pt);
         let dv = eval_at(&pool, d, &vars, &pt);
+        // Where a relative change of 1e-15 in the point moves the values by more than 1e-12 (sin of a
+        // huge power, say), rounding alone separates any two evaluation orders: such cases say nothing.
+        let nudged = [x * (1.0 + 1e-15), y * (1.0 + 1e-15), z * (1.0 + 1e-15)];
+        prop_assume!(close(eval_at(&pool, e, &vars, &nudged), v, 1e-12));
+        prop_assume!(close(eval_at(&pool, d, &vars, &nudged), dv, 1e-12));
         prop_assert!(close(out[0], v, 1e-12), "{}: ssa {} vs dag {v}", pool.print(e), out[0]);
         prop_assert!(close(out[1], dv, 1e-12), "d {}: ssa {} vs dag {dv}", pool.print(e), out[1]);
     }

@@ -723,7 +723,7 @@ impl Pool {
         if matches!(f, Func::Sin | Func::Cos | Func::Tan) && self.odd_sign(arg) {
             let minus = self.neg(arg);
             let pos = self.flatten_scaled_sum(minus);
-            let inner = self.intern(Node::Call(f, pos));
+            let inner = self.call(f, pos)?;
             return Ok(if f == Func::Cos { inner } else { self.neg(inner) });
         }
         Ok(self.intern(Node::Call(f, arg)))
