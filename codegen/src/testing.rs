@@ -1,6 +1,6 @@
 //! Seeded random expressions for property and differential tests (not part of the public API).
 
-use crate::expr::{ExprId, Func, Pool, SymbolId, int, ratio};
+use crate::expr::{ExprId, Func, Pool, SymbolId, ratio};
 
 /// A small deterministic generator (SplitMix64), so build scripts and tests need no RNG crate.
 #[derive(Clone, Debug)]
@@ -94,7 +94,6 @@ pub fn random_expr_with(pool: &mut Pool, rng: &mut SplitMix, vars: &[SymbolId], 
             let e = pool.call(Func::Exp, s).expect("total");
             let p = positive(pool, a);
             let r = pool.pow(p, &ratio(-3, 2)).expect("positive base");
-            let _ = int(0);
             pool.add2(e, r)
         }
     }

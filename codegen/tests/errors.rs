@@ -2,7 +2,7 @@
 
 use mechgen_codegen::algebra::SolveError;
 use mechgen_codegen::eval::{EvalError, eval_dag};
-use mechgen_codegen::expr::{ParseError, ParseErrorKind, int};
+use mechgen_codegen::expr::{ParseError, ParseErrorKind};
 use mechgen_codegen::lower::{EmitError, EmitOptions, Inst, LowerError, Ssa, Value, emit_array_fn, lower};
 use mechgen_codegen::{AlgebraError, Func, Pool, SymbolKind};
 use num_bigint::BigInt;
@@ -61,14 +61,13 @@ fn symbol_declared_with_two_kinds() {
 fn cyclic_intermediates() {
     let mut p = Pool::new();
     let a = p.declare("a", SymbolKind::Intermediate).unwrap();
-    let b = p.declare("b", SymbolKind::Intermediate).unwrap();
+    p.declare("b", SymbolKind::Intermediate).unwrap();
     let da = p.parse("b + 1").unwrap();
     let db = p.parse("a*2").unwrap();
     p.declare_intermediate("a", da).unwrap();
     p.declare_intermediate("b", db).unwrap();
     let e = p.sym(a);
     assert_eq!(p.inline_intermediates(e), Err(AlgebraError::CyclicDefinition));
-    let _ = b;
 }
 
 #[test]
@@ -135,7 +134,6 @@ fn lowering_errors() {
     let xe = p.sym(x);
     let e = p.mul2(h, xe);
     assert!(matches!(lower(&p, &[x], &[("f".into(), e)]), Err(LowerError::NonFiniteConstant(_))));
-    let _ = int(0);
 }
 
 #[test]

@@ -139,12 +139,8 @@ impl Pool {
                 return;
             }
             _ => {
-                if drop_sign {
-                    // Only products and numbers carry a sign; anything else is written as is.
-                    self.write_expr(out, t, parent);
-                } else {
-                    self.write_expr(out, t, parent);
-                }
+                // Only products and numbers carry a sign; anything else is written as is.
+                self.write_expr(out, t, parent);
                 return;
             }
         };
@@ -202,7 +198,6 @@ impl Pool {
                 s.push_str(&dparts[0]);
             }
         }
-        let _ = parent;
         out.push_str(&s);
     }
 }

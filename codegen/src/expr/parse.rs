@@ -9,7 +9,6 @@ use std::fmt;
 use std::ops::Range;
 
 use num_bigint::BigInt;
-use num_traits::{One, Zero};
 
 use super::{ExprId, Func, Pool, Rational, SymbolId, SymbolKind};
 use crate::error::AlgebraError;
@@ -402,9 +401,4 @@ impl Parser<'_, '_> {
             None => Err(ParseError { kind: ParseErrorKind::UnexpectedEnd, span: self.end..self.end }),
         }
     }
-}
-
-#[allow(dead_code)]
-fn is_trivial(r: &Rational) -> bool {
-    r.is_zero() || r.is_one()
 }

@@ -467,7 +467,7 @@ impl<'p> Lowerer<'p> {
                 }
             }
             Node::Add(ts) => self.lower_sum(ts)?,
-            Node::Mul(fs) => self.lower_product(id, fs)?,
+            Node::Mul(fs) => self.lower_product(fs)?,
             Node::Pow(b, x) => {
                 let b = self.done[b];
                 if x.is_negative() {
@@ -568,25 +568,25 @@ impl<'p> Lowerer<'p> {
             Node::Mul(fs) => {
                 let Some(c) = self.pool.as_num(fs[0]) else { return Ok(self.done[&t]) };
                 let c = -c;
-                self.term_value(&c, &fs[1..], t)
+                self.term_value(&c, &fs[1..])
             }
             _ => Ok(self.done[&t]),
         }
     }
 
-    fn lower_product(&mut self, id: ExprId, fs: &[ExprId]) -> Result<Value, LowerError> {
+    fn lower_product(&mut self, fs: &[ExprId]) -> Result<Value, LowerError> {
         match self.pool.as_num(fs[0]) {
             Some(c) => {
                 let c = c.clone();
-                self.term_value(&c, &fs[1..], id)
+                self.term_value(&c, &fs[1..])
             }
-            None => self.term_value(&Rational::from_integer(1.into()), fs, id),
+            None => self.term_value(&Rational::from_integer(1.into()), fs),
         }
     }
 
     /// `c * prod(fs)`: numerator factors multiplied, single-use denominators divided once, shared
     /// reciprocals (one denominator used by several products) computed once and multiplied.
-    fn term_value(&mut self, c: &Rational, fs: &[ExprId], _id: ExprId) -> Result<Value, LowerError> {
+    fn term_value(&mut self, c: &Rational, fs: &[ExprId]) -> Result<Value, LowerError> {
         let mut num: Vec<Value> = Vec::new();
         let mut den: Vec<Value> = Vec::new();
         for &f in fs {

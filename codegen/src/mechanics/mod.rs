@@ -609,8 +609,6 @@ impl Mechanism {
     fn drop_products(&mut self, h: ExprId) -> Result<ExprId, syn::Error> {
         let span = self.name_span;
         let vdep = self.velocity_dependent();
-        let all: Vec<SymbolId> = self.pool.symbols().map(|(id, _)| id).filter(|id| !vdep.contains(id)).collect();
-        let _ = all;
         let keep: Vec<SymbolId> = self
             .pool
             .symbols()
