@@ -610,6 +610,35 @@ pub mod mcpherson_paper {
             qdd[1] = a[1];
             status
         }
+        #[allow(unused_variables)]
+        fn step_rk4(
+            &self,
+            t: S,
+            dt: S,
+            q: &mut [S],
+            qd: &mut [S],
+            u: [&[S]; 3],
+            ud: [&[S]; 3],
+        ) -> ::mechgen_runtime::Status {
+            let mut x = State {
+                q: [q[0], q[1]],
+                qd: [qd[0], qd[1]],
+            };
+            let [u0, u_half, u1] = u;
+            let [ud0, ud_half, ud1] = ud;
+            let i0 = Input { u: [u0[0]], ud: [ud0[0]] };
+            let i_half = Input {
+                u: [u_half[0]],
+                ud: [ud_half[0]],
+            };
+            let i1 = Input { u: [u1[0]], ud: [ud1[0]] };
+            let status = step_rk4(self, t, dt, &mut x, &i0, &i_half, &i1);
+            q[0] = x.q[0];
+            q[1] = x.q[1];
+            qd[0] = x.qd[0];
+            qd[1] = x.qd[1];
+            status
+        }
         fn outputs(
             &self,
             t: S,

@@ -44,7 +44,7 @@ pub mod testing;
 pub use error::IntegrateError;
 #[cfg(feature = "std")]
 pub use error::SimError;
-pub use model::{Model, ModelInfo, ParamInfo, Status};
+pub use model::{MAX_STEP_COORDINATES, Model, ModelInfo, ParamInfo, Status};
 pub use scalar::Scalar;
 #[cfg(feature = "std")]
 pub use simulate::{Method, SimOptions, Trajectory, simulate};

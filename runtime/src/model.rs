@@ -2,6 +2,9 @@
 
 use crate::Scalar;
 
+/// Most coordinates the default [`Model::step_rk4`] supports (its stage values live on the stack).
+pub const MAX_STEP_COORDINATES: usize = 32;
+
 /// Static description of a parameter of a model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParamInfo {
@@ -135,6 +138,55 @@ pub trait Model<S: Scalar = f64> {
     fn dependents(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], out: &mut [S]) -> Status {
         let _ = (t, q, qd, u, ud, out);
         Status::OK
+    }
+
+    /// One classical fourth-order Runge–Kutta step of size `dt` from `(t, q, qd)`, in place.
+    ///
+    /// `u[k]`, `ud[k]` are the inputs and their derivatives at `t`, `t + dt/2` and `t + dt` for `k = 0,
+    /// 1, 2`. Emitted solvers override this with their fused `step_rk4` (no slices, no copies); this
+    /// default calls [`Model::accelerations`] four times on stack buffers and supports models of at
+    /// most [`MAX_STEP_COORDINATES`] coordinates (more gives `NON_FINITE` and leaves the state alone).
+    /// The statuses of the four stages are united.
+    fn step_rk4(&self, t: S, dt: S, q: &mut [S], qd: &mut [S], u: [&[S]; 3], ud: [&[S]; 3]) -> Status {
+        let n = q.len();
+        if n > MAX_STEP_COORDINATES || qd.len() != n {
+            return Status::NON_FINITE;
+        }
+        let half = dt * S::splat(0.5);
+        let sixth = dt * S::splat(1.0 / 6.0);
+        let two = S::splat(2.0);
+        let zero = S::splat(0.0);
+        let mut start = [[zero; MAX_STEP_COORDINATES]; 2];
+        start[0][..n].copy_from_slice(q);
+        start[1][..n].copy_from_slice(qd);
+        let (q0, v0) = (&start[0][..n], &start[1][..n]);
+        let mut a = [[zero; MAX_STEP_COORDINATES]; 4];
+        let mut qs = [[zero; MAX_STEP_COORDINATES]; 3];
+        let mut vs = [[zero; MAX_STEP_COORDINATES]; 3];
+        let [a1, a2, a3, a4] = &mut a;
+        let mut status = self.accelerations(t, q0, v0, u[0], ud[0], &mut a1[..n]);
+        for i in 0..n {
+            qs[0][i] = q0[i] + half * v0[i];
+            vs[0][i] = v0[i] + half * a1[i];
+        }
+        status = status.union(self.accelerations(t + half, &qs[0][..n], &vs[0][..n], u[1], ud[1], &mut a2[..n]));
+        for i in 0..n {
+            qs[1][i] = q0[i] + half * vs[0][i];
+            vs[1][i] = v0[i] + half * a2[i];
+        }
+        status = status.union(self.accelerations(t + half, &qs[1][..n], &vs[1][..n], u[1], ud[1], &mut a3[..n]));
+        for i in 0..n {
+            qs[2][i] = q0[i] + dt * vs[1][i];
+            vs[2][i] = v0[i] + dt * a3[i];
+        }
+        status = status.union(self.accelerations(t + dt, &qs[2][..n], &vs[2][..n], u[2], ud[2], &mut a4[..n]));
+        for i in 0..n {
+            let dq = v0[i] + two * (vs[0][i] + vs[1][i]) + vs[2][i];
+            let dv = a1[i] + two * (a2[i] + a3[i]) + a4[i];
+            q[i] = q0[i] + sixth * dq;
+            qd[i] = v0[i] + sixth * dv;
+        }
+        status
     }
 
     /// Value of parameter `index` (order of `INFO.parameters`).

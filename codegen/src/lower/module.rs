@@ -182,6 +182,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
         .collect();
     let out_idx: Vec<Literal> = (0..n_out).map(lit).collect();
     let acc_idx: Vec<Literal> = (0..n).map(lit).collect();
+    let in_idx: Vec<Literal> = (0..nu).map(lit).collect();
     let dep_idx: Vec<Literal> = (0..n_dep).map(lit).collect();
 
     let doc_lines: Vec<&str> = doc.split('\n').collect();
@@ -430,6 +431,20 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                 fn accelerations(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s]) -> #rt::Status {
                     let (a, status) = rhs(self, t, &[#(#qi),*], &[#(#qdi),*], &[#(#ui),*], &[#(#udi),*]);
                     #(qdd[#acc_idx] = a[#acc_idx];)*
+                    status
+                }
+
+                #[allow(unused_variables)]
+                fn step_rk4(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3]) -> #rt::Status {
+                    let mut x = State { q: [#(#qi),*], qd: [#(#qdi),*] };
+                    let [u0, u_half, u1] = u;
+                    let [ud0, ud_half, ud1] = ud;
+                    let i0 = Input { u: [#(u0[#in_idx]),*], ud: [#(ud0[#in_idx]),*] };
+                    let i_half = Input { u: [#(u_half[#in_idx]),*], ud: [#(ud_half[#in_idx]),*] };
+                    let i1 = Input { u: [#(u1[#in_idx]),*], ud: [#(ud1[#in_idx]),*] };
+                    let status = step_rk4(self, t, dt, &mut x, &i0, &i_half, &i1);
+                    #(q[#acc_idx] = x.q[#acc_idx];)*
+                    #(qd[#acc_idx] = x.qd[#acc_idx];)*
                     status
                 }
 
