@@ -30,8 +30,11 @@
 // even when the library itself is built without `std`.
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
 
+#[cfg(feature = "std")]
+pub mod batch;
 pub mod error;
 pub mod integrate;
+pub mod metrics;
 pub mod model;
 pub mod road;
 pub mod scalar;

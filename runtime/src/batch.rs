@@ -1,0 +1,1 @@
+//! Batches of independent simulations in SIMD lanes across cores (Monte-Carlo studies).
