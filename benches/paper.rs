@@ -70,7 +70,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     // Warm start from the pose of a state 0.1 mm of travel away (a previous RK stage).
-    let guesses: Vec<[f64; 2]> = xs.iter().map(|s| exact::solve_pose(&pe, &[s[0] + 5e-5, s[1] - 1e-4])).collect();
+    let guesses: Vec<[f64; 4]> = xs.iter().map(|s| exact::solve_pose(&pe, &[s[0] + 5e-5, s[1] - 1e-4])).collect();
     c.bench_function("exact/rhs_warm_4096", |b| {
         b.iter(|| {
             let mut acc = 0.0;

@@ -281,7 +281,29 @@ fn warm_started_pose_gives_the_same_accelerations() {
         }
     }
     // A warm start from a pose far away is reported, not used.
-    let mut far = [0.2, 1.2];
+    let mut far = [0.2, 1.2, 1.2f64.sin(), 1.2f64.cos()];
     let (_, status) = exact::rhs_warm(&p, 0.0, &[0.0, 0.05], &[0.0; 2], &[0.0], &[0.0], &mut far);
     assert!(!status.is_ok(), "{status:?}");
+    // So is a guess whose sine and cosine do not belong to its angle (off the unit circle).
+    let mut inconsistent = exact::solve_pose(&p, &[0.0, 0.05]);
+    inconsistent[2] *= 1.001;
+    let (_, status) = exact::rhs_warm(&p, 0.0, &[0.0, 0.05], &[0.0; 2], &[0.0], &[0.0], &mut inconsistent);
+    assert!(!status.is_ok(), "{status:?}");
+}
+
+#[test]
+fn the_pose_carries_the_sine_and_cosine_of_its_angle() {
+    // One sin_cos at the Taylor start, rotation updates in the Newton steps: the carried values must be
+    // sin and cos of the returned angle to a few ulps (the rotations round), over the whole travel.
+    let p = exact::Params::<f64>::default();
+    assert_eq!(exact::DEPENDENT_NAMES, ["YC", "beta"]);
+    for k in 0..=40 {
+        let zu = -0.12 + 0.006 * k as f64;
+        for zs in [-0.06, 0.0, 0.05] {
+            let pose = exact::solve_pose(&p, &[zs, zu]);
+            let beta = pose[1];
+            assert!((pose[2] - beta.sin()).abs() <= 1e-15, "sin at zs={zs} zu={zu}: {} vs {}", pose[2], beta.sin());
+            assert!((pose[3] - beta.cos()).abs() <= 1e-15, "cos at zs={zs} zu={zu}: {} vs {}", pose[3], beta.cos());
+        }
+    }
 }

@@ -342,6 +342,7 @@ pub fn build(decl: &Declaration) -> Result<Mechanism, syn::Error> {
         small_angle,
         residual_checks: Vec::new(),
         warm: None,
+        pose_trig: Vec::new(),
         outputs,
         pool: b.pool,
     })

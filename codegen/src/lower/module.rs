@@ -218,11 +218,21 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
             let (warm_body, warm_outs) = emit_statements(warm, &warm_bind, opts)?;
             let iters = c.derivation.newton_iterations;
             let warm_iters = crate::mechanics::WARM_ITERATIONS;
+            let trig: Vec<String> =
+                c.derivation.pose_trig.iter().map(|t| format!("`{}`", c.mechanism.pool.symbol(t.0).name)).collect();
+            let layout_doc = if trig.is_empty() {
+                " The pose holds the dependents (`DEPENDENT_NAMES`).".to_string()
+            } else {
+                format!(
+                    " The pose holds the dependents (`DEPENDENT_NAMES`), then {}: carried through the Newton steps by rotation updates, they spare the accelerations their trigonometric calls.",
+                    trig.join(", ")
+                )
+            };
             let cold_doc = format!(
-                " The pose (`DEPENDENT_NAMES`): {iters} Newton steps from the Taylor start computed at generation time."
+                " The pose: {iters} Newton steps from a start computed at generation time (a polynomial fitted to the exact pose over the travel range where one exists, else the Taylor polynomial).{layout_doc}"
             );
             let warm_doc = format!(
-                " The pose after {warm_iters} Newton steps from `guess` (a warm start, e.g. the previous pose)."
+                " The pose after {warm_iters} Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it).{layout_doc}"
             );
             (
                 quote!(let pose = solve_pose(p, q);),

@@ -336,6 +336,14 @@ impl<'p> Lowerer<'p> {
         lw
     }
 
+    /// Makes the input `symbol` stand for the subexpression `e` wherever it occurs (so `sin(beta)` is
+    /// read from a pose input instead of computed). `symbol` must be one of the inputs.
+    pub fn bind(&mut self, e: ExprId, symbol: SymbolId) {
+        if let Some(&v) = self.inputs.get(&symbol) {
+            self.done.insert(e, v);
+        }
+    }
+
     /// Gives the value of `e` a name in the SSA list and the emitted code.
     pub fn name(&mut self, e: ExprId, name: &str) {
         self.names.insert(e, name.to_string());

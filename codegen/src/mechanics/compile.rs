@@ -50,7 +50,8 @@ pub struct Layout {
     pub m: usize,
     /// Number of groupings.
     pub g: usize,
-    /// Number of pose inputs (dependents of nonlinear constraints; 0 otherwise).
+    /// Number of pose inputs (dependents of nonlinear constraints and their trigonometric companions; 0
+    /// otherwise).
     pub d: usize,
 }
 
@@ -99,6 +100,7 @@ impl Compiled {
         let nonlinear = derivation.warm.is_some();
         if nonlinear {
             inputs.extend(derivation.dependents.iter().map(|d| d.0));
+            inputs.extend(derivation.pose_trig.iter().map(|d| d.0));
         }
         let n_state = inputs.len();
         inputs.extend(m.params.iter().map(|p| p.symbol));
@@ -128,6 +130,15 @@ impl Compiled {
             outputs.push((format!("{DEP}{}", pool.symbol(s).name), e));
         }
         let mut lw = Lowerer::new(pool, &inputs);
+        for &(sym, node) in &derivation.pose_trig {
+            lw.bind(node, sym);
+        }
+        if nonlinear {
+            // The solved pose is an input: its Newton expression is not recomputed here.
+            for &(sym, e) in &derivation.dependents {
+                lw.bind(e, sym);
+            }
+        }
         for (i, row) in derivation.mass.iter().enumerate() {
             for (j, &e) in row.iter().enumerate().skip(i) {
                 lw.name(e, &format!("M_{}_{}", names[i], names[j]));
@@ -140,18 +151,21 @@ impl Compiled {
                 let params: Vec<SymbolId> = m.params.iter().map(|p| p.symbol).collect();
                 let mut cold_in = m.coords.clone();
                 cold_in.extend(&params);
-                let cold_out: Vec<(String, ExprId)> =
-                    derivation.dependents.iter().map(|&(d, e)| (pool.symbol(d).name.clone(), e)).collect();
+                let pose_syms: Vec<SymbolId> =
+                    derivation.dependents.iter().map(|d| d.0).chain(derivation.pose_trig.iter().map(|t| t.0)).collect();
+                let cold_out: Vec<(String, ExprId)> = pose_syms
+                    .iter()
+                    .map(|&d| {
+                        let s = pool.symbol(d);
+                        (s.name.clone(), s.definition.expect("the pose is defined by the derivation"))
+                    })
+                    .collect();
                 let cold = Lowerer::new(pool, &cold_in).lower(&cold_out)?;
                 let mut warm_in = m.coords.clone();
                 warm_in.extend(starts);
                 warm_in.extend(&params);
-                let warm_out: Vec<(String, ExprId)> = derivation
-                    .dependents
-                    .iter()
-                    .zip(warm)
-                    .map(|(&(d, _), &e)| (pool.symbol(d).name.clone(), e))
-                    .collect();
+                let warm_out: Vec<(String, ExprId)> =
+                    pose_syms.iter().zip(warm).map(|(&d, &e)| (pool.symbol(d).name.clone(), e)).collect();
                 let warm = Lowerer::new(pool, &warm_in).lower(&warm_out)?;
                 Some((cold, warm))
             }
@@ -166,7 +180,7 @@ impl Compiled {
             n: self.mechanism.coords.len(),
             m: self.mechanism.inputs.len(),
             g: self.groupings.outputs.len(),
-            d: if self.pose.is_some() { self.derivation.dependents.len() } else { 0 },
+            d: if self.pose.is_some() { self.derivation.dependents.len() + self.derivation.pose_trig.len() } else { 0 },
         }
     }
 
@@ -224,7 +238,28 @@ impl Compiled {
         if !self.derivation.dependents.is_empty() {
             let _ = writeln!(s, "\ndependent coordinates (constraints solved exactly):");
             for &(d, e) in &self.derivation.dependents {
-                let _ = writeln!(s, "  {} = {}", p.symbol(d).name, p.print(e));
+                match &self.derivation.warm {
+                    // The Newton expression is long and says little: show the start.
+                    Some((starts, _)) => {
+                        let start =
+                            starts.iter().find(|&&st| p.symbol(st).name == format!("__start_{}", p.symbol(d).name));
+                        let def =
+                            start.and_then(|&st| p.symbol(st).definition).map_or_else(String::new, |x| p.print(x));
+                        let _ = writeln!(s, "  {}: Newton steps from {def}", p.symbol(d).name);
+                    }
+                    None => {
+                        let _ = writeln!(s, "  {} = {}", p.symbol(d).name, p.print(e));
+                    }
+                }
+            }
+            if !self.derivation.pose_trig.is_empty() {
+                let names: Vec<String> = self
+                    .derivation
+                    .pose_trig
+                    .iter()
+                    .map(|&(t, n)| format!("{} = {}", p.symbol(t).name, p.print(n)))
+                    .collect();
+                let _ = writeln!(s, "  carried through the Newton steps by rotation updates: {}", names.join(", "));
             }
         }
         if self.derivation.newton_iterations > 0 {

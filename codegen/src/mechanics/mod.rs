@@ -93,6 +93,9 @@ pub struct Mechanism {
     pub residual_checks: Vec<(ExprId, f64)>,
     /// The warm-start pose of a nonlinear pose solve (filled by the derivation).
     pub warm: Option<(Vec<SymbolId>, Vec<ExprId>)>,
+    /// Trigonometric companions of a nonlinear pose (filled by the derivation, see
+    /// [`Derivation::pose_trig`]).
+    pub pose_trig: Vec<(SymbolId, ExprId)>,
     /// Outputs.
     pub outputs: Vec<Output>,
 }
@@ -118,6 +121,12 @@ pub struct Derivation {
     /// For nonlinear constraints: the symbols of the Newton start (defined as the Taylor start), and the
     /// pose after [`WARM_ITERATIONS`] Newton steps from a start given at run time (a warm start).
     pub warm: Option<(Vec<SymbolId>, Vec<ExprId>)>,
+    /// Trigonometric companions of the pose: `(symbol, node)` where `node` is `sin(x)` or `cos(x)` of a
+    /// dependent `x` of nonlinear constraints and `symbol` is defined as its value after the Newton
+    /// steps. The pose solve carries them through its iterations by rotation updates (one `sin_cos` at
+    /// the start, none per step), and the main list reads them as pose inputs instead of calling
+    /// `sin`/`cos` again. The warm start takes them as part of its guess.
+    pub pose_trig: Vec<(SymbolId, ExprId)>,
     /// The solved dependent coordinates.
     pub dependents: Vec<(SymbolId, ExprId)>,
     /// The shared denominator of the constraint solution, when one remains after cancellation.
@@ -130,8 +139,27 @@ pub struct Derivation {
 /// Newton iterations.
 type SolvedConstraints = (Vec<(SymbolId, ExprId)>, Option<ExprId>, Vec<(ExprId, f64)>, usize);
 
+/// A dependent of nonlinear constraints whose sine and cosine the constraints use.
+struct Trig {
+    /// Its index among the dependents.
+    index: usize,
+    /// The nodes `sin(x)` and `cos(x)`.
+    nodes: [ExprId; 2],
+    /// The companion symbols standing for them.
+    syms: [SymbolId; 2],
+}
+
 /// Newton iterations of the emitted pose solve, from the Taylor start.
 pub const NEWTON_ITERATIONS: usize = 3;
+/// Newton iterations from a start fitted to the exact pose over [`FIT_TRAVEL`] (see
+/// `Mechanism::fit_start`).
+pub const FITTED_ITERATIONS: usize = 2;
+/// Half-width (in the invariant combination's units, metres for `zu - zs`) of the range over which the
+/// Newton start is fitted to the exact pose. Outside it the start extrapolates and the emitted pose
+/// check reports a pose that Newton's method did not find.
+pub const FIT_TRAVEL: f64 = 0.2;
+/// Degree of the fitted start polynomial.
+const FIT_DEGREE: usize = 8;
 /// Newton iterations from a warm start (the previous pose): one fewer, as the start is closer.
 pub const WARM_ITERATIONS: usize = 2;
 
@@ -180,6 +208,7 @@ impl Mechanism {
         let (dependents, shared, nonzero_pivots, newton_iterations) = self.solve_constraints()?;
         let residual_checks = std::mem::take(&mut self.residual_checks);
         let warm = self.warm.take();
+        let pose_trig = std::mem::take(&mut self.pose_trig);
         // Rates of dependents and intermediates, now that their definitions are known.
         let rates = self.rates();
         for (rate, base) in self.pending_rates.clone() {
@@ -238,6 +267,7 @@ impl Mechanism {
             residual_checks,
             newton_iterations,
             warm,
+            pose_trig,
             dependents,
             shared_denominator: shared,
             outputs,
@@ -400,21 +430,6 @@ impl Mechanism {
         let inv_det = self.pool.powi(det_e, -1).map_err(err)?;
         let names: Vec<String> = xs.iter().map(|&x| self.name_of(x)).collect();
         let qnames: Vec<String> = qs.iter().map(|&q| self.name_of(q)).collect();
-        let mut jac = vec![vec![zero; qs.len()]; nx];
-        for j in 0..nx {
-            for k in 0..qs.len() {
-                let mut terms = Vec::with_capacity(nx);
-                for i in 0..nx {
-                    terms.push(self.pool.mul2(adj[j][i], phiq[i][k]));
-                }
-                let sum = self.pool.add(&terms);
-                let neg = self.pool.neg(sum);
-                let value = self.pool.mul2(neg, inv_det);
-                let sym =
-                    self.pool.declare_intermediate(&format!("d{}_d{}", names[j], qnames[k]), value).map_err(err)?;
-                jac[j][k] = self.pool.sym(sym);
-            }
-        }
         // An invariant combination s = c . q, from the numeric Jacobian at the design point.
         let mut g = vec![vec![0.0; qs.len()]; nx];
         for i in 0..nx {
@@ -423,14 +438,124 @@ impl Mechanism {
             }
         }
         let reduced = self.invariant_combination(&g, &phiq).map_err(err)?;
+        // With an invariant combination, Phi_q[k] = c[k] Phi_q[k*]: so are the columns of J and the
+        // second partials, and only column k* is computed.
+        let scale_of = |k: usize| reduced.as_ref().map(|(c, _)| c[k].clone());
+        let k_star = reduced.as_ref().map(|r| r.1);
+        let mut jac = vec![vec![zero; qs.len()]; nx];
+        let mut order: Vec<usize> = (0..qs.len()).collect();
+        if let Some(ks) = k_star {
+            order.retain(|&k| k != ks);
+            order.insert(0, ks);
+        }
+        for &k in &order {
+            for j in 0..nx {
+                let value = match (k_star, scale_of(k)) {
+                    (Some(ks), Some(c)) if ks != k => self.pool.scale(&c, jac[j][ks]),
+                    _ => {
+                        let mut terms = Vec::with_capacity(nx);
+                        for i in 0..nx {
+                            terms.push(self.pool.mul2(adj[j][i], phiq[i][k]));
+                        }
+                        let sum = self.pool.add(&terms);
+                        let neg = self.pool.neg(sum);
+                        self.pool.mul2(neg, inv_det)
+                    }
+                };
+                let sym =
+                    self.pool.declare_intermediate(&format!("d{}_d{}", names[j], qnames[k]), value).map_err(err)?;
+                jac[j][k] = self.pool.sym(sym);
+            }
+        }
+        // Second partials of the implicit functions, differentiating Phi(x(q), q) = 0 twice:
+        // Phi_x H[.][k][l] = -(Phi_xx[J_k, J_l] + Phi_xq_l J_k + Phi_xq_k J_l + Phi_q_k q_l). They are the
+        // partials of the entries of J, so time derivatives of J cost a few products, not the quotient
+        // rule on J's definition. The partial derivatives of Phi are taken now, before the dependents
+        // have partials (x and q independent).
+        let nq = qs.len();
+        let mut phixx = vec![vec![vec![zero; nx]; nx]; nx];
+        let mut phixq = vec![vec![vec![zero; nq]; nx]; nx];
+        let mut phiqq = vec![vec![vec![zero; nq]; nq]; nx];
+        for i in 0..nx {
+            for a in 0..nx {
+                for b in 0..nx {
+                    phixx[i][a][b] = self.pool.diff(phix[i][a], xs[b]).map_err(err)?;
+                }
+                for l in 0..nq {
+                    phixq[i][a][l] = self.pool.diff(phix[i][a], qs[l]).map_err(err)?;
+                }
+            }
+            for k in 0..nq {
+                for l in 0..nq {
+                    phiqq[i][k][l] = self.pool.diff(phiq[i][k], qs[l]).map_err(err)?;
+                }
+            }
+        }
+        let mut hess = vec![vec![vec![zero; nq]; nq]; nx];
+        for k in 0..nq {
+            for l in k..nq {
+                if k_star.is_some_and(|ks| (k, l) != (ks, ks)) {
+                    continue; // scaled from (k*, k*) below
+                }
+                let mut r = Vec::with_capacity(nx);
+                for i in 0..nx {
+                    let mut terms = vec![phiqq[i][k][l]];
+                    for a in 0..nx {
+                        for b in 0..nx {
+                            terms.push(self.pool.mul(&[phixx[i][a][b], jac[a][k], jac[b][l]]));
+                        }
+                        terms.push(self.pool.mul2(phixq[i][a][l], jac[a][k]));
+                        terms.push(self.pool.mul2(phixq[i][a][k], jac[a][l]));
+                    }
+                    r.push(self.pool.add(&terms));
+                }
+                for j in 0..nx {
+                    let mut terms = Vec::with_capacity(nx);
+                    for i in 0..nx {
+                        terms.push(self.pool.mul2(adj[j][i], r[i]));
+                    }
+                    let sum = self.pool.add(&terms);
+                    let neg = self.pool.neg(sum);
+                    let value = self.pool.mul2(neg, inv_det);
+                    let name = format!("d2{}_d{}_d{}", names[j], qnames[k], qnames[l]);
+                    let sym = self.pool.declare_intermediate(&name, value).map_err(err)?;
+                    hess[j][k][l] = self.pool.sym(sym);
+                    hess[j][l][k] = hess[j][k][l];
+                }
+            }
+        }
+        if let Some(ks) = k_star {
+            for j in 0..nx {
+                for k in 0..nq {
+                    for l in 0..nq {
+                        if let (Some(ck), Some(cl)) = (scale_of(k), scale_of(l))
+                            && (k, l) != (ks, ks)
+                        {
+                            hess[j][k][l] = self.pool.scale(&(ck * cl), hess[j][ks][ks]);
+                        }
+                    }
+                }
+            }
+        }
         for (j, &x) in xs.iter().enumerate() {
             let partials: Vec<(SymbolId, ExprId)> = qs.iter().copied().zip(jac[j].iter().copied()).collect();
             self.pool.set_partials(x, partials);
         }
+        for j in 0..nx {
+            for k in 0..nq {
+                // Scaled columns are differentiated through their definitions (c_k J[k*]).
+                if k_star.is_some_and(|ks| ks != k) {
+                    continue;
+                }
+                let Some(sym) = self.pool.as_sym(jac[j][k]) else { continue };
+                let partials: Vec<(SymbolId, ExprId)> = (0..nq).map(|l| (qs[l], hess[j][k][l])).collect();
+                self.pool.set_partials(sym, partials);
+            }
+        }
         // The Newton start.
         let mut start = x0.clone();
-        match reduced {
-            Some((c, k_star)) => {
+        match &reduced {
+            &Some((ref c, k_star)) => {
                 let mut s_terms = Vec::new();
                 for (k, ck) in c.iter().enumerate() {
                     let q = self.pool.sym(qs[k]);
@@ -462,19 +587,100 @@ impl Mechanism {
                 }
             }
         }
-        // The start as named symbols: the Taylor start by definition, an input for a warm start.
-        let mut starts = Vec::with_capacity(nx);
+        // Trigonometric companions: sin(x), cos(x) of the dependents that the constraints use, carried
+        // through the Newton steps as values of their own.
+        let mut trig: Vec<Trig> = Vec::new();
+        {
+            let mut roots: Vec<ExprId> = eqs.to_vec();
+            roots.extend(phix.iter().flatten());
+            let reach: std::collections::HashSet<ExprId> = self.pool.reachable(&roots).into_iter().collect();
+            for (j, &x) in xs.iter().enumerate() {
+                let xe = self.pool.sym(x);
+                let nodes = [self.pool.sin(xe), self.pool.cos(xe)];
+                if nodes.iter().any(|n| reach.contains(n)) {
+                    let mut syms = [x; 2];
+                    for (k, f) in ["sin", "cos"].iter().enumerate() {
+                        let name = format!("{f}_{}", names[j]);
+                        let name = if self.pool.lookup(&name).is_none() { name } else { format!("__{name}") };
+                        syms[k] = self.pool.declare_intermediate(&name, nodes[k]).map_err(err)?;
+                    }
+                    trig.push(Trig { index: j, nodes, syms });
+                }
+            }
+        }
+        let mut eqs_t = eqs.to_vec();
+        let mut phix_t = phix.clone();
+        for t in &trig {
+            for k in 0..2 {
+                let to = self.pool.sym(t.syms[k]);
+                for e in eqs_t.iter_mut().chain(phix_t.iter_mut().flatten()) {
+                    *e = self.pool.replace(*e, t.nodes[k], to).map_err(err)?;
+                }
+            }
+        }
+        // The start as named symbols: the Taylor start by definition, an input for a warm start; the
+        // trigonometric companions start as sin and cos of the start.
+        let mut starts = Vec::with_capacity(nx + 2 * trig.len());
         for j in 0..nx {
             starts.push(self.pool.declare_intermediate(&format!("__start_{}", names[j]), start[j]).map_err(err)?);
         }
+        for t in &trig {
+            let xe = self.pool.sym(starts[t.index]);
+            let values = [self.pool.sin(xe), self.pool.cos(xe)];
+            for k in 0..2 {
+                let name = format!("__start_{}", self.name_of(t.syms[k]));
+                starts.push(self.pool.declare_intermediate(&name, values[k]).map_err(err)?);
+            }
+        }
         let start_syms: Vec<ExprId> = starts.iter().map(|&s| self.pool.sym(s)).collect();
-        let warm = self.newton(eqs, &phix, start_syms.clone(), WARM_ITERATIONS).map_err(err)?;
+        let warm = self.newton(&eqs_t, &phix_t, &trig, start_syms.clone(), WARM_ITERATIONS, "__warm_").map_err(err)?;
+        // With an invariant combination the pose is a function of one variable s: a polynomial fitted
+        // to the exact pose over the travel range starts Newton close enough for fewer steps.
+        let mut iterations = NEWTON_ITERATIONS;
+        if let Some((c, k_star)) = &reduced
+            && let Some(fit) = self.fit_start(&starts, nx, &warm, *k_star, &params)
+        {
+            let mut s_terms = Vec::new();
+            for (k, ck) in c.iter().enumerate() {
+                let q = self.pool.sym(qs[k]);
+                s_terms.push(self.pool.scale(ck, q));
+            }
+            let s_e = self.pool.add(&s_terms);
+            for (j, coefs) in fit.iter().enumerate() {
+                // Horner in s, highest power first.
+                let mut acc = self.pool.num(exact_f64(coefs[coefs.len() - 1]));
+                for &a in coefs.iter().rev().skip(1) {
+                    let t = self.pool.mul2(acc, s_e);
+                    let a = self.pool.num(exact_f64(a));
+                    acc = self.pool.add2(t, a);
+                }
+                let name = self.name_of(starts[j]);
+                self.pool.declare_intermediate(&name, acc).map_err(err)?;
+            }
+            iterations = FITTED_ITERATIONS;
+        }
         self.warm = Some((starts, warm));
-        let x = self.newton(eqs, &phix, start_syms, NEWTON_ITERATIONS).map_err(err)?;
+        let x = self.newton(&eqs_t, &phix_t, &trig, start_syms, iterations, "__newton_").map_err(err)?;
         let mut out = Vec::with_capacity(nx);
         for j in 0..nx {
             self.pool.declare_intermediate(&names[j], x[j]).map_err(err)?;
             out.push((xs[j], x[j]));
+        }
+        for (t_index, t) in trig.iter().enumerate() {
+            for k in 0..2 {
+                let name = self.name_of(t.syms[k]);
+                self.pool.declare_intermediate(&name, x[nx + 2 * t_index + k]).map_err(err)?;
+                self.pose_trig.push((t.syms[k], t.nodes[k]));
+            }
+            // The companions must stay on the unit circle: off it (a warm guess whose sine and cosine
+            // do not belong together, or a correction too large for the rotation series) the pose is
+            // not a pose.
+            let (sv, cv) = (self.pool.sym(t.syms[0]), self.pool.sym(t.syms[1]));
+            let s2 = self.pool.powi(sv, 2).map_err(err)?;
+            let c2 = self.pool.powi(cv, 2).map_err(err)?;
+            let minus_one = self.pool.int(-1);
+            let unit = self.pool.add(&[s2, c2, minus_one]);
+            self.residual_checks.push((unit, 1e-12));
         }
         // The residual at the emitted pose, against a tolerance scaled by the constraint's gradient.
         for i in 0..nx {
@@ -484,35 +690,54 @@ impl Mechanism {
             }
             self.residual_checks.push((eqs[i], 1e-9 * scale));
         }
-        Ok((out, None, vec![(det_e, 1e-9 * det0.abs())], NEWTON_ITERATIONS))
+        Ok((out, None, vec![(det_e, 1e-9 * det0.abs())], iterations))
     }
 
     /// `iterations` unrolled Newton steps `x <- x - Phi_x(x)^-1 Phi(x)` from `x`.
+    ///
+    /// `x` holds the dependents, then the sine and cosine of each dependent of `trig`; `eqs` and `phix`
+    /// read those through the companion symbols. A step `x_j <- x_j - d` rotates the companions by `-d`
+    /// with `sin d`, `cos d` from their Taylor polynomials of degree 7 and 8 (relative error below 1e-16
+    /// for |d| < 0.03 rad, and Newton corrections from a good start are far smaller), so no step
+    /// calls a trigonometric function.
     #[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
     fn newton(
         &mut self,
         eqs: &[ExprId],
         phix: &[Vec<ExprId>],
+        trig: &[Trig],
         mut x: Vec<ExprId>,
         iterations: usize,
+        prefix: &str,
     ) -> Result<Vec<ExprId>, AlgebraError> {
         let xs = self.dependents.clone();
         let nx = xs.len();
         let zero = self.pool.zero();
-        let err = |e| e;
-        for _ in 0..iterations {
-            let map: Vec<(SymbolId, ExprId)> = xs.iter().copied().zip(x.iter().copied()).collect();
+        // Names of the iterates: each step's values are named symbols, so the next step reads them as
+        // atoms (a sum substituted into a scaled term would otherwise be multiplied out at every use).
+        let mut bases: Vec<String> = xs.iter().map(|&x| self.name_of(x)).collect();
+        for t in trig {
+            bases.push(self.name_of(t.syms[0]));
+            bases.push(self.name_of(t.syms[1]));
+        }
+        for step in 0..iterations {
+            let mut map: Vec<(SymbolId, ExprId)> = xs.iter().copied().zip(x.iter().copied()).collect();
+            for (t_index, t) in trig.iter().enumerate() {
+                map.push((t.syms[0], x[nx + 2 * t_index]));
+                map.push((t.syms[1], x[nx + 2 * t_index + 1]));
+            }
             let mut a = vec![vec![zero; nx]; nx];
             let mut r = vec![zero; nx];
             for i in 0..nx {
-                r[i] = self.pool.subst(eqs[i], &map).map_err(err)?;
+                r[i] = self.pool.subst(eqs[i], &map)?;
                 for j in 0..nx {
-                    a[i][j] = self.pool.subst(phix[i][j], &map).map_err(err)?;
+                    a[i][j] = self.pool.subst(phix[i][j], &map)?;
                 }
             }
-            let (d, ad) = adjugate(&mut self.pool, &a).map_err(err)?;
-            let inv = self.pool.powi(d, -1).map_err(err)?;
-            let mut next = Vec::with_capacity(nx);
+            let (d, ad) = adjugate(&mut self.pool, &a)?;
+            let inv = self.pool.powi(d, -1)?;
+            let mut next = Vec::with_capacity(x.len());
+            let mut deltas = Vec::with_capacity(nx);
             for j in 0..nx {
                 let mut terms = Vec::with_capacity(nx);
                 for i in 0..nx {
@@ -520,11 +745,164 @@ impl Mechanism {
                 }
                 let sum = self.pool.add(&terms);
                 let delta = self.pool.mul2(sum, inv);
+                deltas.push(delta);
                 next.push(self.pool.sub(x[j], delta));
+            }
+            for (t_index, t) in trig.iter().enumerate() {
+                let (s, c) = (x[nx + 2 * t_index], x[nx + 2 * t_index + 1]);
+                let (sd, cd) = self.sin_cos_series(deltas[t.index])?;
+                // sin(x - d) = s cos d - c sin d, cos(x - d) = c cos d + s sin d.
+                let a1 = self.pool.mul2(s, cd);
+                let a2 = self.pool.mul2(c, sd);
+                next.push(self.pool.sub(a1, a2));
+                let b1 = self.pool.mul2(c, cd);
+                let b2 = self.pool.mul2(s, sd);
+                next.push(self.pool.add2(b1, b2));
+            }
+            if step + 1 < iterations {
+                for (k, e) in next.iter_mut().enumerate() {
+                    let mut name = format!("{prefix}{}_{}", bases[k], step + 1);
+                    while self.pool.lookup(&name).is_some() {
+                        name.insert(0, '_');
+                    }
+                    let sym = self.pool.declare_intermediate(&name, *e)?;
+                    *e = self.pool.sym(sym);
+                }
             }
             x = next;
         }
         Ok(x)
+    }
+
+    /// `sin d` and `cos d` by their Taylor polynomials of degree 7 and 8, in Horner form in `d^2`.
+    fn sin_cos_series(&mut self, d: ExprId) -> Result<(ExprId, ExprId), AlgebraError> {
+        let d2 = self.pool.powi(d, 2)?;
+        // 1 - d^2/(k (k+1)) * rest, innermost first.
+        let horner = |pool: &mut Pool, ks: &[i64]| -> ExprId {
+            let one = pool.one();
+            let mut acc = one;
+            for &k in ks.iter().rev() {
+                let c = crate::expr::ratio(-1, k * (k + 1));
+                let t = pool.mul2(d2, acc);
+                let t = pool.scale(&c, t);
+                acc = pool.add2(one, t);
+            }
+            acc
+        };
+        let sin_poly = horner(&mut self.pool, &[2, 4, 6]);
+        let sin = self.pool.mul2(d, sin_poly);
+        let cos = horner(&mut self.pool, &[1, 3, 5, 7]);
+        Ok((sin, cos))
+    }
+
+    /// Coefficients (ascending powers of `s`) of polynomials fitted to the exact dependents along the
+    /// invariant combination `s` (with `q[k_star] = s`, the other coordinates 0) over
+    /// `|s| <= FIT_TRAVEL`, or `None` when [`FITTED_ITERATIONS`] Newton steps from the fit do not reach
+    /// the exact pose to 1e-14 everywhere in the range.
+    ///
+    /// `starts` are the start symbols of the warm Newton expression `warm`: the `nx` dependents', then
+    /// their trigonometric companions' (defined as sin and cos of the dependents' starts). The exact pose
+    /// is `warm` iterated to convergence, by continuation from s = 0 outwards. The polynomial
+    /// interpolates at Chebyshev nodes; its coefficients are rounded to 12 significant digits so the
+    /// emitted code does not depend on the last bit of the platform's `sin`.
+    fn fit_start(
+        &self,
+        starts: &[SymbolId],
+        nx: usize,
+        warm: &[ExprId],
+        k_star: usize,
+        params: &[(SymbolId, f64)],
+    ) -> Option<Vec<Vec<f64>>> {
+        let pool = &self.pool;
+        let mut fixed: Vec<(SymbolId, f64)> = params.to_vec();
+        fixed.extend(self.inputs.iter().chain(&self.input_rates).map(|&u| (u, 0.0)));
+        let env_at = |s: f64, values: &[(SymbolId, f64)]| {
+            let mut env = fixed.clone();
+            env.extend(self.coords.iter().enumerate().map(|(k, &q)| (q, if k == k_star { s } else { 0.0 })));
+            env.extend_from_slice(values);
+            env
+        };
+        let eval = |e: ExprId, env: &[(SymbolId, f64)]| {
+            crate::eval::eval_dag(pool, e, &|x| env.iter().rev().find(|p| p.0 == x).map(|p| p.1)).ok()
+        };
+        // The full start (companions from their definitions) for dependents' start values `x`.
+        let full_start = |s: f64, x: &[f64]| -> Option<Vec<f64>> {
+            let mut v = x.to_vec();
+            let bound: Vec<(SymbolId, f64)> = starts[..nx].iter().copied().zip(x.iter().copied()).collect();
+            let env = env_at(s, &bound);
+            for &st in &starts[nx..] {
+                v.push(eval(pool.symbol(st).definition?, &env)?);
+            }
+            Some(v)
+        };
+        let step = |s: f64, guess: &[f64]| -> Option<Vec<f64>> {
+            let bound: Vec<(SymbolId, f64)> = starts.iter().copied().zip(guess.iter().copied()).collect();
+            let env = env_at(s, &bound);
+            let v: Vec<f64> = warm.iter().map(|&e| eval(e, &env)).collect::<Option<_>>()?;
+            v.iter().all(|x| x.is_finite()).then_some(v)
+        };
+        let exact = |s: f64, guess: &[f64]| -> Option<Vec<f64>> {
+            let mut x = guess.to_vec();
+            for _ in 0..40 {
+                let next = step(s, &x)?;
+                let change = next.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                x = next;
+                if change <= 1e-15 {
+                    return Some(x);
+                }
+            }
+            None
+        };
+        // The exact pose on a fine grid of s, by continuation from the design pose.
+        let grid = 100usize;
+        let s_of = |i: usize| FIT_TRAVEL * (i as f64 - grid as f64) / grid as f64;
+        let design: Vec<f64> = starts[..nx]
+            .iter()
+            .map(|&st| eval(pool.symbol(st).definition?, &env_at(0.0, &[])))
+            .collect::<Option<_>>()?;
+        let mut poses: Vec<Vec<f64>> = vec![Vec::new(); 2 * grid + 1];
+        poses[grid] = exact(0.0, &full_start(0.0, &design)?)?;
+        for i in (0..grid).rev() {
+            poses[i] = exact(s_of(i), &poses[i + 1])?;
+        }
+        for i in grid + 1..=2 * grid {
+            poses[i] = exact(s_of(i), &poses[i - 1])?;
+        }
+        // Interpolation at Chebyshev nodes of t = s / FIT_TRAVEL, from the nearest grid pose.
+        let n = FIT_DEGREE + 1;
+        let nodes: Vec<f64> =
+            (0..n).map(|i| -(std::f64::consts::PI * (2 * i + 1) as f64 / (2 * n) as f64).cos()).collect();
+        let node_poses: Vec<Vec<f64>> = nodes
+            .iter()
+            .map(|&t| {
+                let i = ((t * grid as f64).round() as i64 + grid as i64).clamp(0, 2 * grid as i64) as usize;
+                exact(t * FIT_TRAVEL, &poses[i])
+            })
+            .collect::<Option<_>>()?;
+        let mut fits = Vec::with_capacity(nx);
+        for j in 0..nx {
+            let a: Vec<Vec<f64>> = nodes.iter().map(|&t| (0..n).map(|p| t.powi(p as i32)).collect()).collect();
+            let b: Vec<f64> = node_poses.iter().map(|p| p[j]).collect();
+            let coef_t = solve_dense(a, b)?;
+            // Powers of s, rounded to 12 significant digits.
+            fits.push(
+                coef_t.iter().enumerate().map(|(p, &c)| round_significant(c / FIT_TRAVEL.powi(p as i32), 12)).collect(),
+            );
+        }
+        // Validation on the grid: FITTED_ITERATIONS steps from the fit reach the exact pose.
+        let horner = |coefs: &[f64], s: f64| coefs.iter().rev().fold(0.0, |acc, &c| acc * s + c);
+        for (i, exact_pose) in poses.iter().enumerate() {
+            let s = s_of(i);
+            let x0: Vec<f64> = fits.iter().map(|c: &Vec<f64>| horner(c, s)).collect();
+            let mut x = full_start(s, &x0)?;
+            for _ in 0..FITTED_ITERATIONS {
+                x = step(s, &x)?;
+            }
+            if (0..nx).any(|j| (x[j] - exact_pose[j]).abs() > 1e-14 * exact_pose[j].abs().max(1.0)) {
+                return None;
+            }
+        }
+        Some(fits)
     }
 
     /// `c` (with `c[k] = 1`) such that every row of `Phi_q` is proportional to `c` at the design
@@ -767,6 +1145,43 @@ impl Mechanism {
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum()
+}
+
+/// Solves the small dense system `a x = b` by Gaussian elimination with partial pivoting.
+#[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
+fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    for col in 0..n {
+        let pivot = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[pivot][col] == 0.0 || !a[pivot][col].is_finite() {
+            return None;
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for row in col + 1..n {
+            let f = a[row][col] / a[col][col];
+            for k in col..n {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for row in (0..n).rev() {
+        let tail: f64 = (row + 1..n).map(|k| a[row][k] * x[k]).sum();
+        x[row] = (b[row] - tail) / a[row][row];
+    }
+    Some(x)
+}
+
+/// `v` rounded to `digits` significant decimal digits.
+fn round_significant(v: f64, digits: i32) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let e = v.abs().log10().floor() as i32;
+    let scale = 10f64.powi(digits - 1 - e);
+    (v * scale).round() / scale
 }
 
 /// The exact rational of an `f64`.
