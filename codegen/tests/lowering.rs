@@ -134,3 +134,62 @@ fn numbering_is_deterministic() {
     assert_eq!(texts[0], texts[1]);
     assert_eq!(texts[1], texts[2]);
 }
+
+/// Evaluates `e` in the interpreter at `point` (one value per symbol of `v`).
+fn dag_value(p: &Pool, e: mechgen_codegen::ExprId, v: &[SymbolId], point: &[f64]) -> f64 {
+    mechgen_codegen::eval::eval_dag(p, e, &|s| v.iter().position(|&x| x == s).map(|i| point[i])).unwrap()
+}
+
+#[test]
+fn a_value_divided_by_b_and_by_its_root_costs_one_division() {
+    let mut p = Pool::new();
+    let v = coords(&mut p, &["b", "x", "y"]);
+    let f = p.parse("x/b + y/sqrt(b)").unwrap();
+    let ssa = lower(&p, &v, &[("f".into(), f)]).unwrap();
+    let c = ssa.op_count();
+    assert_eq!((c.div, c.sqrt), (1, 1), "{ssa}");
+    for point in [[2.0, 3.0, -5.0], [0.37, -1.25, 4.5], [1e3, 7.0, 0.1]] {
+        let (got, want) = (ssa.eval(&point)[0], dag_value(&p, f, &v, &point));
+        assert!((got - want).abs() <= 4.0 * f64::EPSILON * want.abs(), "{got} vs {want}");
+    }
+}
+
+#[test]
+fn scales_of_scales_fold_into_one_product() {
+    let mut p = Pool::new();
+    let v = coords(&mut p, &["zs"]);
+    // theta_ccw = c zs, theta = -theta_ccw, B = L + k theta: one product, as if written k c zs.
+    let tc = p.parse("-4.016064257028113*zs").unwrap();
+    let tcs = p.declare_intermediate("theta_ccw", tc).unwrap();
+    let tce = p.sym(tcs);
+    let theta = p.neg(tce);
+    let ths = p.declare_intermediate("theta", theta).unwrap();
+    let the = p.sym(ths);
+    let k = p.parse("0.28631604").unwrap();
+    let l = p.parse("0.3449893").unwrap();
+    let kt = p.mul2(k, the);
+    let b = p.add2(l, kt);
+    let ssa = lower(&p, &v, &[("B".into(), b)]).unwrap();
+    assert_eq!(ssa.op_count(), OpCount { add: 1, mul: 1, div: 0, sqrt: 0, trig: 0, other: 0 }, "{ssa}");
+    let (got, want) = (ssa.eval(&[0.03])[0], dag_value(&p, b, &v, &[0.03]));
+    assert!((got - want).abs() <= 2.0 * f64::EPSILON * want.abs(), "{got} vs {want}");
+}
+
+#[test]
+fn parameter_factors_gather_so_the_split_can_hoist_them() {
+    use mechgen_codegen::lower::Lowerer;
+    let mut p = Pool::new();
+    let v = coords(&mut p, &["y", "ktl", "k8"]);
+    // ktl * k8 * (c * y): with ktl, k8 parameters (slots 1..), the product of invariants comes first.
+    let e = p.parse("ktl*(k8*(0.25*y))").unwrap();
+    let mut lw = Lowerer::new(&p, &v);
+    lw.invariant_inputs(1);
+    let ssa = lw.lower(&[("f".into(), e)]).unwrap();
+    let last = ssa.outputs[0].1;
+    let Inst::Mul(a, b) = ssa.insts[last.index()] else { panic!("{ssa}") };
+    let y_slot = |x: mechgen_codegen::lower::Value| matches!(ssa.insts[x.index()], Inst::Input(0));
+    assert!(y_slot(a) || y_slot(b), "the state factor is multiplied last, once:\n{ssa}");
+    let point = [0.7, 1.9e5, -0.55];
+    let (got, want) = (ssa.eval(&point)[0], dag_value(&p, e, &v, &point));
+    assert!((got - want).abs() <= 4.0 * f64::EPSILON * want.abs(), "{got} vs {want}");
+}

@@ -101,9 +101,11 @@ proptest! {
         let out = ssa.eval(&pt);
         let v = eval_at(&pool, e, &vars, &pt);
         let dv = eval_at(&pool, d, &vars, &pt);
-        // Where a relative change of 1e-15 in the point moves the values by more than 1e-12 (sin of a
-        // huge power, say), rounding alone separates any two evaluation orders: such cases say nothing.
-        let nudged = [x * (1.0 + 1e-15), y * (1.0 + 1e-15), z * (1.0 + 1e-15)];
+        // Where a change of 1e-15 (relative to max(1, |coordinate|), the scale `close` uses) moves the
+        // values by more than 1e-12 (sin of a huge power, say), rounding alone separates any two
+        // evaluation orders: such cases say nothing. A purely relative nudge misses small coordinates.
+        let nudge = |v: f64| v + 1e-15 * v.abs().max(1.0);
+        let nudged = [nudge(x), nudge(y), nudge(z)];
         prop_assume!(close(eval_at(&pool, e, &vars, &nudged), v, 1e-12));
         prop_assume!(close(eval_at(&pool, d, &vars, &nudged), dv, 1e-12));
         prop_assert!(close(out[0], v, 1e-12), "{}: ssa {} vs dag {v}", pool.print(e), out[0]);

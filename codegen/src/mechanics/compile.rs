@@ -130,6 +130,7 @@ impl Compiled {
             outputs.push((format!("{DEP}{}", pool.symbol(s).name), e));
         }
         let mut lw = Lowerer::new(pool, &inputs);
+        lw.invariant_inputs(n_state);
         for &(sym, node) in &derivation.pose_trig {
             lw.bind(node, sym);
         }

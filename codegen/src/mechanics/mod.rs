@@ -274,6 +274,24 @@ impl Mechanism {
         })
     }
 
+    /// True when no entry of `mass` depends on the state (coordinates, velocities, inputs, time).
+    fn state_independent(&mut self, mass: &[Vec<ExprId>]) -> Result<bool, AlgebraError> {
+        for row in mass {
+            for &e in row {
+                let e = self.pool.inline_intermediates(e)?;
+                let state = self
+                    .pool
+                    .free_symbols(e)
+                    .into_iter()
+                    .any(|s| !matches!(self.pool.symbol(s).kind, SymbolKind::Parameter | SymbolKind::Constant));
+                if state {
+                    return Ok(false);
+                }
+            }
+        }
+        Ok(true)
+    }
+
     /// Solves the (linear) constraints for the dependent coordinates and defines them, cancelling
     /// removable singularities exactly (EQUATIONS.md section 8).
     fn solve_constraints(&mut self) -> Result<SolvedConstraints, syn::Error> {
@@ -1090,6 +1108,25 @@ impl Mechanism {
             let d = self.pool.declare_intermediate(dname, det).map_err(err)?;
             let de = self.pool.sym(d);
             let inv = self.pool.powi(de, -1).map_err(err)?;
+            if self.state_independent(mass).map_err(err)? {
+                // A constant mass matrix: q'' = -M^-1 h with the entries of -M^-1 named, so they are
+                // computed once per parameter set and the accelerations cost n^2 products.
+                let hs: Vec<SymbolId> = h.iter().map(|&e| self.pool.as_sym(e).expect("h is named")).collect();
+                let mut acc = Vec::with_capacity(n);
+                for (i, &num) in sol.numerators.iter().enumerate() {
+                    let mut terms = Vec::with_capacity(n);
+                    for (j, &hj) in hs.iter().enumerate() {
+                        let c = self.pool.diff(num, hj).map_err(err)?;
+                        let c = self.pool.mul2(c, inv);
+                        let name = format!("Minv_{}_{}", names[i], names[j]);
+                        let sym = self.pool.declare_intermediate(&name, c).map_err(err)?;
+                        let ce = self.pool.sym(sym);
+                        terms.push(self.pool.mul2(ce, h[j]));
+                    }
+                    acc.push(self.pool.add(&terms));
+                }
+                return Ok((acc, vec![de]));
+            }
             let acc = sol.numerators.iter().map(|&num| self.pool.mul2(num, inv)).collect();
             return Ok((acc, vec![de]));
         }
