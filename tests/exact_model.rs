@@ -307,3 +307,23 @@ fn the_pose_carries_the_sine_and_cosine_of_its_angle() {
         }
     }
 }
+
+#[test]
+fn the_cold_pose_is_converged_over_the_whole_fitted_travel() {
+    // Two Newton steps from the fitted start must already be the pose: more steps change nothing
+    // beyond rounding, for every |zu - zs| <= 0.2 m (the fit range) and any split between zs and zu.
+    let p = exact::Params::<f64>::default();
+    let mut worst = 0f64;
+    for k in 0..=80 {
+        let s = -0.2 + 0.005 * k as f64;
+        for zs in [-0.08, -0.02, 0.0, 0.03, 0.07] {
+            let q = [zs, zs + s];
+            let pose = exact::solve_pose(&p, &q);
+            let refined = exact::solve_pose_from(&p, &q, &exact::solve_pose_from(&p, &q, &pose));
+            for i in 0..2 {
+                worst = worst.max((pose[i] - refined[i]).abs());
+            }
+        }
+    }
+    assert!(worst <= 1e-15, "largest change from two more warm steps: {worst:e}");
+}

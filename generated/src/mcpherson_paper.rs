@@ -431,11 +431,11 @@ pub mod mcpherson_paper {
         let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.24417670682730924f64)
             * zs;
         let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.5567356064840693f64) * zu;
-        let t29: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) - t26;
-        let YC: S = t29 - t28;
+        let t29: S = t26 + t28;
+        let YC: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) - t29;
         let t31: S = k2 * zu;
-        let t32: S = YC - <S as ::mechgen_runtime::Scalar>::splat(0.4279f64);
-        let Ytl: S = t32 - t31;
+        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t31;
+        let Ytl: S = YC - t32;
         let t34: S = ::mechgen_runtime::Scalar::recip(t22);
         let t35: S = k3 * l;
         let t36: S = t35 * t34;
@@ -501,13 +501,13 @@ pub mod mcpherson_paper {
         let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.24417670682730924f64)
             * zs;
         let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.5567356064840693f64) * zu;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) - t14;
-        let YC: S = t17 - t16;
+        let t17: S = t14 + t16;
+        let YC: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) - t17;
         let beta: S = <S as ::mechgen_runtime::Scalar>::splat(-5.589714924538849f64)
             * zu;
         let t21: S = k2 * zu;
-        let t22: S = YC - <S as ::mechgen_runtime::Scalar>::splat(0.4279f64);
-        let Ytl: S = t22 - t21;
+        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t21;
+        let Ytl: S = YC - t22;
         [YC, beta, theta, l, Ytl]
     }
     /// The dependent coordinates, in the order of `DEPENDENT_NAMES`.
@@ -526,19 +526,19 @@ pub mod mcpherson_paper {
             * zs;
         let t6: S = <S as ::mechgen_runtime::Scalar>::splat(0.24417670682730924f64) * zs;
         let t8: S = <S as ::mechgen_runtime::Scalar>::splat(0.5567356064840693f64) * zu;
-        let t9: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) - t6;
-        let YC: S = t9 - t8;
+        let t9: S = t6 + t8;
+        let YC: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) - t9;
         let beta: S = <S as ::mechgen_runtime::Scalar>::splat(-5.589714924538849f64)
             * zu;
         let t15: S = <S as ::mechgen_runtime::Scalar>::splat(1.3476802683063165f64) * zu;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.2341f64) - t6;
-        let t17: S = t16 - t15;
+        let t16: S = t6 + t15;
+        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.2341f64) - t16;
         let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.08328675237562884f64)
             * zu;
         let t21: S = <S as ::mechgen_runtime::Scalar>::splat(0.1803f64) - t20;
         let t24: S = <S as ::mechgen_runtime::Scalar>::splat(2.4538848518725547f64) * zu;
-        let t25: S = <S as ::mechgen_runtime::Scalar>::splat(0.2179f64) - t6;
-        let t26: S = t25 - t24;
+        let t25: S = t6 + t24;
+        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.2179f64) - t25;
         let t29: S = <S as ::mechgen_runtime::Scalar>::splat(0.1738401341531582f64) * zu;
         let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.3782f64) - t29;
         let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.249f64) - t6;

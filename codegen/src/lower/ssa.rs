@@ -702,20 +702,33 @@ impl<'p> Lowerer<'p> {
                 pos.push(self.done[&t]);
             }
         }
-        let mut acc = match pos.first() {
-            Some(&first) => first,
-            None => {
-                let first = neg.remove(0);
-                self.push(Inst::Neg(first))
+        // Balanced trees, not chains: the same number of operations with a critical path of log2 of
+        // the number of terms (what bounds a latency-bound rhs such as a Newton pose solve).
+        let p = self.tree(&pos, Inst::Add);
+        let n = self.tree(&neg, Inst::Add);
+        Ok(match (p, n) {
+            (Some(p), Some(n)) => self.push(Inst::Sub(p, n)),
+            (Some(p), None) => p,
+            (None, Some(n)) => self.push(Inst::Neg(n)),
+            (None, None) => self.push(Inst::Const(0.0)),
+        })
+    }
+
+    /// `op` over `values` as a balanced tree (pairs of neighbours, level by level), `None` when empty.
+    fn tree(&mut self, values: &[Value], op: fn(Value, Value) -> Inst) -> Option<Value> {
+        let mut level: Vec<Value> = values.to_vec();
+        while level.len() > 1 {
+            let mut next = Vec::with_capacity(level.len().div_ceil(2));
+            for pair in level.chunks(2) {
+                next.push(match *pair {
+                    [a, b] => self.push(op(a, b)),
+                    [a] => a,
+                    _ => unreachable!("chunks of two"),
+                });
             }
-        };
-        for &p in pos.iter().skip(1) {
-            acc = self.push(Inst::Add(acc, p));
+            level = next;
         }
-        for n in neg {
-            acc = self.push(Inst::Sub(acc, n));
-        }
-        Ok(acc)
+        level.first().copied()
     }
 
     /// The value of `-t` for a term `t` with a negative coefficient, without a negation.
@@ -781,21 +794,8 @@ impl<'p> Lowerer<'p> {
             let v = self.konst(scale, || crate::expr::display_rational(c))?;
             num.insert(0, v);
         }
-        let mut acc = match num.first() {
-            Some(&v) => {
-                let mut a = v;
-                for &x in &num[1..] {
-                    a = self.push(Inst::Mul(a, x));
-                }
-                Some(a)
-            }
-            None => None,
-        };
-        if !den.is_empty() {
-            let mut d = den[0];
-            for &x in &den[1..] {
-                d = self.push(Inst::Mul(d, x));
-            }
+        let mut acc = self.tree(&num, Inst::Mul);
+        if let Some(d) = self.tree(&den, Inst::Mul) {
             acc = Some(match acc {
                 Some(a) => self.push(Inst::Div(a, d)),
                 None => self.push(Inst::Recip(d)),

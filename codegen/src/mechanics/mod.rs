@@ -159,7 +159,7 @@ pub const FITTED_ITERATIONS: usize = 2;
 /// check reports a pose that Newton's method did not find.
 pub const FIT_TRAVEL: f64 = 0.2;
 /// Degree of the fitted start polynomial.
-const FIT_DEGREE: usize = 8;
+const FIT_DEGREE: usize = 12;
 /// Newton iterations from a warm start (the previous pose): one fewer, as the start is closer.
 pub const WARM_ITERATIONS: usize = 2;
 
@@ -656,7 +656,11 @@ impl Mechanism {
         // to the exact pose over the travel range starts Newton close enough for fewer steps.
         let mut iterations = NEWTON_ITERATIONS;
         if let Some((c, k_star)) = &reduced
-            && let Some(fit) = self.fit_start(&starts, nx, &warm, *k_star, &params)
+            && let Some(fit) = {
+                // One Newton step as an expression of the start (a single step declares no symbols).
+                let one = self.newton(&eqs_t, &phix_t, &trig, start_syms.clone(), 1, "__fit_").map_err(err)?;
+                self.fit_start(&starts, nx, &one, *k_star, &params)
+            }
         {
             let mut s_terms = Vec::new();
             for (k, ck) in c.iter().enumerate() {
@@ -665,15 +669,17 @@ impl Mechanism {
             }
             let s_e = self.pool.add(&s_terms);
             for (j, coefs) in fit.iter().enumerate() {
-                // Horner in s, highest power first.
-                let mut acc = self.pool.num(exact_f64(coefs[coefs.len() - 1]));
-                for &a in coefs.iter().rev().skip(1) {
-                    let t = self.pool.mul2(acc, s_e);
+                // A sum of powers, not Horner's rule: a few more products, but the powers are shared and
+                // the sum is a balanced tree, so the start is a short chain ahead of the Newton steps.
+                let mut terms = Vec::with_capacity(coefs.len());
+                for (p, &a) in coefs.iter().enumerate() {
                     let a = self.pool.num(exact_f64(a));
-                    acc = self.pool.add2(t, a);
+                    let sp = self.pool.powi(s_e, p as i64).map_err(err)?;
+                    terms.push(self.pool.mul2(a, sp));
                 }
+                let value = self.pool.add(&terms);
                 let name = self.name_of(starts[j]);
-                self.pool.declare_intermediate(&name, acc).map_err(err)?;
+                self.pool.declare_intermediate(&name, value).map_err(err)?;
             }
             iterations = FITTED_ITERATIONS;
         }
@@ -818,16 +824,16 @@ impl Mechanism {
     /// `|s| <= FIT_TRAVEL`, or `None` when [`FITTED_ITERATIONS`] Newton steps from the fit do not reach
     /// the exact pose to 1e-14 everywhere in the range.
     ///
-    /// `starts` are the start symbols of the warm Newton expression `warm`: the `nx` dependents', then
-    /// their trigonometric companions' (defined as sin and cos of the dependents' starts). The exact pose
-    /// is `warm` iterated to convergence, by continuation from s = 0 outwards. The polynomial
+    /// `starts` are the start symbols of `step`, one Newton step as an expression of its start: the `nx`
+    /// dependents', then their trigonometric companions' (defined as sin and cos of the dependents'
+    /// starts). The exact pose is `step` iterated to convergence, by continuation from s = 0 outwards. The polynomial
     /// interpolates at Chebyshev nodes; its coefficients are rounded to 12 significant digits so the
     /// emitted code does not depend on the last bit of the platform's `sin`.
     fn fit_start(
         &self,
         starts: &[SymbolId],
         nx: usize,
-        warm: &[ExprId],
+        one_step: &[ExprId],
         k_star: usize,
         params: &[(SymbolId, f64)],
     ) -> Option<Vec<Vec<f64>>> {
@@ -856,12 +862,12 @@ impl Mechanism {
         let step = |s: f64, guess: &[f64]| -> Option<Vec<f64>> {
             let bound: Vec<(SymbolId, f64)> = starts.iter().copied().zip(guess.iter().copied()).collect();
             let env = env_at(s, &bound);
-            let v: Vec<f64> = warm.iter().map(|&e| eval(e, &env)).collect::<Option<_>>()?;
+            let v: Vec<f64> = one_step.iter().map(|&e| eval(e, &env)).collect::<Option<_>>()?;
             v.iter().all(|x| x.is_finite()).then_some(v)
         };
         let exact = |s: f64, guess: &[f64]| -> Option<Vec<f64>> {
             let mut x = guess.to_vec();
-            for _ in 0..40 {
+            for _ in 0..60 {
                 let next = step(s, &x)?;
                 let change = next.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
                 x = next;
