@@ -33,9 +33,10 @@ fn usage_error(e: &clap::Error) -> ExitCode {
             ExitCode::from(if e.use_stderr() { 2 } else { 0 })
         }
         _ => {
-            let subcommand = std::env::args()
-                .nth(1)
-                .filter(|a| ["models", "simulate", "sweep", "figures", "eval", "generate"].contains(&a.as_str()));
+            let subcommand = std::env::args().nth(1).filter(|a| {
+                ["models", "simulate", "sweep", "figures", "eval", "generate", "montecarlo", "bench"]
+                    .contains(&a.as_str())
+            });
             eprintln!("error: {}", cli::clap_error_line(e, subcommand.as_deref()));
             ExitCode::from(2)
         }

@@ -6,11 +6,19 @@
 //! addressed by name, and [`DynModel::simulate`] runs [`mechgen_runtime::simulate`] monomorphised for
 //! the concrete model (so a run through the registry is exactly as fast as a direct call).
 //!
-//! Adding a shipped solver is one line in the table of [`models`]:
+//! Adding a shipped solver is one line in the table of [`models`] and one [`Family`] line naming its
+//! `Params<S>` (so that batches can run it in SIMD lanes):
 //!
 //! ```text
-//! register::<mechgen_generated::mcpherson_exact::Params>("McPherson quarter car, exact kinematics"),
+//! register_family::<mcpherson_exact::Params>("McPherson quarter car, exact kinematics"),
+//! family!(mcpherson_exact::Params);
 //! ```
+//!
+//! ([`register`] makes an entry for a model that runs in `f64` only: no batches, no benchmarks.)
+//!
+//! Each entry also holds monomorphic entry points instantiated for its concrete type: a Monte-Carlo
+//! batch ([`ModelEntry::run_batch`], in `f64`, `f64x4` or `f64x8` lanes) and the measurements of
+//! `mechgen bench` ([`ModelEntry::bench`]); neither makes a dynamic call per step.
 //!
 //! ```
 //! use mechgen::registry;
@@ -24,27 +32,34 @@
 
 use core::cell::Cell;
 use core::fmt;
+use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 use mechgen_generated::{mcpherson_exact, mcpherson_paper, mcpherson_variant};
-use mechgen_runtime::road::Road;
+use mechgen_runtime::batch::{
+    self, BatchError, BatchOptions, BatchOutput, Iso8608Roads, MetricSet, SameRoad, StudyRoads,
+};
+use mechgen_runtime::road::{Iso8608, Iso8608Class, Iso8608Options, Road};
+use mechgen_runtime::system::MAX_INPUTS;
 use mechgen_runtime::testing::QuarterCar;
-use mechgen_runtime::{Model, ModelInfo, SimError, SimOptions, Status, Trajectory};
+use mechgen_runtime::{MAX_STEP_COORDINATES, Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory};
+use wide::{f64x4, f64x8};
 
 /// How often (in evaluations of the accelerations) an observed run reports its time.
 const OBSERVE_EVERY: u32 = 512;
 
 /// The table of registered models, in the order `mechgen models` lists them.
 const MODELS: &[ModelEntry] = &[
-    register::<mcpherson_exact::Params<f64>>(
+    register_family::<mcpherson_exact::Params<f64>>(
         "McPherson quarter car with exact planar kinematics (EQUATIONS.md section 11), full Euler-Lagrange",
     ),
-    register::<mcpherson_variant::Params<f64>>(
+    register_family::<mcpherson_variant::Params<f64>>(
         "McPherson, exact kinematics, a longer-arm what-if variant of Table I declared by hardpoints only",
     ),
-    register::<mcpherson_paper::Params<f64>>(
+    register_family::<mcpherson_paper::Params<f64>>(
         "McPherson quarter car as printed (Hurel et al. 2012), its 0/0 at zs = 0 cancelled exactly",
     ),
-    register::<QuarterCar<f64>>("linear 2-DOF quarter car (Table II masses, springs and damper; no geometry)"),
+    register_family::<QuarterCar<f64>>("linear 2-DOF quarter car (Table II masses, springs and damper; no geometry)"),
 ];
 
 /// An object-safe view of a [`Model<f64>`] with parameters addressed by name.
@@ -197,7 +212,15 @@ pub struct ModelEntry {
     /// One-line description for `mechgen models`.
     pub description: &'static str,
     make: fn() -> Box<dyn DynModel>,
+    /// Monomorphic batch and benchmark entry points (models registered with [`register_family`]).
+    batch: Option<BatchFn>,
+    bench: Option<BenchFn>,
 }
+
+/// A monomorphic batch entry point.
+type BatchFn = fn(&Study<'_>) -> Result<BatchOutput, BatchError>;
+/// A monomorphic benchmark entry point.
+type BenchFn = fn(&BenchOptions) -> Result<BenchReport, BatchError>;
 
 impl ModelEntry {
     /// The model's name (`quarter-car-linear`).
@@ -208,6 +231,19 @@ impl ModelEntry {
     /// A new instance with the declared default parameters.
     pub fn instantiate(&self) -> Box<dyn DynModel> {
         (self.make)()
+    }
+
+    /// Runs a Monte-Carlo batch of this model ([`mechgen_runtime::batch::run`] instantiated for the
+    /// model's `Params<S>` with `S` of `study.lanes` lanes).
+    pub fn run_batch(&self, study: &Study<'_>) -> Result<BatchOutput, StudyError> {
+        let run = self.batch.ok_or(StudyError::NotBatched { model: self.info.name })?;
+        run(study).map_err(StudyError::Batch)
+    }
+
+    /// Measures this model (what `mechgen bench` prints).
+    pub fn bench(&self, options: &BenchOptions) -> Result<BenchReport, StudyError> {
+        let bench = self.bench.ok_or(StudyError::NotBatched { model: self.info.name })?;
+        bench(options).map_err(StudyError::Batch)
     }
 }
 
@@ -221,9 +257,22 @@ fn make_default<M: Model<f64> + Clone + Default + 'static>() -> Box<dyn DynModel
     Box::new(M::default())
 }
 
-/// The registry entry of model type `M`, named by `M::INFO.name`.
+/// The registry entry of model type `M`, named by `M::INFO.name`. It runs single simulations only;
+/// [`register_family`] adds batches and benchmarks.
 pub const fn register<M: Model<f64> + Clone + Default + 'static>(description: &'static str) -> ModelEntry {
-    ModelEntry { info: M::INFO, description, make: make_default::<M> }
+    ModelEntry { info: M::INFO, description, make: make_default::<M>, batch: None, bench: None }
+}
+
+/// The registry entry of model family `M` (see [`Family`]): single runs, and Monte-Carlo batches and
+/// benchmarks in `f64`, `f64x4` and `f64x8` lanes, each monomorphised for the concrete model type.
+pub const fn register_family<M: Family>(description: &'static str) -> ModelEntry {
+    ModelEntry {
+        info: M::INFO,
+        description,
+        make: make_default::<M>,
+        batch: Some(run_study::<M>),
+        bench: Some(bench_model::<M>),
+    }
 }
 
 /// Every registered model, in listing order.
@@ -279,6 +328,301 @@ impl fmt::Display for UnknownParameter {
 }
 
 impl std::error::Error for UnknownParameter {}
+
+// ---------------------------------------------------------------------------------------------------
+// Monomorphic batch and benchmark entry points.
+
+/// A model type at every scalar: the `f64` instance of an emitted solver's `Params<S>` names the
+/// whole family, so that the registry can instantiate batches in SIMD lanes for it.
+pub trait Family: Model<f64> + Clone + Default + Send + Sync + 'static {
+    /// The same model computing in scalar `S` (one parameter set per lane).
+    type At<S: Scalar + Send + Sync>: Model<S> + Clone + Default + Send + Sync;
+}
+
+macro_rules! family {
+    ($($name:ident)::+) => {
+        impl Family for $($name)::+<f64> {
+            type At<S: Scalar + Send + Sync> = $($name)::+<S>;
+        }
+    };
+}
+
+family!(mcpherson_exact::Params);
+family!(mcpherson_variant::Params);
+family!(mcpherson_paper::Params);
+family!(QuarterCar);
+
+/// Why a study or a benchmark through the registry did not run.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StudyError {
+    /// The model was registered with [`register`], without its family of scalar types.
+    NotBatched {
+        /// The model.
+        model: &'static str,
+    },
+    /// The batch could not start (options, metrics, roads).
+    Batch(BatchError),
+}
+
+impl fmt::Display for StudyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NotBatched { model } => write!(f, "model `{model}` is registered for single runs only (no batches)"),
+            Self::Batch(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for StudyError {}
+
+/// The lane widths a batch can run in.
+pub const LANE_WIDTHS: [usize; 3] = [1, 4, 8];
+
+/// A Monte-Carlo study of a registered model (see [`ModelEntry::run_batch`]).
+#[derive(Clone, Copy)]
+pub struct Study<'a> {
+    /// Every sample's parameter values before `vary`, in the order of `info.parameters`.
+    pub values: &'a [f64],
+    /// Sets sample `i`'s varied parameters in the values (see [`mechgen_runtime::batch::run`]).
+    pub vary: &'a (dyn Fn(usize, &mut [f64]) + Sync),
+    /// Each sample's roads.
+    pub roads: &'a StudyRoads,
+    /// Samples, times, metrics, threads, chunk.
+    pub options: BatchOptions,
+    /// Lanes per SIMD vector: 1 (`f64`), 4 (`f64x4`) or 8 (`f64x8`). The results do not depend on it.
+    pub lanes: usize,
+    /// Called with the number of finished samples after every chunk.
+    pub progress: Option<&'a (dyn Fn(usize) + Sync)>,
+}
+
+impl fmt::Debug for Study<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Study").field("options", &self.options).field("lanes", &self.lanes).finish_non_exhaustive()
+    }
+}
+
+fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, BatchError> {
+    match study.lanes {
+        1 => run_study_in::<f64, F::At<f64>>(study),
+        4 => run_study_in::<f64x4, F::At<f64x4>>(study),
+        8 => run_study_in::<f64x8, F::At<f64x8>>(study),
+        lanes => {
+            Err(BatchError::InvalidOption { name: "lanes", value: lanes as f64, requirement: "must be 1, 4 or 8" })
+        }
+    }
+}
+
+fn run_study_in<S, M>(study: &Study<'_>) -> Result<BatchOutput, BatchError>
+where
+    S: Scalar + Send + Sync,
+    M: Model<S> + Clone + Default + Sync,
+{
+    let mut model = M::default();
+    for (i, &v) in study.values.iter().enumerate().take(M::INFO.parameters.len()) {
+        model.set_param(i, S::splat(v));
+    }
+    batch::run(&model, study.vary, study.roads, &study.options, study.progress)
+}
+
+/// What `mechgen bench` measures (see [`ModelEntry::bench`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BenchReport {
+    /// ns per [`Model::accelerations`] call on `f64` over 4096 fixed states (minimum over repetitions).
+    pub rhs_ns: f64,
+    /// ns per fused [`Model::step_rk4`] of one `f64` sample, road evaluation included (minimum).
+    pub rk4_step_ns: f64,
+    /// Sample-steps per second of a batch on one thread.
+    pub batch_sample_steps_per_s_1t: f64,
+    /// Sample-steps per second of the same batch on every core.
+    pub batch_sample_steps_per_s: f64,
+    /// The lane width the batches ran in (the fastest of [`LANE_WIDTHS`] in a probe).
+    pub lanes: usize,
+    /// Threads of the all-core batch.
+    pub threads: usize,
+    /// Sample-steps per second of the probe for each of [`LANE_WIDTHS`] (one thread, one shared road).
+    pub probe: [f64; 3],
+    /// Samples and steps per sample of the measured batches.
+    pub batch: (usize, u64),
+}
+
+/// How much `mechgen bench` runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct BenchOptions {
+    /// A small version of every measurement (for tests: well under a second).
+    pub quick: bool,
+}
+
+/// Deterministic states for the rhs benchmark: `n` coordinates in ±0.08 m with |q| >= 1 mm (where the
+/// printed paper formulas are defined), velocities in ±1 m/s, road heights in ±0.05 m and road
+/// velocities in ±1 m/s, from a SplitMix64 stream. Each state is `[q, qd, u, ud]`.
+pub fn bench_states(n: usize, m: usize, count: usize) -> Vec<f64> {
+    let mut rng = batch::SampleRng::new(0x5eed, 0, 0);
+    let mut out = Vec::with_capacity(count * 2 * (n + m));
+    for _ in 0..count {
+        for _ in 0..n {
+            let magnitude = 0.001 + 0.079 * rng.uniform();
+            out.push(if rng.uniform() < 0.5 { -magnitude } else { magnitude });
+        }
+        out.extend((0..n).map(|_| 2.0 * rng.uniform() - 1.0));
+        out.extend((0..m).map(|_| 0.1 * rng.uniform() - 0.05));
+        out.extend((0..m).map(|_| 2.0 * rng.uniform() - 1.0));
+    }
+    out
+}
+
+/// Repeats `pass` (which does `per_pass` operations) until `budget` has elapsed (and at least
+/// `min_passes` times), and returns the minimum time per operation in ns: the least disturbed pass on
+/// a shared machine.
+fn min_ns_per_op(per_pass: usize, budget: Duration, min_passes: usize, mut pass: impl FnMut()) -> f64 {
+    let started = Instant::now();
+    let mut best = f64::INFINITY;
+    let mut passes = 0;
+    while passes < min_passes || started.elapsed() < budget {
+        let t = Instant::now();
+        pass();
+        best = best.min(t.elapsed().as_secs_f64() * 1e9 / per_pass as f64);
+        passes += 1;
+    }
+    best
+}
+
+/// The ISO 8608 road of the benchmarks: class C at 20 m/s.
+fn bench_road() -> Result<Iso8608, BatchError> {
+    let mut options = Iso8608Options::new(Iso8608Class::C, 20.0);
+    options.seed = 1;
+    Iso8608::new(options).map_err(|source| BatchError::Road { sample: 0, source })
+}
+
+fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchReport, BatchError> {
+    let quick = options.quick;
+    let info = F::INFO;
+    let (n, m) = (info.coordinates.len(), info.inputs.len());
+    if n > MAX_STEP_COORDINATES || m > MAX_INPUTS {
+        return Err(BatchError::TooManyCoordinates { coordinates: n });
+    }
+    let model = F::default();
+
+    // rhs: Model::accelerations over 4096 fixed states.
+    let states = bench_states(n, m, 4096);
+    let width = 2 * (n + m);
+    let budget = Duration::from_millis(if quick { 20 } else { 1000 });
+    let rhs_ns = min_ns_per_op(4096, budget, 3, || {
+        let mut qdd = [0.0; MAX_STEP_COORDINATES];
+        let mut acc = 0.0;
+        let model = black_box(&model);
+        for s in black_box(&states[..]).chunks_exact(width) {
+            let (q, rest) = s.split_at(n);
+            let (qd, rest) = rest.split_at(n);
+            let (u, ud) = rest.split_at(m);
+            let status = Model::<f64>::accelerations(model, 0.0, q, qd, u, ud, &mut qdd[..n]);
+            acc += qdd[0] + f64::from(status.is_ok());
+        }
+        black_box(acc);
+    });
+
+    // One scalar sample: fused step plus the road at t + dt/2 and t + dt, 10 s at 1 ms.
+    let road = bench_road()?;
+    let steps = if quick { 1000 } else { 10_000 };
+    let dt = 1e-3;
+    let rk4_step_ns = min_ns_per_op(steps, budget, 3, || {
+        let mut q = [0.0; MAX_STEP_COORDINATES];
+        let mut qd = [0.0; MAX_STEP_COORDINATES];
+        let mut u = [[0.0; MAX_INPUTS]; 3];
+        let mut ud = [[0.0; MAX_INPUTS]; 3];
+        let road = black_box(&road);
+        let model = black_box(&model);
+        // Every input sees the road (the shipped models have one); the end inputs of a step are the
+        // start inputs of the next, as in a batch.
+        let set = |u: &mut [f64], ud: &mut [f64], (z, dz): (f64, f64)| {
+            u[..m].fill(z);
+            ud[..m].fill(dz);
+        };
+        set(&mut u[2], &mut ud[2], road.eval(0.0));
+        let mut ok = true;
+        for k in 0..steps {
+            let t = k as f64 * dt;
+            (u[0], ud[0]) = (u[2], ud[2]);
+            set(&mut u[1], &mut ud[1], road.eval(t + 0.5 * dt));
+            set(&mut u[2], &mut ud[2], road.eval((k + 1) as f64 * dt));
+            let status = Model::<f64>::step_rk4(
+                model,
+                t,
+                dt,
+                &mut q[..n],
+                &mut qd[..n],
+                [&u[0][..m], &u[1][..m], &u[2][..m]],
+                [&ud[0][..m], &ud[1][..m], &ud[2][..m]],
+            );
+            ok &= status.is_ok();
+        }
+        black_box((q, qd, ok));
+    });
+
+    // Batches: probe the lane widths on one thread with one shared road, then run the study.
+    let values: Vec<f64> = (0..info.parameters.len()).map(|i| Model::<f64>::param(&model, i)).collect();
+    let metrics = MetricSet::available(info);
+    let no_variation = |_: usize, _: &mut [f64]| {};
+    let shared = StudyRoads::Same(SameRoad(Box::new(bench_road()?)));
+    let probe_options = BatchOptions {
+        samples: if quick { 16 } else { 64 },
+        t_end: if quick { 0.2 } else { 2.0 },
+        dt,
+        metrics,
+        threads: 1,
+        chunk: 64,
+        ..BatchOptions::default()
+    };
+    let mut probe = [0.0; 3];
+    for (rate, lanes) in probe.iter_mut().zip(LANE_WIDTHS) {
+        let study = Study {
+            values: &values,
+            vary: &no_variation,
+            roads: &shared,
+            options: probe_options,
+            lanes,
+            progress: None,
+        };
+        let started = Instant::now();
+        let out = run_study::<F>(&study)?;
+        *rate = (out.samples.len() as u64 * out.steps) as f64 / started.elapsed().as_secs_f64();
+    }
+    // The widest lanes within 3 % of the fastest: wider vectors give the same numbers and pay off on
+    // machines with wider registers.
+    let fastest = probe.iter().copied().fold(0.0, f64::max);
+    let best = (0..3).rev().find(|&i| probe[i] >= 0.97 * fastest).unwrap_or(0);
+    let lanes = LANE_WIDTHS[best];
+
+    let roads = StudyRoads::Iso8608(Iso8608Roads { options: Iso8608Options::new(Iso8608Class::C, 20.0), seed: 1 });
+    let batch_options = BatchOptions {
+        samples: if quick { 32 } else { 1024 },
+        t_end: if quick { 0.2 } else { 10.0 },
+        dt,
+        metrics,
+        threads: 1,
+        chunk: 64,
+        ..BatchOptions::default()
+    };
+    let rate = |threads: usize| -> Result<(f64, usize), BatchError> {
+        let options = BatchOptions { threads, ..batch_options };
+        let study = Study { values: &values, vary: &no_variation, roads: &roads, options, lanes, progress: None };
+        let started = Instant::now();
+        let out = black_box(run_study::<F>(&study)?);
+        let work = (out.samples.len() as u64 * out.steps) as f64;
+        Ok((work / started.elapsed().as_secs_f64(), out.threads))
+    };
+    let (batch_sample_steps_per_s_1t, _) = rate(1)?;
+    let (batch_sample_steps_per_s, threads) = rate(0)?;
+    Ok(BenchReport {
+        rhs_ns,
+        rk4_step_ns,
+        batch_sample_steps_per_s_1t,
+        batch_sample_steps_per_s,
+        lanes,
+        threads,
+        probe,
+        batch: (batch_options.samples, batch_options.steps()),
+    })
+}
 
 #[cfg(test)]
 mod tests {

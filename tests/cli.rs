@@ -475,3 +475,130 @@ fn generate_emits_the_shipped_declaration() {
     assert!(std::fs::read_to_string(d.join("paper.rs")).unwrap().contains("pub mod mcpherson_paper"));
     fails(d, 2, &["generate", "none.mech"], "cannot read none.mech", &["paper.rs"]);
 }
+
+/// The arguments of a small Monte-Carlo study of the paper model, then `extra`.
+fn montecarlo<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["montecarlo", "--model", "mcpherson-paper", "--samples", "16", "--seed", "3", "--t-end", "1"];
+    args.extend_from_slice(extra);
+    args
+}
+
+/// A per-sample CSV as its header and rows of text fields.
+fn read_text_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
+    (header, lines.map(|l| l.split(',').map(str::to_string).collect()).collect())
+}
+
+#[test]
+fn montecarlo_writes_the_summary_the_samples_and_the_histograms() {
+    let dir = tempdir();
+    let d = dir.path();
+    let vary = ["--vary", "ks=normal(38404,5%)", "ms=uniform(400,480)", "--road", "iso8608:C", "--speed", "20"];
+    let outputs = ["--threads", "2", "-o", "mc.json", "--csv", "mc.csv", "--plot", "mc.png"];
+    let line = ok(d, &montecarlo(&[&vary[..], &outputs[..]].concat()));
+    assert!(line.starts_with("mcpherson-paper: 16 samples x 1000 steps in "), "{line}");
+    assert!(line.contains(", 0 failed; wrote mc.json, mc.csv, mc.png") && line.lines().count() == 1, "{line}");
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("mc.json")).unwrap()).unwrap();
+    for key in ["model", "samples", "seed", "vary", "road", "speed", "t_end", "dt", "threads", "lanes"] {
+        assert!(s.get(key).is_some(), "no `{key}` in the summary");
+    }
+    assert_eq!(
+        (s["model"].as_str(), s["samples"].as_u64(), s["seed"].as_u64()),
+        (Some("mcpherson-paper"), Some(16), Some(3))
+    );
+    assert_eq!(s["vary"]["ks"], "normal(38404,5%)");
+    assert_eq!((s["speed"].as_f64(), s["t_end"].as_f64(), s["dt"].as_f64()), (Some(20.0), Some(1.0), Some(0.001)));
+    assert_eq!((s["failures"].as_u64(), s["steps_per_sample"].as_u64()), (Some(0), Some(1000)));
+    assert!(s["wall_time_s"].as_f64().unwrap() > 0.0);
+    for key in ["samples_per_s", "sample_steps_per_s"] {
+        assert!(s["throughput"][key].as_f64().unwrap() > 0.0, "{key}");
+    }
+    let metrics = ["body_accel_rms", "body_accel_wk_rms", "tyre_load_rms", "suspension_travel_max", "camber_rms"];
+    for m in metrics {
+        let stat = |k: &str| s["metrics"][m][k].as_f64().unwrap_or_else(|| panic!("{m}.{k}"));
+        for k in ["mean", "std", "p5", "p50", "p95", "min", "max"] {
+            assert!(stat(k).is_finite(), "{m}.{k}");
+        }
+        assert!(stat("min") <= stat("p5") && stat("p5") <= stat("p50") && stat("p50") <= stat("p95"), "{m}");
+        assert!(stat("p95") <= stat("max") && stat("min") > 0.0 && stat("std") > 0.0, "{m}");
+    }
+    let (header, rows) = read_text_csv(&d.join("mc.csv"));
+    let mut expected = vec!["sample", "ks", "ms"];
+    expected.extend(metrics);
+    expected.extend(["status", "t_fail"]);
+    assert_eq!(header, expected);
+    assert_eq!(rows.len(), 16);
+    let number = |r: &Vec<String>, j: usize| r[j].parse::<f64>().unwrap();
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!((r[0].parse::<usize>().unwrap(), r[8].as_str(), r[9].as_str()), (i, "ok", ""));
+        assert!((number(r, 1) / 38404.0 - 1.0).abs() < 0.3 && (400.0..=480.0).contains(&number(r, 2)), "{r:?}");
+    }
+    let mean = rows.iter().map(|r| number(r, 3)).sum::<f64>() / 16.0;
+    assert!((mean / s["metrics"]["body_accel_rms"]["mean"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    assert_png(&d.join("mc.png"));
+    // The same seed on one thread in scalar lanes gives the same samples, digit for digit.
+    ok(
+        d,
+        &montecarlo(&[&vary[..], &["--threads", "1", "--lanes", "1", "-o", "one.json", "--csv", "one.csv"]].concat()),
+    );
+    assert_eq!(std::fs::read(d.join("one.csv")).unwrap(), std::fs::read(d.join("mc.csv")).unwrap());
+}
+
+#[test]
+fn montecarlo_bad_input_is_one_line_with_status_2() {
+    let dir = tempdir();
+    let d = dir.path();
+    let o = ["-o", "mc.json", "--csv", "mc.csv"];
+    fails(d, 2, &montecarlo(&["--vary", "kk=normal(1,2)", o[0], o[1]]), "no parameter `kk`", &[]);
+    fails(d, 2, &montecarlo(&["--vary", "ks=normal(38404)", o[0], o[1]]), "normal takes 2 numbers", &[]);
+    fails(d, 2, &montecarlo(&["--vary", "ks=beta(1,2)", o[0], o[1]]), "unknown distribution `beta`", &[]);
+    fails(d, 2, &montecarlo(&["--vary", "ms=uniform(480,400)", o[0], o[1]]), "lo <= hi", &[]);
+    fails(d, 2, &montecarlo(&["--road", "iso8608:C,seed=2", o[0], o[1]]), "seed comes from --seed", &[]);
+    fails(d, 2, &montecarlo(&["--metrics", "camber", o[0], o[1]]), "unknown metric `camber`", &[]);
+    let qc =
+        ["montecarlo", "--model", "quarter-car-linear", "--samples", "4", "--metrics", "camber_rms", "-o", "x.json"];
+    fails(d, 2, &qc, "needs an output `beta`", &[]);
+}
+
+#[test]
+fn montecarlo_lists_failed_samples_and_exits_with_status_1() {
+    let dir = tempdir();
+    let d = dir.path();
+    // A standard deviation as large as the mean gives some samples a negative sprung mass.
+    let o = mechgen(d, &montecarlo(&["--vary", "ms=normal(439,100%)", "-o", "mc.json", "--csv", "mc.csv"]));
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("error: ") && err.contains("samples failed numerically"), "{err}");
+    assert!(err.contains("failed after t = 0 s (singular pose or mass matrix)"), "{err}");
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("mc.json")).unwrap()).unwrap();
+    let failures = s["failures"].as_u64().unwrap();
+    assert!(failures > 0 && failures < 16, "{failures}");
+    assert_eq!(s["failed_samples"].as_array().unwrap().len() as u64, failures);
+    assert!(s["failed_samples"][0]["sample"].as_u64().is_some());
+    let (_, rows) = read_text_csv(&d.join("mc.csv"));
+    let failed = rows.iter().filter(|r| r[r.len() - 2] != "ok").count() as u64;
+    assert_eq!(failed, failures);
+}
+
+#[test]
+fn bench_json_is_one_object_with_the_four_figures() {
+    let dir = tempdir();
+    let d = dir.path();
+    let out = ok(d, &["bench", "--model", "mcpherson-paper", "--json", "--quick"]);
+    assert_eq!(out.lines().count(), 1, "{out}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let object = v.as_object().unwrap();
+    let mut keys: Vec<&str> = object.keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(keys, ["batch_sample_steps_per_s", "batch_sample_steps_per_s_1t", "rhs_ns", "rk4_step_ns"]);
+    for (k, value) in object {
+        let x = value.as_f64().unwrap_or_else(|| panic!("{k} is not a number"));
+        assert!(x.is_finite() && x > 0.0, "{k} = {x}");
+    }
+    let table = ok(d, &["bench", "--model", "quarter-car-linear", "--quick"]);
+    assert!(table.starts_with("quarter-car-linear:") && table.contains("rk4_step_ns"), "{table}");
+    fails(d, 2, &["bench", "--model", "nope"], "unknown model `nope`", &[]);
+}

@@ -27,6 +27,9 @@ pub trait Scalar:
 
     /// The value with every lane equal to `value`.
     fn splat(value: f64) -> Self;
+    /// The value whose lane `i` is `values[i]`; lanes past the end of `values` are NaN (as
+    /// [`lane`](Self::lane) past the last lane is), extra values are ignored.
+    fn from_lanes(values: &[f64]) -> Self;
     /// Lane `index` as an `f64` (`index < LANES`).
     fn lane(self, index: usize) -> f64;
     /// Square root.
@@ -69,6 +72,10 @@ impl Scalar for f64 {
     #[inline(always)]
     fn splat(value: f64) -> Self {
         value
+    }
+    #[inline(always)]
+    fn from_lanes(values: &[f64]) -> Self {
+        values.first().copied().unwrap_or(f64::NAN)
     }
     #[inline(always)]
     fn lane(self, _index: usize) -> f64 {

@@ -30,6 +30,14 @@ macro_rules! impl_scalar_wide {
             fn splat(value: f64) -> Self {
                 $ty::splat(value)
             }
+            #[inline(always)]
+            fn from_lanes(values: &[f64]) -> Self {
+                let mut lanes = [f64::NAN; $n];
+                for (lane, &v) in lanes.iter_mut().zip(values) {
+                    *lane = v;
+                }
+                Self::new(lanes)
+            }
             /// Lane `index`; an index past the last lane gives NaN rather than a panic.
             #[inline(always)]
             fn lane(self, index: usize) -> f64 {
@@ -254,6 +262,15 @@ mod tests {
             }
         }
         assert!(T::splat(1.0).lane(T::LANES).is_nan(), "out-of-range lane is NaN");
+        // from_lanes: lane i is values[i]; missing lanes are NaN, extra values are ignored.
+        let values: Vec<f64> = (0..T::LANES + 1).map(|i| VALUES[(3 + i) % VALUES.len()]).collect();
+        let x = T::from_lanes(&values);
+        for lane in 0..T::LANES {
+            assert!(same(x.lane(lane), values[lane]), "from_lanes lane {lane}");
+            assert!(same(make(&values).lane(lane), x.lane(lane)), "from_lanes agrees with new, lane {lane}");
+        }
+        let short = T::from_lanes(&values[..T::LANES - 1]);
+        assert!(short.lane(T::LANES - 1).is_nan(), "a missing lane is NaN");
         // all_finite: true only when every lane is finite.
         for start in 0..VALUES.len() {
             let args: Vec<f64> = (0..T::LANES).map(|i| VALUES[(start + i) % VALUES.len()]).collect();

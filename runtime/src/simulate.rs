@@ -255,6 +255,10 @@ struct Recorder<'a, S, M, R> {
     /// Index of the next output time `t0 + next * interval`.
     next: u64,
     finished: bool,
+    /// Buffers of one record, allocated once: recording allocates nothing per point.
+    qdd: Vec<S>,
+    out: Vec<S>,
+    u: Vec<f64>,
 }
 
 impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
@@ -267,6 +271,9 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
             interval: o.output_interval,
             next: 0,
             finished: false,
+            qdd: vec![S::splat(0.0); M::INFO.coordinates.len()],
+            out: vec![S::splat(0.0); M::INFO.outputs.len()],
+            u: vec![0.0; 2 * M::INFO.inputs.len()],
         }
     }
 
@@ -291,26 +298,25 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
     fn record(&mut self, t: f64, x: &[S], t_ok: f64, x_ok: &[S]) -> Result<(), SimError> {
         let n = M::INFO.coordinates.len();
         let fail = |status: Status| SimError::ModelFailure { t: t_ok, state: flatten(x_ok), t_eval: t, status };
-        let mut qdd = vec![S::splat(0.0); n];
-        let status = crate::integrate::SecondOrderSystem::accelerations(&self.system, t, &x[..n], &x[n..], &mut qdd);
+        let status =
+            crate::integrate::SecondOrderSystem::accelerations(&self.system, t, &x[..n], &x[n..], &mut self.qdd);
         if !status.is_ok() {
             return Err(fail(status));
         }
-        let mut out = vec![S::splat(0.0); M::INFO.outputs.len()];
-        let status = self.system.outputs(t, x, &mut out);
+        let status = self.system.outputs(t, x, &mut self.out);
         if !status.is_ok() {
             return Err(fail(status));
         }
         let m = M::INFO.inputs.len();
-        let mut u = vec![0.0; 2 * m];
-        let (heights, slopes) = u.split_at_mut(m);
+        let (heights, slopes) = self.u.split_at_mut(m);
         self.system.inputs(t, heights, slopes);
+        // The trajectory's vectors were reserved for every record in `Trajectory::new`.
         let tr = &mut self.trajectory;
         tr.t.push(t);
         tr.states.extend_from_slice(x);
-        tr.accelerations.extend_from_slice(&qdd);
-        tr.outputs.extend_from_slice(&out);
-        tr.inputs.extend_from_slice(&u);
+        tr.accelerations.extend_from_slice(&self.qdd);
+        tr.outputs.extend_from_slice(&self.out);
+        tr.inputs.extend_from_slice(&self.u);
         self.advance(t);
         Ok(())
     }

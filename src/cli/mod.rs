@@ -5,10 +5,12 @@ use std::fmt;
 
 use clap::{Parser, Subcommand};
 
+pub mod bench;
 pub mod eval;
 pub mod figures;
 pub mod generate;
 pub mod models;
+pub mod montecarlo;
 pub mod simulate;
 pub mod sweep;
 
@@ -46,6 +48,10 @@ pub enum Command {
     Eval(eval::Args),
     /// Emit the Rust solver of a `.mech` declaration.
     Generate(generate::Args),
+    /// Monte-Carlo study: many runs with varied parameters and random roads, in SIMD lanes on every core.
+    Montecarlo(montecarlo::Args),
+    /// Measure a model here: ns per rhs and per RK4 step, batch throughput on one and on all cores.
+    Bench(bench::Args),
 }
 
 /// Runs one parsed command line.
@@ -57,6 +63,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Figures(args) => figures::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Generate(args) => generate::run(&args),
+        Command::Montecarlo(args) => montecarlo::run(&args),
+        Command::Bench(args) => bench::run(&args),
     }
 }
 

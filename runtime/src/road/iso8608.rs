@@ -97,6 +97,11 @@ impl Iso8608Options {
     }
 }
 
+std::thread_local! {
+    /// The FFT planner of this thread (see [`Iso8608::new`]).
+    static PLANNER: core::cell::RefCell<FftPlanner<f64>> = core::cell::RefCell::new(FftPlanner::new());
+}
+
 /// A synthesised ISO 8608 profile (see the module docs).
 #[derive(Clone, Debug)]
 pub struct Iso8608 {
@@ -158,7 +163,9 @@ impl Iso8608 {
                 (k, amplitude, TAU * u)
             })
             .collect();
-        let ifft = FftPlanner::<f64>::new().plan_fft_inverse(grid);
+        // One planner per thread: it keeps its plans, so a Monte-Carlo study of thousands of roads of one
+        // length plans its transform once per worker instead of once per road.
+        let ifft = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(grid));
         // Height, slope, curvature: multiply line k by 1, i 2 pi n_k, -(2 pi n_k)^2.
         let synthesise = |order: u32| -> Vec<f64> {
             let mut spectrum = vec![Complex::new(0.0, 0.0); grid];
@@ -203,11 +210,15 @@ impl Iso8608 {
             return (f64::NAN, f64::NAN);
         }
         let grid = self.z.len();
-        let xr = x.rem_euclid(self.options.length);
-        let pos = xr / self.dx;
-        let j = (pos.floor() as usize).min(grid - 1);
-        let s = (pos - j as f64).clamp(0.0, 1.0);
-        let j1 = (j + 1) % grid;
+        // The cell and the position in it without `floor` and `rem_euclid`, which are library calls on
+        // baseline x86-64 (no SSE4.1): a truncating conversion, corrected for negative distances; the
+        // grid is a power of two, so the period wraps with a mask. Distances beyond 2^63 cells saturate.
+        let pos = x / self.dx;
+        let cell = pos as i64;
+        let cell = cell - i64::from(pos < cell as f64);
+        let s = (pos - cell as f64).clamp(0.0, 1.0);
+        let j = (cell as u64 as usize) & (grid - 1);
+        let j1 = (j + 1) & (grid - 1);
         let h = self.dx;
         let (p0, p1) = (self.z[j], self.z[j1]);
         let (m0, m1) = (self.dz[j] * h, self.dz[j1] * h);

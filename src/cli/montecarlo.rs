@@ -1,0 +1,540 @@
+//! `mechgen montecarlo`: a Monte-Carlo study of a registered model. Each sample draws its varied
+//! parameters and its own ISO 8608 road from the study seed, runs fixed-step RK4 in SIMD lanes across
+//! cores, and contributes its ride metrics; the summary (JSON), the per-sample table (CSV) and the
+//! histograms (PNG or SVG) are written whole or not at all.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::ArgAction;
+use mechgen::registry::{self, ModelEntry, Study, StudyError};
+use mechgen_runtime::batch::{
+    BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, StudyRoads,
+    Variation,
+};
+use mechgen_runtime::error::status_name;
+use mechgen_runtime::metrics::WK_MIN_SAMPLE_RATE;
+use mechgen_runtime::road::{self, Iso8608Class, Iso8608Options};
+use plotters::style::RGBColor;
+use serde::Serialize;
+
+use super::CliError;
+use super::format::{exact, short};
+use super::output::{self, Output};
+use super::plot::{self, Figure, PALETTE, Panel, Series};
+use super::progress::Progress;
+
+/// Default lanes per SIMD vector (the fastest in `mechgen bench` on the shipped models here).
+pub const DEFAULT_LANES: usize = 4;
+/// Failures listed in the summary (all are counted; the CSV has every one).
+const LISTED_FAILURES: usize = 20;
+/// Colour of the median line of the histograms.
+const MEDIAN: RGBColor = RGBColor(60, 60, 60);
+/// Default ISO 8608 speed (m/s).
+const DEFAULT_SPEED: f64 = 20.0;
+/// Shortest ISO 8608 profile synthesised (m); longer runs get a profile as long as the run.
+const MIN_ROAD_LENGTH: f64 = 200.0;
+
+const HELP: &str = "\
+Distributions (--vary NAME=DIST, several after one --vary or one per --vary; quote them in the shell):
+  normal(MEAN, SD)  normal(MEAN, PCT%)      normal; PCT% is a standard deviation of PCT % of |MEAN|
+  uniform(LO, HI)                           uniform on [LO, HI]
+  lognormal(MEAN, SD)  lognormal(MEAN, PCT%) log-normal with this mean and standard deviation
+
+Roads (--road): iso8608:CLASS[,length=L,nmin=,nmax=,w=] gives every sample its own realisation, seeded
+from --seed and the sample index, at --speed m/s (default 20), at least as long as the run and shifted to
+start at height 0. Any other road spec (sine:amp=0.01,freq=1.5, paper, ...) drives every sample alike.
+
+Metrics (--metrics, default: all the model supports), over the steps after --warmup:
+  body_accel_rms         RMS of zs_ddot (m/s^2)
+  body_accel_wk_rms      RMS of zs_ddot through the ISO 2631-1 Wk weighting (m/s^2)
+  tyre_load_rms          RMS of kt (zu - zr) less its start value, plus bt (zu_dot - zr_dot) (N)
+  suspension_travel_max  largest |zs - zu| from the start (m)
+  camber_rms             RMS of beta less its start value (rad)
+Every run starts at rest at zero; --warmup 2 leaves the start-up out of the metrics.
+
+Exit status 1 when some samples failed numerically; the outputs are still written and list them.";
+
+/// Arguments of `mechgen montecarlo`.
+#[derive(Debug, clap::Args)]
+#[command(after_help = HELP)]
+pub struct Args {
+    /// Model to study (see `mechgen models`).
+    #[arg(long, value_name = "NAME")]
+    pub model: String,
+    /// Number of samples.
+    #[arg(long, value_name = "N")]
+    pub samples: usize,
+    /// Study seed: the same seed gives the same samples, bit for bit, on any threads and lanes.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Varied parameters, e.g. --vary 'ks=normal(38404,5%)' 'ms=uniform(400,480)'.
+    #[arg(long, value_name = "NAME=DIST", num_args = 1.., action = ArgAction::Append)]
+    pub vary: Vec<String>,
+    /// Set a fixed model parameter for every sample (repeatable), e.g. --param bs=3000.
+    #[arg(long = "param", short = 'p', value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    pub params: Vec<String>,
+    /// Road of every sample.
+    #[arg(long, value_name = "SPEC", default_value = "iso8608:C")]
+    pub road: String,
+    /// Vehicle speed on an ISO 8608 road (m/s) [default: 20].
+    #[arg(long, value_name = "M/S", allow_negative_numbers = true)]
+    pub speed: Option<f64>,
+    /// End time of every run (s).
+    #[arg(long, value_name = "S", default_value_t = 10.0, allow_negative_numbers = true)]
+    pub t_end: f64,
+    /// Fixed RK4 step (s).
+    #[arg(long, value_name = "S", default_value_t = 1e-3, allow_negative_numbers = true)]
+    pub dt: f64,
+    /// Metrics ignore the start of each run up to this time (s); the Wk filter runs from 0.
+    #[arg(long, value_name = "S", default_value_t = 0.0, allow_negative_numbers = true)]
+    pub warmup: f64,
+    /// Comma-separated metrics [default: all the model supports].
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub metrics: Vec<String>,
+    /// Threads (0: one per core).
+    #[arg(long, value_name = "T", default_value_t = 0)]
+    pub threads: usize,
+    /// Lanes per SIMD vector: 1, 4 or 8 (the results are the same; only the speed differs).
+    #[arg(long, value_name = "L", default_value_t = DEFAULT_LANES)]
+    pub lanes: usize,
+    /// Where to write the summary (JSON).
+    #[arg(short, long, value_name = "SUMMARY.json")]
+    pub output: PathBuf,
+    /// Also write one row per sample (CSV).
+    #[arg(long, value_name = "PER_SAMPLE.csv")]
+    pub csv: Option<PathBuf>,
+    /// Also plot histograms of the metrics (.png or .svg).
+    #[arg(long, value_name = "HIST.png")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Runs `mechgen montecarlo`.
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let entry = registry::entry(&args.model).map_err(CliError::input)?;
+    let info = entry.info;
+    let mut model = entry.instantiate();
+    super::simulate::apply_params(model.as_mut(), &args.params)?;
+    let values: Vec<f64> =
+        info.parameters.iter().map(|p| model.param(p.name).map_err(CliError::input)).collect::<Result<_, _>>()?;
+    let variations = parse_variations(&entry, &args.vary, &args.params)?;
+    let (roads, speed) = study_roads(&args.road, args.speed, args.t_end, args.seed)?;
+    let metrics = parse_metrics(&entry, &args.metrics)?;
+    if ![1, 4, 8].contains(&args.lanes) {
+        return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {}", args.lanes)));
+    }
+    if args.samples == 0 {
+        return Err(CliError::Input("--samples must be at least 1".into()));
+    }
+    let options = BatchOptions {
+        samples: args.samples,
+        t_end: args.t_end,
+        dt: args.dt,
+        metrics_from: args.warmup,
+        metrics,
+        threads: args.threads,
+        ..BatchOptions::default()
+    };
+
+    // Open every output before the run so that a bad path fails in a moment, not after the study.
+    if let Some(p) = &args.plot {
+        plot::PlotFormat::of(p)?;
+    }
+    let mut summary_out = Output::create(&args.output)?;
+    let mut csv_out = args.csv.as_deref().map(Output::create).transpose()?;
+    let mut plot_out = args.plot.as_deref().map(Output::create).transpose()?;
+
+    let seed = args.seed;
+    let vary = |sample: usize, v: &mut [f64]| Variation::apply(&variations, seed, sample, v);
+    let progress = Progress::new(&format!("{} x {}", info.name, args.samples), 0.0, args.samples as f64 * 1e-3);
+    let report = |done: usize| progress.update(done as f64 * 1e-3);
+    let study =
+        Study { values: &values, vary: &vary, roads: &roads, options, lanes: args.lanes, progress: Some(&report) };
+    let started = Instant::now();
+    // Setup errors of a batch (options, metrics, roads) are bad input; numerical failures of samples
+    // are in the output.
+    let out = entry.run_batch(&study).map_err(|e| match e {
+        StudyError::Batch(BatchError::Weighting(_)) => CliError::Input(format!(
+            "{e} (use --dt {} or less, or --metrics without body_accel_wk_rms)",
+            1.0 / WK_MIN_SAMPLE_RATE
+        )),
+        e => CliError::input(e),
+    })?;
+    let wall = started.elapsed().as_secs_f64();
+    progress.finish();
+
+    let summary = summarize(args, &entry, &values, speed, &out, wall);
+    let text = serde_json::to_string_pretty(&summary).map_err(CliError::input)?;
+    summary_out.write_with(|f| writeln!(f, "{text}"))?;
+    if let Some(csv) = &mut csv_out {
+        let table = per_sample_csv(&entry, &values, &variations, seed, &out);
+        csv.write_with(|f| f.write_all(table.as_bytes()))?;
+    }
+    if let Some(p) = &mut plot_out {
+        plot::save(&histograms(args, &out), p)?;
+    }
+    let mut written = vec![summary_out.path().display().to_string()];
+    written.extend(csv_out.iter().chain(&plot_out).map(|o| o.path().display().to_string()));
+    output::commit_all(std::iter::once(summary_out).chain(csv_out).chain(plot_out))?;
+
+    let failures = out.failure_count();
+    super::say(&format!(
+        "{}: {} samples x {} steps in {:.3} s ({} samples/s, {} sample-steps/s; {} lanes, {} threads), \
+         {} failed; wrote {}",
+        info.name,
+        args.samples,
+        out.steps,
+        wall,
+        short(summary.throughput.samples_per_s),
+        short(summary.throughput.sample_steps_per_s),
+        out.lanes,
+        out.threads,
+        failures,
+        written.join(", ")
+    ));
+    match out.failures().next() {
+        Some(first) => Err(CliError::Numerical(format!(
+            "{failures} of {} samples failed numerically (the outputs list them); the first: {first}",
+            args.samples
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// `--vary` specs as variations, after checking the names against the model.
+fn parse_variations(entry: &ModelEntry, specs: &[String], fixed: &[String]) -> Result<Vec<Variation>, CliError> {
+    let info = entry.info;
+    let mut out: Vec<Variation> = Vec::new();
+    for spec in specs {
+        let bad = |why: String| CliError::Input(format!("--vary `{spec}`: {why}"));
+        let Some((name, dist)) = spec.split_once('=') else {
+            return Err(bad("not of the form name=distribution(...)".into()));
+        };
+        let name = name.trim();
+        let param = info.param_index(name).ok_or_else(|| {
+            let known: Vec<&str> = info.parameters.iter().map(|p| p.name).collect();
+            bad(format!("model `{}` has no parameter `{name}` (parameters: {})", info.name, known.join(", ")))
+        })?;
+        if out.iter().any(|v| v.param == param) {
+            return Err(bad(format!("`{name}` is varied twice")));
+        }
+        if fixed.iter().any(|p| p.split_once('=').is_some_and(|(n, _)| n.trim() == name)) {
+            return Err(bad(format!("`{name}` is also fixed by --param")));
+        }
+        let distribution = parse_distribution(dist.trim()).map_err(bad)?;
+        out.push(Variation { param, distribution });
+    }
+    Ok(out)
+}
+
+/// `normal(38404, 5%)`, `uniform(400, 480)`, `lognormal(1, 0.1)`.
+fn parse_distribution(text: &str) -> Result<Distribution, String> {
+    let usage = "expected normal(mean, sd or pct%), uniform(lo, hi) or lognormal(mean, sd or pct%)";
+    let (kind, rest) = text.split_once('(').ok_or_else(|| usage.to_string())?;
+    let body = rest.strip_suffix(')').ok_or_else(|| format!("missing `)`; {usage}"))?;
+    let parts: Vec<&str> = body.split(',').map(str::trim).collect();
+    if parts.len() != 2 {
+        return Err(format!("{} takes 2 numbers, got {}; {usage}", kind.trim(), parts.len()));
+    }
+    let number = |s: &str| s.parse::<f64>().map_err(|_| format!("`{s}` is not a number"));
+    let first = number(parts[0])?;
+    let spread = |s: &str| match s.strip_suffix('%') {
+        Some(pct) => Ok(number(pct.trim())? / 100.0 * first.abs()),
+        None => number(s),
+    };
+    let d = match kind.trim().to_ascii_lowercase().as_str() {
+        "normal" | "gauss" | "gaussian" => Distribution::Normal { mean: first, sd: spread(parts[1])? },
+        "uniform" => Distribution::Uniform { lo: first, hi: number(parts[1])? },
+        "lognormal" => Distribution::LogNormal { mean: first, sd: spread(parts[1])? },
+        other => return Err(format!("unknown distribution `{other}`; {usage}")),
+    };
+    d.check().map_err(str::to_string)?;
+    Ok(d)
+}
+
+/// The roads of the study, and the ISO 8608 speed when the road is random.
+fn study_roads(spec: &str, speed: Option<f64>, t_end: f64, seed: u64) -> Result<(StudyRoads, Option<f64>), CliError> {
+    let bad = |why: String| CliError::Input(format!("--road `{spec}`: {why}"));
+    let (kind, rest) = spec.split_once(':').unwrap_or((spec, ""));
+    let kind = kind.trim().to_ascii_lowercase();
+    if (kind == "iso8608" || kind == "iso") && !spec.contains('+') {
+        let mut class = None;
+        let mut options = Iso8608Options::new(Iso8608Class::C, DEFAULT_SPEED);
+        let mut length = None;
+        let mut spec_speed = None;
+        for arg in rest.split(',').map(str::trim).filter(|a| !a.is_empty()) {
+            let (key, value) = match arg.split_once('=') {
+                Some((k, v)) => (k.trim().to_ascii_lowercase(), v.trim()),
+                None => ("class".to_string(), arg),
+            };
+            let number = || value.parse::<f64>().map_err(|_| bad(format!("{key}: `{value}` is not a number")));
+            match key.as_str() {
+                "class" => {
+                    let mut letters = value.chars();
+                    let c = match (letters.next(), letters.next()) {
+                        (Some(c), None) => Iso8608Class::from_letter(c),
+                        _ => None,
+                    };
+                    class = Some(c.ok_or_else(|| bad(format!("`{value}` is not a road class (a letter A to H)")))?);
+                }
+                "speed" => spec_speed = Some(number()?),
+                "length" => length = Some(number()?),
+                "nmin" => options.n_min = number()?,
+                "nmax" => options.n_max = number()?,
+                "w" => options.waviness = number()?,
+                "seed" => return Err(bad("each sample's seed comes from --seed and the sample index".into())),
+                _ => {
+                    return Err(bad(format!("unknown parameter `{key}` (known: class, speed, length, nmin, nmax, w)")));
+                }
+            }
+        }
+        options.class = class.ok_or_else(|| bad("a road class A to H is needed, e.g. iso8608:C".into()))?;
+        options.speed = match (speed, spec_speed) {
+            (Some(_), Some(_)) => return Err(bad("the speed is given twice (--speed and speed=)".into())),
+            (Some(v), None) | (None, Some(v)) => v,
+            (None, None) => DEFAULT_SPEED,
+        };
+        let run_length =
+            if t_end.is_finite() && options.speed.is_finite() { (options.speed * t_end).ceil() } else { 0.0 };
+        options.length = length.unwrap_or(run_length.max(MIN_ROAD_LENGTH));
+        // Check the options once here; the batch would report them as the road of sample 0.
+        let roads = Iso8608Roads { options, seed };
+        mechgen_runtime::road::Iso8608::new(roads.options_of(0, 0)).map_err(|e| bad(e.to_string()))?;
+        return Ok((StudyRoads::Iso8608(roads), Some(options.speed)));
+    }
+    if speed.is_some() {
+        return Err(bad("--speed applies to iso8608 roads only (give other roads their speed in the spec)".into()));
+    }
+    let road = road::parse(spec).map_err(|e| bad(e.to_string()))?;
+    Ok((StudyRoads::Same(SameRoad(road)), None))
+}
+
+/// The metrics asked for (all the model supports when none are named).
+fn parse_metrics(entry: &ModelEntry, names: &[String]) -> Result<MetricSet, CliError> {
+    let available = MetricSet::available(entry.info);
+    if names.is_empty() {
+        if available.is_empty() {
+            return Err(CliError::Input(format!("model `{}` supports none of the metrics", entry.name())));
+        }
+        return Ok(available);
+    }
+    let mut set = MetricSet::EMPTY;
+    for name in names.iter().map(|n| n.trim()) {
+        let metric = Metric::from_name(name).ok_or_else(|| {
+            let known: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+            CliError::Input(format!("--metrics: unknown metric `{name}` (known: {})", known.join(", ")))
+        })?;
+        set = set.with(metric);
+    }
+    Ok(set)
+}
+
+/// Everything the summary JSON holds.
+#[derive(Debug, Serialize)]
+struct Summary {
+    model: String,
+    samples: usize,
+    seed: u64,
+    /// The distribution of each varied parameter, as given.
+    vary: BTreeMap<String, String>,
+    /// The values of the parameters that are not varied (and the base of those that are).
+    parameters: BTreeMap<String, f64>,
+    road: String,
+    /// ISO 8608 speed (m/s); null for other roads.
+    speed: Option<f64>,
+    t_end: f64,
+    dt: f64,
+    warmup: f64,
+    /// Threads asked for (0: all) and used.
+    threads: usize,
+    threads_used: usize,
+    lanes: usize,
+    steps_per_sample: u64,
+    /// Statistics of each metric over the samples that did not fail (null when all failed).
+    metrics: BTreeMap<String, Option<MetricSummary>>,
+    failures: usize,
+    /// The first failures (all are in the CSV).
+    failed_samples: Vec<FailureSummary>,
+    wall_time_s: f64,
+    throughput: Throughput,
+}
+
+#[derive(Debug, Serialize)]
+struct MetricSummary {
+    unit: &'static str,
+    count: usize,
+    mean: f64,
+    std: f64,
+    p5: f64,
+    p50: f64,
+    p95: f64,
+    min: f64,
+    max: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct FailureSummary {
+    sample: usize,
+    t: f64,
+    status: &'static str,
+    state: Vec<f64>,
+}
+
+#[derive(Debug, Serialize)]
+struct Throughput {
+    samples_per_s: f64,
+    sample_steps_per_s: f64,
+}
+
+fn summarize(
+    args: &Args,
+    entry: &ModelEntry,
+    values: &[f64],
+    speed: Option<f64>,
+    out: &BatchOutput,
+    wall: f64,
+) -> Summary {
+    let info = entry.info;
+    let vary = args
+        .vary
+        .iter()
+        .filter_map(|s| s.split_once('='))
+        .map(|(n, d)| (n.trim().to_string(), d.trim().to_string()))
+        .collect();
+    let parameters = info.parameters.iter().zip(values).map(|(p, &v)| (p.name.to_string(), v)).collect();
+    let metrics = out
+        .metrics
+        .iter()
+        .map(|m| {
+            let s = out.stats(m).map(|s| MetricSummary {
+                unit: m.unit(),
+                count: s.count,
+                mean: s.mean,
+                std: s.std,
+                p5: s.p5,
+                p50: s.p50,
+                p95: s.p95,
+                min: s.min,
+                max: s.max,
+            });
+            (m.name().to_string(), s)
+        })
+        .collect();
+    let failed_samples = out
+        .failures()
+        .take(LISTED_FAILURES)
+        .map(|f| FailureSummary { sample: f.sample, t: f.t, status: status_name(f.status), state: f.state.clone() })
+        .collect();
+    let wall_s = wall.max(1e-9);
+    Summary {
+        model: info.name.to_string(),
+        samples: args.samples,
+        seed: args.seed,
+        vary,
+        parameters,
+        road: args.road.clone(),
+        speed,
+        t_end: args.t_end,
+        dt: args.dt,
+        warmup: args.warmup,
+        threads: args.threads,
+        threads_used: out.threads,
+        lanes: out.lanes,
+        steps_per_sample: out.steps,
+        metrics,
+        failures: out.failure_count(),
+        failed_samples,
+        wall_time_s: wall,
+        throughput: Throughput {
+            samples_per_s: args.samples as f64 / wall_s,
+            sample_steps_per_s: args.samples as f64 * out.steps as f64 / wall_s,
+        },
+    }
+}
+
+/// One row per sample: index, the varied parameters, the metrics, the status and the failure time.
+fn per_sample_csv(entry: &ModelEntry, base: &[f64], variations: &[Variation], seed: u64, out: &BatchOutput) -> String {
+    let info = entry.info;
+    let mut text = String::from("sample");
+    for v in variations {
+        text.push(',');
+        text.push_str(info.parameters[v.param].name);
+    }
+    for m in out.metrics.iter() {
+        text.push(',');
+        text.push_str(m.name());
+    }
+    text.push_str(",status,t_fail\n");
+    let mut values = base.to_vec();
+    for (i, result) in out.samples.iter().enumerate() {
+        values.copy_from_slice(base);
+        Variation::apply(variations, seed, i, &mut values);
+        text.push_str(&i.to_string());
+        for v in variations {
+            text.push(',');
+            text.push_str(&exact(values[v.param]));
+        }
+        match result {
+            Ok(metrics) => {
+                for m in out.metrics.iter() {
+                    text.push(',');
+                    text.push_str(&metrics.get(m).map(exact).unwrap_or_default());
+                }
+                text.push_str(",ok,\n");
+            }
+            Err(f) => {
+                text.push_str(&",".repeat(out.metrics.len()));
+                text.push_str(&format!(",{},{}\n", status_name(f.status), exact(f.t)));
+            }
+        }
+    }
+    text
+}
+
+/// A histogram of every metric: the outline of the bars, and the median dashed.
+fn histograms(args: &Args, out: &BatchOutput) -> Figure {
+    let panels: Vec<Panel> = out
+        .metrics
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let values = out.values(m);
+            let mut panel = Panel::new(format!("{} ({})", m.description(), m.unit()), "samples");
+            panel.title = Some(m.name().to_string());
+            let Some(stats) = out.stats(m) else { return panel };
+            let bins = ((values.len() as f64).sqrt().round() as usize).clamp(5, 60);
+            let (lo, hi) = plot::padded((stats.min, stats.max), 0.02);
+            let width = (hi - lo) / bins as f64;
+            let mut counts = vec![0usize; bins];
+            for v in &values {
+                counts[(((v - lo) / width) as usize).min(bins - 1)] += 1;
+            }
+            let (mut x, mut y) = (vec![lo], vec![0.0]);
+            for (j, &c) in counts.iter().enumerate() {
+                let left = lo + j as f64 * width;
+                x.extend([left, left + width]);
+                y.extend([c as f64, c as f64]);
+            }
+            x.push(hi);
+            y.push(0.0);
+            let top = counts.iter().copied().max().unwrap_or(1) as f64;
+            panel.x_range = Some((lo, hi));
+            panel.y_range = Some((0.0, 1.08 * top));
+            panel.series.push(Series::line(format!("{} samples", values.len()), x, y, PALETTE[k % PALETTE.len()]));
+            panel.series.push(
+                Series::line(format!("median {}", short(stats.p50)), vec![stats.p50; 2], vec![0.0, top], MEDIAN)
+                    .dashed()
+                    .width(1),
+            );
+            panel
+        })
+        .collect();
+    Figure {
+        title: format!("{}: {} samples, road {}, seed {}", args.model, args.samples, args.road, args.seed),
+        columns: if panels.len() > 4 { 3 } else { 2 },
+        panel_size: (560, 380),
+        panels,
+    }
+}
