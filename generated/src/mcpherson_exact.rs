@@ -1800,6 +1800,8 @@ pub mod mcpherson_exact {
     }
     impl<S: ::mechgen_runtime::Scalar> ::mechgen_runtime::Model<S> for Params<S> {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;
+        /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
+        /// slice; no panic).
         fn accelerations(
             &self,
             t: S,
@@ -1809,16 +1811,17 @@ pub mod mcpherson_exact {
             ud: &[S],
             qdd: &mut [S],
         ) -> ::mechgen_runtime::Status {
-            let (a, status) = rhs(
-                self,
-                t,
-                &[q[0], q[1]],
-                &[qd[0], qd[1]],
-                &[u[0]],
-                &[ud[0]],
-            );
-            qdd[0] = a[0];
-            qdd[1] = a[1];
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(qdd)) = (
+                q.first_chunk::<2>(),
+                qd.first_chunk::<2>(),
+                u.first_chunk::<1>(),
+                ud.first_chunk::<1>(),
+                qdd.first_chunk_mut::<2>(),
+            ) else {
+                return ::mechgen_runtime::Status::NON_FINITE;
+            };
+            let (a, status) = rhs(self, t, q, qd, u, ud);
+            *qdd = a;
             status
         }
         #[allow(unused_variables)]

@@ -438,9 +438,20 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
             impl<#s: #rt::Scalar> #rt::Model<#s> for Params<#s> {
                 const INFO: &'static #rt::ModelInfo = &INFO;
 
+                /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
+                /// slice; no panic).
                 fn accelerations(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s]) -> #rt::Status {
-                    let (a, status) = rhs(self, t, &[#(#qi),*], &[#(#qdi),*], &[#(#ui),*], &[#(#udi),*]);
-                    #(qdd[#acc_idx] = a[#acc_idx];)*
+                    let (Some(q), Some(qd), Some(u), Some(ud), Some(qdd)) = (
+                        q.first_chunk::<#n_l>(),
+                        qd.first_chunk::<#n_l>(),
+                        u.first_chunk::<#nu_l>(),
+                        ud.first_chunk::<#nu_l>(),
+                        qdd.first_chunk_mut::<#n_l>(),
+                    ) else {
+                        return #rt::Status::NON_FINITE;
+                    };
+                    let (a, status) = rhs(self, t, q, qd, u, ud);
+                    *qdd = a;
                     status
                 }
 
