@@ -1,7 +1,7 @@
 //! Throughput of the batch driver (`mechgen_runtime::batch`): the same study in 1, 4 and 8 SIMD lanes
-//! on one thread, and on one thread against all threads. A study is 64 (lanes) or 256 (threads)
-//! samples of the exact McPherson model, each with its own spring rate and its own ISO 8608 class C
-//! road at 20 m/s, 1 s at dt = 1 ms, with every metric of the Monte-Carlo command.
+//! on one thread, and on one thread against all threads. A study is 32 or 64 samples of a McPherson
+//! model, each with its own spring rate and its own ISO 8608 class C road at 20 m/s, 10 s at
+//! dt = 1 ms, with every metric of the Monte-Carlo command (the road synthesis included).
 
 use std::hint::black_box;
 
@@ -19,8 +19,11 @@ fn roads() -> Iso8608Roads {
     Iso8608Roads { options: Iso8608Options::new(Iso8608Class::C, 20.0), seed: SEED }
 }
 
+/// Steps per sample: 10 s at 1 ms, long enough that the per-sample road synthesis is a small part.
+const STEPS: usize = 10_000;
+
 fn options(samples: usize, threads: usize) -> BatchOptions {
-    BatchOptions { samples, t_end: 1.0, dt: 1e-3, metrics: MetricSet::ALL, threads, ..BatchOptions::default() }
+    BatchOptions { samples, t_end: 10.0, dt: 1e-3, metrics: MetricSet::ALL, threads, ..BatchOptions::default() }
 }
 
 /// Sample `i` gets a spring rate spread over +-10 % (a deterministic sweep, so every run is the same).
@@ -33,47 +36,43 @@ where
     S: Scalar + Send + Sync,
     M: Model<S> + Clone + Sync,
 {
-    let out = batch::run(model, &vary, &roads(), &options(samples, threads), None).expect("the study runs");
+    let options = BatchOptions { chunk: 16, ..options(samples, threads) };
+    let out = batch::run(model, &vary, &roads(), &options, None).expect("the study runs");
     assert_eq!(out.failure_count(), 0);
     out.samples.len()
 }
 
+/// One group: the same study in 1, 4 and 8 lanes on one thread, for the model module `$m`.
+macro_rules! lane_group {
+    ($c:expr, $name:literal, $m:ident, $samples:expr) => {{
+        let mut g = $c.benchmark_group($name);
+        g.sample_size(10);
+        g.throughput(Throughput::Elements(($samples * STEPS) as u64)); // sample-steps
+        g.bench_function(BenchmarkId::from_parameter(1), |b| {
+            b.iter(|| black_box(study(&$m::Params::<f64>::default(), $samples, 1)))
+        });
+        g.bench_function(BenchmarkId::from_parameter(4), |b| {
+            b.iter(|| black_box(study(&$m::Params::<f64x4>::default(), $samples, 1)))
+        });
+        g.bench_function(BenchmarkId::from_parameter(8), |b| {
+            b.iter(|| black_box(study(&$m::Params::<f64x8>::default(), $samples, 1)))
+        });
+        g.finish();
+    }};
+}
+
 fn lanes(c: &mut Criterion) {
-    let samples = 64;
-    let mut g = c.benchmark_group("batch_lanes_exact");
-    g.sample_size(10);
-    g.throughput(Throughput::Elements((samples * 1000) as u64)); // sample-steps
-    g.bench_function(BenchmarkId::from_parameter(1), |b| {
-        b.iter(|| black_box(study(&exact::Params::<f64>::default(), samples, 1)))
-    });
-    g.bench_function(BenchmarkId::from_parameter(4), |b| {
-        b.iter(|| black_box(study(&exact::Params::<f64x4>::default(), samples, 1)))
-    });
-    g.bench_function(BenchmarkId::from_parameter(8), |b| {
-        b.iter(|| black_box(study(&exact::Params::<f64x8>::default(), samples, 1)))
-    });
-    g.finish();
-    let mut g = c.benchmark_group("batch_lanes_paper");
-    g.sample_size(10);
-    g.throughput(Throughput::Elements((samples * 1000) as u64));
-    g.bench_function(BenchmarkId::from_parameter(1), |b| {
-        b.iter(|| black_box(study(&paper::Params::<f64>::default(), samples, 1)))
-    });
-    g.bench_function(BenchmarkId::from_parameter(4), |b| {
-        b.iter(|| black_box(study(&paper::Params::<f64x4>::default(), samples, 1)))
-    });
-    g.bench_function(BenchmarkId::from_parameter(8), |b| {
-        b.iter(|| black_box(study(&paper::Params::<f64x8>::default(), samples, 1)))
-    });
-    g.finish();
+    lane_group!(c, "batch_lanes_exact", exact, 32);
+    lane_group!(c, "batch_lanes_paper", paper, 64);
 }
 
 fn threads(c: &mut Criterion) {
-    let samples = 256;
+    // 128 samples in chunks of 16: eight work items, so two threads have four each.
+    let samples = 128;
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut g = c.benchmark_group("montecarlo_threads_exact_f64x4");
     g.sample_size(10);
-    g.throughput(Throughput::Elements((samples * 1000) as u64));
+    g.throughput(Throughput::Elements((samples * STEPS) as u64));
     for t in [1, all] {
         g.bench_function(BenchmarkId::from_parameter(t), |b| {
             b.iter(|| black_box(study(&exact::Params::<f64x4>::default(), samples, t)))
