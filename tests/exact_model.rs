@@ -284,11 +284,16 @@ fn warm_started_pose_gives_the_same_accelerations() {
     let mut far = [0.2, 1.2, 1.2f64.sin(), 1.2f64.cos()];
     let (_, status) = exact::rhs_warm(&p, 0.0, &[0.0, 0.05], &[0.0; 2], &[0.0], &[0.0], &mut far);
     assert!(!status.is_ok(), "{status:?}");
-    // So is a guess whose sine and cosine do not belong to its angle (off the unit circle).
-    let mut inconsistent = exact::solve_pose(&p, &[0.0, 0.05]);
+    // A guess whose sine and cosine are slightly off the unit circle: Newton's unknowns are the sine
+    // and cosine themselves, with sin^2 + cos^2 = 1 among the equations, so it is pulled back.
+    let cold = exact::solve_pose(&p, &[0.0, 0.05]);
+    let mut inconsistent = cold;
     inconsistent[2] *= 1.001;
     let (_, status) = exact::rhs_warm(&p, 0.0, &[0.0, 0.05], &[0.0; 2], &[0.0], &[0.0], &mut inconsistent);
-    assert!(!status.is_ok(), "{status:?}");
+    assert!(status.is_ok(), "{status:?}");
+    for i in 0..4 {
+        assert!((inconsistent[i] - cold[i]).abs() <= 1e-15, "pose entry {i}: {} vs {}", inconsistent[i], cold[i]);
+    }
 }
 
 #[test]

@@ -393,317 +393,387 @@ pub mod mcpherson_exact {
     ) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
-        let t10: S = zu - zs;
-        let t11: S = t10 * t10;
-        let t15: S = t11 * t10;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.554017693837f64) * t15;
-        let t17: S = t11 * t11;
-        let t19: S = t17 * t10;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(12.4505634862f64) * t19;
-        let t22: S = t15 * t15;
-        let t23: S = <S as ::mechgen_runtime::Scalar>::splat(7.10142293855f64) * t22;
-        let t24: S = t22 * t10;
-        let t25: S = t17 * t17;
-        let t27: S = t25 * t10;
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(27642.7349553f64) * t27;
-        let t30: S = t19 * t19;
-        let t31: S = <S as ::mechgen_runtime::Scalar>::splat(126586.538601f64) * t30;
-        let t32: S = t30 * t10;
-        let t33: S = t22 * t22;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zu;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zs;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(1.48955893649f64) * t11;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(5.43945608038f64) * t17;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(861.059822748f64) * t24;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(4432.39186028f64) * t25;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(372847.569341f64) * t32;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(1815299.75453f64) * t33;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t34;
-        let t49: S = t16 + t20;
-        let t50: S = t23 + t28;
-        let t51: S = t48 + t49;
-        let t52: S = t50 + t31;
-        let t53: S = t51 + t52;
-        let t54: S = t35 + t37;
-        let t55: S = t39 + t41;
-        let t56: S = t43 + t45;
-        let t57: S = t54 + t55;
-        let t58: S = t56 + t47;
-        let t59: S = t57 + t58;
-        let __start_YC: S = t53 - t59;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(1.99228883422f64) * t11;
-        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(2.4928777627f64) * t15;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(15.9808537088f64) * t17;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(4289.44860503f64) * t24;
-        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(18694.0074019f64) * t25;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(1792304.01637f64) * t32;
-        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(7741481.83755f64) * t33;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(0.513066845337f64) * zs;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(0.513066845337f64) * zu;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(24.3778847927f64) * t19;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(73.2217029197f64) * t22;
-        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(127641.497646f64) * t27;
-        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(546450.414811f64) * t30;
-        let t87: S = t76 + t62;
-        let t88: S = t64 + t66;
-        let t89: S = t68 + t70;
-        let t90: S = t72 + t74;
-        let t91: S = t87 + t88;
-        let t92: S = t89 + t90;
-        let t93: S = t91 + t92;
-        let t94: S = <S as ::mechgen_runtime::Scalar>::splat(
-            0.00000000000000005551115123130001f64,
-        ) + t78;
-        let t95: S = t80 + t82;
-        let t96: S = t84 + t86;
-        let t97: S = t94 + t95;
-        let t98: S = t97 + t96;
-        let __start_beta: S = t93 - t98;
-        let (__start_sin_beta, __start_cos_beta) = ::mechgen_runtime::Scalar::sin_cos(
-            __start_beta,
-        );
-        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t11: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
+        let t13: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t14: S = zu - zs;
+        let t15: S = t14 * t14;
+        let t19: S = t15 * t14;
+        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.554017693837f64) * t19;
+        let t21: S = t15 * t15;
+        let t23: S = t21 * t14;
+        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(12.4505634862f64) * t23;
+        let t26: S = t19 * t19;
+        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(7.10142293909f64) * t26;
+        let t28: S = t26 * t14;
+        let t29: S = t21 * t21;
+        let t31: S = t29 * t14;
+        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(27642.7349553f64) * t31;
+        let t34: S = t23 * t23;
+        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(126586.538601f64) * t34;
+        let t36: S = t34 * t14;
+        let t37: S = t26 * t26;
+        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zu;
+        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zs;
+        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(1.48955893649f64) * t15;
+        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(5.43945608039f64) * t21;
+        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(861.05982275f64) * t28;
+        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(4432.3918603f64) * t29;
+        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(372847.569341f64) * t36;
+        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(1815299.75454f64) * t37;
+        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t38;
+        let t53: S = t20 + t24;
+        let t54: S = t27 + t32;
+        let t55: S = t52 + t53;
+        let t56: S = t54 + t35;
+        let t57: S = t55 + t56;
+        let t58: S = t39 + t41;
+        let t59: S = t43 + t45;
+        let t60: S = t47 + t49;
+        let t61: S = t58 + t59;
+        let t62: S = t60 + t51;
+        let t63: S = t61 + t62;
+        let __start_YC: S = t57 - t63;
+        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(1.99231953571f64) * t15;
+        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(2.51121071584f64) * t19;
+        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(15.6978944749f64) * t21;
+        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(4240.24558433f64) * t28;
+        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(18389.1229102f64) * t29;
+        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(1769815.10015f64) * t36;
+        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(7614227.67237f64) * t37;
+        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.513060783337f64) * zs;
+        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(0.513060783337f64) * zu;
+        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(22.8831672062f64) * t23;
+        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(70.3052810919f64) * t26;
+        let t88: S = <S as ::mechgen_runtime::Scalar>::splat(125682.913317f64) * t31;
+        let t90: S = <S as ::mechgen_runtime::Scalar>::splat(536755.674584f64) * t34;
+        let t91: S = t80 + t66;
+        let t92: S = t68 + t70;
+        let t93: S = t72 + t74;
+        let t94: S = t76 + t78;
+        let t95: S = t91 + t92;
+        let t96: S = t93 + t94;
+        let t97: S = t95 + t96;
+        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(
+            0.0000000000000000277555756156f64,
+        ) + t82;
+        let t99: S = t84 + t86;
+        let t100: S = t88 + t90;
+        let t101: S = t98 + t99;
+        let t102: S = t101 + t100;
+        let __start_sin_beta: S = t97 - t102;
+        let t107: S = <S as ::mechgen_runtime::Scalar>::splat(0.964938829623f64) * t19;
+        let t109: S = <S as ::mechgen_runtime::Scalar>::splat(13.8559052113f64) * t23;
+        let t111: S = <S as ::mechgen_runtime::Scalar>::splat(30.122479326f64) * t26;
+        let t113: S = <S as ::mechgen_runtime::Scalar>::splat(26835.7330446f64) * t31;
+        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(118511.368102f64) * t34;
+        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000840498666926f64)
+            * zu;
+        let t117: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000840498666926f64)
+            * zs;
+        let t119: S = <S as ::mechgen_runtime::Scalar>::splat(0.13103742848f64) * t15;
+        let t121: S = <S as ::mechgen_runtime::Scalar>::splat(1.10380651723f64) * t21;
+        let t123: S = <S as ::mechgen_runtime::Scalar>::splat(826.970445635f64) * t28;
+        let t125: S = <S as ::mechgen_runtime::Scalar>::splat(3928.31404693f64) * t29;
+        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(360031.014692f64) * t36;
+        let t129: S = <S as ::mechgen_runtime::Scalar>::splat(1646010.35174f64) * t37;
+        let t130: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t116;
+        let t131: S = t107 + t109;
+        let t132: S = t111 + t113;
+        let t133: S = t130 + t131;
+        let t134: S = t132 + t115;
+        let t135: S = t133 + t134;
+        let t136: S = t117 + t119;
+        let t137: S = t121 + t123;
+        let t138: S = t125 + t127;
+        let t139: S = t136 + t137;
+        let t140: S = t138 + t129;
+        let t141: S = t139 + t140;
+        let __start_cos_beta: S = t135 - t141;
+        let t143: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __start_sin_beta;
-        let t103: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __start_cos_beta;
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __start_sin_beta;
-        let t105: S = t103 + t104;
-        let t106: S = __start_YC - t105;
-        let t107: S = t106 * t106;
-        let t108: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t147: S = t144 + t146;
+        let t148: S = __start_YC - t147;
+        let t149: S = t148 * t148;
+        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __start_cos_beta;
-        let t109: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t102;
-        let t110: S = t109 + zu;
-        let t111: S = t108 + zs;
-        let t112: S = t110 - t111;
-        let t113: S = t112 * t112;
-        let t115: S = t113 + t107;
-        let t116: S = t115 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t117: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t119: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t143;
+        let t152: S = t151 + zu;
+        let t153: S = t150 + zs;
+        let t154: S = t152 - t153;
+        let t155: S = t154 * t154;
+        let t157: S = t155 + t149;
+        let t158: S = t157 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t159: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
+        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
             * __start_cos_beta;
-        let t121: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
             * __start_sin_beta;
-        let t122: S = t119 + t121;
-        let t123: S = t117 - t122;
-        let t124: S = t102 - t108;
-        let t125: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t106;
-        let t126: S = t125 * t124;
-        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t112;
-        let t128: S = t127 * t105;
-        let t129: S = t128 + t126;
-        let t131: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t162: S = t160 + t161;
+        let t163: S = t159 - t162;
+        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
             * __start_sin_beta;
-        let t133: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
+        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
+        let t167: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t164;
+        let t168: S = t167 + t11;
+        let t169: S = t165 + t166;
+        let t170: S = t168 - t169;
+        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __start_cos_beta;
+        let t173: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
+        let t174: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t175: S = t171 + t13;
+        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t173;
+        let t177: S = t176 + t174;
+        let t178: S = t175 - t177;
+        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
             * __start_sin_beta;
-        let t134: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
-            * __start_cos_beta;
-        let t135: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
-            * __start_cos_beta;
-        let t136: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
-            * __start_cos_beta;
-        let t137: S = t131 - t136;
-        let t138: S = t134 + t133;
-        let t139: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
             * __start_sin_beta;
-        let t140: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t135;
-        let t141: S = __start_YC + t139;
-        let t142: S = t140 - t141;
-        let t143: S = t142 * t138;
-        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
             * __start_cos_beta;
-        let t145: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __start_cos_beta;
+        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * __start_cos_beta;
+        let t186: S = t180 - t185;
+        let t187: S = t183 + t182;
+        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
             * __start_sin_beta;
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
-        let t147: S = t144 + t145;
-        let t148: S = t147 + zu;
-        let t149: S = t146 - t148;
-        let t150: S = t149 * t137;
-        let t151: S = t150 - t143;
-        let t152: S = t136 - t131;
-        let t153: S = -t147;
-        let t154: S = t138 * t153;
-        let t155: S = t142 * t152;
-        let t156: S = t139 - t135;
-        let t157: S = t137 * t156;
-        let t158: S = t149 * t138;
-        let t159: S = t158 + t157;
-        let t160: S = t155 + t154;
-        let t161: S = t159 - t160;
-        let t162: S = t123 * t161;
-        let t163: S = t138 * t129;
-        let t164: S = t162 - t163;
-        let t165: S = ::mechgen_runtime::Scalar::recip(t164);
-        let t166: S = t116 * t161;
-        let t167: S = t129 * t151;
-        let t168: S = t166 - t167;
-        let t169: S = t168 * t165;
-        let __newton_YC_1: S = __start_YC - t169;
-        let t172: S = t116 * t138;
-        let t173: S = t123 * t151;
-        let t174: S = t173 - t172;
-        let t175: S = t174 * t174;
-        let t176: S = t164 * t164;
-        let t177: S = ::mechgen_runtime::Scalar::recip(t176);
-        let t179: S = <S as ::mechgen_runtime::Scalar>::splat(0.023809523809523808f64)
-            * t175;
-        let t180: S = t179 * t177;
-        let t181: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t180;
-        let t182: S = t175 * t177;
-        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) * t181;
-        let t185: S = t184 * t182;
-        let t186: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t185;
-        let t188: S = <S as ::mechgen_runtime::Scalar>::splat(0.16666666666666666f64)
-            * t186;
-        let t189: S = t188 * t182;
-        let t190: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t189;
-        let t192: S = <S as ::mechgen_runtime::Scalar>::splat(0.017857142857142856f64)
-            * t175;
-        let t193: S = t192 * t177;
-        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t193;
-        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(0.03333333333333333f64)
-            * t194;
-        let t197: S = t196 * t182;
-        let t198: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t197;
-        let t200: S = <S as ::mechgen_runtime::Scalar>::splat(0.08333333333333333f64)
-            * t198;
-        let t201: S = t200 * t182;
-        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t201;
-        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t202;
-        let t205: S = t204 * t182;
-        let t206: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t205;
-        let t207: S = __start_sin_beta * t206;
-        let t208: S = __start_cos_beta * t190;
-        let t209: S = t174 * t165;
-        let t210: S = t208 * t209;
-        let __newton_sin_beta_1: S = t207 - t210;
-        let t212: S = __start_cos_beta * t206;
-        let t213: S = __start_sin_beta * t190;
-        let t214: S = t213 * t209;
-        let __newton_cos_beta_1: S = t212 + t214;
-        let t216: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t190: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t184;
+        let t191: S = __start_YC + t189;
+        let t192: S = t190 - t191;
+        let t193: S = t192 * t187;
+        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_cos_beta;
+        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __start_sin_beta;
+        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t197: S = t194 + t195;
+        let t198: S = t197 + zu;
+        let t199: S = t196 - t198;
+        let t200: S = t199 * t186;
+        let t201: S = t200 - t193;
+        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t199;
+        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __start_cos_beta;
+        let t206: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __start_sin_beta;
+        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t192;
+        let t208: S = t204 + t202;
+        let t209: S = t206 + t207;
+        let t210: S = t208 - t209;
+        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __start_cos_beta;
+        let t212: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __start_sin_beta;
+        let t213: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t192;
+        let t214: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t199;
+        let t215: S = t211 + t212;
+        let t216: S = t213 + t214;
+        let t217: S = t215 + t216;
+        let t218: S = -t217;
+        let t219: S = __start_sin_beta * __start_sin_beta;
+        let t220: S = __start_cos_beta * __start_cos_beta;
+        let t221: S = t220 + t219;
+        let t222: S = t221 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t223: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t224: S = t223 * t210;
+        let t225: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t226: S = t225 * t218;
+        let t227: S = t224 - t226;
+        let t228: S = t163 * t227;
+        let t229: S = t170 * t187;
+        let t230: S = t178 * t187;
+        let t231: S = t225 * t230;
+        let t232: S = t223 * t229;
+        let t233: S = t231 + t228;
+        let t234: S = t233 - t232;
+        let t235: S = t223 * t170;
+        let t236: S = t225 * t178;
+        let t237: S = t235 - t236;
+        let t238: S = t170 * t218;
+        let t239: S = t178 * t210;
+        let t240: S = t238 - t239;
+        let t241: S = ::mechgen_runtime::Scalar::recip(t234);
+        let t242: S = t158 * t227;
+        let t243: S = t237 * t201;
+        let t244: S = t222 * t240;
+        let t245: S = t244 + t242;
+        let t246: S = t245 - t243;
+        let t247: S = t241 * t246;
+        let __newton_YC_1: S = __start_YC - t247;
+        let t249: S = t218 * t163;
+        let t250: S = t249 - t230;
+        let t251: S = t158 * t187;
+        let t252: S = t163 * t201;
+        let t253: S = t223 * t252;
+        let t254: S = t222 * t250;
+        let t255: S = t223 * t251;
+        let t256: S = t255 + t254;
+        let t257: S = t253 - t256;
+        let t258: S = t257 * t241;
+        let __newton_sin_beta_1: S = __start_sin_beta - t258;
+        let t260: S = t210 * t163;
+        let t261: S = t260 - t229;
+        let t262: S = t225 * t251;
+        let t263: S = t222 * t261;
+        let t264: S = t225 * t252;
+        let t265: S = t262 + t263;
+        let t266: S = t265 - t264;
+        let t267: S = t241 * t266;
+        let __newton_cos_beta_1: S = __start_cos_beta - t267;
+        let t269: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __newton_sin_beta_1;
-        let t217: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t270: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __newton_cos_beta_1;
-        let t218: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t271: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __newton_sin_beta_1;
-        let t219: S = t217 + t218;
-        let t220: S = __newton_YC_1 - t219;
-        let t221: S = t220 * t220;
-        let t222: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t272: S = t270 + t271;
+        let t273: S = __newton_YC_1 - t272;
+        let t274: S = t273 * t273;
+        let t275: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __newton_cos_beta_1;
-        let t223: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t216;
-        let t224: S = t223 + zu;
-        let t225: S = t222 + zs;
-        let t226: S = t224 - t225;
-        let t227: S = t226 * t226;
-        let t228: S = t227 + t221;
-        let t229: S = t228 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t230: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __newton_YC_1;
-        let t231: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t276: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t269;
+        let t277: S = t276 + zu;
+        let t278: S = t275 + zs;
+        let t279: S = t277 - t278;
+        let t280: S = t279 * t279;
+        let t281: S = t280 + t274;
+        let t282: S = t281 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t283: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __newton_YC_1;
+        let t284: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
             * __newton_cos_beta_1;
-        let t232: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t285: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
             * __newton_sin_beta_1;
-        let t233: S = t231 + t232;
-        let t234: S = t230 - t233;
-        let t235: S = t216 - t222;
-        let t236: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t220;
-        let t237: S = t236 * t235;
-        let t238: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t226;
-        let t239: S = t238 * t219;
-        let t240: S = t239 + t237;
-        let t241: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t286: S = t284 + t285;
+        let t287: S = t283 - t286;
+        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
             * __newton_sin_beta_1;
-        let t242: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t289: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __newton_YC_1;
+        let t290: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t288;
+        let t291: S = t290 + t11;
+        let t292: S = t289 + t166;
+        let t293: S = t291 - t292;
+        let t294: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __newton_cos_beta_1;
+        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __newton_YC_1;
+        let t296: S = t294 + t13;
+        let t297: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t295;
+        let t298: S = t297 + t174;
+        let t299: S = t296 - t298;
+        let t300: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
             * __newton_sin_beta_1;
-        let t243: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
-            * __newton_cos_beta_1;
-        let t244: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
-            * __newton_cos_beta_1;
-        let t245: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
-            * __newton_cos_beta_1;
-        let t246: S = t241 - t245;
-        let t247: S = t243 + t242;
-        let t248: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t301: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
             * __newton_sin_beta_1;
-        let t249: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t244;
-        let t250: S = __newton_YC_1 + t248;
-        let t251: S = t249 - t250;
-        let t252: S = t251 * t247;
-        let t253: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t302: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
             * __newton_cos_beta_1;
-        let t254: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t303: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __newton_cos_beta_1;
+        let t304: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * __newton_cos_beta_1;
+        let t305: S = t300 - t304;
+        let t306: S = t302 + t301;
+        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
             * __newton_sin_beta_1;
-        let t255: S = t253 + t254;
-        let t256: S = t255 + zu;
-        let t257: S = t146 - t256;
-        let t258: S = t257 * t246;
-        let t259: S = t258 - t252;
-        let t260: S = t245 - t241;
-        let t261: S = -t255;
-        let t262: S = t247 * t261;
-        let t263: S = t251 * t260;
-        let t264: S = t248 - t244;
-        let t265: S = t246 * t264;
-        let t266: S = t257 * t247;
-        let t267: S = t266 + t265;
-        let t268: S = t263 + t262;
-        let t269: S = t267 - t268;
-        let t270: S = t234 * t269;
-        let t271: S = t247 * t240;
-        let t272: S = t270 - t271;
-        let t273: S = ::mechgen_runtime::Scalar::recip(t272);
-        let t274: S = t229 * t269;
-        let t275: S = t240 * t259;
-        let t276: S = t274 - t275;
-        let t277: S = t276 * t273;
-        let t278: S = __newton_YC_1 - t277;
-        let __newton_beta_1: S = __start_beta - t209;
-        let t280: S = t229 * t247;
-        let t281: S = t234 * t259;
-        let t282: S = t281 - t280;
-        let t283: S = t282 * t273;
-        let t284: S = __newton_beta_1 - t283;
-        let t285: S = t282 * t282;
-        let t286: S = t272 * t272;
-        let t287: S = ::mechgen_runtime::Scalar::recip(t286);
-        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(0.023809523809523808f64)
-            * t285;
-        let t289: S = t288 * t287;
-        let t290: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t289;
-        let t291: S = t285 * t287;
-        let t292: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) * t290;
-        let t293: S = t292 * t291;
-        let t294: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t293;
-        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(0.16666666666666666f64)
-            * t294;
-        let t296: S = t295 * t291;
-        let t297: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t296;
-        let t298: S = <S as ::mechgen_runtime::Scalar>::splat(0.017857142857142856f64)
-            * t285;
-        let t299: S = t298 * t287;
-        let t300: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t299;
-        let t301: S = <S as ::mechgen_runtime::Scalar>::splat(0.03333333333333333f64)
-            * t300;
-        let t302: S = t301 * t291;
-        let t303: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t302;
-        let t304: S = <S as ::mechgen_runtime::Scalar>::splat(0.08333333333333333f64)
-            * t303;
-        let t305: S = t304 * t291;
-        let t306: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t305;
-        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t306;
-        let t308: S = t307 * t291;
-        let t309: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t308;
-        let t310: S = __newton_sin_beta_1 * t309;
-        let t311: S = __newton_cos_beta_1 * t297;
-        let t312: S = t311 * t283;
-        let t313: S = t310 - t312;
-        let t314: S = __newton_cos_beta_1 * t309;
-        let t315: S = __newton_sin_beta_1 * t297;
-        let t316: S = t315 * t283;
-        let t317: S = t314 + t316;
-        [t278, t284, t313, t317]
+        let t308: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t303;
+        let t309: S = __newton_YC_1 + t307;
+        let t310: S = t308 - t309;
+        let t311: S = t310 * t306;
+        let t312: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __newton_cos_beta_1;
+        let t313: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __newton_sin_beta_1;
+        let t314: S = t312 + t313;
+        let t315: S = t314 + zu;
+        let t316: S = t196 - t315;
+        let t317: S = t316 * t305;
+        let t318: S = t317 - t311;
+        let t319: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t316;
+        let t320: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __newton_cos_beta_1;
+        let t321: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __newton_sin_beta_1;
+        let t322: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t310;
+        let t323: S = t320 + t319;
+        let t324: S = t321 + t322;
+        let t325: S = t323 - t324;
+        let t326: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __newton_cos_beta_1;
+        let t327: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __newton_sin_beta_1;
+        let t328: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t310;
+        let t329: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t316;
+        let t330: S = t326 + t327;
+        let t331: S = t328 + t329;
+        let t332: S = t330 + t331;
+        let t333: S = -t332;
+        let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
+        let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
+        let t336: S = t335 + t334;
+        let t337: S = t336 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t338: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+            * __newton_cos_beta_1;
+        let t339: S = t338 * t325;
+        let t340: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+            * __newton_sin_beta_1;
+        let t341: S = t340 * t333;
+        let t342: S = t339 - t341;
+        let t343: S = t287 * t342;
+        let t344: S = t293 * t306;
+        let t345: S = t299 * t306;
+        let t346: S = t340 * t345;
+        let t347: S = t338 * t344;
+        let t348: S = t346 + t343;
+        let t349: S = t348 - t347;
+        let t350: S = t338 * t293;
+        let t351: S = t340 * t299;
+        let t352: S = t350 - t351;
+        let t353: S = t293 * t333;
+        let t354: S = t299 * t325;
+        let t355: S = t353 - t354;
+        let t356: S = ::mechgen_runtime::Scalar::recip(t349);
+        let t357: S = t282 * t342;
+        let t358: S = t352 * t318;
+        let t359: S = t337 * t355;
+        let t360: S = t359 + t357;
+        let t361: S = t360 - t358;
+        let t362: S = t356 * t361;
+        let t363: S = __newton_YC_1 - t362;
+        let t364: S = t333 * t287;
+        let t365: S = t364 - t345;
+        let t366: S = t325 * t287;
+        let t367: S = t366 - t344;
+        let t368: S = t282 * t306;
+        let t369: S = t287 * t318;
+        let t370: S = t338 * t369;
+        let t371: S = t337 * t365;
+        let t372: S = t338 * t368;
+        let t373: S = t372 + t371;
+        let t374: S = t370 - t373;
+        let t375: S = t374 * t356;
+        let t376: S = __newton_sin_beta_1 - t375;
+        let t377: S = t340 * t368;
+        let t378: S = t337 * t367;
+        let t379: S = t340 * t369;
+        let t380: S = t377 + t378;
+        let t381: S = t380 - t379;
+        let t382: S = t356 * t381;
+        let t383: S = __newton_cos_beta_1 - t382;
+        let t384: S = ::mechgen_runtime::Scalar::atan2(t376, t383);
+        [t363, t384, t376, t383]
     }
     /// The pose after 2 Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: carried through the Newton steps by rotation updates, they spare the accelerations their trigonometric calls.
     #[inline]
@@ -715,249 +785,291 @@ pub mod mcpherson_exact {
         let zs: S = q[0];
         let zu: S = q[1];
         let __start_YC: S = guess[0];
-        let __start_beta: S = guess[1];
         let __start_sin_beta: S = guess[2];
         let __start_cos_beta: S = guess[3];
-        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
+        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __start_sin_beta;
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t18: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __start_cos_beta;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
-            * __start_sin_beta;
-        let t17: S = t15 + t16;
-        let t18: S = __start_YC - t17;
-        let t19: S = t18 * t18;
         let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
-            * __start_cos_beta;
-        let t21: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t14;
-        let t22: S = t21 + zu;
-        let t23: S = t20 + zs;
-        let t24: S = t22 - t23;
-        let t25: S = t24 * t24;
-        let t27: S = t25 + t19;
-        let t28: S = t27 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t29: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t31: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
-            * __start_cos_beta;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
             * __start_sin_beta;
-        let t34: S = t31 + t33;
-        let t35: S = t29 - t34;
-        let t36: S = t14 - t20;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t18;
-        let t38: S = t37 * t36;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t24;
-        let t40: S = t39 * t17;
-        let t41: S = t40 + t38;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
-            * __start_sin_beta;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
-            * __start_sin_beta;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t21: S = t18 + t20;
+        let t22: S = __start_YC - t21;
+        let t23: S = t22 * t22;
+        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __start_cos_beta;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_cos_beta;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t25: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t17;
+        let t26: S = t25 + zu;
+        let t27: S = t24 + zs;
+        let t28: S = t26 - t27;
+        let t29: S = t28 * t28;
+        let t31: S = t29 + t23;
+        let t32: S = t31 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
+        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
             * __start_cos_beta;
-        let t49: S = t43 - t48;
-        let t50: S = t46 + t45;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
             * __start_sin_beta;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t47;
-        let t53: S = __start_YC + t51;
-        let t54: S = t52 - t53;
-        let t55: S = t54 * t50;
-        let t56: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t36: S = t34 + t35;
+        let t37: S = t33 - t36;
+        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __start_sin_beta;
+        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
+        let t40: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
+        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t38;
+        let t42: S = t41 + t14;
+        let t43: S = t39 + t40;
+        let t44: S = t42 - t43;
+        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
             * __start_cos_beta;
-        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_sin_beta;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
-        let t59: S = t56 + t57;
-        let t60: S = t59 + zu;
-        let t61: S = t58 - t60;
-        let t62: S = t61 * t49;
-        let t63: S = t62 - t55;
-        let t64: S = t48 - t43;
-        let t65: S = -t59;
-        let t66: S = t50 * t65;
-        let t67: S = t54 * t64;
-        let t68: S = t51 - t47;
-        let t69: S = t49 * t68;
-        let t70: S = t61 * t50;
-        let t71: S = t70 + t69;
-        let t72: S = t67 + t66;
-        let t73: S = t71 - t72;
-        let t74: S = t35 * t73;
-        let t75: S = t50 * t41;
-        let t76: S = t74 - t75;
-        let t77: S = ::mechgen_runtime::Scalar::recip(t76);
-        let t78: S = t28 * t73;
-        let t79: S = t41 * t63;
-        let t80: S = t78 - t79;
-        let t81: S = t80 * t77;
-        let __warm_YC_1: S = __start_YC - t81;
-        let t84: S = t28 * t50;
-        let t85: S = t35 * t63;
-        let t86: S = t85 - t84;
-        let t87: S = t86 * t86;
-        let t88: S = t76 * t76;
-        let t89: S = ::mechgen_runtime::Scalar::recip(t88);
-        let t91: S = <S as ::mechgen_runtime::Scalar>::splat(0.023809523809523808f64)
-            * t87;
-        let t92: S = t91 * t89;
-        let t93: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t92;
-        let t94: S = t87 * t89;
-        let t96: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) * t93;
-        let t97: S = t96 * t94;
-        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t97;
-        let t100: S = <S as ::mechgen_runtime::Scalar>::splat(0.16666666666666666f64)
-            * t98;
-        let t101: S = t100 * t94;
-        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t101;
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(0.017857142857142856f64)
-            * t87;
-        let t105: S = t104 * t89;
-        let t106: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t105;
-        let t108: S = <S as ::mechgen_runtime::Scalar>::splat(0.03333333333333333f64)
-            * t106;
-        let t109: S = t108 * t94;
-        let t110: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t109;
-        let t112: S = <S as ::mechgen_runtime::Scalar>::splat(0.08333333333333333f64)
-            * t110;
-        let t113: S = t112 * t94;
-        let t114: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t113;
-        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t114;
-        let t117: S = t116 * t94;
-        let t118: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t117;
-        let t119: S = __start_sin_beta * t118;
-        let t120: S = __start_cos_beta * t102;
-        let t121: S = t86 * t77;
-        let t122: S = t120 * t121;
-        let __warm_sin_beta_1: S = t119 - t122;
-        let t124: S = __start_cos_beta * t118;
-        let t125: S = __start_sin_beta * t102;
-        let t126: S = t125 * t121;
-        let __warm_cos_beta_1: S = t124 + t126;
-        let t128: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
+        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t49: S = t45 + t16;
+        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t47;
+        let t51: S = t50 + t48;
+        let t52: S = t49 - t51;
+        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * __start_sin_beta;
+        let t56: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * __start_sin_beta;
+        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * __start_cos_beta;
+        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_cos_beta;
+        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * __start_cos_beta;
+        let t60: S = t54 - t59;
+        let t61: S = t57 + t56;
+        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_sin_beta;
+        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t58;
+        let t65: S = __start_YC + t63;
+        let t66: S = t64 - t65;
+        let t67: S = t66 * t61;
+        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_cos_beta;
+        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_sin_beta;
+        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t71: S = t68 + t69;
+        let t72: S = t71 + zu;
+        let t73: S = t70 - t72;
+        let t74: S = t73 * t60;
+        let t75: S = t74 - t67;
+        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t73;
+        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __start_cos_beta;
+        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __start_sin_beta;
+        let t81: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t66;
+        let t82: S = t78 + t76;
+        let t83: S = t80 + t81;
+        let t84: S = t82 - t83;
+        let t85: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __start_cos_beta;
+        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __start_sin_beta;
+        let t87: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t66;
+        let t88: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t73;
+        let t89: S = t85 + t86;
+        let t90: S = t87 + t88;
+        let t91: S = t89 + t90;
+        let t92: S = -t91;
+        let t93: S = __start_sin_beta * __start_sin_beta;
+        let t94: S = __start_cos_beta * __start_cos_beta;
+        let t96: S = t94 + t93;
+        let t97: S = t96 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t99: S = t98 * t84;
+        let t100: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t101: S = t100 * t92;
+        let t102: S = t99 - t101;
+        let t103: S = t37 * t102;
+        let t104: S = t44 * t61;
+        let t105: S = t52 * t61;
+        let t106: S = t100 * t105;
+        let t107: S = t98 * t104;
+        let t108: S = t106 + t103;
+        let t109: S = t108 - t107;
+        let t110: S = t98 * t44;
+        let t111: S = t100 * t52;
+        let t112: S = t110 - t111;
+        let t113: S = t44 * t92;
+        let t114: S = t52 * t84;
+        let t115: S = t113 - t114;
+        let t116: S = ::mechgen_runtime::Scalar::recip(t109);
+        let t117: S = t32 * t102;
+        let t118: S = t112 * t75;
+        let t119: S = t97 * t115;
+        let t120: S = t119 + t117;
+        let t121: S = t120 - t118;
+        let t122: S = t116 * t121;
+        let __warm_YC_1: S = __start_YC - t122;
+        let t124: S = t92 * t37;
+        let t125: S = t124 - t105;
+        let t126: S = t32 * t61;
+        let t127: S = t37 * t75;
+        let t128: S = t98 * t127;
+        let t129: S = t97 * t125;
+        let t130: S = t98 * t126;
+        let t131: S = t130 + t129;
+        let t132: S = t128 - t131;
+        let t133: S = t132 * t116;
+        let __warm_sin_beta_1: S = __start_sin_beta - t133;
+        let t135: S = t84 * t37;
+        let t136: S = t135 - t104;
+        let t137: S = t100 * t126;
+        let t138: S = t97 * t136;
+        let t139: S = t100 * t127;
+        let t140: S = t137 + t138;
+        let t141: S = t140 - t139;
+        let t142: S = t116 * t141;
+        let __warm_cos_beta_1: S = __start_cos_beta - t142;
+        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __warm_sin_beta_1;
-        let t129: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t145: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __warm_cos_beta_1;
-        let t130: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __warm_sin_beta_1;
-        let t131: S = t129 + t130;
-        let t132: S = __warm_YC_1 - t131;
-        let t133: S = t132 * t132;
-        let t134: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t147: S = t145 + t146;
+        let t148: S = __warm_YC_1 - t147;
+        let t149: S = t148 * t148;
+        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __warm_cos_beta_1;
-        let t135: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t128;
-        let t136: S = t135 + zu;
-        let t137: S = t134 + zs;
-        let t138: S = t136 - t137;
-        let t139: S = t138 * t138;
-        let t140: S = t139 + t133;
-        let t141: S = t140 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t142: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_YC_1;
-        let t143: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t144;
+        let t152: S = t151 + zu;
+        let t153: S = t150 + zs;
+        let t154: S = t152 - t153;
+        let t155: S = t154 * t154;
+        let t156: S = t155 + t149;
+        let t157: S = t156 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t158: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_YC_1;
+        let t159: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
             * __warm_cos_beta_1;
-        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
             * __warm_sin_beta_1;
-        let t145: S = t143 + t144;
-        let t146: S = t142 - t145;
-        let t147: S = t128 - t134;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t132;
-        let t149: S = t148 * t147;
-        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t138;
-        let t151: S = t150 * t131;
-        let t152: S = t151 + t149;
-        let t153: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t161: S = t159 + t160;
+        let t162: S = t158 - t161;
+        let t163: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
             * __warm_sin_beta_1;
-        let t154: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __warm_YC_1;
+        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t163;
+        let t166: S = t165 + t14;
+        let t167: S = t164 + t40;
+        let t168: S = t166 - t167;
+        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __warm_cos_beta_1;
+        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __warm_YC_1;
+        let t171: S = t169 + t16;
+        let t172: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t170;
+        let t173: S = t172 + t48;
+        let t174: S = t171 - t173;
+        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
             * __warm_sin_beta_1;
-        let t155: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
-            * __warm_cos_beta_1;
-        let t156: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
-            * __warm_cos_beta_1;
-        let t157: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
-            * __warm_cos_beta_1;
-        let t158: S = t153 - t157;
-        let t159: S = t155 + t154;
-        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
             * __warm_sin_beta_1;
-        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t156;
-        let t162: S = __warm_YC_1 + t160;
-        let t163: S = t161 - t162;
-        let t164: S = t163 * t159;
-        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t177: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
             * __warm_cos_beta_1;
-        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __warm_cos_beta_1;
+        let t179: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * __warm_cos_beta_1;
+        let t180: S = t175 - t179;
+        let t181: S = t177 + t176;
+        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
             * __warm_sin_beta_1;
-        let t167: S = t165 + t166;
-        let t168: S = t167 + zu;
-        let t169: S = t58 - t168;
-        let t170: S = t169 * t158;
-        let t171: S = t170 - t164;
-        let t172: S = t157 - t153;
-        let t173: S = -t167;
-        let t174: S = t159 * t173;
-        let t175: S = t163 * t172;
-        let t176: S = t160 - t156;
-        let t177: S = t158 * t176;
-        let t178: S = t169 * t159;
-        let t179: S = t178 + t177;
-        let t180: S = t175 + t174;
-        let t181: S = t179 - t180;
-        let t182: S = t146 * t181;
-        let t183: S = t159 * t152;
-        let t184: S = t182 - t183;
-        let t185: S = ::mechgen_runtime::Scalar::recip(t184);
-        let t186: S = t141 * t181;
-        let t187: S = t152 * t171;
-        let t188: S = t186 - t187;
-        let t189: S = t188 * t185;
-        let t190: S = __warm_YC_1 - t189;
-        let __warm_beta_1: S = __start_beta - t121;
-        let t192: S = t141 * t159;
-        let t193: S = t146 * t171;
-        let t194: S = t193 - t192;
-        let t195: S = t194 * t185;
-        let t196: S = __warm_beta_1 - t195;
-        let t197: S = t194 * t194;
-        let t198: S = t184 * t184;
-        let t199: S = ::mechgen_runtime::Scalar::recip(t198);
-        let t200: S = <S as ::mechgen_runtime::Scalar>::splat(0.023809523809523808f64)
-            * t197;
-        let t201: S = t200 * t199;
-        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t201;
-        let t203: S = t197 * t199;
-        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) * t202;
-        let t205: S = t204 * t203;
-        let t206: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t205;
-        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(0.16666666666666666f64)
-            * t206;
-        let t208: S = t207 * t203;
-        let t209: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t208;
-        let t210: S = <S as ::mechgen_runtime::Scalar>::splat(0.017857142857142856f64)
-            * t197;
-        let t211: S = t210 * t199;
-        let t212: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t211;
-        let t213: S = <S as ::mechgen_runtime::Scalar>::splat(0.03333333333333333f64)
-            * t212;
-        let t214: S = t213 * t203;
-        let t215: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t214;
-        let t216: S = <S as ::mechgen_runtime::Scalar>::splat(0.08333333333333333f64)
-            * t215;
-        let t217: S = t216 * t203;
-        let t218: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t217;
-        let t219: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t218;
-        let t220: S = t219 * t203;
-        let t221: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t220;
-        let t222: S = __warm_sin_beta_1 * t221;
-        let t223: S = __warm_cos_beta_1 * t209;
-        let t224: S = t223 * t195;
-        let t225: S = t222 - t224;
-        let t226: S = __warm_cos_beta_1 * t221;
-        let t227: S = __warm_sin_beta_1 * t209;
-        let t228: S = t227 * t195;
-        let t229: S = t226 + t228;
-        [t190, t196, t225, t229]
+        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t178;
+        let t184: S = __warm_YC_1 + t182;
+        let t185: S = t183 - t184;
+        let t186: S = t185 * t181;
+        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __warm_cos_beta_1;
+        let t188: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __warm_sin_beta_1;
+        let t189: S = t187 + t188;
+        let t190: S = t189 + zu;
+        let t191: S = t70 - t190;
+        let t192: S = t191 * t180;
+        let t193: S = t192 - t186;
+        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t191;
+        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __warm_cos_beta_1;
+        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __warm_sin_beta_1;
+        let t197: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t185;
+        let t198: S = t195 + t194;
+        let t199: S = t196 + t197;
+        let t200: S = t198 - t199;
+        let t201: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __warm_cos_beta_1;
+        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __warm_sin_beta_1;
+        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t185;
+        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t191;
+        let t205: S = t201 + t202;
+        let t206: S = t203 + t204;
+        let t207: S = t205 + t206;
+        let t208: S = -t207;
+        let t209: S = __warm_sin_beta_1 * __warm_sin_beta_1;
+        let t210: S = __warm_cos_beta_1 * __warm_cos_beta_1;
+        let t211: S = t210 + t209;
+        let t212: S = t211 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t213: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_cos_beta_1;
+        let t214: S = t213 * t200;
+        let t215: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_sin_beta_1;
+        let t216: S = t215 * t208;
+        let t217: S = t214 - t216;
+        let t218: S = t162 * t217;
+        let t219: S = t168 * t181;
+        let t220: S = t174 * t181;
+        let t221: S = t215 * t220;
+        let t222: S = t213 * t219;
+        let t223: S = t221 + t218;
+        let t224: S = t223 - t222;
+        let t225: S = t213 * t168;
+        let t226: S = t215 * t174;
+        let t227: S = t225 - t226;
+        let t228: S = t168 * t208;
+        let t229: S = t174 * t200;
+        let t230: S = t228 - t229;
+        let t231: S = ::mechgen_runtime::Scalar::recip(t224);
+        let t232: S = t157 * t217;
+        let t233: S = t227 * t193;
+        let t234: S = t212 * t230;
+        let t235: S = t234 + t232;
+        let t236: S = t235 - t233;
+        let t237: S = t231 * t236;
+        let t238: S = __warm_YC_1 - t237;
+        let t239: S = t208 * t162;
+        let t240: S = t239 - t220;
+        let t241: S = t200 * t162;
+        let t242: S = t241 - t219;
+        let t243: S = t157 * t181;
+        let t244: S = t162 * t193;
+        let t245: S = t213 * t244;
+        let t246: S = t212 * t240;
+        let t247: S = t213 * t243;
+        let t248: S = t247 + t246;
+        let t249: S = t245 - t248;
+        let t250: S = t249 * t231;
+        let t251: S = __warm_sin_beta_1 - t250;
+        let t252: S = t215 * t243;
+        let t253: S = t212 * t242;
+        let t254: S = t215 * t244;
+        let t255: S = t252 + t253;
+        let t256: S = t255 - t254;
+        let t257: S = t231 * t256;
+        let t258: S = __warm_cos_beta_1 - t257;
+        let t259: S = ::mechgen_runtime::Scalar::atan2(t251, t258);
+        [t238, t259, t251, t258]
     }
     /// Accelerations at a given pose, with a status: `SINGULAR` when the pose does not satisfy
     /// the constraints or is singular, or a mass-matrix pivot is not positive; `NON_FINITE` when
@@ -1332,8 +1444,394 @@ pub mod mcpherson_exact {
         u: &[S; 1],
         ud: &[S; 1],
     ) -> ([S; 2], ::mechgen_runtime::Status) {
-        let pose = solve_pose(p, q);
+        let pose = pose_for_rhs(p, q);
         rhs_at_pose(p, t, q, qd, u, ud, &pose)
+    }
+    /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
+    #[inline]
+    fn pose_for_rhs<S: ::mechgen_runtime::Scalar>(p: &Params<S>, q: &[S; 2]) -> [S; 4] {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let t11: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
+        let t13: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t14: S = zu - zs;
+        let t15: S = t14 * t14;
+        let t19: S = t15 * t14;
+        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.554017693837f64) * t19;
+        let t21: S = t15 * t15;
+        let t23: S = t21 * t14;
+        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(12.4505634862f64) * t23;
+        let t26: S = t19 * t19;
+        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(7.10142293909f64) * t26;
+        let t28: S = t26 * t14;
+        let t29: S = t21 * t21;
+        let t31: S = t29 * t14;
+        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(27642.7349553f64) * t31;
+        let t34: S = t23 * t23;
+        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(126586.538601f64) * t34;
+        let t36: S = t34 * t14;
+        let t37: S = t26 * t26;
+        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zu;
+        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zs;
+        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(1.48955893649f64) * t15;
+        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(5.43945608039f64) * t21;
+        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(861.05982275f64) * t28;
+        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(4432.3918603f64) * t29;
+        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(372847.569341f64) * t36;
+        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(1815299.75454f64) * t37;
+        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t38;
+        let t53: S = t20 + t24;
+        let t54: S = t27 + t32;
+        let t55: S = t52 + t53;
+        let t56: S = t54 + t35;
+        let t57: S = t55 + t56;
+        let t58: S = t39 + t41;
+        let t59: S = t43 + t45;
+        let t60: S = t47 + t49;
+        let t61: S = t58 + t59;
+        let t62: S = t60 + t51;
+        let t63: S = t61 + t62;
+        let __start_YC: S = t57 - t63;
+        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(1.99231953571f64) * t15;
+        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(2.51121071584f64) * t19;
+        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(15.6978944749f64) * t21;
+        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(4240.24558433f64) * t28;
+        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(18389.1229102f64) * t29;
+        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(1769815.10015f64) * t36;
+        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(7614227.67237f64) * t37;
+        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.513060783337f64) * zs;
+        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(0.513060783337f64) * zu;
+        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(22.8831672062f64) * t23;
+        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(70.3052810919f64) * t26;
+        let t88: S = <S as ::mechgen_runtime::Scalar>::splat(125682.913317f64) * t31;
+        let t90: S = <S as ::mechgen_runtime::Scalar>::splat(536755.674584f64) * t34;
+        let t91: S = t80 + t66;
+        let t92: S = t68 + t70;
+        let t93: S = t72 + t74;
+        let t94: S = t76 + t78;
+        let t95: S = t91 + t92;
+        let t96: S = t93 + t94;
+        let t97: S = t95 + t96;
+        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(
+            0.0000000000000000277555756156f64,
+        ) + t82;
+        let t99: S = t84 + t86;
+        let t100: S = t88 + t90;
+        let t101: S = t98 + t99;
+        let t102: S = t101 + t100;
+        let __start_sin_beta: S = t97 - t102;
+        let t107: S = <S as ::mechgen_runtime::Scalar>::splat(0.964938829623f64) * t19;
+        let t109: S = <S as ::mechgen_runtime::Scalar>::splat(13.8559052113f64) * t23;
+        let t111: S = <S as ::mechgen_runtime::Scalar>::splat(30.122479326f64) * t26;
+        let t113: S = <S as ::mechgen_runtime::Scalar>::splat(26835.7330446f64) * t31;
+        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(118511.368102f64) * t34;
+        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000840498666926f64)
+            * zu;
+        let t117: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000840498666926f64)
+            * zs;
+        let t119: S = <S as ::mechgen_runtime::Scalar>::splat(0.13103742848f64) * t15;
+        let t121: S = <S as ::mechgen_runtime::Scalar>::splat(1.10380651723f64) * t21;
+        let t123: S = <S as ::mechgen_runtime::Scalar>::splat(826.970445635f64) * t28;
+        let t125: S = <S as ::mechgen_runtime::Scalar>::splat(3928.31404693f64) * t29;
+        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(360031.014692f64) * t36;
+        let t129: S = <S as ::mechgen_runtime::Scalar>::splat(1646010.35174f64) * t37;
+        let t130: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t116;
+        let t131: S = t107 + t109;
+        let t132: S = t111 + t113;
+        let t133: S = t130 + t131;
+        let t134: S = t132 + t115;
+        let t135: S = t133 + t134;
+        let t136: S = t117 + t119;
+        let t137: S = t121 + t123;
+        let t138: S = t125 + t127;
+        let t139: S = t136 + t137;
+        let t140: S = t138 + t129;
+        let t141: S = t139 + t140;
+        let __start_cos_beta: S = t135 - t141;
+        let t143: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+            * __start_sin_beta;
+        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+            * __start_cos_beta;
+        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+            * __start_sin_beta;
+        let t147: S = t144 + t146;
+        let t148: S = __start_YC - t147;
+        let t149: S = t148 * t148;
+        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+            * __start_cos_beta;
+        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t143;
+        let t152: S = t151 + zu;
+        let t153: S = t150 + zs;
+        let t154: S = t152 - t153;
+        let t155: S = t154 * t154;
+        let t157: S = t155 + t149;
+        let t158: S = t157 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t159: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
+        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+            * __start_cos_beta;
+        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+            * __start_sin_beta;
+        let t162: S = t160 + t161;
+        let t163: S = t159 - t162;
+        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __start_sin_beta;
+        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
+        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
+        let t167: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t164;
+        let t168: S = t167 + t11;
+        let t169: S = t165 + t166;
+        let t170: S = t168 - t169;
+        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __start_cos_beta;
+        let t173: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
+        let t174: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t175: S = t171 + t13;
+        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t173;
+        let t177: S = t176 + t174;
+        let t178: S = t175 - t177;
+        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * __start_sin_beta;
+        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * __start_sin_beta;
+        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * __start_cos_beta;
+        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __start_cos_beta;
+        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * __start_cos_beta;
+        let t186: S = t180 - t185;
+        let t187: S = t183 + t182;
+        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_sin_beta;
+        let t190: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t184;
+        let t191: S = __start_YC + t189;
+        let t192: S = t190 - t191;
+        let t193: S = t192 * t187;
+        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_cos_beta;
+        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __start_sin_beta;
+        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t197: S = t194 + t195;
+        let t198: S = t197 + zu;
+        let t199: S = t196 - t198;
+        let t200: S = t199 * t186;
+        let t201: S = t200 - t193;
+        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t199;
+        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __start_cos_beta;
+        let t206: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __start_sin_beta;
+        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t192;
+        let t208: S = t204 + t202;
+        let t209: S = t206 + t207;
+        let t210: S = t208 - t209;
+        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __start_cos_beta;
+        let t212: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __start_sin_beta;
+        let t213: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t192;
+        let t214: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t199;
+        let t215: S = t211 + t212;
+        let t216: S = t213 + t214;
+        let t217: S = t215 + t216;
+        let t218: S = -t217;
+        let t219: S = __start_sin_beta * __start_sin_beta;
+        let t220: S = __start_cos_beta * __start_cos_beta;
+        let t221: S = t220 + t219;
+        let t222: S = t221 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t223: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t224: S = t223 * t210;
+        let t225: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t226: S = t225 * t218;
+        let t227: S = t224 - t226;
+        let t228: S = t163 * t227;
+        let t229: S = t170 * t187;
+        let t230: S = t178 * t187;
+        let t231: S = t225 * t230;
+        let t232: S = t223 * t229;
+        let t233: S = t231 + t228;
+        let t234: S = t233 - t232;
+        let t235: S = t223 * t170;
+        let t236: S = t225 * t178;
+        let t237: S = t235 - t236;
+        let t238: S = t170 * t218;
+        let t239: S = t178 * t210;
+        let t240: S = t238 - t239;
+        let t241: S = ::mechgen_runtime::Scalar::recip(t234);
+        let t242: S = t158 * t227;
+        let t243: S = t237 * t201;
+        let t244: S = t222 * t240;
+        let t245: S = t244 + t242;
+        let t246: S = t245 - t243;
+        let t247: S = t241 * t246;
+        let __newton_YC_1: S = __start_YC - t247;
+        let t249: S = t218 * t163;
+        let t250: S = t249 - t230;
+        let t251: S = t158 * t187;
+        let t252: S = t163 * t201;
+        let t253: S = t223 * t252;
+        let t254: S = t222 * t250;
+        let t255: S = t223 * t251;
+        let t256: S = t255 + t254;
+        let t257: S = t253 - t256;
+        let t258: S = t257 * t241;
+        let __newton_sin_beta_1: S = __start_sin_beta - t258;
+        let t260: S = t210 * t163;
+        let t261: S = t260 - t229;
+        let t262: S = t225 * t251;
+        let t263: S = t222 * t261;
+        let t264: S = t225 * t252;
+        let t265: S = t262 + t263;
+        let t266: S = t265 - t264;
+        let t267: S = t241 * t266;
+        let __newton_cos_beta_1: S = __start_cos_beta - t267;
+        let t269: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+            * __newton_sin_beta_1;
+        let t270: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+            * __newton_cos_beta_1;
+        let t271: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+            * __newton_sin_beta_1;
+        let t272: S = t270 + t271;
+        let t273: S = __newton_YC_1 - t272;
+        let t274: S = t273 * t273;
+        let t275: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+            * __newton_cos_beta_1;
+        let t276: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t269;
+        let t277: S = t276 + zu;
+        let t278: S = t275 + zs;
+        let t279: S = t277 - t278;
+        let t280: S = t279 * t279;
+        let t281: S = t280 + t274;
+        let t282: S = t281 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t283: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __newton_YC_1;
+        let t284: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+            * __newton_cos_beta_1;
+        let t285: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+            * __newton_sin_beta_1;
+        let t286: S = t284 + t285;
+        let t287: S = t283 - t286;
+        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __newton_sin_beta_1;
+        let t289: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __newton_YC_1;
+        let t290: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t288;
+        let t291: S = t290 + t11;
+        let t292: S = t289 + t166;
+        let t293: S = t291 - t292;
+        let t294: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __newton_cos_beta_1;
+        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __newton_YC_1;
+        let t296: S = t294 + t13;
+        let t297: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t295;
+        let t298: S = t297 + t174;
+        let t299: S = t296 - t298;
+        let t300: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * __newton_sin_beta_1;
+        let t301: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * __newton_sin_beta_1;
+        let t302: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * __newton_cos_beta_1;
+        let t303: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __newton_cos_beta_1;
+        let t304: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * __newton_cos_beta_1;
+        let t305: S = t300 - t304;
+        let t306: S = t302 + t301;
+        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __newton_sin_beta_1;
+        let t308: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t303;
+        let t309: S = __newton_YC_1 + t307;
+        let t310: S = t308 - t309;
+        let t311: S = t310 * t306;
+        let t312: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __newton_cos_beta_1;
+        let t313: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __newton_sin_beta_1;
+        let t314: S = t312 + t313;
+        let t315: S = t314 + zu;
+        let t316: S = t196 - t315;
+        let t317: S = t316 * t305;
+        let t318: S = t317 - t311;
+        let t319: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t316;
+        let t320: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __newton_cos_beta_1;
+        let t321: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __newton_sin_beta_1;
+        let t322: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t310;
+        let t323: S = t320 + t319;
+        let t324: S = t321 + t322;
+        let t325: S = t323 - t324;
+        let t326: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+            * __newton_cos_beta_1;
+        let t327: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+            * __newton_sin_beta_1;
+        let t328: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+            * t310;
+        let t329: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+            * t316;
+        let t330: S = t326 + t327;
+        let t331: S = t328 + t329;
+        let t332: S = t330 + t331;
+        let t333: S = -t332;
+        let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
+        let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
+        let t336: S = t335 + t334;
+        let t337: S = t336 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t338: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+            * __newton_cos_beta_1;
+        let t339: S = t338 * t325;
+        let t340: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+            * __newton_sin_beta_1;
+        let t341: S = t340 * t333;
+        let t342: S = t339 - t341;
+        let t343: S = t287 * t342;
+        let t344: S = t293 * t306;
+        let t345: S = t299 * t306;
+        let t346: S = t340 * t345;
+        let t347: S = t338 * t344;
+        let t348: S = t346 + t343;
+        let t349: S = t348 - t347;
+        let t350: S = t338 * t293;
+        let t351: S = t340 * t299;
+        let t352: S = t350 - t351;
+        let t353: S = t293 * t333;
+        let t354: S = t299 * t325;
+        let t355: S = t353 - t354;
+        let t356: S = ::mechgen_runtime::Scalar::recip(t349);
+        let t357: S = t282 * t342;
+        let t358: S = t352 * t318;
+        let t359: S = t337 * t355;
+        let t360: S = t359 + t357;
+        let t361: S = t360 - t358;
+        let t362: S = t356 * t361;
+        let t363: S = __newton_YC_1 - t362;
+        let t364: S = t333 * t287;
+        let t365: S = t364 - t345;
+        let t366: S = t325 * t287;
+        let t367: S = t366 - t344;
+        let t368: S = t282 * t306;
+        let t369: S = t287 * t318;
+        let t370: S = t338 * t369;
+        let t371: S = t337 * t365;
+        let t372: S = t338 * t368;
+        let t373: S = t372 + t371;
+        let t374: S = t370 - t373;
+        let t375: S = t374 * t356;
+        let t376: S = __newton_sin_beta_1 - t375;
+        let t377: S = t340 * t368;
+        let t378: S = t337 * t367;
+        let t379: S = t340 * t369;
+        let t380: S = t377 + t378;
+        let t381: S = t380 - t379;
+        let t382: S = t356 * t381;
+        let t383: S = __newton_cos_beta_1 - t382;
+        [t363, <S as ::mechgen_runtime::Scalar>::splat(0.0f64), t376, t383]
     }
     /// Accelerations with a warm-started pose: `pose` holds the previous pose and receives the
     /// new one. Newton converges quadratically, so the guess must be close (a previous stage or

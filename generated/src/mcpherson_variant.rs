@@ -383,321 +383,391 @@ pub mod mcpherson_variant {
     ) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
-        let t12: S = zu - zs;
-        let t13: S = t12 * t12;
-        let t17: S = t13 * t12;
-        let t18: S = <S as ::mechgen_runtime::Scalar>::splat(0.245905079065f64) * t17;
-        let t19: S = t13 * t13;
-        let t21: S = t19 * t12;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.372754856202f64) * t21;
+        let t12: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
+        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t16: S = zu - zs;
+        let t17: S = t16 * t16;
+        let t21: S = t17 * t16;
+        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.245905079065f64) * t21;
         let t23: S = t17 * t17;
-        let t24: S = t23 * t12;
-        let t25: S = t19 * t19;
-        let t27: S = t25 * t12;
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(1977.56641296f64) * t27;
-        let t30: S = t21 * t21;
-        let t31: S = <S as ::mechgen_runtime::Scalar>::splat(7094.00846774f64) * t30;
-        let t32: S = t30 * t12;
-        let t33: S = t23 * t23;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990121755456f64) * zu;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990121755456f64) * zs;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(1.24605416593f64) * t13;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(2.80140811777f64) * t19;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(13.88709044f64) * t23;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(83.1196735246f64) * t24;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(389.477082005f64) * t25;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(36110.879937f64) * t32;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(139393.272422f64) * t33;
-        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t34;
-        let t51: S = t18 + t22;
-        let t52: S = t28 + t31;
-        let t53: S = t50 + t51;
-        let t54: S = t53 + t52;
-        let t55: S = t35 + t37;
-        let t56: S = t39 + t41;
-        let t57: S = t43 + t45;
-        let t58: S = t47 + t49;
-        let t59: S = t55 + t56;
-        let t60: S = t57 + t58;
-        let t61: S = t59 + t60;
-        let __start_YC: S = t54 - t61;
-        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(1.37822356947f64) * t13;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(1.69917046903f64) * t17;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(8.58496194538f64) * t19;
-        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(13.1994173978f64) * t21;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(53.3767039948f64) * t23;
-        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(489.627355759f64) * t24;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(1799.95476262f64) * t25;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(181799.479837f64) * t32;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(661673.067491f64) * t33;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(0.545388005661f64) * zs;
-        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(0.545388005661f64) * zu;
-        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(9263.90758107f64) * t27;
-        let t88: S = <S as ::mechgen_runtime::Scalar>::splat(33842.1194122f64) * t30;
-        let t89: S = t82 + t64;
-        let t90: S = t66 + t68;
-        let t91: S = t70 + t72;
-        let t92: S = t74 + t76;
-        let t93: S = t78 + t80;
-        let t94: S = t89 + t90;
-        let t95: S = t91 + t92;
-        let t96: S = t94 + t95;
-        let t97: S = t96 + t93;
-        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(
-            0.0000000000000000416333634234f64,
-        ) + t84;
-        let t99: S = t86 + t88;
+        let t25: S = t23 * t16;
+        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.372754856281f64) * t25;
+        let t27: S = t21 * t21;
+        let t28: S = t27 * t16;
+        let t29: S = t23 * t23;
+        let t31: S = t29 * t16;
+        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(1977.56641305f64) * t31;
+        let t34: S = t25 * t25;
+        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(7094.00846694f64) * t34;
+        let t36: S = t34 * t16;
+        let t37: S = t27 * t27;
+        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990121755456f64) * zu;
+        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990121755456f64) * zs;
+        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(1.24605416593f64) * t17;
+        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(2.80140811777f64) * t23;
+        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(13.8870904405f64) * t27;
+        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(83.1196735286f64) * t28;
+        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(389.477081974f64) * t29;
+        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(36110.8799378f64) * t36;
+        let t53: S = <S as ::mechgen_runtime::Scalar>::splat(139393.272415f64) * t37;
+        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t38;
+        let t55: S = t22 + t26;
+        let t56: S = t32 + t35;
+        let t57: S = t54 + t55;
+        let t58: S = t57 + t56;
+        let t59: S = t39 + t41;
+        let t60: S = t43 + t45;
+        let t61: S = t47 + t49;
+        let t62: S = t51 + t53;
+        let t63: S = t59 + t60;
+        let t64: S = t61 + t62;
+        let t65: S = t63 + t64;
+        let __start_YC: S = t58 - t65;
+        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(1.37822446626f64) * t17;
+        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(1.72607655001f64) * t21;
+        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(8.3793800308f64) * t23;
+        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(13.4912285298f64) * t25;
+        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(53.0572358362f64) * t27;
+        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(490.821240596f64) * t28;
+        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(1791.67880686f64) * t29;
+        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(181228.303709f64) * t36;
+        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(657659.531444f64) * t37;
+        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(0.545387819695f64) * zs;
+        let t88: S = <S as ::mechgen_runtime::Scalar>::splat(0.545387819695f64) * zu;
+        let t90: S = <S as ::mechgen_runtime::Scalar>::splat(9180.64920786f64) * t31;
+        let t92: S = <S as ::mechgen_runtime::Scalar>::splat(33527.0249084f64) * t34;
+        let t93: S = t86 + t68;
+        let t94: S = t70 + t72;
+        let t95: S = t74 + t76;
+        let t96: S = t78 + t80;
+        let t97: S = t82 + t84;
+        let t98: S = t93 + t94;
+        let t99: S = t95 + t96;
         let t100: S = t98 + t99;
-        let __start_beta: S = t97 - t100;
-        let (__start_sin_beta, __start_cos_beta) = ::mechgen_runtime::Scalar::sin_cos(
-            __start_beta,
-        );
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t101: S = t100 + t97;
+        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(
+            0.000000000000000052041704279300004f64,
+        ) + t88;
+        let t103: S = t90 + t92;
+        let t104: S = t102 + t103;
+        let __start_sin_beta: S = t101 - t104;
+        let t109: S = <S as ::mechgen_runtime::Scalar>::splat(0.748085265459f64) * t21;
+        let t111: S = <S as ::mechgen_runtime::Scalar>::splat(2.97429772655f64) * t25;
+        let t113: S = <S as ::mechgen_runtime::Scalar>::splat(1734.12957175f64) * t31;
+        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(6295.27829107f64) * t34;
+        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(0.00000524711780908f64)
+            * zu;
+        let t117: S = <S as ::mechgen_runtime::Scalar>::splat(0.00000524711780908f64)
+            * zs;
+        let t119: S = <S as ::mechgen_runtime::Scalar>::splat(0.148687402923f64) * t17;
+        let t121: S = <S as ::mechgen_runtime::Scalar>::splat(0.04471317936f64) * t23;
+        let t123: S = <S as ::mechgen_runtime::Scalar>::splat(1.0515821265f64) * t27;
+        let t125: S = <S as ::mechgen_runtime::Scalar>::splat(54.4885089653f64) * t28;
+        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(266.025755712f64) * t29;
+        let t129: S = <S as ::mechgen_runtime::Scalar>::splat(28987.2248424f64) * t36;
+        let t131: S = <S as ::mechgen_runtime::Scalar>::splat(112305.989197f64) * t37;
+        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t116;
+        let t133: S = t109 + t111;
+        let t134: S = t113 + t115;
+        let t135: S = t132 + t133;
+        let t136: S = t135 + t134;
+        let t137: S = t117 + t119;
+        let t138: S = t121 + t123;
+        let t139: S = t125 + t127;
+        let t140: S = t129 + t131;
+        let t141: S = t137 + t138;
+        let t142: S = t139 + t140;
+        let t143: S = t141 + t142;
+        let __start_cos_beta: S = t136 - t143;
+        let t145: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __start_sin_beta;
-        let t105: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __start_cos_beta;
-        let t106: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __start_sin_beta;
-        let t107: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __start_YC;
-        let t108: S = t105 + t106;
-        let t109: S = t107 - t108;
-        let t110: S = t109 * t109;
-        let t111: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t149: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __start_YC;
+        let t150: S = t146 + t148;
+        let t151: S = t149 - t150;
+        let t152: S = t151 * t151;
+        let t153: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __start_cos_beta;
-        let t112: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t104;
-        let t113: S = t112 + zu;
-        let t114: S = t111 + zs;
-        let t115: S = t113 - t114;
-        let t116: S = t115 * t115;
-        let t118: S = t116 + t110;
-        let t119: S = t118 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
-        let t120: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t122: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t154: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t145;
+        let t155: S = t154 + zu;
+        let t156: S = t153 + zs;
+        let t157: S = t155 - t156;
+        let t158: S = t157 * t157;
+        let t160: S = t158 + t152;
+        let t161: S = t160 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t162: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
+        let t163: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
             * __start_cos_beta;
-        let t124: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
             * __start_sin_beta;
-        let t125: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t120;
-        let t126: S = t122 + t124;
-        let t127: S = t125 - t126;
-        let t128: S = t104 - t111;
-        let t129: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t109;
-        let t130: S = t129 * t128;
-        let t131: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t115;
-        let t132: S = t131 * t108;
-        let t133: S = t132 + t130;
-        let t135: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t162;
+        let t166: S = t163 + t164;
+        let t167: S = t165 - t166;
+        let t168: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
             * __start_sin_beta;
-        let t137: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
+        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
+        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t168;
+        let t172: S = t171 + t12;
+        let t173: S = t169 + t170;
+        let t174: S = t172 - t173;
+        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __start_cos_beta;
+        let t177: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
+        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t179: S = t175 + t15;
+        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t177;
+        let t181: S = t180 + t178;
+        let t182: S = t179 - t181;
+        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
             * __start_sin_beta;
-        let t138: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
-            * __start_cos_beta;
-        let t139: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
-            * __start_cos_beta;
-        let t140: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
-            * __start_cos_beta;
-        let t141: S = t135 - t140;
-        let t142: S = t138 + t137;
-        let t143: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t186: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
             * __start_sin_beta;
-        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t139;
-        let t145: S = __start_YC + t143;
-        let t146: S = t144 - t145;
-        let t147: S = t146 * t142;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
             * __start_cos_beta;
-        let t149: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t188: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __start_cos_beta;
+        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * __start_cos_beta;
+        let t190: S = t184 - t189;
+        let t191: S = t187 + t186;
+        let t193: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
             * __start_sin_beta;
-        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
-        let t151: S = t148 + t149;
-        let t152: S = t151 + zu;
-        let t153: S = t150 - t152;
-        let t154: S = t153 * t141;
-        let t155: S = t154 - t147;
-        let t156: S = t140 - t135;
-        let t157: S = -t151;
-        let t158: S = t142 * t157;
-        let t159: S = t146 * t156;
-        let t160: S = t143 - t139;
-        let t161: S = t141 * t160;
-        let t162: S = t153 * t142;
-        let t163: S = t162 + t161;
-        let t164: S = t159 + t158;
-        let t165: S = t163 - t164;
-        let t166: S = t127 * t165;
-        let t167: S = t142 * t133;
-        let t168: S = t166 - t167;
-        let t169: S = ::mechgen_runtime::Scalar::recip(t168);
-        let t170: S = t119 * t165;
-        let t171: S = t133 * t155;
-        let t172: S = t170 - t171;
-        let t173: S = t172 * t169;
-        let __newton_YC_1: S = __start_YC - t173;
-        let t176: S = t119 * t142;
-        let t177: S = t127 * t155;
-        let t178: S = t177 - t176;
-        let t179: S = t178 * t178;
-        let t180: S = t168 * t168;
-        let t181: S = ::mechgen_runtime::Scalar::recip(t180);
-        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.023809523809523808f64)
-            * t179;
-        let t184: S = t183 * t181;
-        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t184;
-        let t186: S = t179 * t181;
-        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) * t185;
-        let t188: S = t187 * t186;
-        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t188;
-        let t191: S = <S as ::mechgen_runtime::Scalar>::splat(0.16666666666666666f64)
-            * t189;
-        let t192: S = t191 * t186;
-        let t193: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t192;
-        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(0.017857142857142856f64)
-            * t179;
-        let t196: S = t195 * t181;
-        let t197: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t196;
-        let t199: S = <S as ::mechgen_runtime::Scalar>::splat(0.03333333333333333f64)
-            * t197;
-        let t200: S = t199 * t186;
-        let t201: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t200;
-        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(0.08333333333333333f64)
-            * t201;
-        let t204: S = t203 * t186;
-        let t205: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t204;
-        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t205;
-        let t208: S = t207 * t186;
-        let t209: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t208;
-        let t210: S = __start_sin_beta * t209;
-        let t211: S = __start_cos_beta * t193;
-        let t212: S = t178 * t169;
-        let t213: S = t211 * t212;
-        let __newton_sin_beta_1: S = t210 - t213;
-        let t215: S = __start_cos_beta * t209;
-        let t216: S = __start_sin_beta * t193;
-        let t217: S = t216 * t212;
-        let __newton_cos_beta_1: S = t215 + t217;
-        let t219: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t188;
+        let t195: S = __start_YC + t193;
+        let t196: S = t194 - t195;
+        let t197: S = t196 * t191;
+        let t198: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_cos_beta;
+        let t199: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __start_sin_beta;
+        let t200: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t201: S = t198 + t199;
+        let t202: S = t201 + zu;
+        let t203: S = t200 - t202;
+        let t204: S = t203 * t190;
+        let t205: S = t204 - t197;
+        let t206: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t203;
+        let t208: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __start_cos_beta;
+        let t210: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __start_sin_beta;
+        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t196;
+        let t212: S = t208 + t206;
+        let t213: S = t210 + t211;
+        let t214: S = t212 - t213;
+        let t215: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __start_cos_beta;
+        let t216: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __start_sin_beta;
+        let t217: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t196;
+        let t218: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t203;
+        let t219: S = t215 + t216;
+        let t220: S = t217 + t218;
+        let t221: S = t219 + t220;
+        let t222: S = -t221;
+        let t223: S = __start_sin_beta * __start_sin_beta;
+        let t224: S = __start_cos_beta * __start_cos_beta;
+        let t225: S = t224 + t223;
+        let t226: S = t225 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t227: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t228: S = t227 * t214;
+        let t229: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t230: S = t229 * t222;
+        let t231: S = t228 - t230;
+        let t232: S = t167 * t231;
+        let t233: S = t174 * t191;
+        let t234: S = t182 * t191;
+        let t235: S = t229 * t234;
+        let t236: S = t227 * t233;
+        let t237: S = t235 + t232;
+        let t238: S = t237 - t236;
+        let t239: S = t227 * t174;
+        let t240: S = t229 * t182;
+        let t241: S = t239 - t240;
+        let t242: S = t174 * t222;
+        let t243: S = t182 * t214;
+        let t244: S = t242 - t243;
+        let t245: S = ::mechgen_runtime::Scalar::recip(t238);
+        let t246: S = t161 * t231;
+        let t247: S = t241 * t205;
+        let t248: S = t226 * t244;
+        let t249: S = t248 + t246;
+        let t250: S = t249 - t247;
+        let t251: S = t245 * t250;
+        let __newton_YC_1: S = __start_YC - t251;
+        let t253: S = t167 * t222;
+        let t254: S = t253 - t234;
+        let t255: S = t161 * t191;
+        let t256: S = t167 * t205;
+        let t257: S = t227 * t256;
+        let t258: S = t226 * t254;
+        let t259: S = t227 * t255;
+        let t260: S = t259 + t258;
+        let t261: S = t257 - t260;
+        let t262: S = t261 * t245;
+        let __newton_sin_beta_1: S = __start_sin_beta - t262;
+        let t264: S = t167 * t214;
+        let t265: S = t264 - t233;
+        let t266: S = t229 * t255;
+        let t267: S = t226 * t265;
+        let t268: S = t229 * t256;
+        let t269: S = t266 + t267;
+        let t270: S = t269 - t268;
+        let t271: S = t245 * t270;
+        let __newton_cos_beta_1: S = __start_cos_beta - t271;
+        let t273: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __newton_sin_beta_1;
-        let t220: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t274: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __newton_cos_beta_1;
-        let t221: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t275: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __newton_sin_beta_1;
-        let t222: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __newton_YC_1;
-        let t223: S = t220 + t221;
-        let t224: S = t222 - t223;
-        let t225: S = t224 * t224;
-        let t226: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t276: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __newton_YC_1;
+        let t277: S = t274 + t275;
+        let t278: S = t276 - t277;
+        let t279: S = t278 * t278;
+        let t280: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __newton_cos_beta_1;
-        let t227: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t219;
-        let t228: S = t227 + zu;
-        let t229: S = t226 + zs;
-        let t230: S = t228 - t229;
-        let t231: S = t230 * t230;
-        let t232: S = t231 + t225;
-        let t233: S = t232 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
-        let t234: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __newton_YC_1;
-        let t235: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t281: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t273;
+        let t282: S = t281 + zu;
+        let t283: S = t280 + zs;
+        let t284: S = t282 - t283;
+        let t285: S = t284 * t284;
+        let t286: S = t285 + t279;
+        let t287: S = t286 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __newton_YC_1;
+        let t289: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
             * __newton_cos_beta_1;
-        let t236: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t290: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
             * __newton_sin_beta_1;
-        let t237: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t234;
-        let t238: S = t235 + t236;
-        let t239: S = t237 - t238;
-        let t240: S = t219 - t226;
-        let t241: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t224;
-        let t242: S = t241 * t240;
-        let t243: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t230;
-        let t244: S = t243 * t223;
-        let t245: S = t244 + t242;
-        let t246: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t291: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t288;
+        let t292: S = t289 + t290;
+        let t293: S = t291 - t292;
+        let t294: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
             * __newton_sin_beta_1;
-        let t247: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __newton_YC_1;
+        let t296: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t294;
+        let t297: S = t296 + t12;
+        let t298: S = t295 + t170;
+        let t299: S = t297 - t298;
+        let t300: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __newton_cos_beta_1;
+        let t301: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __newton_YC_1;
+        let t302: S = t300 + t15;
+        let t303: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t301;
+        let t304: S = t303 + t178;
+        let t305: S = t302 - t304;
+        let t306: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
             * __newton_sin_beta_1;
-        let t248: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
-            * __newton_cos_beta_1;
-        let t249: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
-            * __newton_cos_beta_1;
-        let t250: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
-            * __newton_cos_beta_1;
-        let t251: S = t246 - t250;
-        let t252: S = t248 + t247;
-        let t253: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
             * __newton_sin_beta_1;
-        let t254: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t249;
-        let t255: S = __newton_YC_1 + t253;
-        let t256: S = t254 - t255;
-        let t257: S = t256 * t252;
-        let t258: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t308: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
             * __newton_cos_beta_1;
-        let t259: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t309: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __newton_cos_beta_1;
+        let t310: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * __newton_cos_beta_1;
+        let t311: S = t306 - t310;
+        let t312: S = t308 + t307;
+        let t313: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
             * __newton_sin_beta_1;
-        let t260: S = t258 + t259;
-        let t261: S = t260 + zu;
-        let t262: S = t150 - t261;
-        let t263: S = t262 * t251;
-        let t264: S = t263 - t257;
-        let t265: S = t250 - t246;
-        let t266: S = -t260;
-        let t267: S = t252 * t266;
-        let t268: S = t256 * t265;
-        let t269: S = t253 - t249;
-        let t270: S = t251 * t269;
-        let t271: S = t262 * t252;
-        let t272: S = t271 + t270;
-        let t273: S = t268 + t267;
-        let t274: S = t272 - t273;
-        let t275: S = t239 * t274;
-        let t276: S = t252 * t245;
-        let t277: S = t275 - t276;
-        let t278: S = ::mechgen_runtime::Scalar::recip(t277);
-        let t279: S = t233 * t274;
-        let t280: S = t245 * t264;
-        let t281: S = t279 - t280;
-        let t282: S = t281 * t278;
-        let t283: S = __newton_YC_1 - t282;
-        let __newton_beta_1: S = __start_beta - t212;
-        let t285: S = t233 * t252;
-        let t286: S = t239 * t264;
-        let t287: S = t286 - t285;
-        let t288: S = t287 * t278;
-        let t289: S = __newton_beta_1 - t288;
-        let t290: S = t287 * t287;
-        let t291: S = t277 * t277;
-        let t292: S = ::mechgen_runtime::Scalar::recip(t291);
-        let t293: S = <S as ::mechgen_runtime::Scalar>::splat(0.023809523809523808f64)
-            * t290;
-        let t294: S = t293 * t292;
-        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t294;
-        let t296: S = t290 * t292;
-        let t297: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) * t295;
-        let t298: S = t297 * t296;
-        let t299: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t298;
-        let t300: S = <S as ::mechgen_runtime::Scalar>::splat(0.16666666666666666f64)
-            * t299;
-        let t301: S = t300 * t296;
-        let t302: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t301;
-        let t303: S = <S as ::mechgen_runtime::Scalar>::splat(0.017857142857142856f64)
-            * t290;
-        let t304: S = t303 * t292;
-        let t305: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t304;
-        let t306: S = <S as ::mechgen_runtime::Scalar>::splat(0.03333333333333333f64)
-            * t305;
-        let t307: S = t306 * t296;
-        let t308: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t307;
-        let t309: S = <S as ::mechgen_runtime::Scalar>::splat(0.08333333333333333f64)
-            * t308;
-        let t310: S = t309 * t296;
-        let t311: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t310;
-        let t312: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t311;
-        let t313: S = t312 * t296;
-        let t314: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t313;
-        let t315: S = __newton_sin_beta_1 * t314;
-        let t316: S = __newton_cos_beta_1 * t302;
-        let t317: S = t316 * t288;
-        let t318: S = t315 - t317;
-        let t319: S = __newton_cos_beta_1 * t314;
-        let t320: S = __newton_sin_beta_1 * t302;
-        let t321: S = t320 * t288;
-        let t322: S = t319 + t321;
-        [t283, t289, t318, t322]
+        let t314: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t309;
+        let t315: S = __newton_YC_1 + t313;
+        let t316: S = t314 - t315;
+        let t317: S = t316 * t312;
+        let t318: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __newton_cos_beta_1;
+        let t319: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __newton_sin_beta_1;
+        let t320: S = t318 + t319;
+        let t321: S = t320 + zu;
+        let t322: S = t200 - t321;
+        let t323: S = t322 * t311;
+        let t324: S = t323 - t317;
+        let t325: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t322;
+        let t326: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __newton_cos_beta_1;
+        let t327: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __newton_sin_beta_1;
+        let t328: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t316;
+        let t329: S = t326 + t325;
+        let t330: S = t327 + t328;
+        let t331: S = t329 - t330;
+        let t332: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __newton_cos_beta_1;
+        let t333: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __newton_sin_beta_1;
+        let t334: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t316;
+        let t335: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t322;
+        let t336: S = t332 + t333;
+        let t337: S = t334 + t335;
+        let t338: S = t336 + t337;
+        let t339: S = -t338;
+        let t340: S = __newton_sin_beta_1 * __newton_sin_beta_1;
+        let t341: S = __newton_cos_beta_1 * __newton_cos_beta_1;
+        let t342: S = t341 + t340;
+        let t343: S = t342 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t344: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+            * __newton_cos_beta_1;
+        let t345: S = t344 * t331;
+        let t346: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+            * __newton_sin_beta_1;
+        let t347: S = t346 * t339;
+        let t348: S = t345 - t347;
+        let t349: S = t293 * t348;
+        let t350: S = t299 * t312;
+        let t351: S = t305 * t312;
+        let t352: S = t346 * t351;
+        let t353: S = t344 * t350;
+        let t354: S = t352 + t349;
+        let t355: S = t354 - t353;
+        let t356: S = t344 * t299;
+        let t357: S = t346 * t305;
+        let t358: S = t356 - t357;
+        let t359: S = t299 * t339;
+        let t360: S = t305 * t331;
+        let t361: S = t359 - t360;
+        let t362: S = ::mechgen_runtime::Scalar::recip(t355);
+        let t363: S = t287 * t348;
+        let t364: S = t358 * t324;
+        let t365: S = t343 * t361;
+        let t366: S = t365 + t363;
+        let t367: S = t366 - t364;
+        let t368: S = t362 * t367;
+        let t369: S = __newton_YC_1 - t368;
+        let t370: S = t293 * t339;
+        let t371: S = t370 - t351;
+        let t372: S = t293 * t331;
+        let t373: S = t372 - t350;
+        let t374: S = t287 * t312;
+        let t375: S = t293 * t324;
+        let t376: S = t344 * t375;
+        let t377: S = t343 * t371;
+        let t378: S = t344 * t374;
+        let t379: S = t378 + t377;
+        let t380: S = t376 - t379;
+        let t381: S = t380 * t362;
+        let t382: S = __newton_sin_beta_1 - t381;
+        let t383: S = t346 * t374;
+        let t384: S = t343 * t373;
+        let t385: S = t346 * t375;
+        let t386: S = t383 + t384;
+        let t387: S = t386 - t385;
+        let t388: S = t362 * t387;
+        let t389: S = __newton_cos_beta_1 - t388;
+        let t390: S = ::mechgen_runtime::Scalar::atan2(t382, t389);
+        [t369, t390, t382, t389]
     }
     /// The pose after 2 Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: carried through the Newton steps by rotation updates, they spare the accelerations their trigonometric calls.
     #[inline]
@@ -709,253 +779,295 @@ pub mod mcpherson_variant {
         let zs: S = q[0];
         let zu: S = q[1];
         let __start_YC: S = guess[0];
-        let __start_beta: S = guess[1];
         let __start_sin_beta: S = guess[2];
         let __start_cos_beta: S = guess[3];
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
+        let t18: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t19: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __start_sin_beta;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __start_cos_beta;
-        let t18: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __start_sin_beta;
-        let t19: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __start_YC;
-        let t20: S = t17 + t18;
-        let t21: S = t19 - t20;
-        let t22: S = t21 * t21;
-        let t23: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t23: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __start_YC;
+        let t24: S = t20 + t22;
+        let t25: S = t23 - t24;
+        let t26: S = t25 * t25;
+        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __start_cos_beta;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t16;
-        let t25: S = t24 + zu;
-        let t26: S = t23 + zs;
-        let t27: S = t25 - t26;
-        let t28: S = t27 * t27;
-        let t30: S = t28 + t22;
-        let t31: S = t30 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t19;
+        let t29: S = t28 + zu;
+        let t30: S = t27 + zs;
+        let t31: S = t29 - t30;
+        let t32: S = t31 * t31;
+        let t34: S = t32 + t26;
+        let t35: S = t34 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t36: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
+        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
             * __start_cos_beta;
-        let t36: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
             * __start_sin_beta;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t32;
-        let t38: S = t34 + t36;
-        let t39: S = t37 - t38;
-        let t40: S = t16 - t23;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t21;
-        let t42: S = t41 * t40;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t27;
-        let t44: S = t43 * t20;
-        let t45: S = t44 + t42;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t36;
+        let t40: S = t37 + t38;
+        let t41: S = t39 - t40;
+        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
             * __start_sin_beta;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
+        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
+        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t42;
+        let t46: S = t45 + t15;
+        let t47: S = t43 + t44;
+        let t48: S = t46 - t47;
+        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __start_cos_beta;
+        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
+        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t53: S = t49 + t18;
+        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t51;
+        let t55: S = t54 + t52;
+        let t56: S = t53 - t55;
+        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
             * __start_sin_beta;
-        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
-            * __start_cos_beta;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_cos_beta;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
-            * __start_cos_beta;
-        let t53: S = t47 - t52;
-        let t54: S = t50 + t49;
-        let t55: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t60: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
             * __start_sin_beta;
-        let t56: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t51;
-        let t57: S = __start_YC + t55;
-        let t58: S = t56 - t57;
-        let t59: S = t58 * t54;
-        let t60: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
             * __start_cos_beta;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_sin_beta;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
-        let t63: S = t60 + t61;
-        let t64: S = t63 + zu;
-        let t65: S = t62 - t64;
-        let t66: S = t65 * t53;
-        let t67: S = t66 - t59;
-        let t68: S = t52 - t47;
-        let t69: S = -t63;
-        let t70: S = t54 * t69;
-        let t71: S = t58 * t68;
-        let t72: S = t55 - t51;
-        let t73: S = t53 * t72;
-        let t74: S = t65 * t54;
-        let t75: S = t74 + t73;
-        let t76: S = t71 + t70;
-        let t77: S = t75 - t76;
-        let t78: S = t39 * t77;
-        let t79: S = t54 * t45;
-        let t80: S = t78 - t79;
-        let t81: S = ::mechgen_runtime::Scalar::recip(t80);
-        let t82: S = t31 * t77;
-        let t83: S = t45 * t67;
-        let t84: S = t82 - t83;
-        let t85: S = t84 * t81;
-        let __warm_YC_1: S = __start_YC - t85;
-        let t88: S = t31 * t54;
-        let t89: S = t39 * t67;
-        let t90: S = t89 - t88;
-        let t91: S = t90 * t90;
-        let t92: S = t80 * t80;
-        let t93: S = ::mechgen_runtime::Scalar::recip(t92);
-        let t95: S = <S as ::mechgen_runtime::Scalar>::splat(0.023809523809523808f64)
-            * t91;
-        let t96: S = t95 * t93;
-        let t97: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t96;
-        let t98: S = t91 * t93;
-        let t99: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) * t97;
-        let t100: S = t99 * t98;
-        let t101: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t100;
-        let t103: S = <S as ::mechgen_runtime::Scalar>::splat(0.16666666666666666f64)
-            * t101;
-        let t104: S = t103 * t98;
-        let t105: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t104;
-        let t107: S = <S as ::mechgen_runtime::Scalar>::splat(0.017857142857142856f64)
-            * t91;
-        let t108: S = t107 * t93;
-        let t109: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t108;
-        let t111: S = <S as ::mechgen_runtime::Scalar>::splat(0.03333333333333333f64)
-            * t109;
-        let t112: S = t111 * t98;
-        let t113: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t112;
-        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(0.08333333333333333f64)
-            * t113;
-        let t116: S = t115 * t98;
-        let t117: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t116;
-        let t119: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t117;
-        let t120: S = t119 * t98;
-        let t121: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t120;
-        let t122: S = __start_sin_beta * t121;
-        let t123: S = __start_cos_beta * t105;
-        let t124: S = t90 * t81;
-        let t125: S = t123 * t124;
-        let __warm_sin_beta_1: S = t122 - t125;
-        let t127: S = __start_cos_beta * t121;
-        let t128: S = __start_sin_beta * t105;
-        let t129: S = t128 * t124;
-        let __warm_cos_beta_1: S = t127 + t129;
-        let t131: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_cos_beta;
+        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * __start_cos_beta;
+        let t64: S = t58 - t63;
+        let t65: S = t61 + t60;
+        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_sin_beta;
+        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t62;
+        let t69: S = __start_YC + t67;
+        let t70: S = t68 - t69;
+        let t71: S = t70 * t65;
+        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_cos_beta;
+        let t73: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_sin_beta;
+        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t75: S = t72 + t73;
+        let t76: S = t75 + zu;
+        let t77: S = t74 - t76;
+        let t78: S = t77 * t64;
+        let t79: S = t78 - t71;
+        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t77;
+        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __start_cos_beta;
+        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __start_sin_beta;
+        let t85: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t70;
+        let t86: S = t82 + t80;
+        let t87: S = t84 + t85;
+        let t88: S = t86 - t87;
+        let t89: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __start_cos_beta;
+        let t90: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __start_sin_beta;
+        let t91: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t70;
+        let t92: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t77;
+        let t93: S = t89 + t90;
+        let t94: S = t91 + t92;
+        let t95: S = t93 + t94;
+        let t96: S = -t95;
+        let t97: S = __start_sin_beta * __start_sin_beta;
+        let t98: S = __start_cos_beta * __start_cos_beta;
+        let t100: S = t98 + t97;
+        let t101: S = t100 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t103: S = t102 * t88;
+        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t105: S = t104 * t96;
+        let t106: S = t103 - t105;
+        let t107: S = t41 * t106;
+        let t108: S = t48 * t65;
+        let t109: S = t56 * t65;
+        let t110: S = t104 * t109;
+        let t111: S = t102 * t108;
+        let t112: S = t110 + t107;
+        let t113: S = t112 - t111;
+        let t114: S = t102 * t48;
+        let t115: S = t104 * t56;
+        let t116: S = t114 - t115;
+        let t117: S = t48 * t96;
+        let t118: S = t56 * t88;
+        let t119: S = t117 - t118;
+        let t120: S = ::mechgen_runtime::Scalar::recip(t113);
+        let t121: S = t35 * t106;
+        let t122: S = t116 * t79;
+        let t123: S = t101 * t119;
+        let t124: S = t123 + t121;
+        let t125: S = t124 - t122;
+        let t126: S = t120 * t125;
+        let __warm_YC_1: S = __start_YC - t126;
+        let t128: S = t41 * t96;
+        let t129: S = t128 - t109;
+        let t130: S = t35 * t65;
+        let t131: S = t41 * t79;
+        let t132: S = t102 * t131;
+        let t133: S = t101 * t129;
+        let t134: S = t102 * t130;
+        let t135: S = t134 + t133;
+        let t136: S = t132 - t135;
+        let t137: S = t136 * t120;
+        let __warm_sin_beta_1: S = __start_sin_beta - t137;
+        let t139: S = t41 * t88;
+        let t140: S = t139 - t108;
+        let t141: S = t104 * t130;
+        let t142: S = t101 * t140;
+        let t143: S = t104 * t131;
+        let t144: S = t141 + t142;
+        let t145: S = t144 - t143;
+        let t146: S = t120 * t145;
+        let __warm_cos_beta_1: S = __start_cos_beta - t146;
+        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __warm_sin_beta_1;
-        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t149: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
             * __warm_cos_beta_1;
-        let t133: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __warm_sin_beta_1;
-        let t134: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __warm_YC_1;
-        let t135: S = t132 + t133;
-        let t136: S = t134 - t135;
-        let t137: S = t136 * t136;
-        let t138: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __warm_YC_1;
+        let t152: S = t149 + t150;
+        let t153: S = t151 - t152;
+        let t154: S = t153 * t153;
+        let t155: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
             * __warm_cos_beta_1;
-        let t139: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t131;
-        let t140: S = t139 + zu;
-        let t141: S = t138 + zs;
-        let t142: S = t140 - t141;
-        let t143: S = t142 * t142;
-        let t144: S = t143 + t137;
-        let t145: S = t144 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_YC_1;
-        let t147: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t156: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t148;
+        let t157: S = t156 + zu;
+        let t158: S = t155 + zs;
+        let t159: S = t157 - t158;
+        let t160: S = t159 * t159;
+        let t161: S = t160 + t154;
+        let t162: S = t161 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t163: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_YC_1;
+        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
             * __warm_cos_beta_1;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
             * __warm_sin_beta_1;
-        let t149: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t146;
-        let t150: S = t147 + t148;
-        let t151: S = t149 - t150;
-        let t152: S = t131 - t138;
-        let t153: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t136;
-        let t154: S = t153 * t152;
-        let t155: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t142;
-        let t156: S = t155 * t135;
-        let t157: S = t156 + t154;
-        let t158: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
-            * __warm_sin_beta_1;
-        let t159: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
-            * __warm_sin_beta_1;
-        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
-            * __warm_cos_beta_1;
-        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
-            * __warm_cos_beta_1;
-        let t162: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
-            * __warm_cos_beta_1;
-        let t163: S = t158 - t162;
-        let t164: S = t160 + t159;
-        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
-            * __warm_sin_beta_1;
-        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t161;
-        let t167: S = __warm_YC_1 + t165;
+        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t163;
+        let t167: S = t164 + t165;
         let t168: S = t166 - t167;
-        let t169: S = t168 * t164;
-        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
-            * __warm_cos_beta_1;
-        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
             * __warm_sin_beta_1;
-        let t172: S = t170 + t171;
-        let t173: S = t172 + zu;
-        let t174: S = t62 - t173;
-        let t175: S = t174 * t163;
-        let t176: S = t175 - t169;
-        let t177: S = t162 - t158;
-        let t178: S = -t172;
-        let t179: S = t164 * t178;
-        let t180: S = t168 * t177;
-        let t181: S = t165 - t161;
-        let t182: S = t163 * t181;
-        let t183: S = t174 * t164;
-        let t184: S = t183 + t182;
-        let t185: S = t180 + t179;
-        let t186: S = t184 - t185;
-        let t187: S = t151 * t186;
-        let t188: S = t164 * t157;
-        let t189: S = t187 - t188;
-        let t190: S = ::mechgen_runtime::Scalar::recip(t189);
-        let t191: S = t145 * t186;
-        let t192: S = t157 * t176;
-        let t193: S = t191 - t192;
-        let t194: S = t193 * t190;
-        let t195: S = __warm_YC_1 - t194;
-        let __warm_beta_1: S = __start_beta - t124;
-        let t197: S = t145 * t164;
-        let t198: S = t151 * t176;
-        let t199: S = t198 - t197;
-        let t200: S = t199 * t190;
-        let t201: S = __warm_beta_1 - t200;
-        let t202: S = t199 * t199;
-        let t203: S = t189 * t189;
-        let t204: S = ::mechgen_runtime::Scalar::recip(t203);
-        let t205: S = <S as ::mechgen_runtime::Scalar>::splat(0.023809523809523808f64)
-            * t202;
-        let t206: S = t205 * t204;
-        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t206;
-        let t208: S = t202 * t204;
-        let t209: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) * t207;
-        let t210: S = t209 * t208;
-        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t210;
-        let t212: S = <S as ::mechgen_runtime::Scalar>::splat(0.16666666666666666f64)
-            * t211;
-        let t213: S = t212 * t208;
-        let t214: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t213;
-        let t215: S = <S as ::mechgen_runtime::Scalar>::splat(0.017857142857142856f64)
-            * t202;
-        let t216: S = t215 * t204;
-        let t217: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t216;
-        let t218: S = <S as ::mechgen_runtime::Scalar>::splat(0.03333333333333333f64)
-            * t217;
-        let t219: S = t218 * t208;
-        let t220: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t219;
-        let t221: S = <S as ::mechgen_runtime::Scalar>::splat(0.08333333333333333f64)
-            * t220;
-        let t222: S = t221 * t208;
-        let t223: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t222;
-        let t224: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t223;
-        let t225: S = t224 * t208;
-        let t226: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) - t225;
-        let t227: S = __warm_sin_beta_1 * t226;
-        let t228: S = __warm_cos_beta_1 * t214;
-        let t229: S = t228 * t200;
-        let t230: S = t227 - t229;
-        let t231: S = __warm_cos_beta_1 * t226;
-        let t232: S = __warm_sin_beta_1 * t214;
-        let t233: S = t232 * t200;
-        let t234: S = t231 + t233;
-        [t195, t201, t230, t234]
+        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __warm_YC_1;
+        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t169;
+        let t172: S = t171 + t15;
+        let t173: S = t170 + t44;
+        let t174: S = t172 - t173;
+        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __warm_cos_beta_1;
+        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __warm_YC_1;
+        let t177: S = t175 + t18;
+        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t176;
+        let t179: S = t178 + t52;
+        let t180: S = t177 - t179;
+        let t181: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * __warm_sin_beta_1;
+        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * __warm_sin_beta_1;
+        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * __warm_cos_beta_1;
+        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __warm_cos_beta_1;
+        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * __warm_cos_beta_1;
+        let t186: S = t181 - t185;
+        let t187: S = t183 + t182;
+        let t188: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __warm_sin_beta_1;
+        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t184;
+        let t190: S = __warm_YC_1 + t188;
+        let t191: S = t189 - t190;
+        let t192: S = t191 * t187;
+        let t193: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __warm_cos_beta_1;
+        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __warm_sin_beta_1;
+        let t195: S = t193 + t194;
+        let t196: S = t195 + zu;
+        let t197: S = t74 - t196;
+        let t198: S = t197 * t186;
+        let t199: S = t198 - t192;
+        let t200: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t197;
+        let t201: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __warm_cos_beta_1;
+        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __warm_sin_beta_1;
+        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t191;
+        let t204: S = t201 + t200;
+        let t205: S = t202 + t203;
+        let t206: S = t204 - t205;
+        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __warm_cos_beta_1;
+        let t208: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __warm_sin_beta_1;
+        let t209: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t191;
+        let t210: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t197;
+        let t211: S = t207 + t208;
+        let t212: S = t209 + t210;
+        let t213: S = t211 + t212;
+        let t214: S = -t213;
+        let t215: S = __warm_sin_beta_1 * __warm_sin_beta_1;
+        let t216: S = __warm_cos_beta_1 * __warm_cos_beta_1;
+        let t217: S = t216 + t215;
+        let t218: S = t217 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t219: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_cos_beta_1;
+        let t220: S = t219 * t206;
+        let t221: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_sin_beta_1;
+        let t222: S = t221 * t214;
+        let t223: S = t220 - t222;
+        let t224: S = t168 * t223;
+        let t225: S = t174 * t187;
+        let t226: S = t180 * t187;
+        let t227: S = t221 * t226;
+        let t228: S = t219 * t225;
+        let t229: S = t227 + t224;
+        let t230: S = t229 - t228;
+        let t231: S = t219 * t174;
+        let t232: S = t221 * t180;
+        let t233: S = t231 - t232;
+        let t234: S = t174 * t214;
+        let t235: S = t180 * t206;
+        let t236: S = t234 - t235;
+        let t237: S = ::mechgen_runtime::Scalar::recip(t230);
+        let t238: S = t162 * t223;
+        let t239: S = t233 * t199;
+        let t240: S = t218 * t236;
+        let t241: S = t240 + t238;
+        let t242: S = t241 - t239;
+        let t243: S = t237 * t242;
+        let t244: S = __warm_YC_1 - t243;
+        let t245: S = t168 * t214;
+        let t246: S = t245 - t226;
+        let t247: S = t168 * t206;
+        let t248: S = t247 - t225;
+        let t249: S = t162 * t187;
+        let t250: S = t168 * t199;
+        let t251: S = t219 * t250;
+        let t252: S = t218 * t246;
+        let t253: S = t219 * t249;
+        let t254: S = t253 + t252;
+        let t255: S = t251 - t254;
+        let t256: S = t255 * t237;
+        let t257: S = __warm_sin_beta_1 - t256;
+        let t258: S = t221 * t249;
+        let t259: S = t218 * t248;
+        let t260: S = t221 * t250;
+        let t261: S = t258 + t259;
+        let t262: S = t261 - t260;
+        let t263: S = t237 * t262;
+        let t264: S = __warm_cos_beta_1 - t263;
+        let t265: S = ::mechgen_runtime::Scalar::atan2(t257, t264);
+        [t244, t265, t257, t264]
     }
     /// Accelerations at a given pose, with a status: `SINGULAR` when the pose does not satisfy
     /// the constraints or is singular, or a mass-matrix pivot is not positive; `NON_FINITE` when
@@ -1332,8 +1444,398 @@ pub mod mcpherson_variant {
         u: &[S; 1],
         ud: &[S; 1],
     ) -> ([S; 2], ::mechgen_runtime::Status) {
-        let pose = solve_pose(p, q);
+        let pose = pose_for_rhs(p, q);
         rhs_at_pose(p, t, q, qd, u, ud, &pose)
+    }
+    /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
+    #[inline]
+    fn pose_for_rhs<S: ::mechgen_runtime::Scalar>(p: &Params<S>, q: &[S; 2]) -> [S; 4] {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let t12: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
+        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t16: S = zu - zs;
+        let t17: S = t16 * t16;
+        let t21: S = t17 * t16;
+        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.245905079065f64) * t21;
+        let t23: S = t17 * t17;
+        let t25: S = t23 * t16;
+        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.372754856281f64) * t25;
+        let t27: S = t21 * t21;
+        let t28: S = t27 * t16;
+        let t29: S = t23 * t23;
+        let t31: S = t29 * t16;
+        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(1977.56641305f64) * t31;
+        let t34: S = t25 * t25;
+        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(7094.00846694f64) * t34;
+        let t36: S = t34 * t16;
+        let t37: S = t27 * t27;
+        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990121755456f64) * zu;
+        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990121755456f64) * zs;
+        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(1.24605416593f64) * t17;
+        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(2.80140811777f64) * t23;
+        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(13.8870904405f64) * t27;
+        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(83.1196735286f64) * t28;
+        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(389.477081974f64) * t29;
+        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(36110.8799378f64) * t36;
+        let t53: S = <S as ::mechgen_runtime::Scalar>::splat(139393.272415f64) * t37;
+        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t38;
+        let t55: S = t22 + t26;
+        let t56: S = t32 + t35;
+        let t57: S = t54 + t55;
+        let t58: S = t57 + t56;
+        let t59: S = t39 + t41;
+        let t60: S = t43 + t45;
+        let t61: S = t47 + t49;
+        let t62: S = t51 + t53;
+        let t63: S = t59 + t60;
+        let t64: S = t61 + t62;
+        let t65: S = t63 + t64;
+        let __start_YC: S = t58 - t65;
+        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(1.37822446626f64) * t17;
+        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(1.72607655001f64) * t21;
+        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(8.3793800308f64) * t23;
+        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(13.4912285298f64) * t25;
+        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(53.0572358362f64) * t27;
+        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(490.821240596f64) * t28;
+        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(1791.67880686f64) * t29;
+        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(181228.303709f64) * t36;
+        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(657659.531444f64) * t37;
+        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(0.545387819695f64) * zs;
+        let t88: S = <S as ::mechgen_runtime::Scalar>::splat(0.545387819695f64) * zu;
+        let t90: S = <S as ::mechgen_runtime::Scalar>::splat(9180.64920786f64) * t31;
+        let t92: S = <S as ::mechgen_runtime::Scalar>::splat(33527.0249084f64) * t34;
+        let t93: S = t86 + t68;
+        let t94: S = t70 + t72;
+        let t95: S = t74 + t76;
+        let t96: S = t78 + t80;
+        let t97: S = t82 + t84;
+        let t98: S = t93 + t94;
+        let t99: S = t95 + t96;
+        let t100: S = t98 + t99;
+        let t101: S = t100 + t97;
+        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(
+            0.000000000000000052041704279300004f64,
+        ) + t88;
+        let t103: S = t90 + t92;
+        let t104: S = t102 + t103;
+        let __start_sin_beta: S = t101 - t104;
+        let t109: S = <S as ::mechgen_runtime::Scalar>::splat(0.748085265459f64) * t21;
+        let t111: S = <S as ::mechgen_runtime::Scalar>::splat(2.97429772655f64) * t25;
+        let t113: S = <S as ::mechgen_runtime::Scalar>::splat(1734.12957175f64) * t31;
+        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(6295.27829107f64) * t34;
+        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(0.00000524711780908f64)
+            * zu;
+        let t117: S = <S as ::mechgen_runtime::Scalar>::splat(0.00000524711780908f64)
+            * zs;
+        let t119: S = <S as ::mechgen_runtime::Scalar>::splat(0.148687402923f64) * t17;
+        let t121: S = <S as ::mechgen_runtime::Scalar>::splat(0.04471317936f64) * t23;
+        let t123: S = <S as ::mechgen_runtime::Scalar>::splat(1.0515821265f64) * t27;
+        let t125: S = <S as ::mechgen_runtime::Scalar>::splat(54.4885089653f64) * t28;
+        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(266.025755712f64) * t29;
+        let t129: S = <S as ::mechgen_runtime::Scalar>::splat(28987.2248424f64) * t36;
+        let t131: S = <S as ::mechgen_runtime::Scalar>::splat(112305.989197f64) * t37;
+        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t116;
+        let t133: S = t109 + t111;
+        let t134: S = t113 + t115;
+        let t135: S = t132 + t133;
+        let t136: S = t135 + t134;
+        let t137: S = t117 + t119;
+        let t138: S = t121 + t123;
+        let t139: S = t125 + t127;
+        let t140: S = t129 + t131;
+        let t141: S = t137 + t138;
+        let t142: S = t139 + t140;
+        let t143: S = t141 + t142;
+        let __start_cos_beta: S = t136 - t143;
+        let t145: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+            * __start_sin_beta;
+        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+            * __start_cos_beta;
+        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+            * __start_sin_beta;
+        let t149: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __start_YC;
+        let t150: S = t146 + t148;
+        let t151: S = t149 - t150;
+        let t152: S = t151 * t151;
+        let t153: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+            * __start_cos_beta;
+        let t154: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t145;
+        let t155: S = t154 + zu;
+        let t156: S = t153 + zs;
+        let t157: S = t155 - t156;
+        let t158: S = t157 * t157;
+        let t160: S = t158 + t152;
+        let t161: S = t160 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t162: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
+        let t163: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+            * __start_cos_beta;
+        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+            * __start_sin_beta;
+        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t162;
+        let t166: S = t163 + t164;
+        let t167: S = t165 - t166;
+        let t168: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __start_sin_beta;
+        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
+        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
+        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t168;
+        let t172: S = t171 + t12;
+        let t173: S = t169 + t170;
+        let t174: S = t172 - t173;
+        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __start_cos_beta;
+        let t177: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
+        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t179: S = t175 + t15;
+        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t177;
+        let t181: S = t180 + t178;
+        let t182: S = t179 - t181;
+        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * __start_sin_beta;
+        let t186: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * __start_sin_beta;
+        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * __start_cos_beta;
+        let t188: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __start_cos_beta;
+        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * __start_cos_beta;
+        let t190: S = t184 - t189;
+        let t191: S = t187 + t186;
+        let t193: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_sin_beta;
+        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t188;
+        let t195: S = __start_YC + t193;
+        let t196: S = t194 - t195;
+        let t197: S = t196 * t191;
+        let t198: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __start_cos_beta;
+        let t199: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __start_sin_beta;
+        let t200: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t201: S = t198 + t199;
+        let t202: S = t201 + zu;
+        let t203: S = t200 - t202;
+        let t204: S = t203 * t190;
+        let t205: S = t204 - t197;
+        let t206: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t203;
+        let t208: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __start_cos_beta;
+        let t210: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __start_sin_beta;
+        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t196;
+        let t212: S = t208 + t206;
+        let t213: S = t210 + t211;
+        let t214: S = t212 - t213;
+        let t215: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __start_cos_beta;
+        let t216: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __start_sin_beta;
+        let t217: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t196;
+        let t218: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t203;
+        let t219: S = t215 + t216;
+        let t220: S = t217 + t218;
+        let t221: S = t219 + t220;
+        let t222: S = -t221;
+        let t223: S = __start_sin_beta * __start_sin_beta;
+        let t224: S = __start_cos_beta * __start_cos_beta;
+        let t225: S = t224 + t223;
+        let t226: S = t225 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t227: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t228: S = t227 * t214;
+        let t229: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t230: S = t229 * t222;
+        let t231: S = t228 - t230;
+        let t232: S = t167 * t231;
+        let t233: S = t174 * t191;
+        let t234: S = t182 * t191;
+        let t235: S = t229 * t234;
+        let t236: S = t227 * t233;
+        let t237: S = t235 + t232;
+        let t238: S = t237 - t236;
+        let t239: S = t227 * t174;
+        let t240: S = t229 * t182;
+        let t241: S = t239 - t240;
+        let t242: S = t174 * t222;
+        let t243: S = t182 * t214;
+        let t244: S = t242 - t243;
+        let t245: S = ::mechgen_runtime::Scalar::recip(t238);
+        let t246: S = t161 * t231;
+        let t247: S = t241 * t205;
+        let t248: S = t226 * t244;
+        let t249: S = t248 + t246;
+        let t250: S = t249 - t247;
+        let t251: S = t245 * t250;
+        let __newton_YC_1: S = __start_YC - t251;
+        let t253: S = t167 * t222;
+        let t254: S = t253 - t234;
+        let t255: S = t161 * t191;
+        let t256: S = t167 * t205;
+        let t257: S = t227 * t256;
+        let t258: S = t226 * t254;
+        let t259: S = t227 * t255;
+        let t260: S = t259 + t258;
+        let t261: S = t257 - t260;
+        let t262: S = t261 * t245;
+        let __newton_sin_beta_1: S = __start_sin_beta - t262;
+        let t264: S = t167 * t214;
+        let t265: S = t264 - t233;
+        let t266: S = t229 * t255;
+        let t267: S = t226 * t265;
+        let t268: S = t229 * t256;
+        let t269: S = t266 + t267;
+        let t270: S = t269 - t268;
+        let t271: S = t245 * t270;
+        let __newton_cos_beta_1: S = __start_cos_beta - t271;
+        let t273: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+            * __newton_sin_beta_1;
+        let t274: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+            * __newton_cos_beta_1;
+        let t275: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+            * __newton_sin_beta_1;
+        let t276: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __newton_YC_1;
+        let t277: S = t274 + t275;
+        let t278: S = t276 - t277;
+        let t279: S = t278 * t278;
+        let t280: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+            * __newton_cos_beta_1;
+        let t281: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t273;
+        let t282: S = t281 + zu;
+        let t283: S = t280 + zs;
+        let t284: S = t282 - t283;
+        let t285: S = t284 * t284;
+        let t286: S = t285 + t279;
+        let t287: S = t286 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __newton_YC_1;
+        let t289: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+            * __newton_cos_beta_1;
+        let t290: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+            * __newton_sin_beta_1;
+        let t291: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t288;
+        let t292: S = t289 + t290;
+        let t293: S = t291 - t292;
+        let t294: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __newton_sin_beta_1;
+        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __newton_YC_1;
+        let t296: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t294;
+        let t297: S = t296 + t12;
+        let t298: S = t295 + t170;
+        let t299: S = t297 - t298;
+        let t300: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+            * __newton_cos_beta_1;
+        let t301: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __newton_YC_1;
+        let t302: S = t300 + t15;
+        let t303: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t301;
+        let t304: S = t303 + t178;
+        let t305: S = t302 - t304;
+        let t306: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * __newton_sin_beta_1;
+        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * __newton_sin_beta_1;
+        let t308: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * __newton_cos_beta_1;
+        let t309: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __newton_cos_beta_1;
+        let t310: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * __newton_cos_beta_1;
+        let t311: S = t306 - t310;
+        let t312: S = t308 + t307;
+        let t313: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __newton_sin_beta_1;
+        let t314: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t309;
+        let t315: S = __newton_YC_1 + t313;
+        let t316: S = t314 - t315;
+        let t317: S = t316 * t312;
+        let t318: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+            * __newton_cos_beta_1;
+        let t319: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+            * __newton_sin_beta_1;
+        let t320: S = t318 + t319;
+        let t321: S = t320 + zu;
+        let t322: S = t200 - t321;
+        let t323: S = t322 * t311;
+        let t324: S = t323 - t317;
+        let t325: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t322;
+        let t326: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __newton_cos_beta_1;
+        let t327: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __newton_sin_beta_1;
+        let t328: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t316;
+        let t329: S = t326 + t325;
+        let t330: S = t327 + t328;
+        let t331: S = t329 - t330;
+        let t332: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+            * __newton_cos_beta_1;
+        let t333: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+            * __newton_sin_beta_1;
+        let t334: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+            * t316;
+        let t335: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+            * t322;
+        let t336: S = t332 + t333;
+        let t337: S = t334 + t335;
+        let t338: S = t336 + t337;
+        let t339: S = -t338;
+        let t340: S = __newton_sin_beta_1 * __newton_sin_beta_1;
+        let t341: S = __newton_cos_beta_1 * __newton_cos_beta_1;
+        let t342: S = t341 + t340;
+        let t343: S = t342 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t344: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+            * __newton_cos_beta_1;
+        let t345: S = t344 * t331;
+        let t346: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+            * __newton_sin_beta_1;
+        let t347: S = t346 * t339;
+        let t348: S = t345 - t347;
+        let t349: S = t293 * t348;
+        let t350: S = t299 * t312;
+        let t351: S = t305 * t312;
+        let t352: S = t346 * t351;
+        let t353: S = t344 * t350;
+        let t354: S = t352 + t349;
+        let t355: S = t354 - t353;
+        let t356: S = t344 * t299;
+        let t357: S = t346 * t305;
+        let t358: S = t356 - t357;
+        let t359: S = t299 * t339;
+        let t360: S = t305 * t331;
+        let t361: S = t359 - t360;
+        let t362: S = ::mechgen_runtime::Scalar::recip(t355);
+        let t363: S = t287 * t348;
+        let t364: S = t358 * t324;
+        let t365: S = t343 * t361;
+        let t366: S = t365 + t363;
+        let t367: S = t366 - t364;
+        let t368: S = t362 * t367;
+        let t369: S = __newton_YC_1 - t368;
+        let t370: S = t293 * t339;
+        let t371: S = t370 - t351;
+        let t372: S = t293 * t331;
+        let t373: S = t372 - t350;
+        let t374: S = t287 * t312;
+        let t375: S = t293 * t324;
+        let t376: S = t344 * t375;
+        let t377: S = t343 * t371;
+        let t378: S = t344 * t374;
+        let t379: S = t378 + t377;
+        let t380: S = t376 - t379;
+        let t381: S = t380 * t362;
+        let t382: S = __newton_sin_beta_1 - t381;
+        let t383: S = t346 * t374;
+        let t384: S = t343 * t373;
+        let t385: S = t346 * t375;
+        let t386: S = t383 + t384;
+        let t387: S = t386 - t385;
+        let t388: S = t362 * t387;
+        let t389: S = __newton_cos_beta_1 - t388;
+        [t369, <S as ::mechgen_runtime::Scalar>::splat(0.0f64), t382, t389]
     }
     /// Accelerations with a warm-started pose: `pose` holds the previous pose and receives the
     /// new one. Newton converges quadratically, so the guess must be close (a previous stage or

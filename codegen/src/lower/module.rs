@@ -5,6 +5,7 @@
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
+use super::Inst;
 use super::emit::{EmitError, EmitOptions, emit_statements, f64_literal, ident};
 use crate::mechanics::compile::{ACC, Compiled, DEP, MASS, NZPIVOT, OUT, PIVOT, RESID};
 
@@ -209,6 +210,25 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
             let mut cold_bind: Vec<TokenStream> = qi.clone();
             cold_bind.extend(pnames.iter().map(|p| quote!(p.#p)));
             let (cold_body, cold_outs) = emit_statements(cold, &cold_bind, opts)?;
+            // The pose entries the accelerations read (an angle whose sine and cosine ride along may be
+            // read by the outputs only): `rhs` solves just those, so it skips, say, an `atan2`.
+            let used: Vec<bool> = (0..lay.d)
+                .map(|k| rhs.insts.iter().any(|i| matches!(i, Inst::Input(slot) if *slot as usize == lay.pose(k))))
+                .collect();
+            let cold_names: Vec<String> = cold.outputs.iter().map(|(n, _)| n.clone()).collect();
+            let cold_rhs = cold.restricted(|name| cold_names.iter().position(|n| n == name).is_some_and(|k| used[k]));
+            let (cold_rhs_body, cold_rhs_outs) = emit_statements(&cold_rhs, &cold_bind, opts)?;
+            let mut kept = cold_rhs_outs.into_iter();
+            let pose_rhs_vals: Vec<TokenStream> = used
+                .iter()
+                .map(|&u| {
+                    if u {
+                        kept.next().expect("one output per used entry")
+                    } else {
+                        quote!(<#s as #rt::Scalar>::splat(0.0f64))
+                    }
+                })
+                .collect();
             let mut warm_bind: Vec<TokenStream> = qi.clone();
             warm_bind.extend((0..lay.d).map(|k| {
                 let k = lit(k);
@@ -262,8 +282,15 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                     /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved from the Taylor start.
                     #[inline]
                     pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
-                        let pose = solve_pose(p, q);
+                        let pose = pose_for_rhs(p, q);
                         rhs_at_pose(p, t, q, qd, u, ud, &pose)
+                    }
+
+                    /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
+                    #[inline]
+                    fn pose_for_rhs<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
+                        #cold_rhs_body
+                        [#(#pose_rhs_vals),*]
                     }
 
                     /// Accelerations with a warm-started pose: `pose` holds the previous pose and receives the

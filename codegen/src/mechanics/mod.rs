@@ -139,6 +139,18 @@ pub struct Derivation {
 /// Newton iterations.
 type SolvedConstraints = (Vec<(SymbolId, ExprId)>, Option<ExprId>, Vec<(ExprId, f64)>, usize);
 
+/// Newton's method on polynomial residuals (see `Mechanism::polynomial_system`).
+struct Poly {
+    /// The constraints with companions for sines and cosines, then `sin^2 + cos^2 - 1` per angle.
+    eqs: Vec<ExprId>,
+    /// Their Jacobian with respect to `unknowns`.
+    jac: Vec<Vec<ExprId>>,
+    /// The dependents that are not angles, then each angle's sine and cosine companions.
+    unknowns: Vec<SymbolId>,
+    /// Where each unknown sits in the pose layout (dependents, then companions).
+    positions: Vec<usize>,
+}
+
 /// A dependent of nonlinear constraints whose sine and cosine the constraints use.
 struct Trig {
     /// Its index among the dependents.
@@ -636,6 +648,11 @@ impl Mechanism {
                 }
             }
         }
+        // Polynomial mode: when the constraints read the angles only through their sines and cosines,
+        // Newton's unknowns are the other dependents and the companions themselves, with
+        // sin^2 + cos^2 = 1 as one more equation per angle. The residuals are then polynomials: no
+        // trigonometric call and no rotation series on the chain of steps.
+        let poly = self.polynomial_system(&eqs_t, &trig).map_err(err)?;
         // The start as named symbols: the Taylor start by definition, an input for a warm start; the
         // trigonometric companions start as sin and cos of the start.
         let mut starts = Vec::with_capacity(nx + 2 * trig.len());
@@ -651,15 +668,21 @@ impl Mechanism {
             }
         }
         let start_syms: Vec<ExprId> = starts.iter().map(|&s| self.pool.sym(s)).collect();
-        let warm = self.newton(&eqs_t, &phix_t, &trig, start_syms.clone(), WARM_ITERATIONS, "__warm_").map_err(err)?;
+        let warm =
+            self.iterate(&poly, &eqs_t, &phix_t, &trig, start_syms.clone(), WARM_ITERATIONS, "__warm_").map_err(err)?;
         // With an invariant combination the pose is a function of one variable s: a polynomial fitted
         // to the exact pose over the travel range starts Newton close enough for fewer steps.
         let mut iterations = NEWTON_ITERATIONS;
         if let Some((c, k_star)) = &reduced
-            && let Some(fit) = {
+            && let Some((fitted, fit)) = {
                 // One Newton step as an expression of the start (a single step declares no symbols).
-                let one = self.newton(&eqs_t, &phix_t, &trig, start_syms.clone(), 1, "__fit_").map_err(err)?;
-                self.fit_start(&starts, nx, &one, *k_star, &params)
+                let one = self.iterate(&poly, &eqs_t, &phix_t, &trig, start_syms.clone(), 1, "__fit_").map_err(err)?;
+                // Fitted: the unknowns' starts (with polynomial Newton the companions are unknowns).
+                let fitted: Vec<usize> = match &poly {
+                    Some(p) => p.positions.clone(),
+                    None => (0..nx).collect(),
+                };
+                self.fit_start(&starts, &fitted, &one, *k_star, &params).map(|f| (fitted, f))
             }
         {
             let mut s_terms = Vec::new();
@@ -668,7 +691,7 @@ impl Mechanism {
                 s_terms.push(self.pool.scale(ck, q));
             }
             let s_e = self.pool.add(&s_terms);
-            for (j, coefs) in fit.iter().enumerate() {
+            for (&j, coefs) in fitted.iter().zip(&fit) {
                 // A sum of powers, not Horner's rule: a few more products, but the powers are shared and
                 // the sum is a balanced tree, so the start is a short chain ahead of the Newton steps.
                 let mut terms = Vec::with_capacity(coefs.len());
@@ -684,7 +707,7 @@ impl Mechanism {
             iterations = FITTED_ITERATIONS;
         }
         self.warm = Some((starts, warm));
-        let x = self.newton(&eqs_t, &phix_t, &trig, start_syms, iterations, "__newton_").map_err(err)?;
+        let x = self.iterate(&poly, &eqs_t, &phix_t, &trig, start_syms, iterations, "__newton_").map_err(err)?;
         let mut out = Vec::with_capacity(nx);
         for j in 0..nx {
             self.pool.declare_intermediate(&names[j], x[j]).map_err(err)?;
@@ -819,6 +842,120 @@ impl Mechanism {
         Ok((sin, cos))
     }
 
+    /// The polynomial Newton system of [`Mechanism::solve_nonlinear`], when the constraints `eqs` (with
+    /// the companions of `trig` in place of sines and cosines) no longer read the angles themselves and
+    /// the unknowns are at most three; `None` otherwise (rotation updates are used then).
+    fn polynomial_system(&mut self, eqs: &[ExprId], trig: &[Trig]) -> Result<Option<Poly>, AlgebraError> {
+        if trig.is_empty() {
+            return Ok(None);
+        }
+        let nx = self.dependents.len();
+        let mut free = std::collections::HashSet::new();
+        for &e in eqs {
+            free.extend(self.pool.free_symbols(e));
+        }
+        if trig.iter().any(|t| free.contains(&self.dependents[t.index])) || nx + trig.len() > 3 {
+            return Ok(None);
+        }
+        let mut unknowns = Vec::new();
+        let mut positions = Vec::new();
+        for j in 0..nx {
+            if !trig.iter().any(|t| t.index == j) {
+                unknowns.push(self.dependents[j]);
+                positions.push(j);
+            }
+        }
+        let mut all = eqs.to_vec();
+        for (t_index, t) in trig.iter().enumerate() {
+            for k in 0..2 {
+                unknowns.push(t.syms[k]);
+                positions.push(nx + 2 * t_index + k);
+            }
+            let (sv, cv) = (self.pool.sym(t.syms[0]), self.pool.sym(t.syms[1]));
+            let s2 = self.pool.powi(sv, 2)?;
+            let c2 = self.pool.powi(cv, 2)?;
+            let minus_one = self.pool.int(-1);
+            all.push(self.pool.add(&[s2, c2, minus_one]));
+        }
+        let mut jac = vec![Vec::with_capacity(unknowns.len()); all.len()];
+        for (i, &e) in all.iter().enumerate() {
+            for &u in &unknowns {
+                jac[i].push(self.pool.diff(e, u)?);
+            }
+        }
+        Ok(Some(Poly { eqs: all, jac, unknowns, positions }))
+    }
+
+    /// Newton steps in the pose layout (dependents, then companions): polynomial when `poly` is
+    /// given, else with rotation updates of the companions ([`Mechanism::newton`]).
+    #[allow(clippy::too_many_arguments)]
+    fn iterate(
+        &mut self,
+        poly: &Option<Poly>,
+        eqs: &[ExprId],
+        phix: &[Vec<ExprId>],
+        trig: &[Trig],
+        x: Vec<ExprId>,
+        iterations: usize,
+        prefix: &str,
+    ) -> Result<Vec<ExprId>, AlgebraError> {
+        match poly {
+            None => self.newton(eqs, phix, trig, x, iterations, prefix),
+            Some(p) => self.newton_poly(p, trig, x, iterations, prefix),
+        }
+    }
+
+    /// `iterations` Newton steps on the polynomial system `p`, in the pose layout; the angles of `trig`
+    /// are `atan2(sin, cos)` of the result (they are not unknowns).
+    #[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
+    fn newton_poly(
+        &mut self,
+        p: &Poly,
+        trig: &[Trig],
+        mut x: Vec<ExprId>,
+        iterations: usize,
+        prefix: &str,
+    ) -> Result<Vec<ExprId>, AlgebraError> {
+        let n = p.unknowns.len();
+        let bases: Vec<String> = p.unknowns.iter().map(|&u| self.name_of(u)).collect();
+        for step in 0..iterations {
+            let map: Vec<(SymbolId, ExprId)> = p.unknowns.iter().zip(&p.positions).map(|(&u, &k)| (u, x[k])).collect();
+            let mut a = vec![Vec::with_capacity(n); n];
+            let mut r = Vec::with_capacity(n);
+            for i in 0..n {
+                r.push(self.pool.subst(p.eqs[i], &map)?);
+                for j in 0..n {
+                    let v = self.pool.subst(p.jac[i][j], &map)?;
+                    a[i].push(v);
+                }
+            }
+            let (d, ad) = adjugate(&mut self.pool, &a)?;
+            let inv = self.pool.powi(d, -1)?;
+            for u in 0..n {
+                let terms: Vec<ExprId> = (0..n).map(|i| self.pool.mul2(ad[u][i], r[i])).collect();
+                let sum = self.pool.add(&terms);
+                let delta = self.pool.mul2(sum, inv);
+                let k = p.positions[u];
+                let next = self.pool.sub(x[k], delta);
+                x[k] = if step + 1 < iterations {
+                    let mut name = format!("{prefix}{}_{}", bases[u], step + 1);
+                    while self.pool.lookup(&name).is_some() {
+                        name.insert(0, '_');
+                    }
+                    let sym = self.pool.declare_intermediate(&name, next)?;
+                    self.pool.sym(sym)
+                } else {
+                    next
+                };
+            }
+        }
+        let nx = self.dependents.len();
+        for (t_index, t) in trig.iter().enumerate() {
+            x[t.index] = self.pool.atan2(x[nx + 2 * t_index], x[nx + 2 * t_index + 1]);
+        }
+        Ok(x)
+    }
+
     /// Coefficients (ascending powers of `s`) of polynomials fitted to the exact dependents along the
     /// invariant combination `s` (with `q[k_star] = s`, the other coordinates 0) over
     /// `|s| <= FIT_TRAVEL`, or `None` when [`FITTED_ITERATIONS`] Newton steps from the fit do not reach
@@ -832,7 +969,7 @@ impl Mechanism {
     fn fit_start(
         &self,
         starts: &[SymbolId],
-        nx: usize,
+        fitted: &[usize],
         one_step: &[ExprId],
         k_star: usize,
         params: &[(SymbolId, f64)],
@@ -849,13 +986,17 @@ impl Mechanism {
         let eval = |e: ExprId, env: &[(SymbolId, f64)]| {
             crate::eval::eval_dag(pool, e, &|x| env.iter().rev().find(|p| p.0 == x).map(|p| p.1)).ok()
         };
-        // The full start (companions from their definitions) for dependents' start values `x`.
+        // The full start for the fitted starts' values `x`: the others from their definitions (the
+        // companions of fitted angles, say), which may read the fitted ones.
         let full_start = |s: f64, x: &[f64]| -> Option<Vec<f64>> {
-            let mut v = x.to_vec();
-            let bound: Vec<(SymbolId, f64)> = starts[..nx].iter().copied().zip(x.iter().copied()).collect();
+            let bound: Vec<(SymbolId, f64)> = fitted.iter().map(|&k| starts[k]).zip(x.iter().copied()).collect();
             let env = env_at(s, &bound);
-            for &st in &starts[nx..] {
-                v.push(eval(pool.symbol(st).definition?, &env)?);
+            let mut v = vec![0.0; starts.len()];
+            for (k, &st) in starts.iter().enumerate() {
+                v[k] = match fitted.iter().position(|&f| f == k) {
+                    Some(i) => x[i],
+                    None => eval(pool.symbol(st).definition?, &env)?,
+                };
             }
             Some(v)
         };
@@ -880,12 +1021,22 @@ impl Mechanism {
         // The exact pose on a fine grid of s, by continuation from the design pose.
         let grid = 100usize;
         let s_of = |i: usize| FIT_TRAVEL * (i as f64 - grid as f64) / grid as f64;
-        let design: Vec<f64> = starts[..nx]
-            .iter()
-            .map(|&st| eval(pool.symbol(st).definition?, &env_at(0.0, &[])))
-            .collect::<Option<_>>()?;
+        // The design start: the Taylor start at s = 0 (its companions from their definitions).
+        let design: Vec<f64> = {
+            let env = env_at(0.0, &[]);
+            let mut v = Vec::with_capacity(starts.len());
+            let mut bound: Vec<(SymbolId, f64)> = Vec::new();
+            for &st in starts {
+                let mut e = env.clone();
+                e.extend_from_slice(&bound);
+                let value = eval(pool.symbol(st).definition?, &e)?;
+                bound.push((st, value));
+                v.push(value);
+            }
+            v
+        };
         let mut poses: Vec<Vec<f64>> = vec![Vec::new(); 2 * grid + 1];
-        poses[grid] = exact(0.0, &full_start(0.0, &design)?)?;
+        poses[grid] = exact(0.0, &design)?;
         for i in (0..grid).rev() {
             poses[i] = exact(s_of(i), &poses[i + 1])?;
         }
@@ -903,8 +1054,8 @@ impl Mechanism {
                 exact(t * FIT_TRAVEL, &poses[i])
             })
             .collect::<Option<_>>()?;
-        let mut fits = Vec::with_capacity(nx);
-        for j in 0..nx {
+        let mut fits = Vec::with_capacity(fitted.len());
+        for &j in fitted {
             let a: Vec<Vec<f64>> = nodes.iter().map(|&t| (0..n).map(|p| t.powi(p as i32)).collect()).collect();
             let b: Vec<f64> = node_poses.iter().map(|p| p[j]).collect();
             let coef_t = solve_dense(a, b)?;
@@ -922,7 +1073,7 @@ impl Mechanism {
             for _ in 0..FITTED_ITERATIONS {
                 x = step(s, &x)?;
             }
-            if (0..nx).any(|j| (x[j] - exact_pose[j]).abs() > 1e-14 * exact_pose[j].abs().max(1.0)) {
+            if (0..x.len()).any(|j| (x[j] - exact_pose[j]).abs() > 1e-14 * exact_pose[j].abs().max(1.0)) {
                 return None;
             }
         }
