@@ -385,7 +385,7 @@ pub mod mcpherson_exact {
         /// Their time derivatives.
         pub ud: [S; 1],
     }
-    /// The pose: 2 Newton steps from a start computed at generation time (a polynomial fitted to the exact pose over the travel range where one exists, else the Taylor polynomial). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: carried through the Newton steps by rotation updates, they spare the accelerations their trigonometric calls.
+    /// The pose: 2 Newton steps from a start computed at generation time (a polynomial fitted to the exact pose over the travel range where one exists, else the Taylor polynomial). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: solved with the pose (as Newton unknowns when the constraints read the angle only through them, else by rotation updates), they spare the accelerations their trigonometric calls.
     #[inline]
     pub fn solve_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -775,7 +775,7 @@ pub mod mcpherson_exact {
         let t384: S = ::mechgen_runtime::Scalar::atan2(t376, t383);
         [t363, t384, t376, t383]
     }
-    /// The pose after 2 Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: carried through the Newton steps by rotation updates, they spare the accelerations their trigonometric calls.
+    /// The pose after 2 Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: solved with the pose (as Newton unknowns when the constraints read the angle only through them, else by rotation updates), they spare the accelerations their trigonometric calls.
     #[inline]
     pub fn solve_pose_from<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,

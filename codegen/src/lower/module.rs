@@ -244,7 +244,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                 " The pose holds the dependents (`DEPENDENT_NAMES`).".to_string()
             } else {
                 format!(
-                    " The pose holds the dependents (`DEPENDENT_NAMES`), then {}: carried through the Newton steps by rotation updates, they spare the accelerations their trigonometric calls.",
+                    " The pose holds the dependents (`DEPENDENT_NAMES`), then {}: solved with the pose (as Newton unknowns when the constraints read the angle only through them, else by rotation updates), they spare the accelerations their trigonometric calls.",
                     trig.join(", ")
                 )
             };

@@ -260,7 +260,11 @@ impl Compiled {
                     .iter()
                     .map(|&(t, n)| format!("{} = {}", p.symbol(t).name, p.print(n)))
                     .collect();
-                let _ = writeln!(s, "  carried through the Newton steps by rotation updates: {}", names.join(", "));
+                let _ = writeln!(
+                    s,
+                    "  solved with the pose (as Newton unknowns, or by rotation updates): {}",
+                    names.join(", ")
+                );
             }
         }
         if self.derivation.newton_iterations > 0 {
