@@ -332,3 +332,26 @@ fn the_cold_pose_is_converged_over_the_whole_fitted_travel() {
     }
     assert!(worst <= 1e-15, "largest change from two more warm steps: {worst:e}");
 }
+
+#[test]
+fn a_step_from_a_given_first_stage_is_the_same_step() {
+    use mechgen_runtime::Model;
+    use mechgen_runtime::testing::QuarterCar;
+    // The emitted override (exact model) and the trait's default (the linear quarter car): given the
+    // accelerations at the start, the step is bit for bit the full step.
+    fn check<M: Model<f64>>(model: &M) {
+        let (t, dt) = (0.3, 1e-3);
+        let (u, ud) = ([[0.01], [0.012], [0.013]], [[0.4], [0.41], [0.42]]);
+        let (uu, udu) = ([&u[0][..], &u[1][..], &u[2][..]], [&ud[0][..], &ud[1][..], &ud[2][..]]);
+        let (mut q1, mut qd1) = ([0.02, -0.03], [0.5, -0.8]);
+        let (mut q2, mut qd2) = (q1, qd1);
+        let mut a0 = [0.0; 2];
+        assert!(model.accelerations(t, &q1, &qd1, uu[0], udu[0], &mut a0).is_ok());
+        let s1 = model.step_rk4(t, dt, &mut q1, &mut qd1, uu, udu);
+        let s2 = model.step_rk4_from(t, dt, &mut q2, &mut qd2, uu, udu, &a0);
+        assert!(s1.is_ok() && s2.is_ok());
+        assert_eq!((q1, qd1), (q2, qd2));
+    }
+    check(&exact::Params::<f64>::default());
+    check(&QuarterCar::<f64>::default());
+}

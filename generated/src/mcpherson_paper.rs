@@ -566,11 +566,31 @@ pub mod mcpherson_paper {
         u_half: &Input<S>,
         u1: &Input<S>,
     ) -> ::mechgen_runtime::Status {
+        let (a1, s1) = rhs(p, t, &x.q, &x.qd, &u0.u, &u0.ud);
+        step_rk4_from(p, t, dt, x, u0, u_half, u1, &a1).union(s1)
+    }
+    /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
+    /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
+    /// result, one `rhs` cheaper; the status is the union of the three stages computed.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_rk4_from<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        dt: S,
+        x: &mut State<S>,
+        u0: &Input<S>,
+        u_half: &Input<S>,
+        u1: &Input<S>,
+        a1: &[S; 2],
+    ) -> ::mechgen_runtime::Status {
         let half = dt * <S as ::mechgen_runtime::Scalar>::splat(0.5f64);
         let sixth = dt * <S as ::mechgen_runtime::Scalar>::splat(1.0f64 / 6.0f64);
         let q0 = x.q;
         let v0 = x.qd;
-        let (a1, s1) = rhs(p, t, &q0, &v0, &u0.u, &u0.ud);
+        let a1 = *a1;
+        let s1 = ::mechgen_runtime::Status::OK;
+        let _ = u0;
         let q2: [S; 2] = ::core::array::from_fn(|i| q0[i] + half * v0[i]);
         let v2: [S; 2] = ::core::array::from_fn(|i| v0[i] + half * a1[i]);
         let (a2, s2) = rhs(p, t + half, &q2, &v2, &u_half.u, &u_half.ud);
@@ -638,6 +658,39 @@ pub mod mcpherson_paper {
             };
             let i1 = Input { u: [u1[0]], ud: [ud1[0]] };
             let status = step_rk4(self, t, dt, &mut x, &i0, &i_half, &i1);
+            q[0] = x.q[0];
+            q[1] = x.q[1];
+            qd[0] = x.qd[0];
+            qd[1] = x.qd[1];
+            status
+        }
+        #[allow(unused_variables)]
+        fn step_rk4_from(
+            &self,
+            t: S,
+            dt: S,
+            q: &mut [S],
+            qd: &mut [S],
+            u: [&[S]; 3],
+            ud: [&[S]; 3],
+            a0: &[S],
+        ) -> ::mechgen_runtime::Status {
+            let Some(a1) = a0.first_chunk::<2>() else {
+                return ::mechgen_runtime::Status::NON_FINITE;
+            };
+            let mut x = State {
+                q: [q[0], q[1]],
+                qd: [qd[0], qd[1]],
+            };
+            let [u0, u_half, u1] = u;
+            let [ud0, ud_half, ud1] = ud;
+            let i0 = Input { u: [u0[0]], ud: [ud0[0]] };
+            let i_half = Input {
+                u: [u_half[0]],
+                ud: [ud_half[0]],
+            };
+            let i1 = Input { u: [u1[0]], ud: [ud1[0]] };
+            let status = step_rk4_from(self, t, dt, &mut x, &i0, &i_half, &i1, a1);
             q[0] = x.q[0];
             q[1] = x.q[1];
             qd[0] = x.qd[0];

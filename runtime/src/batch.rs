@@ -1021,8 +1021,9 @@ where
         // The initial state: its accelerations and outputs give the reference values.
         let status = self.evaluate(model, 0.0, &v.q[..n], &v.qd[..n], &v.inputs, &mut v.qdd[..n], &mut scratch.outputs);
         if !status.is_ok() {
-            let (q0, qd0) = (v.q, v.qd);
-            let Some(donor) = self.diagnose(model, Stage::Initial, &q0, &qd0, status, &mut v, real, scratch) else {
+            let (q0, qd0, qdd0) = (v.q, v.qd, v.qdd);
+            let Some(donor) = self.diagnose(model, Stage::Initial, [&q0, &qd0, &qdd0], status, &mut v, real, scratch)
+            else {
                 return self.finish(out, base, real, &v.failure, scratch, None);
             };
             v.park(model, donor, &mut scratch.outputs, n, m);
@@ -1050,7 +1051,8 @@ where
             v.inputs.ud[0] = v.inputs.ud[2];
             gather(roads, &v.road_of, m, t + 0.5 * h, &mut v.inputs, 1);
             gather(roads, &v.road_of, m, t1, &mut v.inputs, 2);
-            let (q0, qd0) = (v.q, v.qd);
+            // The accelerations at the accepted state are the next step's first stage.
+            let (q0, qd0, qdd0) = (v.q, v.qd, v.qdd);
             let status = self.advance(
                 model,
                 t,
@@ -1059,12 +1061,12 @@ where
                 &mut v.q[..n],
                 &mut v.qd[..n],
                 &v.inputs,
-                &mut v.qdd[..n],
+                (&qdd0[..n], &mut v.qdd[..n]),
                 &mut scratch.outputs,
             );
             if !status.is_ok() {
                 let stage = Stage::Step { t, h, t1 };
-                let Some(donor) = self.diagnose(model, stage, &q0, &qd0, status, &mut v, real, scratch) else {
+                let Some(donor) = self.diagnose(model, stage, [&q0, &qd0, &qdd0], status, &mut v, real, scratch) else {
                     break;
                 };
                 v.park(model, donor, &mut scratch.outputs, n, m);
@@ -1185,7 +1187,10 @@ where
         status
     }
 
-    /// One step from `t` to `t1 = t + h`, then [`evaluate`](Self::evaluate) at the new state.
+    /// One step from `t` to `t1 = t + h`, then [`evaluate`](Self::evaluate) at the new state. `qdd` is
+    /// (the accelerations at the start, what `evaluate` wrote there, the accelerations at the end): when
+    /// the metrics need accelerations at every accepted state, the step takes the start's as its first
+    /// stage ([`Model::step_rk4_from`], the same numbers one evaluation cheaper).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn advance(
@@ -1197,13 +1202,18 @@ where
         q: &mut [S],
         qd: &mut [S],
         inputs: &Inputs<S>,
-        qdd: &mut [S],
+        qdd: (&[S], &mut [S]),
         out: &mut [S],
     ) -> Status {
         let m = M::INFO.inputs.len();
         let u = [&inputs.u[0][..m], &inputs.u[1][..m], &inputs.u[2][..m]];
         let ud = [&inputs.ud[0][..m], &inputs.ud[1][..m], &inputs.ud[2][..m]];
-        let status = model.step_rk4(S::splat(t), S::splat(h), q, qd, u, ud);
+        let (a0, qdd) = qdd;
+        let status = if self.plan.accelerations() {
+            model.step_rk4_from(S::splat(t), S::splat(h), q, qd, u, ud, a0)
+        } else {
+            model.step_rk4(S::splat(t), S::splat(h), q, qd, u, ud)
+        };
         status.union(self.evaluate(model, t1, q, qd, inputs, qdd, out))
     }
 
@@ -1214,8 +1224,7 @@ where
         &self,
         model: &M,
         stage: Stage,
-        q0: &[S; MAX_STEP_COORDINATES],
-        qd0: &[S; MAX_STEP_COORDINATES],
+        [q0, qd0, qdd0]: [&[S; MAX_STEP_COORDINATES]; 3],
         vector_status: Status,
         v: &mut VectorState<S>,
         real: usize,
@@ -1250,12 +1259,21 @@ where
             let mut q = q0.map(splat);
             let mut qd = qd0.map(splat);
             let inputs = Inputs { u: v.inputs.u.map(|u| u.map(splat)), ud: v.inputs.ud.map(|u| u.map(splat)) };
+            let qdd_start = qdd0.map(splat);
             let mut qdd = [S::splat(0.0); MAX_STEP_COORDINATES];
             let status = match stage {
                 Stage::Initial => self.evaluate(&single, 0.0, &q[..n], &qd[..n], &inputs, &mut qdd[..n], lane_outputs),
-                Stage::Step { t, h, t1 } => {
-                    self.advance(&single, t, h, t1, &mut q[..n], &mut qd[..n], &inputs, &mut qdd[..n], lane_outputs)
-                }
+                Stage::Step { t, h, t1 } => self.advance(
+                    &single,
+                    t,
+                    h,
+                    t1,
+                    &mut q[..n],
+                    &mut qd[..n],
+                    &inputs,
+                    (&qdd_start[..n], &mut qdd[..n]),
+                    lane_outputs,
+                ),
             };
             if !status.is_ok() {
                 found = true;

@@ -148,45 +148,16 @@ pub trait Model<S: Scalar = f64> {
     /// most [`MAX_STEP_COORDINATES`] coordinates (more gives `NON_FINITE` and leaves the state alone).
     /// The statuses of the four stages are united.
     fn step_rk4(&self, t: S, dt: S, q: &mut [S], qd: &mut [S], u: [&[S]; 3], ud: [&[S]; 3]) -> Status {
-        let n = q.len();
-        if n > MAX_STEP_COORDINATES || qd.len() != n {
-            return Status::NON_FINITE;
-        }
-        let half = dt * S::splat(0.5);
-        let sixth = dt * S::splat(1.0 / 6.0);
-        let two = S::splat(2.0);
-        let zero = S::splat(0.0);
-        let mut start = [[zero; MAX_STEP_COORDINATES]; 2];
-        start[0][..n].copy_from_slice(q);
-        start[1][..n].copy_from_slice(qd);
-        let (q0, v0) = (&start[0][..n], &start[1][..n]);
-        let mut a = [[zero; MAX_STEP_COORDINATES]; 4];
-        let mut qs = [[zero; MAX_STEP_COORDINATES]; 3];
-        let mut vs = [[zero; MAX_STEP_COORDINATES]; 3];
-        let [a1, a2, a3, a4] = &mut a;
-        let mut status = self.accelerations(t, q0, v0, u[0], ud[0], &mut a1[..n]);
-        for i in 0..n {
-            qs[0][i] = q0[i] + half * v0[i];
-            vs[0][i] = v0[i] + half * a1[i];
-        }
-        status = status.union(self.accelerations(t + half, &qs[0][..n], &vs[0][..n], u[1], ud[1], &mut a2[..n]));
-        for i in 0..n {
-            qs[1][i] = q0[i] + half * vs[0][i];
-            vs[1][i] = v0[i] + half * a2[i];
-        }
-        status = status.union(self.accelerations(t + half, &qs[1][..n], &vs[1][..n], u[1], ud[1], &mut a3[..n]));
-        for i in 0..n {
-            qs[2][i] = q0[i] + dt * vs[1][i];
-            vs[2][i] = v0[i] + dt * a3[i];
-        }
-        status = status.union(self.accelerations(t + dt, &qs[2][..n], &vs[2][..n], u[2], ud[2], &mut a4[..n]));
-        for i in 0..n {
-            let dq = v0[i] + two * (vs[0][i] + vs[1][i]) + vs[2][i];
-            let dv = a1[i] + two * (a2[i] + a3[i]) + a4[i];
-            q[i] = q0[i] + sixth * dq;
-            qd[i] = v0[i] + sixth * dv;
-        }
-        status
+        rk4_by_stages(self, t, dt, q, qd, u, ud, None)
+    }
+
+    /// [`Model::step_rk4`] with its first stage given: `a0` must be the accelerations at
+    /// `(t, q, qd, u[0], ud[0])`, as a driver that evaluates them at every accepted state has them (the
+    /// end of one step is the start of the next). The result is bit for bit that of `step_rk4`, one
+    /// evaluation cheaper; the status covers the three stages computed.
+    #[allow(clippy::too_many_arguments)]
+    fn step_rk4_from(&self, t: S, dt: S, q: &mut [S], qd: &mut [S], u: [&[S]; 3], ud: [&[S]; 3], a0: &[S]) -> Status {
+        rk4_by_stages(self, t, dt, q, qd, u, ud, Some(a0))
     }
 
     /// Value of parameter `index` (order of `INFO.parameters`).
@@ -194,4 +165,64 @@ pub trait Model<S: Scalar = f64> {
 
     /// Sets parameter `index` (order of `INFO.parameters`). Derived parameter groupings are updated.
     fn set_param(&mut self, index: usize, value: S);
+}
+
+/// The default RK4 step of [`Model::step_rk4`] through [`Model::accelerations`], the first stage
+/// given or computed.
+#[allow(clippy::too_many_arguments)]
+fn rk4_by_stages<S: Scalar, M: Model<S> + ?Sized>(
+    model: &M,
+    t: S,
+    dt: S,
+    q: &mut [S],
+    qd: &mut [S],
+    u: [&[S]; 3],
+    ud: [&[S]; 3],
+    a0: Option<&[S]>,
+) -> Status {
+    let n = q.len();
+    if n > MAX_STEP_COORDINATES || qd.len() != n || a0.is_some_and(|a| a.len() < n) {
+        return Status::NON_FINITE;
+    }
+    let half = dt * S::splat(0.5);
+    let sixth = dt * S::splat(1.0 / 6.0);
+    let two = S::splat(2.0);
+    let zero = S::splat(0.0);
+    let mut start = [[zero; MAX_STEP_COORDINATES]; 2];
+    start[0][..n].copy_from_slice(q);
+    start[1][..n].copy_from_slice(qd);
+    let (q0, v0) = (&start[0][..n], &start[1][..n]);
+    let mut a = [[zero; MAX_STEP_COORDINATES]; 4];
+    let mut qs = [[zero; MAX_STEP_COORDINATES]; 3];
+    let mut vs = [[zero; MAX_STEP_COORDINATES]; 3];
+    let [a1, a2, a3, a4] = &mut a;
+    let mut status = match a0 {
+        Some(given) => {
+            a1[..n].copy_from_slice(&given[..n]);
+            Status::OK
+        }
+        None => model.accelerations(t, q0, v0, u[0], ud[0], &mut a1[..n]),
+    };
+    for i in 0..n {
+        qs[0][i] = q0[i] + half * v0[i];
+        vs[0][i] = v0[i] + half * a1[i];
+    }
+    status = status.union(model.accelerations(t + half, &qs[0][..n], &vs[0][..n], u[1], ud[1], &mut a2[..n]));
+    for i in 0..n {
+        qs[1][i] = q0[i] + half * vs[0][i];
+        vs[1][i] = v0[i] + half * a2[i];
+    }
+    status = status.union(model.accelerations(t + half, &qs[1][..n], &vs[1][..n], u[1], ud[1], &mut a3[..n]));
+    for i in 0..n {
+        qs[2][i] = q0[i] + dt * vs[1][i];
+        vs[2][i] = v0[i] + dt * a3[i];
+    }
+    status = status.union(model.accelerations(t + dt, &qs[2][..n], &vs[2][..n], u[2], ud[2], &mut a4[..n]));
+    for i in 0..n {
+        let dq = v0[i] + two * (vs[0][i] + vs[1][i]) + vs[2][i];
+        let dv = a1[i] + two * (a2[i] + a3[i]) + a4[i];
+        q[i] = q0[i] + sixth * dq;
+        qd[i] = v0[i] + sixth * dv;
+    }
+    status
 }

@@ -442,11 +442,23 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
             /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
             #[inline]
             pub fn step_rk4<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>) -> #rt::Status {
+                let (a1, s1) = rhs(p, t, &x.q, &x.qd, &u0.u, &u0.ud);
+                step_rk4_from(p, t, dt, x, u0, u_half, u1, &a1).union(s1)
+            }
+
+            /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
+            /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
+            /// result, one `rhs` cheaper; the status is the union of the three stages computed.
+            #[inline]
+            #[allow(clippy::too_many_arguments)]
+            pub fn step_rk4_from<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>, a1: &[#s; #n_l]) -> #rt::Status {
                 let half = dt * <#s as #rt::Scalar>::splat(0.5f64);
                 let sixth = dt * <#s as #rt::Scalar>::splat(1.0f64 / 6.0f64);
                 let q0 = x.q;
                 let v0 = x.qd;
-                let (a1, s1) = rhs(p, t, &q0, &v0, &u0.u, &u0.ud);
+                let a1 = *a1;
+                let s1 = #rt::Status::OK;
+                let _ = u0;
                 let q2: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + half * v0[i]);
                 let v2: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + half * a1[i]);
                 let (a2, s2) = rhs(p, t + half, &q2, &v2, &u_half.u, &u_half.ud);
@@ -491,6 +503,23 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                     let i_half = Input { u: [#(u_half[#in_idx]),*], ud: [#(ud_half[#in_idx]),*] };
                     let i1 = Input { u: [#(u1[#in_idx]),*], ud: [#(ud1[#in_idx]),*] };
                     let status = step_rk4(self, t, dt, &mut x, &i0, &i_half, &i1);
+                    #(q[#acc_idx] = x.q[#acc_idx];)*
+                    #(qd[#acc_idx] = x.qd[#acc_idx];)*
+                    status
+                }
+
+                #[allow(unused_variables)]
+                fn step_rk4_from(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3], a0: &[#s]) -> #rt::Status {
+                    let Some(a1) = a0.first_chunk::<#n_l>() else {
+                        return #rt::Status::NON_FINITE;
+                    };
+                    let mut x = State { q: [#(#qi),*], qd: [#(#qdi),*] };
+                    let [u0, u_half, u1] = u;
+                    let [ud0, ud_half, ud1] = ud;
+                    let i0 = Input { u: [#(u0[#in_idx]),*], ud: [#(ud0[#in_idx]),*] };
+                    let i_half = Input { u: [#(u_half[#in_idx]),*], ud: [#(ud_half[#in_idx]),*] };
+                    let i1 = Input { u: [#(u1[#in_idx]),*], ud: [#(ud1[#in_idx]),*] };
+                    let status = step_rk4_from(self, t, dt, &mut x, &i0, &i_half, &i1, a1);
                     #(q[#acc_idx] = x.q[#acc_idx];)*
                     #(qd[#acc_idx] = x.qd[#acc_idx];)*
                     status
