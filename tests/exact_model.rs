@@ -355,3 +355,19 @@ fn a_step_from_a_given_first_stage_is_the_same_step() {
     check(&exact::Params::<f64>::default());
     check(&QuarterCar::<f64>::default());
 }
+
+#[test]
+fn accelerations_and_outputs_share_one_pose_and_change_nothing() {
+    use mechgen_runtime::Model;
+    let p = exact::Params::<f64>::default();
+    let n_out = exact::OUTPUT_NAMES.len();
+    for &(zs, zu) in &[(0.0, 0.0), (0.03, -0.07), (-0.05, 0.1)] {
+        let (q, qd, u, ud) = ([zs, zu], [0.4, -0.9], [0.02], [0.3]);
+        let (mut a1, mut o1) = ([0.0; 2], vec![0.0; n_out]);
+        let s1 = p.accelerations(0.0, &q, &qd, &u, &ud, &mut a1).union(p.outputs(0.0, &q, &qd, &u, &ud, &mut o1));
+        let (mut a2, mut o2) = ([0.0; 2], vec![0.0; n_out]);
+        let s2 = p.accelerations_and_outputs(0.0, &q, &qd, &u, &ud, &mut a2, &mut o2);
+        assert!(s1.is_ok() && s2.is_ok());
+        assert_eq!((a1, &o1), (a2, &o2), "bit for bit at zs={zs} zu={zu}");
+    }
+}

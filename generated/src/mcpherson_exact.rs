@@ -1979,6 +1979,19 @@ pub mod mcpherson_exact {
         ud: &[S; 1],
     ) -> [S; 13] {
         let pose = solve_pose(p, q);
+        outputs_at_pose(p, t, q, qd, u, ud, &pose)
+    }
+    /// The declared outputs at a given pose (as `solve_pose` returns it).
+    #[inline]
+    pub fn outputs_at_pose<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+        pose: &[S; 4],
+    ) -> [S; 13] {
         let zs: S = q[0];
         let zu: S = q[1];
         let zs_dot: S = qd[0];
@@ -2428,6 +2441,34 @@ pub mod mcpherson_exact {
             out[11] = o[11];
             out[12] = o[12];
             ::mechgen_runtime::Status::finite(&o)
+        }
+        /// One pose solve for both (slices shorter than the model's dimensions give
+        /// `NON_FINITE`).
+        fn accelerations_and_outputs(
+            &self,
+            t: S,
+            q: &[S],
+            qd: &[S],
+            u: &[S],
+            ud: &[S],
+            qdd: &mut [S],
+            out: &mut [S],
+        ) -> ::mechgen_runtime::Status {
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(qdd), Some(out)) = (
+                q.first_chunk::<2>(),
+                qd.first_chunk::<2>(),
+                u.first_chunk::<1>(),
+                ud.first_chunk::<1>(),
+                qdd.first_chunk_mut::<2>(),
+                out.first_chunk_mut::<13>(),
+            ) else {
+                return ::mechgen_runtime::Status::NON_FINITE;
+            };
+            let pose = solve_pose(self, q);
+            let (a, status) = rhs_at_pose(self, t, q, qd, u, ud, &pose);
+            *qdd = a;
+            *out = outputs_at_pose(self, t, q, qd, u, ud, &pose);
+            status.union(::mechgen_runtime::Status::finite(out))
         }
         fn dependent_names(&self) -> &'static [&'static str] {
             &DEPENDENT_NAMES

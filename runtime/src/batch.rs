@@ -1178,11 +1178,12 @@ where
         let m = M::INFO.inputs.len();
         let (u, ud) = (&inputs.u[2][..m], &inputs.ud[2][..m]);
         let mut status = Status::finite(q).union(Status::finite(qd));
-        if self.plan.accelerations() {
-            status = status.union(model.accelerations(S::splat(t), q, qd, u, ud, qdd));
-        }
-        if self.plan.camber {
-            status = status.union(model.outputs(S::splat(t), q, qd, u, ud, out));
+        match (self.plan.accelerations(), self.plan.camber) {
+            // Both at one state: a model with a pose solve solves it once.
+            (true, true) => status = status.union(model.accelerations_and_outputs(S::splat(t), q, qd, u, ud, qdd, out)),
+            (true, false) => status = status.union(model.accelerations(S::splat(t), q, qd, u, ud, qdd)),
+            (false, true) => status = status.union(model.outputs(S::splat(t), q, qd, u, ud, out)),
+            (false, false) => {}
         }
         status
     }

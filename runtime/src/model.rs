@@ -128,6 +128,22 @@ pub trait Model<S: Scalar = f64> {
     /// The declared outputs (`out.len() == INFO.outputs.len()`).
     fn outputs(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], out: &mut [S]) -> Status;
 
+    /// [`Model::accelerations`] and [`Model::outputs`] at one state, in one call: a model with a pose
+    /// solve solves it once for both. The statuses are united.
+    #[allow(clippy::too_many_arguments)]
+    fn accelerations_and_outputs(
+        &self,
+        t: S,
+        q: &[S],
+        qd: &[S],
+        u: &[S],
+        ud: &[S],
+        qdd: &mut [S],
+        out: &mut [S],
+    ) -> Status {
+        self.accelerations(t, q, qd, u, ud, qdd).union(self.outputs(t, q, qd, u, ud, out))
+    }
+
     /// Names of the dependent coordinates (the values that [`Model::dependents`] writes); none unless
     /// the model has constraints.
     fn dependent_names(&self) -> &'static [&'static str] {

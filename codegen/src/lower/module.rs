@@ -306,6 +306,62 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
             )
         }
     };
+    // Outputs: with a pose solve, also at a given pose, so accelerations and outputs at one state can
+    // share one pose (`Model::accelerations_and_outputs`).
+    let (outputs_fns, acc_out_impl) = match &c.pose {
+        None => (
+            quote! {
+                /// The declared outputs, in the order of `OUTPUT_NAMES`.
+                #[inline]
+                pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #nout_l] {
+                    #out_body
+                    [#(#out_vals),*]
+                }
+            },
+            quote!(),
+        ),
+        Some(_) => {
+            let nd = lit(lay.d);
+            (
+                quote! {
+                    /// The declared outputs, in the order of `OUTPUT_NAMES`.
+                    #[inline]
+                    pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #nout_l] {
+                        let pose = solve_pose(p, q);
+                        outputs_at_pose(p, t, q, qd, u, ud, &pose)
+                    }
+
+                    /// The declared outputs at a given pose (as `solve_pose` returns it).
+                    #[inline]
+                    pub fn outputs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> [#s; #nout_l] {
+                        #out_body
+                        [#(#out_vals),*]
+                    }
+                },
+                quote! {
+                    /// One pose solve for both (slices shorter than the model's dimensions give
+                    /// `NON_FINITE`).
+                    fn accelerations_and_outputs(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s], out: &mut [#s]) -> #rt::Status {
+                        let (Some(q), Some(qd), Some(u), Some(ud), Some(qdd), Some(out)) = (
+                            q.first_chunk::<#n_l>(),
+                            qd.first_chunk::<#n_l>(),
+                            u.first_chunk::<#nu_l>(),
+                            ud.first_chunk::<#nu_l>(),
+                            qdd.first_chunk_mut::<#n_l>(),
+                            out.first_chunk_mut::<#nout_l>(),
+                        ) else {
+                            return #rt::Status::NON_FINITE;
+                        };
+                        let pose = solve_pose(self, q);
+                        let (a, status) = rhs_at_pose(self, t, q, qd, u, ud, &pose);
+                        *qdd = a;
+                        *out = outputs_at_pose(self, t, q, qd, u, ud, &pose);
+                        status.union(#rt::Status::finite(out))
+                    }
+                },
+            )
+        }
+    };
     Ok(quote! {
         #(#[doc = #doc_lines])*
         #[allow(clippy::all, clippy::pedantic, unused_variables, unused_parens, non_snake_case, dead_code)]
@@ -422,13 +478,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                 [#(#mass_rows),*]
             }
 
-            /// The declared outputs, in the order of `OUTPUT_NAMES`.
-            #[inline]
-            pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #nout_l] {
-                #prelude
-                #out_body
-                [#(#out_vals),*]
-            }
+            #outputs_fns
 
             /// The dependent coordinates, in the order of `DEPENDENT_NAMES`.
             #[inline]
@@ -530,6 +580,8 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                     #(out[#out_idx] = o[#out_idx];)*
                     #rt::Status::finite(&o)
                 }
+
+                #acc_out_impl
 
                 fn dependent_names(&self) -> &'static [&'static str] {
                     &DEPENDENT_NAMES
