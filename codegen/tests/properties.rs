@@ -101,13 +101,17 @@ proptest! {
         let out = ssa.eval(&pt);
         let v = eval_at(&pool, e, &vars, &pt);
         let dv = eval_at(&pool, d, &vars, &pt);
-        // Where a change of 1e-15 (relative to max(1, |coordinate|), the scale `close` uses) moves the
-        // values by more than 1e-12 (sin of a huge power, say), rounding alone separates any two
-        // evaluation orders: such cases say nothing. A purely relative nudge misses small coordinates.
-        let nudge = |v: f64| v + 1e-15 * v.abs().max(1.0);
-        let nudged = [nudge(x), nudge(y), nudge(z)];
-        prop_assume!(close(eval_at(&pool, e, &vars, &nudged), v, 1e-12));
-        prop_assume!(close(eval_at(&pool, d, &vars, &nudged), dv, 1e-12));
+        // Where a change of 1e-14 in one coordinate (relative to max(1, |coordinate|), the scale `close`
+        // uses) moves the values by more than 1e-12 (sin of a huge power, say), the rounding of
+        // intermediates alone separates two evaluation orders (the lowering sums in balanced trees, the
+        // interpreter left to right): such cases say nothing. Each coordinate is nudged on its own, so
+        // effects cannot cancel between them; a purely relative nudge would miss small coordinates.
+        for i in 0..3 {
+            let mut nudged = pt;
+            nudged[i] += 1e-14 * nudged[i].abs().max(1.0);
+            prop_assume!(close(eval_at(&pool, e, &vars, &nudged), v, 1e-12));
+            prop_assume!(close(eval_at(&pool, d, &vars, &nudged), dv, 1e-12));
+        }
         prop_assert!(close(out[0], v, 1e-12), "{}: ssa {} vs dag {v}", pool.print(e), out[0]);
         prop_assert!(close(out[1], dv, 1e-12), "d {}: ssa {} vs dag {dv}", pool.print(e), out[1]);
     }
