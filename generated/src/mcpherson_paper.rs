@@ -589,8 +589,6 @@ pub mod mcpherson_paper {
         let q0 = x.q;
         let v0 = x.qd;
         let a1 = *a1;
-        let s1 = ::mechgen_runtime::Status::OK;
-        let _ = u0;
         let q2: [S; 2] = ::core::array::from_fn(|i| q0[i] + half * v0[i]);
         let v2: [S; 2] = ::core::array::from_fn(|i| v0[i] + half * a1[i]);
         let (a2, s2) = rhs(p, t + half, &q2, &v2, &u_half.u, &u_half.ud);
@@ -607,7 +605,7 @@ pub mod mcpherson_paper {
         x.qd = ::core::array::from_fn(|i| {
             v0[i] + sixth * (a1[i] + two * (a2[i] + a3[i]) + a4[i])
         });
-        s1.union(s2).union(s3).union(s4)
+        s2.union(s3).union(s4)
     }
     impl<S: ::mechgen_runtime::Scalar> ::mechgen_runtime::Model<S> for Params<S> {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;

@@ -375,7 +375,7 @@ pub mod mcpherson_variant {
         /// Their time derivatives.
         pub ud: [S; 1],
     }
-    /// The pose: 2 Newton steps from a start computed at generation time (a polynomial fitted to the exact pose over the travel range where one exists, else the Taylor polynomial). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: solved with the pose (as Newton unknowns when the constraints read the angle only through them, else by rotation updates), they spare the accelerations their trigonometric calls.
+    /// The pose: 2 Newton steps from a start computed at generation time (a polynomial fitted to the exact pose over the travel range where one exists, else the Taylor polynomial). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
     #[inline]
     pub fn solve_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -769,7 +769,7 @@ pub mod mcpherson_variant {
         let t390: S = ::mechgen_runtime::Scalar::atan2(t382, t389);
         [t369, t390, t382, t389]
     }
-    /// The pose after 2 Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: solved with the pose (as Newton unknowns when the constraints read the angle only through them, else by rotation updates), they spare the accelerations their trigonometric calls.
+    /// The pose after 2 Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
     #[inline]
     pub fn solve_pose_from<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -2285,8 +2285,6 @@ pub mod mcpherson_variant {
         let q0 = x.q;
         let v0 = x.qd;
         let a1 = *a1;
-        let s1 = ::mechgen_runtime::Status::OK;
-        let _ = u0;
         let q2: [S; 2] = ::core::array::from_fn(|i| q0[i] + half * v0[i]);
         let v2: [S; 2] = ::core::array::from_fn(|i| v0[i] + half * a1[i]);
         let (a2, s2) = rhs(p, t + half, &q2, &v2, &u_half.u, &u_half.ud);
@@ -2303,7 +2301,7 @@ pub mod mcpherson_variant {
         x.qd = ::core::array::from_fn(|i| {
             v0[i] + sixth * (a1[i] + two * (a2[i] + a3[i]) + a4[i])
         });
-        s1.union(s2).union(s3).union(s4)
+        s2.union(s3).union(s4)
     }
     impl<S: ::mechgen_runtime::Scalar> ::mechgen_runtime::Model<S> for Params<S> {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;

@@ -244,7 +244,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                 " The pose holds the dependents (`DEPENDENT_NAMES`).".to_string()
             } else {
                 format!(
-                    " The pose holds the dependents (`DEPENDENT_NAMES`), then {}: solved with the pose (as Newton unknowns when the constraints read the angle only through them, else by rotation updates), they spare the accelerations their trigonometric calls.",
+                    " The pose holds the dependents (`DEPENDENT_NAMES`), then {}: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.",
                     trig.join(", ")
                 )
             };
@@ -507,8 +507,6 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                 let q0 = x.q;
                 let v0 = x.qd;
                 let a1 = *a1;
-                let s1 = #rt::Status::OK;
-                let _ = u0;
                 let q2: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + half * v0[i]);
                 let v2: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + half * a1[i]);
                 let (a2, s2) = rhs(p, t + half, &q2, &v2, &u_half.u, &u_half.ud);
@@ -521,7 +519,7 @@ pub fn emit_module(c: &Compiled, opts: &EmitOptions) -> Result<TokenStream, Emit
                 let two = <#s as #rt::Scalar>::splat(2.0f64);
                 x.q = ::core::array::from_fn(|i| q0[i] + sixth * (v0[i] + two * (v2[i] + v3[i]) + v4[i]));
                 x.qd = ::core::array::from_fn(|i| v0[i] + sixth * (a1[i] + two * (a2[i] + a3[i]) + a4[i]));
-                s1.union(s2).union(s3).union(s4)
+                s2.union(s3).union(s4)
             }
 
             impl<#s: #rt::Scalar> #rt::Model<#s> for Params<#s> {

@@ -339,10 +339,7 @@ impl Ssa {
                 _ => match fold_scale(&out.insts, &inv, inst) {
                     Some((c, vals, x)) if c.is_finite() => {
                         // The invariant factor first (split into groupings later), then the product.
-                        let mut f = vals.first().copied();
-                        for &v in vals.iter().skip(1) {
-                            f = Some(push(&mut out, Inst::Mul(f.expect("set"), v), None));
-                        }
+                        let f = vals.iter().copied().reduce(|a, b| push(&mut out, Inst::Mul(a, b), None));
                         match (f, c) {
                             (None, 1.0) => x,
                             (None, -1.0) => push(&mut out, Inst::Neg(x), name),

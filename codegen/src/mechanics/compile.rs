@@ -260,11 +260,7 @@ impl Compiled {
                     .iter()
                     .map(|&(t, n)| format!("{} = {}", p.symbol(t).name, p.print(n)))
                     .collect();
-                let _ = writeln!(
-                    s,
-                    "  solved with the pose (as Newton unknowns, or by rotation updates): {}",
-                    names.join(", ")
-                );
+                let _ = writeln!(s, "  Newton unknowns with the pose (sin^2 + cos^2 = 1): {}", names.join(", "));
             }
         }
         if self.derivation.newton_iterations > 0 {

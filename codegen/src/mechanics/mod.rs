@@ -123,9 +123,9 @@ pub struct Derivation {
     pub warm: Option<(Vec<SymbolId>, Vec<ExprId>)>,
     /// Trigonometric companions of the pose: `(symbol, node)` where `node` is `sin(x)` or `cos(x)` of a
     /// dependent `x` of nonlinear constraints and `symbol` is defined as its value after the Newton
-    /// steps. The pose solve carries them through its iterations by rotation updates (one `sin_cos` at
-    /// the start, none per step), and the main list reads them as pose inputs instead of calling
-    /// `sin`/`cos` again. The warm start takes them as part of its guess.
+    /// steps. They are Newton unknowns of the pose solve (with `sin^2 + cos^2 = 1`), and the main list
+    /// reads them as pose inputs instead of calling `sin`/`cos`. The warm start takes them as part of
+    /// its guess. Empty when the constraints read an angle outside its sine and cosine.
     pub pose_trig: Vec<(SymbolId, ExprId)>,
     /// The solved dependent coordinates.
     pub dependents: Vec<(SymbolId, ExprId)>,
@@ -651,8 +651,16 @@ impl Mechanism {
         // Polynomial mode: when the constraints read the angles only through their sines and cosines,
         // Newton's unknowns are the other dependents and the companions themselves, with
         // sin^2 + cos^2 = 1 as one more equation per angle. The residuals are then polynomials: no
-        // trigonometric call and no rotation series on the chain of steps.
+        // trigonometric call on the chain of steps.
+        // Otherwise the constraints keep their sines and cosines (one sin_cos per step) and no
+        // companions ride along.
         let poly = self.polynomial_system(&eqs_t, &trig).map_err(err)?;
+        if poly.is_none() {
+            // The companion symbols declared above stay unused.
+            trig.clear();
+            eqs_t = eqs.to_vec();
+            phix_t = phix.clone();
+        }
         // The start as named symbols: the Taylor start by definition, an input for a warm start; the
         // trigonometric companions start as sin and cos of the start.
         let mut starts = Vec::with_capacity(nx + 2 * trig.len());
@@ -719,9 +727,8 @@ impl Mechanism {
                 self.pool.declare_intermediate(&name, x[nx + 2 * t_index + k]).map_err(err)?;
                 self.pose_trig.push((t.syms[k], t.nodes[k]));
             }
-            // The companions must stay on the unit circle: off it (a warm guess whose sine and cosine
-            // do not belong together, or a correction too large for the rotation series) the pose is
-            // not a pose.
+            // The companions must end on the unit circle: off it (Newton not converged) the pose is not
+            // a pose.
             let (sv, cv) = (self.pool.sym(t.syms[0]), self.pool.sym(t.syms[1]));
             let s2 = self.pool.powi(sv, 2).map_err(err)?;
             let c2 = self.pool.powi(cv, 2).map_err(err)?;
@@ -740,19 +747,12 @@ impl Mechanism {
         Ok((out, None, vec![(det_e, 1e-9 * det0.abs())], iterations))
     }
 
-    /// `iterations` unrolled Newton steps `x <- x - Phi_x(x)^-1 Phi(x)` from `x`.
-    ///
-    /// `x` holds the dependents, then the sine and cosine of each dependent of `trig`; `eqs` and `phix`
-    /// read those through the companion symbols. A step `x_j <- x_j - d` rotates the companions by `-d`
-    /// with `sin d`, `cos d` from their Taylor polynomials of degree 7 and 8 (relative error below 1e-16
-    /// for |d| < 0.03 rad, and Newton corrections from a good start are far smaller), so no step
-    /// calls a trigonometric function.
+    /// `iterations` unrolled Newton steps `x <- x - Phi_x(x)^-1 Phi(x)` from `x` (the dependents).
     #[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
     fn newton(
         &mut self,
         eqs: &[ExprId],
         phix: &[Vec<ExprId>],
-        trig: &[Trig],
         mut x: Vec<ExprId>,
         iterations: usize,
         prefix: &str,
@@ -762,17 +762,9 @@ impl Mechanism {
         let zero = self.pool.zero();
         // Names of the iterates: each step's values are named symbols, so the next step reads them as
         // atoms (a sum substituted into a scaled term would otherwise be multiplied out at every use).
-        let mut bases: Vec<String> = xs.iter().map(|&x| self.name_of(x)).collect();
-        for t in trig {
-            bases.push(self.name_of(t.syms[0]));
-            bases.push(self.name_of(t.syms[1]));
-        }
+        let bases: Vec<String> = xs.iter().map(|&x| self.name_of(x)).collect();
         for step in 0..iterations {
-            let mut map: Vec<(SymbolId, ExprId)> = xs.iter().copied().zip(x.iter().copied()).collect();
-            for (t_index, t) in trig.iter().enumerate() {
-                map.push((t.syms[0], x[nx + 2 * t_index]));
-                map.push((t.syms[1], x[nx + 2 * t_index + 1]));
-            }
+            let map: Vec<(SymbolId, ExprId)> = xs.iter().copied().zip(x.iter().copied()).collect();
             let mut a = vec![vec![zero; nx]; nx];
             let mut r = vec![zero; nx];
             for i in 0..nx {
@@ -783,28 +775,12 @@ impl Mechanism {
             }
             let (d, ad) = adjugate(&mut self.pool, &a)?;
             let inv = self.pool.powi(d, -1)?;
-            let mut next = Vec::with_capacity(x.len());
-            let mut deltas = Vec::with_capacity(nx);
+            let mut next = Vec::with_capacity(nx);
             for j in 0..nx {
-                let mut terms = Vec::with_capacity(nx);
-                for i in 0..nx {
-                    terms.push(self.pool.mul2(ad[j][i], r[i]));
-                }
+                let terms: Vec<ExprId> = (0..nx).map(|i| self.pool.mul2(ad[j][i], r[i])).collect();
                 let sum = self.pool.add(&terms);
                 let delta = self.pool.mul2(sum, inv);
-                deltas.push(delta);
                 next.push(self.pool.sub(x[j], delta));
-            }
-            for (t_index, t) in trig.iter().enumerate() {
-                let (s, c) = (x[nx + 2 * t_index], x[nx + 2 * t_index + 1]);
-                let (sd, cd) = self.sin_cos_series(deltas[t.index])?;
-                // sin(x - d) = s cos d - c sin d, cos(x - d) = c cos d + s sin d.
-                let a1 = self.pool.mul2(s, cd);
-                let a2 = self.pool.mul2(c, sd);
-                next.push(self.pool.sub(a1, a2));
-                let b1 = self.pool.mul2(c, cd);
-                let b2 = self.pool.mul2(s, sd);
-                next.push(self.pool.add2(b1, b2));
             }
             if step + 1 < iterations {
                 for (k, e) in next.iter_mut().enumerate() {
@@ -821,30 +797,9 @@ impl Mechanism {
         Ok(x)
     }
 
-    /// `sin d` and `cos d` by their Taylor polynomials of degree 7 and 8, in Horner form in `d^2`.
-    fn sin_cos_series(&mut self, d: ExprId) -> Result<(ExprId, ExprId), AlgebraError> {
-        let d2 = self.pool.powi(d, 2)?;
-        // 1 - d^2/(k (k+1)) * rest, innermost first.
-        let horner = |pool: &mut Pool, ks: &[i64]| -> ExprId {
-            let one = pool.one();
-            let mut acc = one;
-            for &k in ks.iter().rev() {
-                let c = crate::expr::ratio(-1, k * (k + 1));
-                let t = pool.mul2(d2, acc);
-                let t = pool.scale(&c, t);
-                acc = pool.add2(one, t);
-            }
-            acc
-        };
-        let sin_poly = horner(&mut self.pool, &[2, 4, 6]);
-        let sin = self.pool.mul2(d, sin_poly);
-        let cos = horner(&mut self.pool, &[1, 3, 5, 7]);
-        Ok((sin, cos))
-    }
-
     /// The polynomial Newton system of [`Mechanism::solve_nonlinear`], when the constraints `eqs` (with
     /// the companions of `trig` in place of sines and cosines) no longer read the angles themselves and
-    /// the unknowns are at most three; `None` otherwise (rotation updates are used then).
+    /// the unknowns are at most three; `None` otherwise (plain Newton on the dependents then).
     fn polynomial_system(&mut self, eqs: &[ExprId], trig: &[Trig]) -> Result<Option<Poly>, AlgebraError> {
         if trig.is_empty() {
             return Ok(None);
@@ -887,7 +842,7 @@ impl Mechanism {
     }
 
     /// Newton steps in the pose layout (dependents, then companions): polynomial when `poly` is
-    /// given, else with rotation updates of the companions ([`Mechanism::newton`]).
+    /// given, else on the dependents alone ([`Mechanism::newton`]; there are no companions then).
     #[allow(clippy::too_many_arguments)]
     fn iterate(
         &mut self,
@@ -900,7 +855,7 @@ impl Mechanism {
         prefix: &str,
     ) -> Result<Vec<ExprId>, AlgebraError> {
         match poly {
-            None => self.newton(eqs, phix, trig, x, iterations, prefix),
+            None => self.newton(eqs, phix, x, iterations, prefix),
             Some(p) => self.newton_poly(p, trig, x, iterations, prefix),
         }
     }
