@@ -298,8 +298,8 @@ fn warm_started_pose_gives_the_same_accelerations() {
 
 #[test]
 fn the_pose_carries_the_sine_and_cosine_of_its_angle() {
-    // One sin_cos at the Taylor start, rotation updates in the Newton steps: the carried values must be
-    // sin and cos of the returned angle to a few ulps (the rotations round), over the whole travel.
+    // Sine and cosine are Newton unknowns and beta is their atan2: they must be sin and cos of the
+    // returned angle to about an ulp, over the whole travel.
     let p = exact::Params::<f64>::default();
     assert_eq!(exact::DEPENDENT_NAMES, ["YC", "beta"]);
     for k in 0..=40 {
@@ -307,8 +307,8 @@ fn the_pose_carries_the_sine_and_cosine_of_its_angle() {
         for zs in [-0.06, 0.0, 0.05] {
             let pose = exact::solve_pose(&p, &[zs, zu]);
             let beta = pose[1];
-            assert!((pose[2] - beta.sin()).abs() <= 1e-15, "sin at zs={zs} zu={zu}: {} vs {}", pose[2], beta.sin());
-            assert!((pose[3] - beta.cos()).abs() <= 1e-15, "cos at zs={zs} zu={zu}: {} vs {}", pose[3], beta.cos());
+            assert!((pose[2] - beta.sin()).abs() <= 2.5e-16, "sin at zs={zs} zu={zu}: {} vs {}", pose[2], beta.sin());
+            assert!((pose[3] - beta.cos()).abs() <= 2.5e-16, "cos at zs={zs} zu={zu}: {} vs {}", pose[3], beta.cos());
         }
     }
 }
