@@ -3,7 +3,7 @@
 use std::hint::black_box;
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use mechgen::codegen::lower::lower;
+use mechgen::codegen::lower;
 use mechgen::codegen::testing::{SplitMix, random_expr};
 use mechgen::codegen::{ExprId, Pool, SymbolId, SymbolKind};
 

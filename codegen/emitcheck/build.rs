@@ -1,8 +1,8 @@
 //! Emits seeded random expressions and their derivatives as Rust functions into `OUT_DIR`, so the
 //! tests can compare the compiled code with the interpreter.
 
-use mechgen_codegen::lower::{EmitOptions, emit_array_fn, lower};
 use mechgen_codegen::testing::{SplitMix, random_expr};
+use mechgen_codegen::{EmitOptions, emit_array_fn, lower};
 use mechgen_codegen::{Pool, SymbolKind};
 use quote::{format_ident, quote};
 

@@ -4,7 +4,7 @@
 //! protection against adversarial keys buys nothing here. Nothing iterates these maps in a way that
 //! reaches emitted code, so their order does not matter for determinism.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
 /// The Fx hasher: a multiply-rotate over machine words.
@@ -60,5 +60,3 @@ impl Hasher for FxHasher {
 
 /// A `HashMap` with the Fx hasher.
 pub type FxHashMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
-/// A `HashSet` with the Fx hasher.
-pub type FxHashSet<K> = HashSet<K, BuildHasherDefault<FxHasher>>;

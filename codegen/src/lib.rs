@@ -1,21 +1,44 @@
 //! The symbolic core of mechgen: an exact expression pool, algebra (derivatives, series, rational
-//! normal form, linear solve), lowering to a flat SSA list with CSE, and emission of straight-line Rust.
+//! normal form, linear solve), Lagrange mechanics, lowering to a flat SSA list with CSE, and emission
+//! of straight-line Rust.
 //!
-//! The pipeline has three printable representations: the expression DAG ([`expr::Pool`]), the SSA list
-//! ([`lower::Ssa`]), and the emitted `TokenStream` ([`lower::emit`]).
+//! The data flows one way, each stage importing only the earlier ones, wired by [`compile`],
+//! [`expand`] and [`generate_file`]:
+//!
+//! 1. front: the declaration language (syn) → a syntax tree free of parser types and a span table;
+//! 2. mechanics: validation → [`Mechanism`] → Lagrange derivation → [`Derivation`], errors as
+//!    [`MechError`]s at opaque locations;
+//! 3. lower: the derivation → SSA lists ([`Ssa`]) of a [`Compiled`] mechanism, parameter groupings
+//!    split off;
+//! 4. emit: the lists → a `TokenStream` ([`emit_module`]).
+//!
+//! Under them sit the expression pool ([`Pool`]) with its interpreter ([`eval_dag`]) and the
+//! algebra ([`algebra`]).
 
 pub mod algebra;
-pub mod error;
-pub mod eval;
-pub mod expr;
-pub mod front;
-pub mod hash;
-pub mod lower;
-pub mod mechanics;
+mod emit;
+mod expr;
+mod front;
+mod hash;
+mod loc;
+mod lower;
+mod mechanics;
+mod pipeline;
 #[doc(hidden)]
 pub mod testing;
 
-pub use error::AlgebraError;
-pub use expr::{ExprId, Func, Node, Pool, Rational, Symbol, SymbolId, SymbolKind};
-
-pub use front::{FileError, compile, compile_file, expand, generate_file};
+pub use emit::{EmitError, EmitOptions, emit_array_fn, emit_module, emit_statements, pretty};
+pub use expr::eval::{EvalError, eval_dag, eval_many};
+pub use expr::{
+    AlgebraError, DisplayExpr, ExprId, Func, Node, ParseError, ParseErrorKind, Pool, Rational, Symbol, SymbolId,
+    SymbolKind, display_rational, int, ratio,
+};
+pub use loc::Loc;
+pub use lower::{
+    ACC, Compiled, DEP, Inst, Layout, LowerError, Lowerer, MASS, NZPIVOT, OUT, OpCount, PIVOT, RESID, Ssa, Value, lower,
+};
+pub use mechanics::{
+    Derivation, FIT_TRAVEL, FITTED_ITERATIONS, MechError, MechErrorKind, Mechanism, NEWTON_ITERATIONS, Output, Param,
+    Pose, WARM_ITERATIONS,
+};
+pub use pipeline::{FileError, compile, compile_file, expand, generate_file};

@@ -1,10 +1,10 @@
 //! Every structured error of the symbolic core is produced here and asserted on, variant and fields.
 
 use mechgen_codegen::algebra::SolveError;
-use mechgen_codegen::eval::{EvalError, eval_dag};
-use mechgen_codegen::expr::{ParseError, ParseErrorKind};
-use mechgen_codegen::lower::{EmitError, EmitOptions, Inst, LowerError, Ssa, Value, emit_array_fn, lower};
 use mechgen_codegen::{AlgebraError, Func, Pool, SymbolKind};
+use mechgen_codegen::{EmitError, EmitOptions, Inst, LowerError, Ssa, Value, emit_array_fn, lower};
+use mechgen_codegen::{EvalError, eval_dag};
+use mechgen_codegen::{ParseError, ParseErrorKind};
 use num_bigint::BigInt;
 
 #[test]

@@ -1,7 +1,7 @@
 //! Lowering and emission: shared reciprocals, constant folding, dead code, user names, operation counts,
 //! and snapshots of the SSA list and the pretty-printed Rust of a small mechanism-like function.
 
-use mechgen_codegen::lower::{EmitOptions, Inst, OpCount, emit::pretty, emit_array_fn, lower};
+use mechgen_codegen::{EmitOptions, Inst, OpCount, emit_array_fn, lower, pretty};
 use mechgen_codegen::{Pool, SymbolId, SymbolKind};
 
 fn coords(p: &mut Pool, names: &[&str]) -> Vec<SymbolId> {
@@ -137,7 +137,7 @@ fn numbering_is_deterministic() {
 
 /// Evaluates `e` in the interpreter at `point` (one value per symbol of `v`).
 fn dag_value(p: &Pool, e: mechgen_codegen::ExprId, v: &[SymbolId], point: &[f64]) -> f64 {
-    mechgen_codegen::eval::eval_dag(p, e, &|s| v.iter().position(|&x| x == s).map(|i| point[i])).unwrap()
+    mechgen_codegen::eval_dag(p, e, &|s| v.iter().position(|&x| x == s).map(|i| point[i])).unwrap()
 }
 
 #[test]
@@ -177,7 +177,7 @@ fn scales_of_scales_fold_into_one_product() {
 
 #[test]
 fn parameter_factors_gather_so_the_split_can_hoist_them() {
-    use mechgen_codegen::lower::Lowerer;
+    use mechgen_codegen::Lowerer;
     let mut p = Pool::new();
     let v = coords(&mut p, &["y", "ktl", "k8"]);
     // ktl * k8 * (c * y): with ktl, k8 parameters (slots 1..), the product of invariants comes first.
@@ -187,7 +187,7 @@ fn parameter_factors_gather_so_the_split_can_hoist_them() {
     let ssa = lw.lower(&[("f".into(), e)]).unwrap();
     let last = ssa.outputs[0].1;
     let Inst::Mul(a, b) = ssa.insts[last.index()] else { panic!("{ssa}") };
-    let y_slot = |x: mechgen_codegen::lower::Value| matches!(ssa.insts[x.index()], Inst::Input(0));
+    let y_slot = |x: mechgen_codegen::Value| matches!(ssa.insts[x.index()], Inst::Input(0));
     assert!(y_slot(a) || y_slot(b), "the state factor is multiplied last, once:\n{ssa}");
     let point = [0.7, 1.9e5, -0.55];
     let (got, want) = (ssa.eval(&point)[0], dag_value(&p, e, &v, &point));

@@ -1,8 +1,8 @@
 //! Property tests on random expression trees: every transformation preserves the value, derivatives
 //! agree with finite differences, lowering agrees with the interpreter, and the parser never panics.
 
-use mechgen_codegen::eval::eval_dag;
-use mechgen_codegen::lower::lower;
+use mechgen_codegen::eval_dag;
+use mechgen_codegen::lower;
 use mechgen_codegen::testing::{SplitMix, random_expr_with};
 use mechgen_codegen::{ExprId, Pool, SymbolId, SymbolKind};
 use proptest::prelude::*;

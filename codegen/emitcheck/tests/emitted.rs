@@ -1,7 +1,7 @@
 //! The emitted, compiled functions agree with the interpreter to 1e-12 relative, and SIMD lanes agree
 //! with `f64`.
 
-use mechgen_codegen::eval::eval_dag;
+use mechgen_codegen::eval_dag;
 use mechgen_codegen::testing::{SplitMix, random_expr};
 use mechgen_codegen::{Pool, SymbolKind};
 use mechgen_emitcheck::{COUNT, FUNCTIONS, FUNCTIONS_X4, SEED};

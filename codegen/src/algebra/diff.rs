@@ -1,6 +1,6 @@
 //! Partial derivatives (memoised over the DAG) and the total time derivative.
 
-use crate::error::AlgebraError;
+use crate::expr::AlgebraError;
 use crate::expr::{ExprId, Func, Node, Pool, SymbolId, SymbolKind, int};
 
 impl Pool {

@@ -11,7 +11,7 @@ use crate::hash::FxHashMap as HashMap;
 use num_traits::{ToPrimitive, Zero};
 
 use super::poly::{Poly, gcd};
-use crate::error::AlgebraError;
+use crate::expr::AlgebraError;
 use crate::expr::{ExprId, Node, Pool, Rational, int};
 
 /// A rational function `num / den` with `gcd(num, den) = 1` and a monic denominator.

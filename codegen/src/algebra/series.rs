@@ -1,6 +1,6 @@
 //! Taylor series about a point, and the small-angle rewrite built on it.
 
-use crate::error::AlgebraError;
+use crate::expr::AlgebraError;
 use crate::expr::{ExprId, Func, Node, Pool, Rational, SymbolId, SymbolKind, int};
 
 impl Pool {

@@ -6,7 +6,7 @@ use thiserror::Error;
 
 use super::poly::{Poly, gcd};
 use super::rational::PolyCtx;
-use crate::error::AlgebraError;
+use crate::expr::AlgebraError;
 use crate::expr::{ExprId, Pool, SymbolId};
 
 /// Why a linear system has no unique solution.

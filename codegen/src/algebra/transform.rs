@@ -5,7 +5,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use num_traits::{Signed, ToPrimitive, Zero};
 
-use crate::error::AlgebraError;
+use crate::expr::AlgebraError;
 use crate::expr::{ExprId, Node, Pool, Rational, SymbolId, int};
 
 impl Pool {

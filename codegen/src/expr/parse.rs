@@ -11,7 +11,7 @@ use std::ops::Range;
 use num_bigint::BigInt;
 
 use super::{ExprId, Func, Pool, Rational, SymbolId, SymbolKind};
-use crate::error::AlgebraError;
+use crate::expr::AlgebraError;
 
 /// What went wrong while parsing.
 #[derive(Clone, Debug, PartialEq, Eq)]

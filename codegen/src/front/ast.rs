@@ -1,38 +1,76 @@
-//! The typed syntax tree of a mechanism declaration. Every item keeps the user's tokens, so later
-//! phases can point errors at them.
+//! The syntax tree of a mechanism declaration, free of any parser type: names and expression texts
+//! with the [`Loc`] of every user token, so that validation and derivation can point errors at them
+//! while the span table stays in the front end.
 
-use proc_macro2::{Span, TokenTree};
-use syn::Ident;
+use std::ops::Range;
 
-/// The tokens of one expression, as written, with the span of the whole.
-#[derive(Clone, Debug)]
-pub struct ExprTokens {
-    /// The tokens, in order.
-    pub tokens: Vec<TokenTree>,
-    /// The span of the first token (or of the statement when empty).
-    pub span: Span,
+use crate::loc::Loc;
+
+/// A name as written, with its location.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Name {
+    /// The name.
+    pub text: String,
+    /// Where it was written.
+    pub loc: Loc,
+}
+
+impl PartialEq<str> for Name {
+    fn eq(&self, other: &str) -> bool {
+        self.text == other
+    }
+}
+
+impl std::fmt::Display for Name {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+/// The text of one expression for the expression parser, and where each piece of it was written.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Source {
+    /// The expression text, tokens separated by spaces.
+    pub text: String,
+    /// The byte range of each token in `text` and its location.
+    pub pieces: Vec<(Range<usize>, Loc)>,
+    /// The location of the whole (its first token, or the statement when it is empty).
+    pub loc: Loc,
+    /// A bracket or brace group inside the expression (not a scalar expression), if any.
+    pub bracket: Option<Loc>,
+}
+
+impl Source {
+    /// The location of the token covering byte `at` of the text (or the last token before it).
+    pub fn loc_at(&self, at: usize) -> Loc {
+        self.pieces
+            .iter()
+            .find(|(r, _)| r.start <= at && at < r.end.max(r.start + 1))
+            .or_else(|| self.pieces.iter().rev().find(|(r, _)| r.start <= at))
+            .map_or(self.loc, |(_, l)| *l)
+    }
 }
 
 /// A parameter: a runtime value with a default, a unit and a description.
 #[derive(Clone, Debug)]
 pub struct ParamDecl {
     /// Name.
-    pub name: Ident,
+    pub name: Name,
     /// Unit as written (`"N/m"`).
     pub unit: String,
     /// Default value (a constant expression).
-    pub default: ExprTokens,
+    pub default: Source,
     /// The doc comment.
     pub doc: String,
 }
 
-/// A named expression: a constant, an intermediate, or an output.
+/// A named expression: a constant, an intermediate, a force or an output.
 #[derive(Clone, Debug)]
 pub struct NamedExpr {
     /// Name.
-    pub name: Ident,
+    pub name: Name,
     /// Definition.
-    pub expr: ExprTokens,
+    pub expr: Source,
     /// The doc comment.
     pub doc: String,
 }
@@ -41,56 +79,56 @@ pub struct NamedExpr {
 #[derive(Clone, Debug)]
 pub struct Constraint {
     /// Left side.
-    pub lhs: ExprTokens,
+    pub lhs: Source,
     /// Right side.
-    pub rhs: ExprTokens,
-    /// Span of the `constraint` keyword.
-    pub span: Span,
+    pub rhs: Source,
+    /// Location of the `constraint` keyword.
+    pub loc: Loc,
 }
 
 /// A declared option.
 #[derive(Clone, Debug)]
 pub enum OptionDecl {
     /// `option drop_velocity_products;`: the paper's simplification.
-    DropVelocityProducts(Span),
+    DropVelocityProducts,
     /// `option small_angle(beta, theta);`: first-order series of `sin`/`cos` of those symbols.
-    SmallAngle(Span, Vec<Ident>),
+    SmallAngle(Vec<Name>),
 }
 
 /// One energy (`kinetic`, `potential`, `dissipation`).
 #[derive(Clone, Debug)]
 pub struct Energy {
-    /// Span of the keyword.
-    pub keyword: Span,
+    /// Location of the keyword.
+    pub keyword: Loc,
     /// The expression.
-    pub expr: ExprTokens,
+    pub expr: Source,
 }
 
 /// A whole declaration.
 #[derive(Clone, Debug, Default)]
 pub struct Declaration {
     /// The model's name (a module and a type).
-    pub name: Option<Ident>,
+    pub name: Option<Name>,
     /// The name users type at the CLI (`mcpherson-paper`); defaults to the name with `-` for `_`.
     pub display_name: Option<String>,
     /// Doc comments before `model`.
     pub doc: String,
     /// Generalized coordinates.
-    pub coordinates: Vec<Ident>,
+    pub coordinates: Vec<Name>,
     /// Time-varying inputs.
-    pub inputs: Vec<Ident>,
+    pub inputs: Vec<Name>,
     /// Parameters, in declaration order.
     pub params: Vec<ParamDecl>,
     /// Constants, in declaration order.
     pub constants: Vec<NamedExpr>,
     /// Dependent coordinates.
-    pub dependents: Vec<Ident>,
+    pub dependents: Vec<Name>,
     /// Their values at the design point (`dependent YC = YC0;`), needed for nonlinear constraints.
-    pub design: Vec<Option<ExprTokens>>,
+    pub design: Vec<Option<Source>>,
     /// Constraints defining the dependent coordinates.
     pub constraints: Vec<Constraint>,
-    /// Span of the `dependent` statement.
-    pub dependents_span: Option<Span>,
+    /// Location of the `dependent` statement.
+    pub dependents_loc: Option<Loc>,
     /// Named intermediates, in declaration order.
     pub lets: Vec<NamedExpr>,
     /// Kinetic energy T.
@@ -106,5 +144,35 @@ pub struct Declaration {
     /// Outputs, in declaration order.
     pub outputs: Vec<NamedExpr>,
     /// Where a `geometry` statement generated items.
-    pub geometry: Option<Span>,
+    pub geometry: Option<Loc>,
+}
+
+impl Declaration {
+    /// Adds the items of a generated declaration (a geometry) to this one; `Err` when both declare an
+    /// energy.
+    pub fn merge(&mut self, g: Declaration) -> Result<(), &'static str> {
+        self.coordinates.extend(g.coordinates);
+        self.inputs.extend(g.inputs);
+        self.params.extend(g.params);
+        self.constants.extend(g.constants);
+        self.dependents.extend(g.dependents);
+        self.design.extend(g.design);
+        self.dependents_loc = self.dependents_loc.or(g.dependents_loc);
+        self.constraints.extend(g.constraints);
+        self.lets.extend(g.lets);
+        for (slot, e) in
+            [(&mut self.kinetic, g.kinetic), (&mut self.potential, g.potential), (&mut self.dissipation, g.dissipation)]
+        {
+            if e.is_some() {
+                if slot.is_some() {
+                    return Err("the geometry declares the energies; do not declare them again");
+                }
+                *slot = e;
+            }
+        }
+        self.forces.extend(g.forces);
+        self.options.extend(g.options);
+        self.outputs.extend(g.outputs);
+        Ok(())
+    }
 }

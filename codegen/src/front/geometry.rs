@@ -1,6 +1,6 @@
 //! Hardpoint-level declarations: `geometry mcpherson(Q = (y, z), P = (y, z), C = (y, z), T = (y, z),
 //! M = (y, z));` expands to the coordinates, the exact constraints, the strut, tyre and energies of a
-//! planar McPherson quarter car (EQUATIONS.md section 11), so a new geometry is a few lines of input.
+//! planar McPherson quarter car (docs/mcpherson.md, exact kinematics), so a new geometry is a few lines of input.
 //!
 //! Q (arm pivot) and M (strut top mount) move with the chassis; P (ball joint), C (wheel centre) and T
 //! (strut lower point) are on the wheel assembly. The declaration must give the parameters ms, mu, ks,
@@ -9,8 +9,6 @@
 use std::str::FromStr;
 
 use proc_macro2::{Span, TokenStream};
-
-use super::ast::Declaration;
 
 /// The hardpoints a McPherson geometry needs, in order.
 pub const MCPHERSON_POINTS: [&str; 5] = ["Q", "P", "C", "T", "M"];
@@ -75,8 +73,9 @@ output ic_z = ZQ + a_ic*(ZP - ZQ);
 "#;
 
 /// The declaration items of a McPherson geometry with the given hardpoints (`points[i]` is the text of
-/// the `y` and `z` of `MCPHERSON_POINTS[i]`).
-pub fn mcpherson(points: &[(String, String); 5], span: Span) -> syn::Result<Declaration> {
+/// the `y` and `z` of `MCPHERSON_POINTS[i]`), as tokens that carry the span of the `geometry`
+/// statement, so errors in them point at it.
+pub fn mcpherson(points: &[(String, String); 5], span: Span) -> syn::Result<TokenStream> {
     let mut text = MCPHERSON.to_string();
     for (name, (y, z)) in MCPHERSON_POINTS.iter().zip(points) {
         text = text
@@ -84,9 +83,7 @@ pub fn mcpherson(points: &[(String, String); 5], span: Span) -> syn::Result<Decl
             .replace(&format!("{{Z{name}}}"), &format!("({z})"));
     }
     let tokens = TokenStream::from_str(&text).map_err(|e| syn::Error::new(span, format!("geometry: {e}")))?;
-    // Generated tokens carry the span of the `geometry` statement, so errors point at it.
-    let tokens: TokenStream = respan(tokens, span);
-    syn::parse2(tokens)
+    Ok(respan(tokens, span))
 }
 
 fn respan(tokens: TokenStream, span: Span) -> TokenStream {

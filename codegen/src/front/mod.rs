@@ -1,106 +1,54 @@
 //! The front end of the declaration language: one grammar for the body of `mechanism! { ... }` and
-//! for `.mech` files, parsed into a typed tree that keeps every user token ([`ast`]), validated into a
-//! mechanism ([`build`]), derived, lowered and emitted.
+//! for `.mech` files, parsed into a syntax tree free of parser types ([`ast`]) and a table of the
+//! spans behind its locations ([`Spans`]), which later maps any stage's error back to the user's
+//! tokens.
 
 pub mod ast;
-pub mod build;
-pub mod geometry;
-pub mod parse;
+mod geometry;
+mod parse;
 
-use std::fmt;
-use std::str::FromStr;
+use proc_macro2::{Span, TokenStream};
 
-use proc_macro2::TokenStream;
-use quote::quote;
+pub use parse::BRACKETS;
 
-use crate::lower::EmitOptions;
-use crate::lower::module::emit_module;
-use crate::mechanics::compile::Compiled;
+use crate::loc::Loc;
 
-/// Parses, validates, derives and lowers a declaration.
-pub fn compile(tokens: TokenStream) -> syn::Result<Compiled> {
-    let decl: ast::Declaration = syn::parse2(tokens)?;
-    let mut mech = build::build(&decl)?;
-    let derivation = mech.derive()?;
-    let span = mech.name_span;
-    Compiled::new(mech, derivation).map_err(|e| syn::Error::new(span, e))
-}
+/// The spans behind the locations of one declaration.
+#[derive(Clone, Debug)]
+pub struct Spans(Vec<Span>);
 
-/// The expansion of `mechanism! { ... }`: the solver module, or the errors as `compile_error!`s
-/// pointing at the user's tokens. The runtime is reached through the facade (`::mechgen::runtime`).
-pub fn expand(tokens: TokenStream) -> TokenStream {
-    let opts = EmitOptions { runtime: quote!(::mechgen::runtime), ..EmitOptions::default() };
-    let name = syn::parse2::<ast::Declaration>(tokens.clone()).ok().and_then(|d| d.name);
-    match compile(tokens).and_then(|c| emit_module(&c, &opts).map_err(|e| syn::Error::new(c.mechanism.name_span, e))) {
-        Ok(ts) => ts,
-        Err(e) => {
-            // One real error, not a cascade: the module still exists (empty) beside the error.
-            let err = e.into_compile_error();
-            match name {
-                Some(n) => quote!(#err #[allow(dead_code)] pub mod #n {}),
-                None => err,
-            }
-        }
+impl Default for Spans {
+    fn default() -> Self {
+        Spans(vec![Span::call_site()])
     }
 }
 
-/// An error in a `.mech` file, with its position.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct FileError {
-    /// Path or name of the file.
-    pub origin: String,
-    /// Line (1-based).
-    pub line: usize,
-    /// Column (1-based).
-    pub column: usize,
-    /// The message.
-    pub message: String,
-}
+impl Spans {
+    /// A new location for `span`.
+    pub fn at(&mut self, span: Span) -> Loc {
+        let loc = Loc(u32::try_from(self.0.len()).unwrap_or(u32::MAX));
+        self.0.push(span);
+        loc
+    }
 
-impl fmt::Display for FileError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}: {}", self.origin, self.line, self.column, self.message)
+    /// The span behind `loc` (the whole declaration for an unknown location).
+    pub fn span(&self, loc: Loc) -> Span {
+        self.0.get(loc.0 as usize).copied().unwrap_or_else(Span::call_site)
     }
 }
 
-impl std::error::Error for FileError {}
-
-fn file_errors(origin: &str, e: syn::Error) -> Vec<FileError> {
-    e.into_iter()
-        .map(|e| {
-            let start = e.span().start();
-            FileError {
-                origin: origin.to_string(),
-                line: start.line.max(1),
-                column: start.column + 1,
-                message: e.to_string(),
-            }
-        })
-        .collect()
+/// A parsed declaration and the spans of its locations.
+#[derive(Clone, Debug)]
+pub struct Parsed {
+    /// The declaration.
+    pub declaration: ast::Declaration,
+    /// The spans behind its locations.
+    pub spans: Spans,
 }
 
-/// Compiles the text of a `.mech` file; errors carry line and column.
-pub fn compile_file(text: &str, origin: &str) -> Result<Compiled, Vec<FileError>> {
-    let tokens = TokenStream::from_str(text).map_err(|e| {
-        let start = e.span().start();
-        vec![FileError {
-            origin: origin.into(),
-            line: start.line.max(1),
-            column: start.column + 1,
-            message: e.to_string(),
-        }]
-    })?;
-    compile(tokens).map_err(|e| file_errors(origin, e))
-}
-
-/// The Rust source of the solver declared in a `.mech` file, pretty-printed with a banner naming the
-/// command that regenerates it. The runtime is reached as `::mechgen_runtime`.
-pub fn generate_file(text: &str, origin: &str, command: &str) -> Result<String, Vec<FileError>> {
-    let c = compile_file(text, origin)?;
-    let err = |m: String| vec![FileError { origin: origin.into(), line: 1, column: 1, message: m }];
-    let tokens = emit_module(&c, &EmitOptions::default()).map_err(|e| err(e.to_string()))?;
-    let body = crate::lower::emit::pretty(&tokens).map_err(|e| err(e.to_string()))?;
-    Ok(format!(
-        "// Generated by `{command}` from `{origin}`. Do not edit by hand: change the declaration and regenerate.\n\n{body}"
-    ))
+/// Parses the tokens of a declaration.
+pub fn parse(tokens: TokenStream) -> syn::Result<Parsed> {
+    let mut spans = Spans::default();
+    let declaration = parse::declaration(tokens, &mut spans)?;
+    Ok(Parsed { declaration, spans })
 }

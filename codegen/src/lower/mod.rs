@@ -1,8 +1,14 @@
-//! From expressions to code: lowering to a flat SSA list, and emission of that list as Rust.
+//! From a derivation to flat SSA lists: the lowerer (CSE, value numbering, balanced trees), the
+//! peephole pass, the split of parameter-only values into groupings, and the compiled mechanism that
+//! holds one list per emitted function and interprets them.
 
-pub mod emit;
-pub mod module;
-pub mod ssa;
+mod compile;
+mod lowerer;
+mod peephole;
+mod split;
+mod ssa;
+mod summary;
 
-pub use emit::{EmitError, EmitOptions, emit_array_fn, emit_statements};
-pub use ssa::{Inst, LowerError, Lowerer, OpCount, Ssa, Value, lower};
+pub use compile::{ACC, Compiled, DEP, Layout, MASS, NZPIVOT, OUT, PIVOT, RESID};
+pub use lowerer::{Lowerer, lower};
+pub use ssa::{Inst, LowerError, OpCount, Ssa, Value};

@@ -4,37 +4,10 @@
 
 use std::collections::{HashMap, HashSet};
 
+use super::{EmitError, EmitOptions};
+use crate::lower::{Inst, Ssa, Value};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
-use quote::{format_ident, quote};
-use thiserror::Error;
-
-use super::ssa::{Inst, Ssa, Value};
-
-/// A failure of emission.
-#[derive(Clone, Debug, PartialEq, Eq, Error)]
-pub enum EmitError {
-    /// A constant that is not finite (emission would otherwise panic in `Literal::f64_suffixed`).
-    #[error("constant {0} is not finite")]
-    NonFiniteConstant(String),
-    /// A name that is not a valid Rust identifier.
-    #[error("`{0}` is not a valid identifier")]
-    BadIdent(String),
-}
-
-/// How emitted code refers to its surroundings.
-#[derive(Clone, Debug)]
-pub struct EmitOptions {
-    /// Path of the runtime crate (`::mechgen_runtime`, or `::mechgen::runtime` from the facade).
-    pub runtime: TokenStream,
-    /// Name of the generic scalar type parameter.
-    pub scalar: Ident,
-}
-
-impl Default for EmitOptions {
-    fn default() -> Self {
-        EmitOptions { runtime: quote!(::mechgen_runtime), scalar: format_ident!("S") }
-    }
-}
+use quote::quote;
 
 fn is_keyword(s: &str) -> bool {
     matches!(
@@ -279,10 +252,4 @@ pub fn emit_array_fn(ssa: &Ssa, name: &str, opts: &EmitOptions) -> Result<TokenS
             [#(#outs),*]
         }
     })
-}
-
-/// Pretty-prints emitted items as a Rust file.
-pub fn pretty(tokens: &TokenStream) -> Result<String, syn::Error> {
-    let file: syn::File = syn::parse2(tokens.clone())?;
-    Ok(prettyplease::unparse(&file))
 }

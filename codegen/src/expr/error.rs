@@ -3,7 +3,7 @@
 
 use thiserror::Error;
 
-use crate::expr::SymbolKind;
+use super::SymbolKind;
 
 /// A failure of an algebraic operation.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]

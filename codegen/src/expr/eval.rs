@@ -6,7 +6,7 @@ use crate::hash::FxHashMap as HashMap;
 use num_traits::ToPrimitive;
 use thiserror::Error;
 
-use crate::expr::{ExprId, Func, Node, Pool, SymbolId, SymbolKind};
+use super::{ExprId, Func, Node, Pool, SymbolId, SymbolKind};
 
 /// A failure of numeric evaluation.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
@@ -91,7 +91,7 @@ impl Evaluator<'_> {
 }
 
 /// `b ^ x` for an exact rational exponent, computed the way emitted code computes it.
-pub(crate) fn powr(b: f64, x: &crate::expr::Rational) -> f64 {
+pub(crate) fn powr(b: f64, x: &super::Rational) -> f64 {
     let p = x.numer().to_i64().unwrap_or(i64::MAX);
     let q = x.denom().to_i64().unwrap_or(i64::MAX);
     match q {

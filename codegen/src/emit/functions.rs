@@ -1,0 +1,290 @@
+//! The solver functions of an emitted module: `rhs` (with the pose solve of nonlinear constraints:
+//! `solve_pose`, `solve_pose_from`, `rhs_at_pose`, `rhs_warm`), `mass_matrix`, `outputs` (and
+//! `outputs_at_pose`), `dependents`, and the fused RK4 steps.
+
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use super::EmitError;
+use super::module::{Ctx, lit};
+use super::statements::{emit_statements, f64_literal};
+use crate::lower::{ACC, Compiled, DEP, Inst, MASS, NZPIVOT, OUT, PIVOT, RESID, Ssa};
+
+/// The list of `rhs`: accelerations, pivots and pose checks.
+pub(super) fn rhs_list(c: &Compiled) -> Ssa {
+    c.function(&[ACC, PIVOT, NZPIVOT, RESID])
+}
+
+/// Every solver function, in the order of the module.
+pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, EmitError> {
+    let c = cx.c;
+    let (rt, s, opts) = (cx.rt, cx.s, cx.opts);
+    let (n_l, nu_l, nout_l, ndep_l) = (&cx.n_l, &cx.nu_l, &cx.nout_l, &cx.ndep_l);
+    let n = cx.lay.n;
+    let rhs_core = rhs_core(cx, rhs)?;
+    let (prelude, rhs_fns) = match &c.pose {
+        None => (
+            quote!(),
+            quote! {
+                /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)` and a status: `SINGULAR` when a pivot of the
+                /// mass matrix is not positive, `NON_FINITE` when a result is not finite.
+                #[inline]
+                pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
+                    #rhs_core
+                }
+            },
+        ),
+        Some((cold, warm)) => (quote!(let pose = solve_pose(p, q);), pose_functions(cx, rhs, &rhs_core, cold, warm)?),
+    };
+
+    let mass = c.function(&[MASS]);
+    let (mass_body, mass_outs) = emit_statements(&mass, &cx.bindings, opts)?;
+    let mut mass_entries = vec![vec![quote!(<#s as #rt::Scalar>::splat(0.0f64)); n]; n];
+    for ((name, _), tokens) in mass.outputs.iter().zip(mass_outs) {
+        let mut parts = name[MASS.len()..].split(':').map(|x| x.parse::<usize>().unwrap_or(0));
+        let (i, j) = (parts.next().unwrap_or(0), parts.next().unwrap_or(0));
+        mass_entries[i][j] = tokens.clone();
+        mass_entries[j][i] = tokens;
+    }
+    let mass_rows: Vec<TokenStream> = mass_entries.iter().map(|row| quote!([#(#row),*])).collect();
+
+    let outs = c.function(&[OUT]);
+    let (out_body, out_vals) = emit_statements(&outs, &cx.bindings, opts)?;
+    let outputs_fns = match &c.pose {
+        None => quote! {
+            /// The declared outputs, in the order of `OUTPUT_NAMES`.
+            #[inline]
+            pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #nout_l] {
+                #out_body
+                [#(#out_vals),*]
+            }
+        },
+        Some(_) => {
+            let nd = lit(cx.lay.d);
+            // With a pose solve, also at a given pose, so accelerations and outputs at one state can
+            // share one pose (`Model::accelerations_and_outputs`).
+            quote! {
+                /// The declared outputs, in the order of `OUTPUT_NAMES`.
+                #[inline]
+                pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #nout_l] {
+                    let pose = solve_pose(p, q);
+                    outputs_at_pose(p, t, q, qd, u, ud, &pose)
+                }
+
+                /// The declared outputs at a given pose (as `solve_pose` returns it).
+                #[inline]
+                pub fn outputs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> [#s; #nout_l] {
+                    #out_body
+                    [#(#out_vals),*]
+                }
+            }
+        }
+    };
+    let deps = c.function(&[DEP]);
+    let (dep_body, dep_vals) = emit_statements(&deps, &cx.bindings, opts)?;
+    let steps = step_functions(cx);
+    Ok(quote! {
+        #rhs_fns
+
+        /// The mass matrix `M(q)`.
+        #[inline]
+        pub fn mass_matrix<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [[#s; #n_l]; #n_l] {
+            #prelude
+            #mass_body
+            [#(#mass_rows),*]
+        }
+
+        #outputs_fns
+
+        /// The dependent coordinates, in the order of `DEPENDENT_NAMES`.
+        #[inline]
+        pub fn dependents<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #ndep_l] {
+            #prelude
+            #dep_body
+            [#(#dep_vals),*]
+        }
+
+        #steps
+    })
+}
+
+/// The body of `rhs` (or `rhs_at_pose`): the list, the accelerations and the status.
+fn rhs_core(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, EmitError> {
+    let rt = cx.rt;
+    let (rhs_body, rhs_outs) = emit_statements(rhs, &cx.bindings, cx.opts)?;
+    let no_checks = Vec::new();
+    let (nonzero, residual) = match &cx.c.derivation.pose {
+        Some(p) => (&p.nonzero_pivots, &p.residual_checks),
+        None => (&no_checks, &no_checks),
+    };
+    let mut acc_outs: Vec<TokenStream> = Vec::new();
+    let mut pivot_outs: Vec<TokenStream> = Vec::new();
+    let mut nz_checks: Vec<TokenStream> = Vec::new();
+    for ((name, _), t) in rhs.outputs.iter().zip(rhs_outs) {
+        if name.starts_with(ACC) {
+            acc_outs.push(t);
+        } else if let Some(k) = name.strip_prefix(NZPIVOT) {
+            let k: usize = k.parse().unwrap_or(0);
+            let tol = f64_literal(nonzero.get(k).map_or(0.0, |p| p.1))?;
+            nz_checks.push(quote!(.union(#rt::Status::pivot(#t, #tol))));
+        } else if let Some(k) = name.strip_prefix(RESID) {
+            let k: usize = k.parse().unwrap_or(0);
+            let tol = f64_literal(residual.get(k).map_or(0.0, |p| p.1))?;
+            nz_checks.push(quote!(.union(#rt::Status::small(#t, #tol))));
+        } else {
+            pivot_outs.push(t);
+        }
+    }
+    Ok(quote! {
+        #rhs_body
+        let qdd = [#(#acc_outs),*];
+        let status = #rt::Status::positive(&[#(#pivot_outs),*]) #(#nz_checks)* .union(#rt::Status::finite(&qdd));
+        (qdd, status)
+    })
+}
+
+/// The functions of a pose solve: cold and warm poses, `rhs` at a pose, `rhs` and `rhs_warm`.
+fn pose_functions(
+    cx: &Ctx<'_>,
+    rhs: &Ssa,
+    rhs_core: &TokenStream,
+    cold: &Ssa,
+    warm: &Ssa,
+) -> Result<TokenStream, EmitError> {
+    let (c, lay) = (cx.c, cx.lay);
+    let (rt, s, opts) = (cx.rt, cx.s, cx.opts);
+    let (n_l, nu_l) = (&cx.n_l, &cx.nu_l);
+    let nd = lit(lay.d);
+    let mut cold_bind: Vec<TokenStream> = cx.qi.clone();
+    cold_bind.extend(cx.pnames.iter().map(|p| quote!(p.#p)));
+    let (cold_body, cold_outs) = emit_statements(cold, &cold_bind, opts)?;
+    // The pose entries the accelerations read (an angle whose sine and cosine ride along may be read
+    // by the outputs only): `rhs` solves just those, so it skips, say, an `atan2`.
+    let used: Vec<bool> = (0..lay.d)
+        .map(|k| rhs.insts.iter().any(|i| matches!(i, Inst::Input(slot) if *slot as usize == lay.pose(k))))
+        .collect();
+    let cold_names: Vec<String> = cold.outputs.iter().map(|(n, _)| n.clone()).collect();
+    let cold_rhs = cold.restricted(|name| cold_names.iter().position(|n| n == name).is_some_and(|k| used[k]));
+    let (cold_rhs_body, cold_rhs_outs) = emit_statements(&cold_rhs, &cold_bind, opts)?;
+    let mut kept = cold_rhs_outs.into_iter();
+    let pose_rhs_vals: Vec<TokenStream> = used
+        .iter()
+        .map(|&u| {
+            if u { kept.next().expect("one output per used entry") } else { quote!(<#s as #rt::Scalar>::splat(0.0f64)) }
+        })
+        .collect();
+    let mut warm_bind: Vec<TokenStream> = cx.qi.clone();
+    warm_bind.extend((0..lay.d).map(|k| {
+        let k = lit(k);
+        quote!(guess[#k])
+    }));
+    warm_bind.extend(cx.pnames.iter().map(|p| quote!(p.#p)));
+    let (warm_body, warm_outs) = emit_statements(warm, &warm_bind, opts)?;
+    let pose = c.derivation.pose.as_ref();
+    let iters = pose.map_or(0, |p| p.iterations);
+    let warm_iters = pose.map_or(0, |p| p.warm_iterations);
+    let trig: Vec<String> =
+        pose.map_or(&[][..], |p| &p.trig).iter().map(|t| format!("`{}`", c.mechanism.pool.symbol(t.0).name)).collect();
+    let layout_doc = if trig.is_empty() {
+        " The pose holds the dependents (`DEPENDENT_NAMES`).".to_string()
+    } else {
+        format!(
+            " The pose holds the dependents (`DEPENDENT_NAMES`), then {}: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.",
+            trig.join(", ")
+        )
+    };
+    let cold_doc = format!(
+        " The pose: {iters} Newton steps from a start computed at generation time (a polynomial fitted to the exact pose over the travel range where one exists, else the Taylor polynomial).{layout_doc}"
+    );
+    let warm_doc = format!(
+        " The pose after {warm_iters} Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it).{layout_doc}"
+    );
+    Ok(quote! {
+        #[doc = #cold_doc]
+        #[inline]
+        pub fn solve_pose<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
+            #cold_body
+            [#(#cold_outs),*]
+        }
+
+        #[doc = #warm_doc]
+        #[inline]
+        pub fn solve_pose_from<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l], guess: &[#s; #nd]) -> [#s; #nd] {
+            #warm_body
+            [#(#warm_outs),*]
+        }
+
+        /// Accelerations at a given pose, with a status: `SINGULAR` when the pose does not satisfy
+        /// the constraints or is singular, or a mass-matrix pivot is not positive; `NON_FINITE` when
+        /// a result is not finite.
+        #[inline]
+        pub fn rhs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #n_l], #rt::Status) {
+            #rhs_core
+        }
+
+        /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved from the Taylor start.
+        #[inline]
+        pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
+            let pose = pose_for_rhs(p, q);
+            rhs_at_pose(p, t, q, qd, u, ud, &pose)
+        }
+
+        /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
+        #[inline]
+        fn pose_for_rhs<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
+            #cold_rhs_body
+            [#(#pose_rhs_vals),*]
+        }
+
+        /// Accelerations with a warm-started pose: `pose` holds the previous pose and receives the
+        /// new one. Newton converges quadratically, so the guess must be close (a previous stage or
+        /// step, within about 0.1 mm of travel) for the fewer steps to reach full precision; the
+        /// status reports a pose the warm start did not find.
+        #[inline]
+        pub fn rhs_warm<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &mut [#s; #nd]) -> ([#s; #n_l], #rt::Status) {
+            *pose = solve_pose_from(p, q, pose);
+            rhs_at_pose(p, t, q, qd, u, ud, pose)
+        }
+    })
+}
+
+/// The fused RK4 step and its variant with the first stage given.
+fn step_functions(cx: &Ctx<'_>) -> TokenStream {
+    let (rt, s) = (cx.rt, cx.s);
+    let n_l = &cx.n_l;
+    quote! {
+        /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
+        /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
+        #[inline]
+        pub fn step_rk4<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>) -> #rt::Status {
+            let (a1, s1) = rhs(p, t, &x.q, &x.qd, &u0.u, &u0.ud);
+            step_rk4_from(p, t, dt, x, u0, u_half, u1, &a1).union(s1)
+        }
+
+        /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
+        /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
+        /// result, one `rhs` cheaper; the status is the union of the three stages computed.
+        #[inline]
+        #[allow(clippy::too_many_arguments)]
+        pub fn step_rk4_from<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>, a1: &[#s; #n_l]) -> #rt::Status {
+            let half = dt * <#s as #rt::Scalar>::splat(0.5f64);
+            let sixth = dt * <#s as #rt::Scalar>::splat(1.0f64 / 6.0f64);
+            let q0 = x.q;
+            let v0 = x.qd;
+            let a1 = *a1;
+            let q2: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + half * v0[i]);
+            let v2: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + half * a1[i]);
+            let (a2, s2) = rhs(p, t + half, &q2, &v2, &u_half.u, &u_half.ud);
+            let q3: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + half * v2[i]);
+            let v3: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + half * a2[i]);
+            let (a3, s3) = rhs(p, t + half, &q3, &v3, &u_half.u, &u_half.ud);
+            let q4: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + dt * v3[i]);
+            let v4: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + dt * a3[i]);
+            let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
+            let two = <#s as #rt::Scalar>::splat(2.0f64);
+            x.q = ::core::array::from_fn(|i| q0[i] + sixth * (v0[i] + two * (v2[i] + v3[i]) + v4[i]));
+            x.qd = ::core::array::from_fn(|i| v0[i] + sixth * (a1[i] + two * (a2[i] + a3[i]) + a4[i]));
+            s2.union(s3).union(s4)
+        }
+    }
+}

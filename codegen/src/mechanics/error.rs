@@ -1,0 +1,155 @@
+//! Errors of validation and derivation: data with the [`Loc`] of the user's tokens they concern, which
+//! the pipeline maps back to spans. The messages are the ones the user reads.
+
+use thiserror::Error;
+
+use crate::expr::{AlgebraError, ParseErrorKind};
+use crate::loc::Loc;
+
+/// A failure of validation or derivation, at a location of the declaration.
+#[derive(Clone, Debug, PartialEq, Error)]
+#[error("{kind}")]
+pub struct MechError {
+    /// Where.
+    pub loc: Loc,
+    /// What.
+    pub kind: MechErrorKind,
+}
+
+impl MechError {
+    /// An error of `kind` at `loc`.
+    pub fn new(loc: Loc, kind: MechErrorKind) -> MechError {
+        MechError { loc, kind }
+    }
+}
+
+/// What went wrong.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum MechErrorKind {
+    /// A name that starts with `__`.
+    #[error("`{0}`: names starting with `__` are reserved for generated code")]
+    ReservedName(String),
+    /// A declaration of `t`.
+    #[error("`t` is time and cannot be redeclared")]
+    TimeRedeclared,
+    /// A name declared twice.
+    #[error("`{0}` is declared twice")]
+    DeclaredTwice(String),
+    /// A name implied by a declaration (`x_dot` by `x`) that is already declared.
+    #[error("`{0}` is declared twice (it is implied by this declaration)")]
+    ImpliedTwice(String),
+    /// An output declared twice.
+    #[error("output `{0}` is declared twice")]
+    OutputTwice(String),
+    /// A name that is not declared.
+    #[error("undeclared symbol `{0}`")]
+    Undeclared(String),
+    /// A bracket or brace group in an expression.
+    #[error("{}", crate::front::BRACKETS)]
+    Brackets,
+    /// An expression that does not parse.
+    #[error("{}", parse_message(.0))]
+    Parse(ParseErrorKind),
+    /// An algebraic failure (division by an exact zero, a constant that is not finite, ...).
+    #[error("{0}")]
+    Algebra(#[from] AlgebraError),
+    /// No `model NAME;`.
+    #[error("missing `model NAME;`: every mechanism needs a name")]
+    MissingName,
+    /// No coordinates.
+    #[error("declare at least one generalized coordinate (`coordinates q1, q2;`)")]
+    NoCoordinates,
+    /// No kinetic energy.
+    #[error("missing `kinetic = ...;`: the kinetic energy T is required")]
+    MissingKinetic,
+    /// A parameter default that is not a finite number.
+    #[error("default of `{0}` is not a finite number")]
+    DefaultNotFinite(String),
+    /// A parameter default that is not a constant expression.
+    #[error("default of `{0}` must be a constant expression")]
+    DefaultNotConstant(String),
+    /// A force on something that is not a coordinate.
+    #[error("`{0}` is not a generalized coordinate")]
+    NotACoordinate(String),
+    /// Dependents and constraints do not pair up.
+    #[error(
+        "{dependents} dependent coordinate(s) but {constraints} constraint(s): each dependent coordinate needs exactly one constraint"
+    )]
+    ConstraintCount {
+        /// Dependent coordinates declared.
+        dependents: usize,
+        /// Constraints declared.
+        constraints: usize,
+    },
+    /// A nonlinear constraint without design values for the dependents.
+    #[error(
+        "this constraint is nonlinear in the dependent coordinates: give each dependent its design value (`dependent y = ...;`) so the pose can be solved by Newton's method"
+    )]
+    NonlinearWithoutDesign,
+    /// Linear constraints that do not determine a dependent.
+    #[error("the constraints are singular: they do not determine `{0}`")]
+    SingularConstraints(String),
+    /// Linear constraints of too low a rank.
+    #[error("the constraints determine only {rank} of {unknowns} dependent coordinates")]
+    Underdetermined {
+        /// Rank of the constraints.
+        rank: usize,
+        /// Dependent coordinates.
+        unknowns: usize,
+    },
+    /// A constraint that contradicts the others.
+    #[error("this constraint contradicts the others")]
+    Inconsistent,
+    /// A constraint the linear solver cannot take.
+    #[error(
+        "this constraint is not linear in the dependent coordinate `{0}` (nonlinear constraints are not supported yet)"
+    )]
+    NotLinearIn(String),
+    /// More dependents of nonlinear constraints than the pose solve supports.
+    #[error("at most 3 dependent coordinates of nonlinear constraints are supported")]
+    TooManyNonlinear,
+    /// The design point cannot be evaluated.
+    #[error("cannot evaluate at the design point: {0}")]
+    DesignEvaluation(String),
+    /// The design values do not satisfy a constraint.
+    #[error("the design values do not satisfy this constraint (residual {0:e})")]
+    DesignResidual(f64),
+    /// The constraint Jacobian is singular at the design point.
+    #[error("the constraints are singular at the design point")]
+    SingularAtDesign,
+    /// T is not a quadratic form in the velocities.
+    #[error("the kinetic energy must be quadratic in the velocities: T(q, 0) = 0 and T(q, 2v) = 4 T(q, v)")]
+    KineticNotQuadratic,
+    /// The mass matrix is singular for every state.
+    #[error("the mass matrix is singular for every state ({0})")]
+    SingularMass(String),
+}
+
+/// The message of an expression parse error, naming non-scalar syntax as such.
+fn parse_message(kind: &ParseErrorKind) -> String {
+    match kind {
+        ParseErrorKind::UnexpectedToken(t) if t == "," => "not a scalar expression: unexpected `,`".to_string(),
+        ParseErrorKind::UnexpectedChar(c) if "[]{}".contains(*c) => {
+            format!("not a scalar expression: unexpected `{c}`")
+        }
+        kind => kind.to_string(),
+    }
+}
+
+/// Errors collected in one pass (serde's `Ctxt`): report them all, not just the first.
+#[derive(Debug, Default)]
+pub(crate) struct Errors(Vec<MechError>);
+
+impl Errors {
+    pub(crate) fn at(&mut self, loc: Loc, kind: impl Into<MechErrorKind>) {
+        self.0.push(MechError::new(loc, kind.into()));
+    }
+
+    pub(crate) fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    pub(crate) fn finish(self) -> Result<(), Vec<MechError>> {
+        if self.0.is_empty() { Ok(()) } else { Err(self.0) }
+    }
+}

@@ -1,0 +1,233 @@
+//! Lagrange's equations of a mechanism whose dependents are defined: the Euler–Lagrange expressions,
+//! their split into the mass matrix `M(q)` and the bias `h`, the paper's option of dropping velocity
+//! products, and the branch-free solve `q̈ = −M⁻¹ h`.
+
+use super::error::{MechError, MechErrorKind};
+use super::{Mechanism, at};
+use crate::algebra::matrix::ldlt_solve;
+use crate::expr::{AlgebraError, ExprId, Node, SymbolId, SymbolKind};
+
+/// The equations of motion `M(q) q̈ + h = 0` and their solution.
+pub(super) struct Motion {
+    /// `M(q)`, symmetric, by rows.
+    pub mass: Vec<Vec<ExprId>>,
+    /// `h(q, q̇, u, u̇)`.
+    pub bias: Vec<ExprId>,
+    /// `q̈ = −M⁻¹ h`.
+    pub accelerations: Vec<ExprId>,
+    /// Pivots that must stay positive.
+    pub pivots: Vec<ExprId>,
+}
+
+/// The accelerations and the pivots that must stay positive.
+struct Solved {
+    accelerations: Vec<ExprId>,
+    pivots: Vec<ExprId>,
+}
+
+impl Mechanism {
+    /// The Euler–Lagrange equations, split and solved (`rates` as for the total time derivative).
+    pub(super) fn equations_of_motion(&mut self, rates: &[(SymbolId, SymbolId)]) -> Result<Motion, MechError> {
+        let loc = self.name_loc;
+        let err = at(loc);
+        let kinetic = self.simplify(self.kinetic, self.kinetic_loc)?;
+        let potential = self.simplify(self.potential, loc)?;
+        let dissipation = self.simplify(self.dissipation, loc)?;
+        self.check_quadratic(kinetic)?;
+        let lagrangian = self.pool.sub(kinetic, potential);
+        let n = self.coords.len();
+        let mut el = Vec::with_capacity(n);
+        for i in 0..n {
+            let p = self.pool.diff(lagrangian, self.vels[i]).map_err(&err)?;
+            let dp = self.pool.time_derivative(p, rates, Some(self.time)).map_err(&err)?;
+            let dl = self.pool.diff(lagrangian, self.coords[i]).map_err(&err)?;
+            let dd = self.pool.diff(dissipation, self.vels[i]).map_err(&err)?;
+            let q = self.simplify(self.forces[i], loc)?;
+            let a = self.pool.sub(dp, dl);
+            let b = self.pool.sub(dd, q);
+            el.push(self.pool.add2(a, b));
+        }
+        let zero = self.pool.zero();
+        let to_zero: Vec<(SymbolId, ExprId)> = self.accs.iter().map(|&a| (a, zero)).collect();
+        let mut mass = vec![vec![zero; n]; n];
+        let mut bias = Vec::with_capacity(n);
+        for (i, row) in mass.iter_mut().enumerate() {
+            for (entry, &acc) in row.iter_mut().zip(&self.accs) {
+                let m = self.pool.diff(el[i], acc).map_err(&err)?;
+                *entry = self.pool.subst(m, &to_zero).map_err(&err)?;
+            }
+            let h = self.pool.subst(el[i], &to_zero).map_err(&err)?;
+            let h = if self.drop_velocity_products { self.drop_products(h)? } else { h };
+            bias.push(h);
+        }
+        let solved = self.solve_accelerations(&mass, &bias)?;
+        Ok(Motion { mass, bias, accelerations: solved.accelerations, pivots: solved.pivots })
+    }
+
+    /// True when no entry of `mass` depends on the state (coordinates, velocities, inputs, time).
+    fn state_independent(&mut self, mass: &[Vec<ExprId>]) -> Result<bool, AlgebraError> {
+        for row in mass {
+            for &e in row {
+                let e = self.pool.inline_intermediates(e)?;
+                let state = self
+                    .pool
+                    .free_symbols(e)
+                    .into_iter()
+                    .any(|s| !matches!(self.pool.symbol(s).kind, SymbolKind::Parameter | SymbolKind::Constant));
+                if state {
+                    return Ok(false);
+                }
+            }
+        }
+        Ok(true)
+    }
+
+    /// The intermediates whose value depends on the velocities.
+    fn velocity_dependent(&self) -> Vec<SymbolId> {
+        let mut dep: Vec<SymbolId> = Vec::new();
+        loop {
+            let before = dep.len();
+            for (id, s) in self.pool.symbols() {
+                if s.kind != SymbolKind::Intermediate || dep.contains(&id) {
+                    continue;
+                }
+                if let Some(d) = s.definition {
+                    let fs = self.pool.free_symbols(d);
+                    if fs.iter().any(|f| self.vels.contains(f) || dep.contains(f)) {
+                        dep.push(id);
+                    }
+                }
+            }
+            if dep.len() == before {
+                return dep;
+            }
+        }
+    }
+
+    /// `h` without the terms of degree two or more in the velocities: its first-order Taylor
+    /// polynomial in the velocities about zero (exact, since `h` is quadratic in them).
+    fn drop_products(&mut self, h: ExprId) -> Result<ExprId, MechError> {
+        let err = at(self.name_loc);
+        let vdep = self.velocity_dependent();
+        let keep: Vec<SymbolId> = self
+            .pool
+            .symbols()
+            .filter(|(id, s)| s.kind == SymbolKind::Intermediate && !vdep.contains(id))
+            .map(|(id, _)| id)
+            .collect();
+        let inlined = self.inline_except(h, &keep).map_err(&err)?;
+        let zero = self.pool.zero();
+        let point: Vec<(SymbolId, ExprId)> = self.vels.iter().map(|&v| (v, zero)).collect();
+        self.pool.taylor(inlined, &point, 1).map_err(&err)
+    }
+
+    /// Checks numerically that T is a quadratic form in the velocities: `T(q, 0) = 0` and
+    /// `T(q, 2 v) = 4 T(q, v)` at a few seeded states.
+    fn check_quadratic(&mut self, kinetic: ExprId) -> Result<(), MechError> {
+        let mut rng = crate::testing::SplitMix(0x7175_6164);
+        let params: Vec<(SymbolId, f64)> = self.params.iter().map(|p| (p.symbol, p.default)).collect();
+        for _ in 0..4 {
+            let qs: Vec<f64> = self.coords.iter().map(|_| rng.uniform(-0.01, 0.01)).collect();
+            let vs: Vec<f64> = self.vels.iter().map(|_| rng.uniform(-0.5, 0.5)).collect();
+            let eval = |scale: f64| {
+                let env = |s: SymbolId| -> Option<f64> {
+                    if let Some(i) = self.coords.iter().position(|&c| c == s) {
+                        return Some(qs[i]);
+                    }
+                    if let Some(i) = self.vels.iter().position(|&c| c == s) {
+                        return Some(scale * vs[i]);
+                    }
+                    if let Some(p) = params.iter().find(|p| p.0 == s) {
+                        return Some(p.1);
+                    }
+                    (self.inputs.contains(&s) || self.input_rates.contains(&s) || s == self.time).then_some(0.0)
+                };
+                crate::expr::eval::eval_dag(&self.pool, kinetic, &env).ok()
+            };
+            let (Some(t0), Some(t1), Some(t2)) = (eval(0.0), eval(1.0), eval(2.0)) else { continue };
+            if !(t0.is_finite() && t1.is_finite() && t2.is_finite()) {
+                continue;
+            }
+            let scale = t1.abs().max(t2.abs()).max(1e-300);
+            if t0.abs() > 1e-9 * scale || (t2 - 4.0 * t1).abs() > 1e-9 * scale {
+                return Err(MechError::new(self.kinetic_loc, MechErrorKind::KineticNotQuadratic));
+            }
+        }
+        Ok(())
+    }
+
+    /// `q̈ = −M⁻¹ h` with the entries of `M` and `h` as named intermediates: Cramer's rule with one
+    /// shared determinant for `n ≤ 3`, an unrolled LDLᵀ factorisation otherwise.
+    fn solve_accelerations(&mut self, mass: &[Vec<ExprId>], bias: &[ExprId]) -> Result<Solved, MechError> {
+        let loc = self.name_loc;
+        let n = mass.len();
+        let err = at(loc);
+        let names: Vec<String> = self.coords.iter().map(|&c| self.name_of(c)).collect();
+        let mut m = vec![vec![self.pool.zero(); n]; n];
+        for i in 0..n {
+            for j in i..n {
+                let e = mass[i][j];
+                let v = if matches!(self.pool.node(e), Node::Num(_)) {
+                    e
+                } else {
+                    let s = self.pool.declare_intermediate(&format!("M_{}_{}", names[i], names[j]), e).map_err(&err)?;
+                    self.pool.sym(s)
+                };
+                m[i][j] = v;
+                m[j][i] = v;
+            }
+        }
+        let mut h = Vec::with_capacity(n);
+        for i in 0..n {
+            let s = self.pool.declare_intermediate(&format!("h_{}", names[i]), bias[i]).map_err(&err)?;
+            h.push(self.pool.sym(s));
+        }
+        if n > 3 {
+            let (accelerations, pivots) = ldlt_solve(&mut self.pool, &m, &h, &names).map_err(&err)?;
+            return Ok(Solved { accelerations, pivots });
+        }
+        let unknowns: Vec<SymbolId> = (0..n)
+            .map(|i| self.pool.declare(&format!("__qdd{i}"), SymbolKind::Parameter))
+            .collect::<Result<_, _>>()
+            .map_err(&err)?;
+        let mut eqs = Vec::with_capacity(n);
+        for i in 0..n {
+            let mut terms = vec![h[i]];
+            for (j, &u) in unknowns.iter().enumerate() {
+                let ue = self.pool.sym(u);
+                terms.push(self.pool.mul2(m[i][j], ue));
+            }
+            eqs.push(self.pool.add(&terms));
+        }
+        let sol = self
+            .pool
+            .solve_linear(&eqs, &unknowns)
+            .map_err(|e| MechError::new(loc, MechErrorKind::SingularMass(e.to_string())))?;
+        let det = sol.denominator;
+        let dname = if self.pool.lookup("det_M").is_none() { "det_M" } else { "__det_M" };
+        let d = self.pool.declare_intermediate(dname, det).map_err(&err)?;
+        let de = self.pool.sym(d);
+        let inv = self.pool.powi(de, -1).map_err(&err)?;
+        if !self.state_independent(mass).map_err(&err)? {
+            let accelerations = sol.numerators.iter().map(|&num| self.pool.mul2(num, inv)).collect();
+            return Ok(Solved { accelerations, pivots: vec![de] });
+        }
+        // A constant mass matrix: q'' = -M^-1 h with the entries of -M^-1 named, so they are computed
+        // once per parameter set and the accelerations cost n^2 products.
+        let hs: Vec<SymbolId> = h.iter().map(|&e| self.pool.as_sym(e).expect("h is named")).collect();
+        let mut accelerations = Vec::with_capacity(n);
+        for (i, &num) in sol.numerators.iter().enumerate() {
+            let mut terms = Vec::with_capacity(n);
+            for (j, &hj) in hs.iter().enumerate() {
+                let c = self.pool.diff(num, hj).map_err(&err)?;
+                let c = self.pool.mul2(c, inv);
+                let name = format!("Minv_{}_{}", names[i], names[j]);
+                let sym = self.pool.declare_intermediate(&name, c).map_err(&err)?;
+                let ce = self.pool.sym(sym);
+                terms.push(self.pool.mul2(ce, h[j]));
+            }
+            accelerations.push(self.pool.add(&terms));
+        }
+        Ok(Solved { accelerations, pivots: vec![de] })
+    }
+}

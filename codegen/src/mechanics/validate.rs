@@ -1,0 +1,336 @@
+//! Validation: from the syntax tree to a [`Mechanism`] in a pool, with every error at the location of
+//! the user's tokens. Several errors are collected in one pass and reported together.
+
+use std::collections::HashMap;
+
+use super::error::{Errors, MechError, MechErrorKind};
+use super::{Mechanism, Output, Param};
+use crate::expr::{ExprId, Pool, SymbolId, SymbolKind};
+use crate::front::ast::{Declaration, Energy, Name, OptionDecl, Source};
+use crate::loc::Loc;
+
+/// Names in scope and what they stand for.
+struct Scope {
+    names: HashMap<String, SymbolId>,
+    /// Symbols whose `_dot` may be written (dependent coordinates and intermediates).
+    rate_bases: HashMap<String, SymbolId>,
+    /// `X_dot` symbols created on first use, to be defined as `d X / dt` once `X` is defined.
+    pending_rates: Vec<(SymbolId, SymbolId)>,
+}
+
+struct Builder {
+    pool: Pool,
+    scope: Scope,
+    errors: Errors,
+    declared: HashMap<String, Loc>,
+}
+
+impl Builder {
+    /// Declares a name, reporting a duplicate or a reserved name.
+    fn claim(&mut self, name: &Name) -> bool {
+        let s = &name.text;
+        if s.starts_with("__") {
+            self.errors.at(name.loc, MechErrorKind::ReservedName(s.clone()));
+            return false;
+        }
+        if s == "t" {
+            self.errors.at(name.loc, MechErrorKind::TimeRedeclared);
+            return false;
+        }
+        if self.declared.contains_key(s) {
+            self.errors.at(name.loc, MechErrorKind::DeclaredTwice(s.clone()));
+            return false;
+        }
+        self.declared.insert(s.clone(), name.loc);
+        true
+    }
+
+    fn declare(&mut self, name: &Name, kind: SymbolKind) -> Option<SymbolId> {
+        if !self.claim(name) {
+            return None;
+        }
+        self.pool_declare(&name.text, name.loc, kind)
+    }
+
+    /// Declares a name implied by another (`zs_dot` by `zs`).
+    fn declare_implied(&mut self, name: &str, loc: Loc, kind: SymbolKind) -> Option<SymbolId> {
+        if self.declared.contains_key(name) {
+            self.errors.at(loc, MechErrorKind::ImpliedTwice(name.to_string()));
+            return None;
+        }
+        self.declared.insert(name.to_string(), loc);
+        self.pool_declare(name, loc, kind)
+    }
+
+    fn pool_declare(&mut self, name: &str, loc: Loc, kind: SymbolKind) -> Option<SymbolId> {
+        match self.pool.declare(name, kind) {
+            Ok(id) => {
+                self.scope.names.insert(name.to_string(), id);
+                Some(id)
+            }
+            Err(e) => {
+                self.errors.at(loc, e);
+                None
+            }
+        }
+    }
+
+    /// Parses an expression, resolving names in scope.
+    fn expr(&mut self, e: &Source) -> Option<ExprId> {
+        if let Some(loc) = e.bracket {
+            self.errors.at(loc, MechErrorKind::Brackets);
+            return None;
+        }
+        let scope = &mut self.scope;
+        let result = self.pool.parse_with(&e.text, &mut |pool, name| {
+            if let Some(&id) = scope.names.get(name) {
+                return Some(id);
+            }
+            let base = name.strip_suffix("_dot")?;
+            let &base_id = scope.rate_bases.get(base)?;
+            let id = pool.declare(name, SymbolKind::Intermediate).ok()?;
+            scope.names.insert(name.to_string(), id);
+            scope.pending_rates.push((id, base_id));
+            Some(id)
+        });
+        match result {
+            Ok(id) => Some(id),
+            Err(err) => {
+                self.errors.at(e.loc_at(err.span.start), MechErrorKind::Parse(err.kind));
+                None
+            }
+        }
+    }
+
+    fn energy(&mut self, e: &Option<Energy>) -> Option<(ExprId, Loc)> {
+        e.as_ref().and_then(|e| self.expr(&e.expr).map(|x| (x, e.keyword)))
+    }
+}
+
+/// The symbols of the coordinates (with their implied velocities and accelerations) and inputs.
+struct Variables {
+    coords: Vec<SymbolId>,
+    vels: Vec<SymbolId>,
+    accs: Vec<SymbolId>,
+    inputs: Vec<SymbolId>,
+    input_rates: Vec<SymbolId>,
+}
+
+fn variables(b: &mut Builder, decl: &Declaration, model: &Name) -> Variables {
+    let mut v = Variables { coords: vec![], vels: vec![], accs: vec![], inputs: vec![], input_rates: vec![] };
+    for c in &decl.coordinates {
+        let Some(q) = b.declare(c, SymbolKind::Coordinate) else { continue };
+        let vel = b.declare_implied(&format!("{c}_dot"), c.loc, SymbolKind::Velocity);
+        let acc = b.declare_implied(&format!("{c}_ddot"), c.loc, SymbolKind::Acceleration);
+        if let (Some(vel), Some(acc)) = (vel, acc) {
+            v.coords.push(q);
+            v.vels.push(vel);
+            v.accs.push(acc);
+        }
+    }
+    if decl.coordinates.is_empty() {
+        b.errors.at(model.loc, MechErrorKind::NoCoordinates);
+    }
+    for u in &decl.inputs {
+        let Some(s) = b.declare(u, SymbolKind::Input) else { continue };
+        if let Some(r) = b.declare_implied(&format!("{u}_dot"), u.loc, SymbolKind::InputDerivative) {
+            v.inputs.push(s);
+            v.input_rates.push(r);
+        }
+    }
+    v
+}
+
+fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
+    let mut params = Vec::new();
+    for p in &decl.params {
+        let default = b.expr(&p.default);
+        let Some(s) = b.declare(&p.name, SymbolKind::Parameter) else { continue };
+        let Some(default) = default else { continue };
+        let value = b.pool.fold_constants(default).ok().and_then(|v| b.pool.eval_exact_f64(v));
+        match value {
+            Some(v) if v.is_finite() => params.push(Param {
+                symbol: s,
+                name: p.name.text.clone(),
+                unit: p.unit.clone(),
+                doc: p.doc.clone(),
+                default: v,
+            }),
+            Some(_) => b.errors.at(p.default.loc, MechErrorKind::DefaultNotFinite(p.name.text.clone())),
+            None => b.errors.at(p.default.loc, MechErrorKind::DefaultNotConstant(p.name.text.clone())),
+        }
+    }
+    for c in &decl.constants {
+        let value = b.expr(&c.expr);
+        if !b.claim(&c.name) {
+            continue;
+        }
+        let Some(value) = value else { continue };
+        match b.pool.declare_constant(&c.name.text, value) {
+            Ok(id) => {
+                b.scope.names.insert(c.name.text.clone(), id);
+            }
+            Err(e) => b.errors.at(c.expr.loc, e),
+        }
+    }
+    params
+}
+
+/// Dependents with their design values, intermediates, and the constraints `lhs - rhs`.
+struct Geometry {
+    dependents: Vec<SymbolId>,
+    design: Vec<Option<ExprId>>,
+    lets: Vec<(SymbolId, ExprId)>,
+    constraints: Vec<(ExprId, Loc)>,
+}
+
+fn geometry(b: &mut Builder, decl: &Declaration, model: &Name) -> Geometry {
+    let mut g = Geometry { dependents: vec![], design: vec![], lets: vec![], constraints: vec![] };
+    for (d, value) in decl.dependents.iter().zip(&decl.design) {
+        let v = value.as_ref().and_then(|v| b.expr(v));
+        if let Some(s) = b.declare(d, SymbolKind::Intermediate) {
+            b.scope.rate_bases.insert(d.text.clone(), s);
+            g.dependents.push(s);
+            g.design.push(v);
+        }
+    }
+    // Intermediates may use dependents and each other, in declaration order.
+    for l in &decl.lets {
+        let def = b.expr(&l.expr);
+        let Some(s) = b.declare(&l.name, SymbolKind::Intermediate) else { continue };
+        b.scope.rate_bases.insert(l.name.text.clone(), s);
+        if let Some(def) = def {
+            g.lets.push((s, def));
+        }
+    }
+    for c in &decl.constraints {
+        let (l, r) = (b.expr(&c.lhs), b.expr(&c.rhs));
+        if let (Some(l), Some(r)) = (l, r) {
+            let eq = b.pool.sub(l, r);
+            g.constraints.push((eq, c.loc));
+        }
+    }
+    if decl.constraints.len() != decl.dependents.len() {
+        let loc = decl.dependents_loc.or(decl.constraints.first().map(|c| c.loc)).unwrap_or(model.loc);
+        b.errors.at(
+            loc,
+            MechErrorKind::ConstraintCount { dependents: decl.dependents.len(), constraints: decl.constraints.len() },
+        );
+    }
+    g
+}
+
+fn forces(b: &mut Builder, decl: &Declaration, n: usize) -> Vec<Option<ExprId>> {
+    let mut forces = vec![None; n];
+    for f in &decl.forces {
+        let e = b.expr(&f.expr);
+        match decl.coordinates.iter().position(|c| c.text == f.name.text) {
+            Some(i) if i < forces.len() => forces[i] = e,
+            _ => b.errors.at(f.name.loc, MechErrorKind::NotACoordinate(f.name.text.clone())),
+        }
+    }
+    forces
+}
+
+fn options(b: &mut Builder, decl: &Declaration) -> (bool, Vec<SymbolId>) {
+    let mut drop_velocity_products = false;
+    let mut small_angle = Vec::new();
+    for o in &decl.options {
+        match o {
+            OptionDecl::DropVelocityProducts => drop_velocity_products = true,
+            OptionDecl::SmallAngle(names) => {
+                for n in names {
+                    match b.scope.names.get(&n.text) {
+                        Some(&s) => small_angle.push(s),
+                        None => b.errors.at(n.loc, MechErrorKind::Undeclared(n.text.clone())),
+                    }
+                }
+            }
+        }
+    }
+    (drop_velocity_products, small_angle)
+}
+
+fn outputs(b: &mut Builder, decl: &Declaration) -> Vec<Output> {
+    let mut outputs = Vec::new();
+    let mut output_names: HashMap<String, Loc> = HashMap::new();
+    for o in &decl.outputs {
+        let e = b.expr(&o.expr);
+        if output_names.insert(o.name.text.clone(), o.name.loc).is_some() {
+            b.errors.at(o.name.loc, MechErrorKind::OutputTwice(o.name.text.clone()));
+            continue;
+        }
+        if let Some(e) = e {
+            outputs.push(Output { name: o.name.text.clone(), expr: e, doc: o.doc.clone(), loc: o.name.loc });
+        }
+    }
+    outputs
+}
+
+/// Validates a declaration and builds its mechanism.
+pub fn validate(decl: &Declaration) -> Result<Mechanism, Vec<MechError>> {
+    let mut b = Builder {
+        pool: Pool::new(),
+        scope: Scope { names: HashMap::new(), rate_bases: HashMap::new(), pending_rates: Vec::new() },
+        errors: Errors::default(),
+        declared: HashMap::new(),
+    };
+    let Some(name) = decl.name.clone() else {
+        return Err(vec![MechError::new(Loc::WHOLE, MechErrorKind::MissingName)]);
+    };
+    b.pool.defer_derivatives();
+    let time = b.pool.declare("t", SymbolKind::Time).expect("fresh pool");
+    b.scope.names.insert("t".into(), time);
+    b.declared.insert("t".into(), Loc::WHOLE);
+
+    let vars = variables(&mut b, decl, &name);
+    let params = parameters(&mut b, decl);
+    let geo = geometry(&mut b, decl, &name);
+    let kinetic = b.energy(&decl.kinetic);
+    let potential = b.energy(&decl.potential);
+    let dissipation = b.energy(&decl.dissipation);
+    if decl.kinetic.is_none() {
+        b.errors.at(name.loc, MechErrorKind::MissingKinetic);
+    }
+    let forces = forces(&mut b, decl, vars.coords.len());
+    let (drop_velocity_products, small_angle) = options(&mut b, decl);
+    let outputs = outputs(&mut b, decl);
+    if !b.errors.is_empty() {
+        b.errors.finish()?;
+    }
+    for (s, def) in geo.lets {
+        let let_name = b.pool.symbol(s).name.clone();
+        b.pool.declare_intermediate(&let_name, def).map_err(|e| {
+            let loc = decl.lets.iter().find(|l| l.name.text == let_name).map_or(Loc::WHOLE, |l| l.name.loc);
+            vec![MechError::new(loc, e.into())]
+        })?;
+    }
+    let zero = b.pool.zero();
+    let display_name = decl.display_name.clone().unwrap_or_else(|| name.text.replace('_', "-"));
+    Ok(Mechanism {
+        name: name.text.clone(),
+        name_loc: name.loc,
+        display_name,
+        doc: decl.doc.clone(),
+        time,
+        coords: vars.coords,
+        vels: vars.vels,
+        accs: vars.accs,
+        inputs: vars.inputs,
+        input_rates: vars.input_rates,
+        params,
+        dependents: geo.dependents,
+        design: geo.design,
+        constraints: geo.constraints,
+        pending_rates: std::mem::take(&mut b.scope.pending_rates),
+        kinetic: kinetic.map(|k| k.0).unwrap_or(zero),
+        kinetic_loc: kinetic.map_or(name.loc, |k| k.1),
+        potential: potential.map_or(zero, |p| p.0),
+        dissipation: dissipation.map_or(zero, |d| d.0),
+        forces: forces.into_iter().map(|f| f.unwrap_or(zero)).collect(),
+        drop_velocity_products,
+        small_angle,
+        outputs,
+        pool: b.pool,
+    })
+}

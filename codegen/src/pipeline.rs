@@ -1,0 +1,129 @@
+//! The pipeline: syntax ([`front`](crate::front)) → validated mechanism and derivation
+//! ([`mechanics`](crate::mechanics)) → SSA lists ([`lower`](crate::lower)) → tokens
+//! ([`emit`](crate::emit)). The macro shim, the command line and the build step call these entry
+//! points; this module is the only one that sees every stage, and it maps the later stages' errors back
+//! to the user's tokens.
+
+use std::fmt;
+use std::str::FromStr;
+
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use crate::emit::{EmitOptions, emit_module, pretty};
+use crate::front::{self, Spans};
+use crate::lower::Compiled;
+use crate::mechanics::{self, MechError};
+
+/// The errors of the later stages as one spanned `syn::Error`.
+fn spanned(spans: &Spans, errors: Vec<MechError>) -> syn::Error {
+    let mut it = errors.into_iter().map(|e| syn::Error::new(spans.span(e.loc), e.kind));
+    let mut first = it.next().unwrap_or_else(|| syn::Error::new(spans.span(crate::loc::Loc::WHOLE), "unknown error"));
+    for e in it {
+        first.combine(e);
+    }
+    first
+}
+
+/// Validates, derives and lowers a parsed declaration.
+fn compile_parsed(parsed: &front::Parsed) -> syn::Result<Compiled> {
+    let spans = &parsed.spans;
+    let mut mech = mechanics::validate(&parsed.declaration).map_err(|e| spanned(spans, e))?;
+    let derivation = mech.derive().map_err(|e| spanned(spans, vec![e]))?;
+    let span = spans.span(mech.name_loc);
+    Compiled::new(mech, derivation).map_err(|e| syn::Error::new(span, e))
+}
+
+/// Parses, validates, derives and lowers a declaration.
+pub fn compile(tokens: TokenStream) -> syn::Result<Compiled> {
+    compile_parsed(&front::parse(tokens)?)
+}
+
+/// The expansion of `mechanism! { ... }`: the solver module, or the errors as `compile_error!`s
+/// pointing at the user's tokens. The runtime is reached through the facade (`::mechgen::runtime`).
+pub fn expand(tokens: TokenStream) -> TokenStream {
+    let opts = EmitOptions { runtime: quote!(::mechgen::runtime), ..EmitOptions::default() };
+    let parsed = front::parse(tokens);
+    let name =
+        parsed.as_ref().ok().and_then(|p| p.declaration.name.as_ref().map(|n| (n.text.clone(), p.spans.span(n.loc))));
+    let result = parsed.and_then(|p| {
+        let c = compile_parsed(&p)?;
+        let span = p.spans.span(c.mechanism.name_loc);
+        emit_module(&c, &opts).map_err(|e| syn::Error::new(span, e))
+    });
+    match result {
+        Ok(ts) => ts,
+        Err(e) => {
+            // One real error, not a cascade: the module still exists (empty) beside the error.
+            let err = e.into_compile_error();
+            match name {
+                Some((n, span)) => {
+                    let n = proc_macro2::Ident::new(&n, span);
+                    quote!(#err #[allow(dead_code)] pub mod #n {})
+                }
+                None => err,
+            }
+        }
+    }
+}
+
+/// An error in a `.mech` file, with its position.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FileError {
+    /// Path or name of the file.
+    pub origin: String,
+    /// Line (1-based).
+    pub line: usize,
+    /// Column (1-based).
+    pub column: usize,
+    /// The message.
+    pub message: String,
+}
+
+impl fmt::Display for FileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}: {}", self.origin, self.line, self.column, self.message)
+    }
+}
+
+impl std::error::Error for FileError {}
+
+fn file_errors(origin: &str, e: syn::Error) -> Vec<FileError> {
+    e.into_iter()
+        .map(|e| {
+            let start = e.span().start();
+            FileError {
+                origin: origin.to_string(),
+                line: start.line.max(1),
+                column: start.column + 1,
+                message: e.to_string(),
+            }
+        })
+        .collect()
+}
+
+/// Compiles the text of a `.mech` file; errors carry line and column.
+pub fn compile_file(text: &str, origin: &str) -> Result<Compiled, Vec<FileError>> {
+    let tokens = TokenStream::from_str(text).map_err(|e| {
+        let start = e.span().start();
+        vec![FileError {
+            origin: origin.into(),
+            line: start.line.max(1),
+            column: start.column + 1,
+            message: e.to_string(),
+        }]
+    })?;
+    compile(tokens).map_err(|e| file_errors(origin, e))
+}
+
+/// The Rust source of the solver declared in a `.mech` file, pretty-printed with a banner naming the
+/// command that regenerates it. The runtime is reached as `::mechgen_runtime`.
+pub fn generate_file(text: &str, origin: &str, command: &str) -> Result<String, Vec<FileError>> {
+    let c = compile_file(text, origin)?;
+    let err = |m: String| vec![FileError { origin: origin.into(), line: 1, column: 1, message: m }];
+    let tokens = emit_module(&c, &EmitOptions::default()).map_err(|e| err(e.to_string()))?;
+    let body = pretty(&tokens).map_err(|e| err(e.to_string()))?;
+    Ok(format!(
+        "// Generated by `{command}` from `{origin}`. Do not edit by hand: change the declaration and regenerate.\n\n{body}"
+    ))
+}
