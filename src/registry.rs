@@ -51,7 +51,7 @@ const OBSERVE_EVERY: u32 = 512;
 /// The table of registered models, in the order `mechgen models` lists them.
 const MODELS: &[ModelEntry] = &[
     register_family::<mcpherson_exact::Params<f64>>(
-        "McPherson quarter car with exact planar kinematics (EQUATIONS.md section 11), full Euler-Lagrange",
+        "McPherson quarter car with exact planar kinematics (docs/mcpherson.md#the-exact-model), full Euler-Lagrange",
     ),
     register_family::<mcpherson_variant::Params<f64>>(
         "McPherson, exact kinematics, a longer-arm what-if variant of Table I declared by hardpoints only",

@@ -1,7 +1,7 @@
 //! Accuracy of the runtime's integrators on the paper scenario (50 mm step up at 15 s, down at 35 s,
 //! 0-50 s) with the shipped paper model: Dormand-Prince 5(4) at rtol 1e-10 against an independent
 //! integrator (the DOP853 of tests/common/multibody.rs) driving the hand-written exact-limit equations of
-//! EQUATIONS.md section 8, and RK4 at dt = 1 ms against that Dormand-Prince run.
+//! docs/mcpherson.md#the-shipped-paper-model-in-closed-form, and RK4 at dt = 1 ms against that Dormand-Prince run.
 
 mod common;
 

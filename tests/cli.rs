@@ -272,7 +272,7 @@ fn the_paper_model_has_the_mcpherson_columns_and_its_kinematics() {
     ok(d, &["sweep", "--model", "mcpherson-paper", "--n", "21", "-o", "s.csv"]);
     let (header, rows) = read_csv(&d.join("s.csv"));
     assert_eq!(header.join(","), "zu,yc,beta,theta,l,ytl,motion_ratio");
-    // The paper's strut length depends on zs only (EQUATIONS.md section 8): no motion ratio.
+    // The paper's strut length depends on zs only (docs/mcpherson.md#why-the-printed-model-is-degenerate): no motion ratio.
     assert!(rows.iter().all(|r| r[6].abs() < 1e-12), "{rows:?}");
     // Camber rate 1/e = -5.590 rad/m.
     let rate = (rows[20][2] - rows[0][2]) / 0.2;

@@ -26,7 +26,7 @@ fn pose(zs: f64, zu: f64) -> (f64, f64) {
     (d[0], d[1])
 }
 
-/// The two constraints of EQUATIONS.md section 11, by hand.
+/// The two constraints of docs/mcpherson.md#the-two-constraints, by hand.
 fn residuals(zs: f64, zu: f64, yc: f64, beta: f64) -> [f64; 2] {
     let (c, s) = (beta.cos(), beta.sin());
     let rot = |y: f64, z: f64| (c * y + s * z, -s * y + c * z);

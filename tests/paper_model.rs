@@ -1,5 +1,5 @@
 //! The shipped paper model: the generated solver against the printed Eq. (37)/(40) implemented by hand,
-//! against the exact limits at Zs = 0 (EQUATIONS.md section 8), against the independent reference
+//! against the exact limits at Zs = 0 (docs/mcpherson.md#the-shipped-paper-model-in-closed-form), against the independent reference
 //! states, and against the same declaration expanded inline by `mechgen::mechanism!`.
 
 // Parallel arrays (generated, hand-derived, reference) are compared index by index.
@@ -18,9 +18,9 @@ mechgen::mechanism! {
     // The McPherson quarter-car of Hurel, Mandow & Garcia-Cerezo (IEEE AMC 2012), as printed: the
     // linearised kinematics of Eq. (3)-(11), the strut of Eq. (30)-(33), the tyre of Eq. (23), the
     // energies of Eq. (27)-(29) and the paper's simplification (products of velocities dropped).
-    // Signs follow ../shared/paper/EQUATIONS.md (sections 1-9, Table I signs of section 9).
+    // Signs follow docs/mcpherson.md (#the-paper-model, Table I signs in #table-i-hardpoints).
     // With exact constants a' = L*YP0 + m*ZP0 = 0, so the printed formulas are 0/0 at Zs = 0; the
-    // constraint solve cancels that removable singularity exactly (EQUATIONS.md section 8).
+    // constraint solve cancels that removable singularity exactly (docs/mcpherson.md#the-shipped-paper-model-in-closed-form).
 
     /// McPherson suspension, paper model (Hurel et al. 2012, Eq. 3-40).
     model mcpherson_paper "mcpherson-paper";
@@ -47,7 +47,7 @@ mechgen::mechanism! {
     /// Wheel-assembly moment of inertia about the wheel centre.
     parameter IC: "kg*m^2" = 1.0;
 
-    // Table I (m), with the signs of EQUATIONS.md section 9. Q is the origin.
+    // Table I (m), with the signs of docs/mcpherson.md#table-i-hardpoints. Q is the origin.
     constant YC0 = 0.4279;
     constant ZC0 = 0.0388;
     constant YN0 = 0.2341;
@@ -208,7 +208,7 @@ fn finite_at_zs_zero_and_equal_to_the_exact_limits() {
         assert!((out[1] - o.beta).abs() <= 1e-12 * o.beta.abs().max(1e-3));
         assert!((out[0] - o.yc).abs() <= 1e-12);
     }
-    // The mass matrix is constant (EQUATIONS.md section 8).
+    // The mass matrix is constant (docs/mcpherson.md#the-shipped-paper-model-in-closed-form).
     let p = paper::Params::<f64>::default();
     let m0 = paper::mass_matrix(&p, 0.0, &[0.0, 0.0], &[0.0; 2], &[0.0], &[0.0]);
     let m1 = paper::mass_matrix(&p, 0.0, &[0.05, -0.03], &[0.3; 2], &[0.01], &[0.0]);

@@ -10,7 +10,7 @@ use common::multibody::{self as mb, BodyState, MultibodyParams, Tolerances};
 use common::paper_hand::{self as ph, PaperParams};
 use common::reference_csv::{self, ReferenceRow};
 
-/// The agreement expected from a correct implementation (EQUATIONS.md section 13).
+/// The agreement expected from a correct implementation (docs/mcpherson.md#verification).
 const REL_TOL: f64 = 1e-9;
 const ABS_TOL: f64 = 1e-12;
 
@@ -125,7 +125,7 @@ fn paper_limit_formulas_agree_with_the_printed_ones_while_those_are_well_conditi
         }
     }
 
-    // EQUATIONS.md section 8: near and at Zs = 0 the printed formulas are unusable.
+    // docs/mcpherson.md#cancelling-the-removable-singularity: near and at Zs = 0 the printed formulas are unusable.
     let mut near = base;
     near[0] = 1e-9;
     let (acc, _) = printed_vs_limit(&p, near);

@@ -2,10 +2,10 @@
 """Peer comparison: the two shipped McPherson right-hand sides built with CasADi and sympy.
 
 The models are those of generated/models/mcpherson_paper.mech and mcpherson_exact.mech, rebuilt here
-from the declarations' equations (EQUATIONS.md sections 1-9 and 11) without using any mechgen code:
+from the declarations' equations (docs/mcpherson.md#the-paper-model and docs/mcpherson.md#the-exact-model) without using any mechgen code:
 
 * paper: Eq. (3)-(11) solved by sympy with exact rational constants, so the 0/0 of the printed
-  formulas at Zs = 0 cancels (EQUATIONS.md section 8) and the mass matrix is constant; then the
+  formulas at Zs = 0 cancels (docs/mcpherson.md#cancelling-the-removable-singularity) and the mass matrix is constant; then the
   Lagrange equations of Eq. (27)-(29) (velocity products dropped: with a constant mass matrix there
   are none). sympy derives it; CasADi SX receives the sympy expressions.
 * exact: the pose (YC, beta) from the two constraints of section 11 by 3 unrolled Newton steps from
@@ -205,7 +205,7 @@ def sympy_to_casadi(exprs, symbol_map):
 
 
 # --------------------------------------------------------------------------------------------------
-# The exact model (EQUATIONS.md section 11), written once for both backends.
+# The exact model (docs/mcpherson.md#the-exact-model), written once for both backends.
 
 
 class CasadiBackend:
@@ -745,8 +745,8 @@ def main():
     rel, where, dabs = max_rel([pose[0], pose[1]], [ref["exact"]["YC"], ref["exact"]["beta"]])
     checks.append(("exact", "CasADi pose (Python eval)", "YC, beta", rel, where, dabs))
 
-    # The derivations against the independent reference states beside EQUATIONS.md (CasADi's VM).
-    ref_csv = root.parent / "shared" / "paper" / "reference_states.csv"
+    # The derivations against the independent reference states (CasADi's VM).
+    ref_csv = root / "tests" / "data" / "reference_states.csv"
     ref_note = f"{ref_csv} not found: not checked"
     if ref_csv.exists():
         worst = 0.0
@@ -760,7 +760,7 @@ def main():
                 got = np.array({"paper": f_paper, "exact": f_exact}[model](st)).ravel()
                 for g, c in zip(got, ["zs_ddot", "zu_ddot"]):
                     want = float(row[c])
-                    # EQUATIONS.md section 13: about 1e-9 relative, 1e-12 absolute near zero.
+                    # docs/mcpherson.md#verification: about 1e-9 relative, 1e-12 absolute near zero.
                     worst = max(worst, abs(g - want) / (1e-9 * abs(want) + 1e-12))
                 count += 1
         ref_note = (f"CasADi functions (evaluated by CasADi) against `{ref_csv.name}` ({count} states): "

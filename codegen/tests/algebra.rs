@@ -281,7 +281,7 @@ const CASES: &[(&str, &str, &str)] = &[
     ("small b,th", "sin(b) + cos(b)", "b + 1"),
     ("small b,th", "sin(t0 + th)", "th*cos(t0) + sin(t0)"),
     ("small b,th", "cos(b)*y + sin(z)", "y + sin(z)"),
-    // 4. Rational normal form (the removable singularity of EQUATIONS.md section 8).
+    // 4. Rational normal form (the removable singularity of docs/mcpherson.md#cancelling-the-removable-singularity).
     ("rnf", "(2*zs^2 + 0*zs)/(2*YP0*zs)", "zs/YP0"),
     ("rnf-folded", "(2*zs^2 + 0*zs)/(2*YP0*zs)", "1000/249*zs"),
     ("rnf", "(x^2 - y^2)/(x + y)", "x - y"),

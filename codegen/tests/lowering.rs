@@ -78,7 +78,7 @@ fn sin_and_cos_of_one_argument_are_one_sin_cos() {
     assert!(code.contains("sin_cos(b)"), "{code}");
 }
 
-/// The strut of the paper model in its exact limit (EQUATIONS.md section 8), with named groupings.
+/// The strut of the paper model in its exact limit (docs/mcpherson.md#the-shipped-paper-model-in-closed-form), with named groupings.
 fn strut(p: &mut Pool) -> (Vec<SymbolId>, Vec<(String, mechgen_codegen::ExprId)>) {
     let zs = p.declare("zs", SymbolKind::Coordinate).unwrap();
     let zs_dot = p.declare("zs_dot", SymbolKind::Velocity).unwrap();

@@ -1,5 +1,6 @@
-//! The checked-in solvers are exactly what `mechgen generate` emits from their declarations, and their
-//! derivation summaries are snapshotted. Run with `UPDATE_GENERATED=1` to rewrite stale files.
+//! The checked-in solvers are exactly what `mechgen generate` emits from their declarations (compared
+//! byte for byte, so the files themselves are the record of the emitted code), and their derivation
+//! summaries are snapshotted. Run with `UPDATE_GENERATED=1` to rewrite stale files.
 
 use std::path::{Path, PathBuf};
 
@@ -48,14 +49,5 @@ fn derivation_summaries() {
         let compiled = mechgen_codegen::compile_file(&text, mech).expect("compiles");
         let name = Path::new(mech).file_stem().unwrap().to_string_lossy().to_string();
         insta::assert_snapshot!(format!("{name}_summary"), compiled.summary());
-    }
-}
-
-#[test]
-fn emitted_code_snapshots() {
-    for &(_, out) in MODELS {
-        let code = std::fs::read_to_string(root().join(out)).expect("generated file");
-        let name = Path::new(out).file_stem().unwrap().to_string_lossy().to_string();
-        insta::assert_snapshot!(format!("{name}_code"), code);
     }
 }

@@ -5,12 +5,12 @@
 //! | figure | what | needs |
 //! |---|---|---|
 //! | 6 | sprung-mass displacement Zs (m) against time on the road of eq. (41), 0-50 s | coordinate `zs`, one input |
-//! | 7 | sprung-mass acceleration (mm/s²) around the bump, 14.8-17 s (the paper prints 3-5 s; EQUATIONS.md A13) | coordinate `zs`, one input |
+//! | 7 | sprung-mass acceleration (mm/s²) around the bump, 14.8-17 s (the paper prints 3-5 s; docs/mcpherson.md#redrawn-figures) | coordinate `zs`, one input |
 //! | 8 | wheel vertical motion Zu (m) against camber angle (degree), kinematic sweep zs = 0, Zu ±0.1 m | coordinate `zu`, output `beta` |
 //! | 9 | wheel vertical motion Zu (m) against track width variation (m), same sweep | coordinate `zu`, output `ytl` |
 //!
 //! Track width variation is read as the lateral shift of the tyre contact point, the `ytl` output
-//! (eq. (23): YC - R beta - YC0 in the paper model; EQUATIONS.md section 11 for the exact one).
+//! (eq. (23): YC - R beta - YC0 in the paper model; docs/mcpherson.md#strut-and-tyre-deflections for the exact one).
 
 use std::path::{Path, PathBuf};
 
@@ -317,8 +317,8 @@ mod tests {
     use mechgen_runtime::testing::QuarterCar;
     use mechgen_runtime::{Model, ModelInfo, Status};
 
-    /// The quarter car with the McPherson outputs of the paper model's exact limit (EQUATIONS.md
-    /// section 8) bolted on: enough to draw every figure before the generated solvers exist.
+    /// The quarter car with the McPherson outputs of the paper model's exact limit
+    /// (docs/mcpherson.md#the-shipped-paper-model-in-closed-form) bolted on: enough to draw every figure before the generated solvers exist.
     /// `V` tells two variants apart (the second has a 10 % shorter lever `e`).
     #[derive(Clone, Default)]
     struct MockMcPherson<const V: u8>(QuarterCar<f64>);

@@ -1,4 +1,4 @@
-//! Independent multibody DAE reference for the exact McPherson model (EQUATIONS.md section 11 (d)).
+//! Independent multibody DAE reference for the exact McPherson model (docs/mcpherson.md#verification).
 //!
 //! Chassis and wheel assembly are two bodies in absolute coordinates `q = (Zs, Y, Z, beta)` with
 //! mass `diag(ms, mu, mu, IC)`, held by two holonomic constraints: the control arm
@@ -9,7 +9,7 @@
 
 use nalgebra::{Matrix6, Vector6};
 
-// Table I key points [m] (EQUATIONS.md section 9), repeated so this file stands alone.
+// Table I key points [m] (docs/mcpherson.md#table-i-hardpoints), repeated so this file stands alone.
 /// Wheel centre C, lateral.
 pub const YC0: f64 = 0.4279;
 /// Wheel centre C, vertical.
@@ -82,7 +82,7 @@ pub struct BodyState {
     pub v: [f64; 4],
 }
 
-/// Outputs of the exact model at one pose (EQUATIONS.md sections 11 and 13).
+/// Outputs of the exact model at one pose (docs/mcpherson.md#outputs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ExactOutputs {
     /// Lateral position of the wheel centre \[m\].
@@ -335,7 +335,7 @@ pub fn accelerations(
     [a[ZS], a[Z]]
 }
 
-/// Outputs at a body pose `q` (EQUATIONS.md sections 11 and 13).
+/// Outputs at a body pose `q` (docs/mcpherson.md#outputs).
 pub fn body_outputs(p: &MultibodyParams, q: &[f64; 4]) -> ExactOutputs {
     let rp = rot(q[BETA], P_BODY);
     let (yp, zp) = (q[Y] + rp[0], q[Z] + rp[1]);
@@ -377,7 +377,7 @@ pub fn adams_step(x: f64, x0: f64, h0: f64, x1: f64, h1: f64) -> (f64, f64) {
     }
 }
 
-/// The paper's road, Eq. (41) in metres: `(Zr, Zr')` at time `t` (EQUATIONS.md section 10).
+/// The paper's road, Eq. (41) in metres: `(Zr, Zr')` at time `t` (docs/mcpherson.md#road-input).
 pub fn paper_road(t: f64) -> (f64, f64) {
     let (a, da) = adams_step(t, 15.0, 0.0, 15.01, 0.05);
     let (b, db) = adams_step(t, 35.0, 0.0, 35.01, -0.05);

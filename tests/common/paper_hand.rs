@@ -1,5 +1,5 @@
 //! Hand-written reference for the paper model of Hurel, Mandow & García-Cerezo (2012): the printed
-//! Eq. (37) and (40) taken literally, and their exact limit at Zs = 0 (EQUATIONS.md sections 4–9).
+//! Eq. (37) and (40) taken literally, and their exact limit at Zs = 0 (docs/mcpherson.md#the-paper-model).
 //!
 //! Two independent forms are kept on purpose:
 //!
@@ -7,14 +7,14 @@
 //!   printed equations in floating point with no cancellation. `L = L1 sin(theta0)` and
 //!   `m = -L1 cos(theta0)` are formed with trigonometry, as the paper defines them, so `a'` is about
 //!   1e-18 instead of 0 and `S = a' + b' Zs` vanishes at Zs = 0: the printed formulas are 0/0 there
-//!   (EQUATIONS.md section 8) and lose precision as Zs → 0.
+//!   (docs/mcpherson.md#cancelling-the-removable-singularity) and lose precision as Zs → 0.
 //! * [`limit_accelerations`] and [`limit_outputs`] use the exact rational limit derived by hand from
 //!   section 8 (theta = Zs/YP0, beta = Zu/e, constant mass matrix). It is valid at every state and
 //!   equals the printed formulas wherever those are well conditioned.
 //!
 //! This file shares no code with the project or with the multibody reference.
 
-/// Table I key points at the initial state \[m\], with the signs of EQUATIONS.md section 9.
+/// Table I key points at the initial state \[m\], with the signs of docs/mcpherson.md#table-i-hardpoints.
 pub mod table1 {
     /// Wheel centre C, lateral.
     pub const YC0: f64 = 0.4279;
@@ -85,7 +85,7 @@ impl PaperOutputs {
 }
 
 /// The regrouped constants of Eq. (9)–(26) and the strut constants of Eq. (31)–(32), evaluated in
-/// floating point from Table I exactly as EQUATIONS.md sections 3–6 list them (primes written `p`).
+/// floating point from Table I exactly as docs/mcpherson.md#the-paper-model list them (primes written `p`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PaperConstants {
     /// e = YP0 - YC0.
@@ -124,7 +124,7 @@ pub struct PaperConstants {
     pub jp: f64,
     /// k' = a'i' - b'h'.
     pub kp: f64,
-    /// l' = a'^2 f' - b'j' (EQUATIONS.md A6).
+    /// l' = a'^2 f' - b'j' (docs/mcpherson.md#reading-choices).
     pub lp: f64,
     /// o' = n + m YP0 - L ZP0.
     pub op: f64,
@@ -140,9 +140,9 @@ pub struct PaperConstants {
     pub up: f64,
     /// m' = a'u' - b't'.
     pub mp: f64,
-    /// k = 2 L1 L2 sin(angle PQM), Eq. (32) with EQUATIONS.md A4.
+    /// k = 2 L1 L2 sin(angle PQM), Eq. (32) with docs/mcpherson.md#reading-choices.
     pub k: f64,
-    /// L03 = |P0 M0| (EQUATIONS.md A8).
+    /// L03 = |P0 M0| (docs/mcpherson.md#reading-choices).
     pub l03: f64,
 }
 
@@ -178,7 +178,7 @@ impl PaperConstants {
         let up = ep + r * ip / e;
         let mp = ap * up - bp * tp;
 
-        // Eq. (32): theta0 inside k is the triangle angle PQM (EQUATIONS.md A4), L2 = |QM|.
+        // Eq. (32): theta0 inside k is the triangle angle PQM (docs/mcpherson.md#reading-choices), L2 = |QM|.
         let l2 = (YM0 * YM0 + ZM0 * ZM0).sqrt();
         let angle_pqm = ZM0.atan2(YM0) - ZP0.atan2(YP0);
         let k = 2.0 * l1 * l2 * angle_pqm.sin();
@@ -217,7 +217,7 @@ impl PaperConstants {
     }
 }
 
-/// The Zs-dependent groups of the printed model at one Zs (EQUATIONS.md section 4).
+/// The Zs-dependent groups of the printed model at one Zs (docs/mcpherson.md#cancelling-the-removable-singularity).
 #[derive(Clone, Copy, Debug)]
 struct Groups {
     s: f64,
@@ -292,13 +292,13 @@ pub fn outputs(p: &PaperParams, zs: f64, zu: f64) -> PaperOutputs {
         theta: g.theta,
         // Eq. (30)–(32).
         l: g.b.sqrt() - k.l03,
-        // Eq. (24), with the '-' of EQUATIONS.md A5.
+        // Eq. (24), with the '-' of docs/mcpherson.md#reading-choices.
         ytl: k.sp - ((f + p.r) / e) * zu + g.e,
     }
 }
 
 /// The unregrouped closed form (12)–(14): `(yc, beta, theta)`, with theta carrying the printed
-/// sign of (14) (EQUATIONS.md A3). Kept to check the regrouping into (15), (18), (21).
+/// sign of (14) (docs/mcpherson.md#reading-choices). Kept to check the regrouping into (15), (18), (21).
 pub fn closed_form_12_14(zs: f64, zu: f64) -> (f64, f64, f64) {
     let k = PaperConstants::new(0.0);
     let (e, f, n, big_l, m) = (k.e, k.f, k.n, k.big_l, k.m);
@@ -312,7 +312,7 @@ pub fn closed_form_12_14(zs: f64, zu: f64) -> (f64, f64, f64) {
     (yc, beta, theta)
 }
 
-/// The hand-derived constants of the exact limit (EQUATIONS.md section 8), all from Table I with no
+/// The hand-derived constants of the exact limit (docs/mcpherson.md#cancelling-the-removable-singularity), all from Table I with no
 /// trigonometry: L = ZP0, m = -YP0, so a' = 0 and S = 2 YP0 Zs cancel out of every formula.
 #[derive(Clone, Copy, Debug)]
 struct Limit {
@@ -338,7 +338,7 @@ fn limit_constants() -> Limit {
     }
 }
 
-/// Zs'' and Zu'' of the paper model in its exact limit (EQUATIONS.md section 8), valid at every
+/// Zs'' and Zu'' of the paper model in its exact limit (docs/mcpherson.md#cancelling-the-removable-singularity), valid at every
 /// state including Zs = 0.
 ///
 /// With theta = Zs/YP0 the strut term of (37) is `Ks l dl/dZs` with `dl/dZs = k/(2 YP0 sqrt(B))`,
@@ -368,7 +368,7 @@ pub fn limit_accelerations(
     solve2(m11, m12, m12, m22, [-rest1, -rest2])
 }
 
-/// yc, beta, theta, l, ytl of the paper model in its exact limit (EQUATIONS.md section 8).
+/// yc, beta, theta, l, ytl of the paper model in its exact limit (docs/mcpherson.md#cancelling-the-removable-singularity).
 pub fn limit_outputs(p: &PaperParams, zs: f64, zu: f64) -> PaperOutputs {
     let c = limit_constants();
     let theta = zs / YP0;

@@ -1,5 +1,5 @@
 //! Reader for `tests/data/reference_states.csv`: six states per McPherson model with the outputs of
-//! an independent derivation (EQUATIONS.md section 13).
+//! an independent derivation (docs/mcpherson.md#verification).
 
 use std::path::Path;
 

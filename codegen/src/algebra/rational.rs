@@ -3,7 +3,7 @@
 //! their GCD cancelled.
 //!
 //! This is what cancels a removable singularity exactly: `(2*zs^2 + 0*zs)/(2*YP0*zs)` becomes
-//! `zs/YP0` (EQUATIONS.md section 8). Generators are independent variables here, so identities between
+//! `zs/YP0` (docs/mcpherson.md#cancelling-the-removable-singularity). Generators are independent variables here, so identities between
 //! transcendental functions (`sin(x)^2 + cos(x)^2 = 1`) are not recognised.
 
 use crate::hash::FxHashMap as HashMap;
