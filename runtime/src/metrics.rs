@@ -12,20 +12,21 @@
 //! accelerations in m/s². Frequencies are in Hz and time steps in seconds.
 
 use core::f64::consts::{PI, SQRT_2};
-use core::fmt;
 
 use crate::Scalar;
 
 /// Why a metric could not be set up.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum MetricsError {
     /// The sample interval is not a finite positive number.
+    #[error("the sample interval must be finite and positive, got dt = {dt}")]
     InvalidTimeStep {
         /// The sample interval given, in s.
         dt: f64,
     },
     /// The sample rate `1 / dt` is below [`WK_MIN_SAMPLE_RATE`]: the 100 Hz band limit of the weighting
     /// cannot be represented.
+    #[error("sample rate {rate} Hz is too low for the Wk weighting: at least {min} Hz is needed")]
     SampleRateTooLow {
         /// The sample rate given, in Hz.
         rate: f64,
@@ -33,19 +34,6 @@ pub enum MetricsError {
         min: f64,
     },
 }
-
-impl fmt::Display for MetricsError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match *self {
-            Self::InvalidTimeStep { dt } => write!(f, "the sample interval must be finite and positive, got dt = {dt}"),
-            Self::SampleRateTooLow { rate, min } => {
-                write!(f, "sample rate {rate} Hz is too low for the Wk weighting: at least {min} Hz is needed")
-            }
-        }
-    }
-}
-
-impl core::error::Error for MetricsError {}
 
 /// Root mean square of a stream of samples: `sqrt(Σ x² / n)`.
 ///

@@ -1,5 +1,7 @@
 //! The traits that emitted solvers implement and that the drivers integrate.
 
+use core::fmt;
+
 use crate::Scalar;
 
 /// Most coordinates the default [`Model::step_rk4`] supports (its stage values live on the stack).
@@ -71,6 +73,17 @@ impl Status {
     pub fn union(self, other: Status) -> Status {
         Status(self.0 | other.0)
     }
+    /// A short name for the status (one line, as error messages quote it): `ok`, `singular pose or mass
+    /// matrix`, `non-finite result`, both joined, or `unknown failure`.
+    pub fn name(self) -> &'static str {
+        match (self.contains(Status::SINGULAR), self.contains(Status::NON_FINITE)) {
+            (true, true) => "singular pose or mass matrix, and a non-finite result",
+            (true, false) => "singular pose or mass matrix",
+            (false, true) => "non-finite result",
+            (false, false) if self.is_ok() => "ok",
+            (false, false) => "unknown failure",
+        }
+    }
     /// `SINGULAR` unless `|pivot| > tolerance` in every lane.
     #[inline]
     pub fn pivot<S: Scalar>(pivot: S, tolerance: f64) -> Status {
@@ -110,6 +123,13 @@ impl Status {
     #[inline]
     pub fn finite<S: Scalar>(values: &[S]) -> Status {
         if values.iter().all(|v| v.all_finite()) { Status::OK } else { Status::NON_FINITE }
+    }
+}
+
+/// The [`name`](Status::name) of the status.
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
     }
 }
 

@@ -1,7 +1,6 @@
 //! The bridge from a [`Model`] and its road inputs to the integrators: a [`SecondOrderSystem`] with
 //! state `x = [q, q_dot]`, inputs `u` the road heights and `ud` their derivatives at `t`.
 
-use core::fmt;
 use core::marker::PhantomData;
 
 use crate::integrate::SecondOrderSystem;
@@ -12,9 +11,10 @@ use crate::{Model, Scalar, Status};
 pub const MAX_INPUTS: usize = 16;
 
 /// Why a model and its roads do not fit together.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum SystemError {
     /// The number of roads is not the number of model inputs.
+    #[error("the model has {expected} input(s) but {found} road(s) were given")]
     InputCount {
         /// Model inputs.
         expected: usize,
@@ -22,26 +22,12 @@ pub enum SystemError {
         found: usize,
     },
     /// The model has more than [`MAX_INPUTS`] inputs.
+    #[error("the model has {inputs} inputs; at most {MAX_INPUTS} are supported")]
     TooManyInputs {
         /// Model inputs.
         inputs: usize,
     },
 }
-
-impl fmt::Display for SystemError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match *self {
-            Self::InputCount { expected, found } => {
-                write!(f, "the model has {expected} input(s) but {found} road(s) were given")
-            }
-            Self::TooManyInputs { inputs } => {
-                write!(f, "the model has {inputs} inputs; at most {MAX_INPUTS} are supported")
-            }
-        }
-    }
-}
-
-impl core::error::Error for SystemError {}
 
 /// A model driven by one road per input.
 pub struct ModelSystem<'a, S, M, R> {
@@ -177,6 +163,10 @@ mod tests {
         assert_eq!(
             ModelSystem::new(&car, &two).err().map(|e| e.to_string()),
             Some("the model has 1 input(s) but 2 road(s) were given".into())
+        );
+        assert_eq!(
+            SystemError::TooManyInputs { inputs: 17 }.to_string(),
+            "the model has 17 inputs; at most 16 are supported"
         );
     }
 }

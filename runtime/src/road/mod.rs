@@ -34,8 +34,6 @@ pub use spec::parse;
 #[cfg(feature = "std")]
 pub use sum::{BoxedRoad, Sum, paper};
 
-use core::fmt;
-
 /// A road input `z_r(t)` seen by the tyre.
 pub trait Road {
     /// Height (m) and its time derivative (m/s) at time `t` (s). Where the height jumps, the value
@@ -102,7 +100,8 @@ impl Road for Constant {
 }
 
 /// A road parameter outside its domain.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("invalid {road} road: {parameter} = {value} {requirement}")]
 pub struct InvalidRoad {
     /// Kind of road (`step`, `pulse`, ...).
     pub road: &'static str,
@@ -113,14 +112,6 @@ pub struct InvalidRoad {
     /// What it must satisfy.
     pub requirement: &'static str,
 }
-
-impl fmt::Display for InvalidRoad {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "invalid {} road: {} = {} {}", self.road, self.parameter, self.value, self.requirement)
-    }
-}
-
-impl core::error::Error for InvalidRoad {}
 
 /// `Ok(value)` when `value` is finite.
 pub(crate) fn finite(road: &'static str, parameter: &'static str, value: f64) -> Result<f64, InvalidRoad> {
