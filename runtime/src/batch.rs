@@ -86,7 +86,6 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use rayon::prelude::*;
 
-use crate::error::status_name;
 use crate::metrics::{MaxAbs, MetricsError, Rms, Stats, WkFilter};
 use crate::model::MAX_STEP_COORDINATES;
 use crate::road::{BoxedRoad, InvalidRoad, Iso8608, Iso8608Options, Road};
@@ -269,13 +268,7 @@ pub struct SampleFailure {
 
 impl fmt::Display for SampleFailure {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "sample {} failed after t = {} s ({}); state there: [",
-            self.sample,
-            self.t,
-            status_name(self.status)
-        )?;
+        write!(f, "sample {} failed after t = {} s ({}); state there: [", self.sample, self.t, self.status)?;
         for (i, v) in self.state.iter().enumerate() {
             write!(f, "{}{v}", if i == 0 { "" } else { ", " })?;
         }

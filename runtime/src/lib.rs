@@ -32,7 +32,6 @@
 
 #[cfg(feature = "std")]
 pub mod batch;
-pub mod error;
 pub mod integrate;
 pub mod metrics;
 pub mod model;
@@ -44,11 +43,9 @@ pub mod simulate;
 pub mod system;
 pub mod testing;
 
-pub use error::IntegrateError;
-#[cfg(feature = "std")]
-pub use error::SimError;
+pub use integrate::IntegrateError;
 pub use model::{MAX_STEP_COORDINATES, Model, ModelInfo, ParamInfo, Status};
 pub use scalar::Scalar;
 #[cfg(feature = "std")]
-pub use simulate::{Method, SimOptions, Trajectory, simulate};
+pub use simulate::{Method, SimError, SimOptions, Trajectory, simulate};
 pub use system::ModelSystem;

@@ -14,7 +14,6 @@ use mechgen_runtime::batch::{
     BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, StudyRoads,
     Variation,
 };
-use mechgen_runtime::error::status_name;
 use mechgen_runtime::metrics::WK_MIN_SAMPLE_RATE;
 use mechgen_runtime::road::{self, Iso8608Class, Iso8608Options};
 use plotters::style::RGBColor;
@@ -425,7 +424,7 @@ fn summarize(
     let failed_samples = out
         .failures()
         .take(LISTED_FAILURES)
-        .map(|f| FailureSummary { sample: f.sample, t: f.t, status: status_name(f.status), state: f.state.clone() })
+        .map(|f| FailureSummary { sample: f.sample, t: f.t, status: f.status.name(), state: f.state.clone() })
         .collect();
     let wall_s = wall.max(1e-9);
     Summary {
@@ -486,7 +485,7 @@ fn per_sample_csv(entry: &ModelEntry, base: &[f64], variations: &[Variation], se
             }
             Err(f) => {
                 text.push_str(&",".repeat(out.metrics.len()));
-                text.push_str(&format!(",{},{}\n", status_name(f.status), exact(f.t)));
+                text.push_str(&format!(",{},{}\n", f.status.name(), exact(f.t)));
             }
         }
     }

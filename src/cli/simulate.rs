@@ -8,7 +8,6 @@ use std::time::Instant;
 
 use clap::ValueEnum;
 use mechgen::registry::{self, DynModel};
-use mechgen_runtime::error::status_name;
 use mechgen_runtime::integrate::Dopri5Options;
 use mechgen_runtime::road::{self, BoxedRoad, Road};
 use mechgen_runtime::{Method, ModelInfo, SimError, SimOptions, Trajectory};
@@ -275,7 +274,7 @@ pub fn sim_error(e: &SimError, info: &ModelInfo) -> CliError {
                 SimError::ModelFailure { t, state: x, t_eval, status } => format!(
                     "the model failed at t = {} s ({}); last good state at t = {} s: {}",
                     short(*t_eval),
-                    status_name(*status),
+                    status.name(),
                     short(*t),
                     state(x)
                 ),

@@ -5,7 +5,6 @@
 use std::path::PathBuf;
 
 use mechgen::registry::{self, DynModel};
-use mechgen_runtime::error::status_name;
 
 use super::CliError;
 use super::format::{Table, short, tidy};
@@ -103,7 +102,7 @@ pub fn kinematic_sweep(model: &dyn DynModel, lo: f64, hi: f64, n: usize) -> Resu
                 "{}: the outputs failed at zu = {} m ({})",
                 info.name,
                 short(z),
-                status_name(status)
+                status.name()
             )));
         }
         for (c, v) in columns.iter_mut().zip(&out) {

@@ -6,16 +6,17 @@
 //! `no_std`, a `Vec` with the `std` feature) so that stepping never allocates.
 
 mod dopri5;
+mod error;
 mod euler;
 mod rk4;
 pub mod tableau;
 
 pub use dopri5::{Dopri5, Dopri5Options};
+pub use error::IntegrateError;
 pub use euler::SemiImplicitEuler;
 pub use rk4::Rk4;
 pub use tableau::ButcherTableau;
 
-pub use crate::error::IntegrateError;
 use crate::{Scalar, Status};
 
 /// A first-order system `x' = f(t, x)` of fixed dimension.

@@ -1,13 +1,13 @@
-//! The simulation driver: integrates a model driven by roads and records its state, accelerations,
-//! outputs and inputs on a regular output grid.
+//! The driver: checks the options, picks the method and its stops, steps, and records on the output
+//! grid.
 
-use std::io::{self, Write};
-
-use crate::error::SimError;
-use crate::integrate::{Dopri5, Dopri5Options, Rk4, SemiImplicitEuler, Stats, Stepper};
+use super::error::SimError;
+use super::trajectory::Trajectory;
+use crate::integrate::{Dopri5, Dopri5Options, Rk4, SecondOrderSystem, SemiImplicitEuler, Stepper};
+use crate::model::{Model, Status};
 use crate::road::Road;
+use crate::scalar::Scalar;
 use crate::system::{ModelSystem, SystemError};
-use crate::{Model, ModelInfo, Scalar, Status};
 
 /// Most records one run may hold.
 const MAX_RECORDS: f64 = 5e7;
@@ -56,119 +56,6 @@ impl Default for SimOptions {
             output_interval: 1e-3,
             max_steps: 10_000_000,
         }
-    }
-}
-
-/// A recorded run. Row `i` holds the values at `t[i]`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Trajectory<S> {
-    /// What the columns mean.
-    pub info: &'static ModelInfo,
-    /// Recorded times (s).
-    pub t: Vec<f64>,
-    states: Vec<S>,
-    accelerations: Vec<S>,
-    outputs: Vec<S>,
-    inputs: Vec<f64>,
-    /// Work done by the integrator.
-    pub stats: Stats,
-    /// The stops the integrator made inside the run (road breakpoints, adaptive methods only).
-    pub stops: Vec<f64>,
-}
-
-impl<S: Scalar> Trajectory<S> {
-    fn new(info: &'static ModelInfo, capacity: usize) -> Self {
-        let n = info.coordinates.len();
-        Self {
-            info,
-            t: Vec::with_capacity(capacity),
-            states: Vec::with_capacity(capacity * 2 * n),
-            accelerations: Vec::with_capacity(capacity * n),
-            outputs: Vec::with_capacity(capacity * info.outputs.len()),
-            inputs: Vec::with_capacity(capacity * 2 * info.inputs.len()),
-            stats: Stats::default(),
-            stops: Vec::new(),
-        }
-    }
-
-    /// Number of recorded points.
-    pub fn len(&self) -> usize {
-        self.t.len()
-    }
-
-    /// True when nothing was recorded.
-    pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
-    }
-
-    /// The state `[q, q_dot]` at point `i`.
-    pub fn state(&self, i: usize) -> Option<&[S]> {
-        let m = 2 * self.info.coordinates.len();
-        self.states.get(i * m..(i + 1) * m)
-    }
-
-    /// The accelerations `q_ddot` at point `i`.
-    pub fn acceleration(&self, i: usize) -> Option<&[S]> {
-        let n = self.info.coordinates.len();
-        self.accelerations.get(i * n..(i + 1) * n)
-    }
-
-    /// The model outputs at point `i`.
-    pub fn output(&self, i: usize) -> Option<&[S]> {
-        let k = self.info.outputs.len();
-        self.outputs.get(i * k..(i + 1) * k)
-    }
-
-    /// The inputs at point `i`: the road heights, then their derivatives.
-    pub fn input(&self, i: usize) -> Option<&[f64]> {
-        let m = 2 * self.info.inputs.len();
-        self.inputs.get(i * m..(i + 1) * m)
-    }
-
-    /// Column names in the order of [`row`](Self::row): `t`, the coordinates, their `_dot` and
-    /// `_ddot`, the outputs, the inputs and their `_dot`.
-    pub fn columns(&self) -> Vec<String> {
-        let info = self.info;
-        let mut c = vec!["t".to_string()];
-        c.extend(info.coordinates.iter().map(|q| q.to_string()));
-        c.extend(info.coordinates.iter().map(|q| format!("{q}_dot")));
-        c.extend(info.coordinates.iter().map(|q| format!("{q}_ddot")));
-        c.extend(info.outputs.iter().map(|o| o.to_string()));
-        c.extend(info.inputs.iter().map(|u| u.to_string()));
-        c.extend(info.inputs.iter().map(|u| format!("{u}_dot")));
-        c
-    }
-
-    /// The values of column `name` (see [`columns`](Self::columns)) in lane `lane`.
-    pub fn column(&self, name: &str, lane: usize) -> Option<Vec<f64>> {
-        let index = self.columns().iter().position(|c| c == name)?;
-        (0..self.len()).map(|i| self.row(i, lane).and_then(|r| r.get(index).copied())).collect()
-    }
-
-    /// Row `i` of lane `lane`, in the order of [`columns`](Self::columns).
-    pub fn row(&self, i: usize, lane: usize) -> Option<Vec<f64>> {
-        if lane >= S::LANES {
-            return None;
-        }
-        let mut r = vec![*self.t.get(i)?];
-        r.extend(self.state(i)?.iter().map(|v| v.lane(lane)));
-        r.extend(self.acceleration(i)?.iter().map(|v| v.lane(lane)));
-        r.extend(self.output(i)?.iter().map(|v| v.lane(lane)));
-        r.extend_from_slice(self.input(i)?);
-        Some(r)
-    }
-
-    /// Writes lane `lane` as CSV with a header line (shortest round-trip decimal numbers).
-    pub fn write_csv(&self, mut w: impl Write, lane: usize) -> io::Result<()> {
-        writeln!(w, "{}", self.columns().join(","))?;
-        for i in 0..self.len() {
-            let Some(row) = self.row(i, lane) else {
-                return Err(io::Error::new(io::ErrorKind::InvalidInput, format!("no lane {lane}")));
-            };
-            let text: Vec<String> = row.iter().map(|v| v.to_string()).collect();
-            writeln!(w, "{}", text.join(","))?;
-        }
-        Ok(())
     }
 }
 
@@ -298,8 +185,7 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
     fn record(&mut self, t: f64, x: &[S], t_ok: f64, x_ok: &[S]) -> Result<(), SimError> {
         let n = M::INFO.coordinates.len();
         let fail = |status: Status| SimError::ModelFailure { t: t_ok, state: flatten(x_ok), t_eval: t, status };
-        let status =
-            crate::integrate::SecondOrderSystem::accelerations(&self.system, t, &x[..n], &x[n..], &mut self.qdd);
+        let status = SecondOrderSystem::accelerations(&self.system, t, &x[..n], &x[n..], &mut self.qdd);
         if !status.is_ok() {
             return Err(fail(status));
         }
@@ -310,13 +196,7 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
         let m = M::INFO.inputs.len();
         let (heights, slopes) = self.u.split_at_mut(m);
         self.system.inputs(t, heights, slopes);
-        // The trajectory's vectors were reserved for every record in `Trajectory::new`.
-        let tr = &mut self.trajectory;
-        tr.t.push(t);
-        tr.states.extend_from_slice(x);
-        tr.accelerations.extend_from_slice(&self.qdd);
-        tr.outputs.extend_from_slice(&self.out);
-        tr.inputs.extend_from_slice(&self.u);
+        self.trajectory.push(t, x, &self.qdd, &self.out, &self.u);
         self.advance(t);
         Ok(())
     }
@@ -378,6 +258,7 @@ impl<S: Scalar> Run<'_, S> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::ModelInfo;
     use crate::road::{Constant, Sine, Step, paper};
     use crate::testing::QuarterCar;
     use core::f64::consts::PI;
