@@ -39,9 +39,9 @@ use mechgen_generated::{mcpherson_exact, mcpherson_paper, mcpherson_variant};
 use mechgen_runtime::batch::{
     self, BatchError, BatchOptions, BatchOutput, Iso8608Roads, MetricSet, SameRoad, StudyRoads,
 };
+use mechgen_runtime::models::QuarterCar;
 use mechgen_runtime::road::{Iso8608, Iso8608Class, Iso8608Options, Road};
 use mechgen_runtime::system::MAX_INPUTS;
-use mechgen_runtime::testing::QuarterCar;
 use mechgen_runtime::{MAX_STEP_COORDINATES, Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory};
 use wide::{f64x4, f64x8};
 

@@ -12,8 +12,8 @@ use mechgen_runtime::batch::{
     Variation,
 };
 use mechgen_runtime::metrics::{MaxAbs, Rms, WkFilter};
+use mechgen_runtime::models::QuarterCar;
 use mechgen_runtime::road::{Iso8608Class, Iso8608Options, Road, Sine};
-use mechgen_runtime::testing::QuarterCar;
 use mechgen_runtime::{Method, Model, Scalar, SimOptions, Status, simulate};
 use wide::{f64x4, f64x8};
 
@@ -200,7 +200,7 @@ fn quarter_car_metrics_match_the_transfer_function() {
     let w = 2.0 * PI * freq;
     let car = QuarterCar::<f64> { ct: 2000.0, ..QuarterCar::default() };
     let road = SameRoad(Sine::new(amp, freq, 0.0).unwrap());
-    let metrics = MetricSet::available(&mechgen_runtime::testing::QUARTER_CAR_INFO);
+    let metrics = MetricSet::available(&mechgen_runtime::models::QUARTER_CAR_INFO);
     assert!(!metrics.contains(Metric::CamberRms), "the linear quarter car has no camber output");
     assert_eq!(metrics.len(), 4);
     let o = BatchOptions { metrics_from: 5.0, ..options(1, 15.0, metrics) };
@@ -232,7 +232,7 @@ trait Complex {
     fn phasor_complex(&self) -> (f64, f64);
 }
 
-impl Complex for mechgen_runtime::testing::Phasor {
+impl Complex for mechgen_runtime::models::Phasor {
     fn phasor_complex(&self) -> (f64, f64) {
         (self.amplitude * self.phase.cos(), self.amplitude * self.phase.sin())
     }
@@ -267,7 +267,7 @@ fn a_failing_sample_is_reported_with_its_index_and_time_and_leaves_the_others_al
     // A failure in the middle of a run: a negative tyre stiffness makes the wheel diverge at
     // sqrt(310000 / 42.3) = 86 /s, until the state overflows after about 8 s.
     let road = SameRoad(Sine::new(0.01, 1.5, 0.0).unwrap());
-    let kt = mechgen_runtime::testing::QUARTER_CAR_INFO.param_index("kt").unwrap();
+    let kt = mechgen_runtime::models::QUARTER_CAR_INFO.param_index("kt").unwrap();
     let unstable = |i: usize, v: &mut [f64]| {
         v[2] = 30000.0 + 1000.0 * i as f64;
         if i == 2 {

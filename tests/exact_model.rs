@@ -336,7 +336,7 @@ fn the_cold_pose_is_converged_over_the_whole_fitted_travel() {
 #[test]
 fn a_step_from_a_given_first_stage_is_the_same_step() {
     use mechgen_runtime::Model;
-    use mechgen_runtime::testing::QuarterCar;
+    use mechgen_runtime::models::QuarterCar;
     // The emitted override (exact model) and the trait's default (the linear quarter car): given the
     // accelerations at the start, the step is bit for bit the full step.
     fn check<M: Model<f64>>(model: &M) {

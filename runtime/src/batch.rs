@@ -12,7 +12,7 @@
 //! ```
 //! use mechgen_runtime::batch::{self, BatchOptions, Distribution, Iso8608Roads, Metric, MetricSet, Variation};
 //! use mechgen_runtime::road::{Iso8608Class, Iso8608Options};
-//! use mechgen_runtime::testing::{QUARTER_CAR_INFO, QuarterCar};
+//! use mechgen_runtime::models::{QUARTER_CAR_INFO, QuarterCar};
 //!
 //! // 20 linear quarter cars, four to a SIMD vector, with a normally distributed suspension spring,
 //! // each on its own class C road at 20 m/s for 2 s.

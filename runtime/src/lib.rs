@@ -8,10 +8,10 @@
 //!
 //! ```
 //! use mechgen_runtime::integrate::Dopri5Options;
-//! use mechgen_runtime::testing::QuarterCar;
+//! use mechgen_runtime::models::QuarterCar;
 //! use mechgen_runtime::{Method, SimOptions, road, simulate};
 //!
-//! // The linear quarter car of the test catalogue on the paper's road (a 50 mm step at 15 s).
+//! // The linear quarter car of `models` on the paper's road (a 50 mm step at 15 s).
 //! let car = QuarterCar::<f64>::default();
 //! let roads = [road::parse("paper").unwrap()];
 //! let options = SimOptions {
@@ -35,6 +35,7 @@ pub mod batch;
 pub mod integrate;
 pub mod metrics;
 pub mod model;
+pub mod models;
 pub mod road;
 pub mod scalar;
 mod scalar_wide;

@@ -116,8 +116,8 @@ impl<S: Scalar, M: Model<S>, R: Road> SecondOrderSystem<S> for ModelSystem<'_, S
 mod tests {
     use super::*;
     use crate::integrate::OdeSystem;
+    use crate::models::QuarterCar;
     use crate::road::{Constant, Sine};
-    use crate::testing::QuarterCar;
 
     #[test]
     fn the_state_is_positions_then_velocities_and_the_road_is_the_input() {

@@ -314,7 +314,7 @@ fn save(dir: &Path, stem: &str, figure: &Figure, table: &Table) -> Result<Vec<Pa
 mod tests {
     use super::*;
     use mechgen::registry::register;
-    use mechgen_runtime::testing::QuarterCar;
+    use mechgen_runtime::models::QuarterCar;
     use mechgen_runtime::{Model, ModelInfo, Status};
 
     /// The quarter car with the McPherson outputs of the paper model's exact limit (EQUATIONS.md
@@ -326,7 +326,7 @@ mod tests {
     const OUTPUTS: &[&str] = &["yc", "beta", "theta", "l", "ytl"];
     const INFO_A: ModelInfo = ModelInfo { name: "mcpherson-paper", outputs: OUTPUTS, ..QUARTER };
     const INFO_B: ModelInfo = ModelInfo { name: "mcpherson-exact", outputs: OUTPUTS, ..QUARTER };
-    const QUARTER: ModelInfo = mechgen_runtime::testing::QUARTER_CAR_INFO;
+    const QUARTER: ModelInfo = mechgen_runtime::models::QUARTER_CAR_INFO;
 
     impl<const V: u8> Model<f64> for MockMcPherson<V> {
         const INFO: &'static ModelInfo = if V == 0 { &INFO_A } else { &INFO_B };

@@ -259,8 +259,8 @@ impl<S: Scalar> Run<'_, S> {
 mod tests {
     use super::*;
     use crate::model::ModelInfo;
+    use crate::models::QuarterCar;
     use crate::road::{Constant, Sine, Step, paper};
-    use crate::testing::QuarterCar;
     use core::f64::consts::PI;
 
     fn dopri(rtol: f64, atol: f64) -> Method {
