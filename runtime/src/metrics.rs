@@ -13,7 +13,7 @@
 
 use core::f64::consts::{PI, SQRT_2};
 
-use crate::Scalar;
+use crate::scalar::Scalar;
 
 /// Why a metric could not be set up.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]

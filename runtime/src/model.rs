@@ -2,7 +2,7 @@
 
 use core::fmt;
 
-use crate::Scalar;
+use crate::scalar::Scalar;
 
 /// Most coordinates the default [`Model::step_rk4`] supports (its stage values live on the stack).
 pub const MAX_STEP_COORDINATES: usize = 32;

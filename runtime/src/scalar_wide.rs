@@ -7,7 +7,7 @@
 //! Monte-Carlo runs can then be checked against single runs exactly; the price is that these functions
 //! are not vectorised.
 
-use crate::Scalar;
+use crate::scalar::Scalar;
 use wide::{f64x4, f64x8};
 
 macro_rules! lanewise {
@@ -291,7 +291,7 @@ mod tests {
 
     #[test]
     fn status_helpers_see_a_single_bad_lane() {
-        use crate::Status;
+        use crate::model::Status;
         let x = f64x4::new([1.0, 2.0, f64::NAN, 4.0]);
         assert_eq!(Status::finite(&[x]), Status::NON_FINITE);
         assert_eq!(Status::finite(&[f64x4::splat(3.0)]), Status::OK);

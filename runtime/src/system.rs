@@ -4,8 +4,9 @@
 use core::marker::PhantomData;
 
 use crate::integrate::SecondOrderSystem;
+use crate::model::{Model, Status};
 use crate::road::Road;
-use crate::{Model, Scalar, Status};
+use crate::scalar::Scalar;
 
 /// Most inputs a model may have in a [`ModelSystem`] (their values live on the stack).
 pub const MAX_INPUTS: usize = 16;

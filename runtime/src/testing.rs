@@ -3,7 +3,8 @@
 //! convergence. (The linear quarter car, which the tool ships, is in [`models`](crate::models).)
 
 use crate::integrate::{OdeSystem, SecondOrderSystem};
-use crate::{Scalar, Status};
+use crate::model::Status;
+use crate::scalar::Scalar;
 
 /// `q'' = -omega^2 q`, one coordinate.
 #[derive(Clone, Copy, Debug, PartialEq)]

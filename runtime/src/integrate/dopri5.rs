@@ -2,12 +2,13 @@
 
 use core::marker::PhantomData;
 
-use super::tableau::{DOPRI5, explicit_stages};
-use super::{
-    IntegrateError, Integrator, OdeSystem, Stats, Stepper, check_len, check_range, check_stop, check_workspace,
-    negligible_gap, parts,
+use super::error::IntegrateError;
+use super::method::{
+    Integrator, Stats, Stepper, check_len, check_range, check_stop, check_workspace, negligible_gap, parts,
 };
-use crate::Scalar;
+use super::ode::OdeSystem;
+use super::tableau::{DOPRI5, explicit_stages};
+use crate::scalar::Scalar;
 
 /// Error weights `e = b - b_hat` of [`DOPRI5`], as exact fractions (Hairer's `e1..e7`).
 const E: [f64; 7] =
@@ -481,7 +482,7 @@ fn initial_step<S: Scalar, F: OdeSystem<S> + ?Sized>(
 #[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
-    use crate::Status;
+    use crate::model::Status;
     use crate::testing::{ExponentialDecay, HarmonicOscillator, convergence_slope};
 
     /// Error after five periods of the unit oscillator at `omega = 2 pi`, at tolerance `tol`: the

@@ -3,11 +3,12 @@
 
 use core::marker::PhantomData;
 
-use super::{
-    IntegrateError, Integrator, SecondOrderSystem, Stats, Stepper, check_len, check_range, check_stop, check_workspace,
-    negligible_gap, parts,
+use super::error::IntegrateError;
+use super::method::{
+    Integrator, Stats, Stepper, check_len, check_range, check_stop, check_workspace, negligible_gap, parts,
 };
-use crate::Scalar;
+use super::ode::SecondOrderSystem;
+use crate::scalar::Scalar;
 
 /// Semi-implicit Euler with step `dt` for a [`SecondOrderSystem`]:
 ///

@@ -2,12 +2,13 @@
 
 use core::marker::PhantomData;
 
-use super::tableau::{RK4, combine, explicit_stages};
-use super::{
-    IntegrateError, Integrator, OdeSystem, Stats, Stepper, check_len, check_range, check_stop, check_workspace,
-    negligible_gap, parts,
+use super::error::IntegrateError;
+use super::method::{
+    Integrator, Stats, Stepper, check_len, check_range, check_stop, check_workspace, negligible_gap, parts,
 };
-use crate::Scalar;
+use super::ode::OdeSystem;
+use super::tableau::{RK4, combine, explicit_stages};
+use crate::scalar::Scalar;
 
 /// Classic RK4 ([`RK4`](super::tableau::RK4)) with step `dt`: four evaluations per step, global error
 /// `O(dt^4)`.

@@ -12,8 +12,10 @@
 //!      | b̂_1  ...  b̂_N        (embedded solution, if any)
 //! ```
 
-use super::{IntegrateError, OdeSystem, Stats};
-use crate::Scalar;
+use super::error::IntegrateError;
+use super::method::Stats;
+use super::ode::OdeSystem;
+use crate::scalar::Scalar;
 
 /// Coefficients of an explicit Runge–Kutta method with `N` stages (`a` strictly lower triangular).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -3,7 +3,8 @@
 
 use core::f64::consts::PI;
 
-use crate::{Model, ModelInfo, ParamInfo, Scalar, Status};
+use crate::model::{Model, ModelInfo, ParamInfo, Status};
+use crate::scalar::Scalar;
 
 /// The linear quarter car: sprung mass `ms` on a spring `ks` and damper `cs` over the unsprung mass
 /// `mu`, which stands on the road through a tyre spring `kt` and damper `ct`. No gravity (positions

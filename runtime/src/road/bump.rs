@@ -2,7 +2,8 @@
 
 use core::f64::consts::PI;
 
-use super::{InvalidRoad, Road, finite, first_after, positive};
+use super::error::{InvalidRoad, finite, positive};
+use super::input::{Road, first_after};
 
 /// `height * sin(pi (t - t0) / duration)` on `[t0, t0 + duration]`, 0 elsewhere.
 ///
@@ -54,7 +55,7 @@ impl Road for HalfSine {
 #[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
-    use crate::road::tests::check_derivative;
+    use crate::road::input::tests::check_derivative;
 
     #[test]
     fn bump_peaks_in_the_middle() {

@@ -3,7 +3,8 @@
 use std::io::Read;
 use std::path::Path;
 
-use super::{CsvError, Road, first_after};
+use super::error::CsvError;
+use super::input::{Road, first_after};
 
 /// What the first column holds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -226,7 +227,7 @@ impl Road for CsvRoad {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::road::tests::check_derivative;
+    use crate::road::input::tests::check_derivative;
 
     fn read(text: &str, interpolation: Interpolation) -> Result<CsvRoad, CsvError> {
         CsvRoad::from_reader(text.as_bytes(), "test.csv", Abscissa::Time, interpolation)

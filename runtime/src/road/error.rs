@@ -1,8 +1,40 @@
-//! Errors of the roads that read files or specs.
+//! Errors of the roads: a parameter outside its domain (any road, without `std`) with the checks that
+//! report it, and (with `std`) a CSV profile that cannot be loaded or a spec that cannot be parsed.
 
-use super::InvalidRoad;
+/// A road parameter outside its domain.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("invalid {road} road: {parameter} = {value} {requirement}")]
+pub struct InvalidRoad {
+    /// Kind of road (`step`, `pulse`, ...).
+    pub road: &'static str,
+    /// The parameter.
+    pub parameter: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// What it must satisfy.
+    pub requirement: &'static str,
+}
+
+/// `Ok(value)` when `value` is finite.
+pub(super) fn finite(road: &'static str, parameter: &'static str, value: f64) -> Result<f64, InvalidRoad> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(InvalidRoad { road, parameter, value, requirement: "must be finite" })
+    }
+}
+
+/// `Ok(value)` when `value` is finite and positive.
+pub(super) fn positive(road: &'static str, parameter: &'static str, value: f64) -> Result<f64, InvalidRoad> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(InvalidRoad { road, parameter, value, requirement: "must be positive and finite" })
+    }
+}
 
 /// Why a CSV road profile could not be loaded.
+#[cfg(feature = "std")]
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CsvError {
     /// The file could not be opened or read.
@@ -48,6 +80,7 @@ pub enum CsvError {
 }
 
 /// Why a road spec could not be turned into a road. Every message is one line.
+#[cfg(feature = "std")]
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum RoadError {
     /// The spec (or one of its `+` terms) is empty.
@@ -123,4 +156,15 @@ pub enum RoadError {
     /// A CSV profile could not be loaded.
     #[error(transparent)]
     Csv(#[from] CsvError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invalid_road_message_is_one_line() {
+        let e = InvalidRoad { road: "step", parameter: "t1", value: 1.0, requirement: "must exceed t0 = 2" };
+        assert_eq!(e.to_string(), "invalid step road: t1 = 1 must exceed t0 = 2");
+    }
 }

@@ -19,7 +19,8 @@ use rand_chacha::rand_core::{Rng, SeedableRng};
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
 
-use super::{InvalidRoad, Road, positive};
+use super::error::{InvalidRoad, positive};
+use super::input::Road;
 
 /// Reference spatial frequency of ISO 8608 (cycles/m).
 pub const N0: f64 = 0.1;
@@ -268,7 +269,7 @@ impl Road for Iso8608 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::road::tests::check_derivative;
+    use crate::road::input::tests::check_derivative;
     use rustfft::FftPlanner;
 
     fn class_c() -> Iso8608 {

@@ -2,7 +2,8 @@
 
 use core::f64::consts::TAU;
 
-use super::{InvalidRoad, Road, finite, first_after, positive};
+use super::error::{InvalidRoad, finite, positive};
+use super::input::{Road, first_after};
 
 /// Simulink's time-based Pulse Generator: `amplitude` for the first `duty` fraction of every
 /// `period`, 0 otherwise, starting after the phase delay `delay` (0 before it).
@@ -125,7 +126,7 @@ impl Road for Sine {
 #[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
-    use crate::road::tests::check_derivative;
+    use crate::road::input::tests::check_derivative;
 
     #[test]
     fn pulse_is_the_paper_square_wave() {

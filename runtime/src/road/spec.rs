@@ -16,10 +16,14 @@
 //! | `csv:path.csv[,speed=20][,interp=linear\|cubic]` | [`CsvRoad`]; the first column is time, or distance with `speed` |
 //! | `a+b` | [`Sum`] of the terms |
 
-use super::{
-    Abscissa, BoxedRoad, Constant, CsvRoad, HalfSine, Interpolation, Iso8608, Iso8608Class, Iso8608Options, Pulse,
-    RoadError, Sine, Step, Sum, paper,
-};
+use super::bump::HalfSine;
+use super::csv_profile::{Abscissa, CsvRoad, Interpolation};
+use super::error::RoadError;
+use super::flat::Constant;
+use super::iso8608::{Iso8608, Iso8608Class, Iso8608Options};
+use super::periodic::{Pulse, Sine};
+use super::step::Step;
+use super::sum::{BoxedRoad, Sum, paper};
 
 const KINDS: &str = "paper, flat, const, step, step5, pulse, square, sine, bump, pothole, iso8608, csv";
 
@@ -115,7 +119,7 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
             let mut a = Args::new("const", "h", &args)?;
             let height = a.required(&["h"])?;
             a.finish()?;
-            Box::new(Constant { height: super::finite("const", "h", height)? })
+            Box::new(Constant { height: super::error::finite("const", "h", height)? })
         }
         "step" | "step5" => {
             let name = if kind_lower == "step" { "step" } else { "step5" };
@@ -158,7 +162,7 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
             let length = a.required(&["length"])?;
             let height = if name == "bump" { a.required(&["h"])? } else { a.required(&["depth", "h"])? };
             let duration = match a.optional(&["speed"])? {
-                Some(speed) => length / super::positive(name, "speed", speed)?,
+                Some(speed) => length / super::error::positive(name, "speed", speed)?,
                 None => length,
             };
             a.finish()?;
@@ -219,7 +223,7 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
             }
             let mut a = Args::new("csv", "a path, speed, interp", named)?;
             let abscissa = match a.optional(&["speed"])? {
-                Some(speed) => Abscissa::Distance { speed: super::positive("csv", "speed", speed)? },
+                Some(speed) => Abscissa::Distance { speed: super::error::positive("csv", "speed", speed)? },
                 None => Abscissa::Time,
             };
             let interpolation = match a.take_text(&["interp"]).as_deref() {
@@ -248,7 +252,7 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
 mod tests {
     use super::*;
     use crate::road::Road;
-    use crate::road::tests::check_derivative;
+    use crate::road::input::tests::check_derivative;
 
     fn same_road(a: &dyn Road, b: &dyn Road) {
         for i in 0..400 {

@@ -1,6 +1,7 @@
 //! Smooth steps: Adams' cubic `STEP` and the quintic `STEP5` (EQUATIONS.md section 10, eq. (41)).
 
-use super::{InvalidRoad, Road, finite, first_after};
+use super::error::{InvalidRoad, finite};
+use super::input::{Road, first_after};
 
 /// How a [`Step`] blends from `h0` to `h1`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -100,7 +101,7 @@ pub fn step5(x: f64, x0: f64, h0: f64, x1: f64, h1: f64) -> (f64, f64) {
 #[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
-    use crate::road::tests::check_derivative;
+    use crate::road::input::tests::check_derivative;
 
     #[test]
     fn cubic_step_matches_adams_at_known_points() {

@@ -1,6 +1,7 @@
 //! The sum of several roads, and the paper's input built from two steps.
 
-use super::{Road, Step};
+use super::input::Road;
+use super::step::Step;
 
 /// A road behind a box, shareable between threads.
 pub type BoxedRoad = Box<dyn Road + Send + Sync>;
@@ -71,7 +72,7 @@ pub fn paper() -> Sum {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::road::tests::check_derivative;
+    use crate::road::input::tests::check_derivative;
     use crate::road::{Constant, Sine};
 
     #[test]
