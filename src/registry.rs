@@ -41,8 +41,9 @@ use mechgen_runtime::batch::{
 };
 use mechgen_runtime::models::QuarterCar;
 use mechgen_runtime::road::{Iso8608, Iso8608Class, Iso8608Options, Road};
-use mechgen_runtime::system::MAX_INPUTS;
-use mechgen_runtime::{MAX_STEP_COORDINATES, Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory};
+use mechgen_runtime::{
+    MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory,
+};
 use wide::{f64x4, f64x8};
 
 /// How often (in evaluations of the accelerations) an observed run reports its time.

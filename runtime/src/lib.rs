@@ -3,8 +3,12 @@
 //!
 //! Without `std` the crate needs no allocator: the scalar and model traits, the integrators (which run
 //! on caller-provided workspaces), the analytic roads and the model-to-system adapter are all there.
-//! With `std` (the default) come the driver [`simulate::simulate`], the road sum and spec parser,
-//! ISO 8608 random profiles and CSV profiles.
+//! With `std` (the default) come the driver [`simulate()`], the road sum and spec parser, ISO 8608
+//! random profiles, CSV profiles and Monte-Carlo [`batch`]es.
+//!
+//! The traits that emitted solvers implement ([`Model`], [`Scalar`]), the driver and the errors are at
+//! the crate root; [`integrate`], [`road`], [`metrics`], [`batch`], [`models`] (the hand-written linear
+//! quarter car) and [`testing`] (test problems with exact solutions) hold the rest.
 //!
 //! ```
 //! use mechgen_runtime::integrate::Dopri5Options;
@@ -30,18 +34,20 @@
 // even when the library itself is built without `std`.
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
 
+// The modules whose paths users need are public; the rest are private and their items are re-exported
+// below, so that the root is the one place to find the traits, the driver and their errors.
 #[cfg(feature = "std")]
 pub mod batch;
 pub mod integrate;
 pub mod metrics;
-pub mod model;
+mod model;
 pub mod models;
 pub mod road;
-pub mod scalar;
+mod scalar;
 mod scalar_wide;
 #[cfg(feature = "std")]
-pub mod simulate;
-pub mod system;
+mod simulate;
+mod system;
 pub mod testing;
 
 pub use integrate::IntegrateError;
@@ -49,4 +55,4 @@ pub use model::{MAX_STEP_COORDINATES, Model, ModelInfo, ParamInfo, Status};
 pub use scalar::Scalar;
 #[cfg(feature = "std")]
 pub use simulate::{Method, SimError, SimOptions, Trajectory, simulate};
-pub use system::ModelSystem;
+pub use system::{MAX_INPUTS, ModelSystem, SystemError};
