@@ -44,7 +44,7 @@ impl Pulse {
     /// Index and start time of the period containing `t >= delay`, with the start computed as
     /// `delay + k * period` everywhere so that `eval` and the breakpoints agree bit for bit.
     fn period_of(&self, t: f64) -> (f64, f64) {
-        let mut k = ((t - self.delay) / self.period).floor();
+        let mut k = libm::floor((t - self.delay) / self.period);
         if self.delay + k * self.period > t {
             k -= 1.0;
         } else if self.delay + (k + 1.0) * self.period <= t {
