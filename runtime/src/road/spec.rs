@@ -172,80 +172,84 @@ fn parse_term(term: &str) -> Result<BoxedRoad, RoadError> {
                 Box::new(HalfSine::pothole(t0, duration, height)?)
             }
         }
-        "iso8608" | "iso" => {
-            let (class_text, named) = match args.split_first() {
-                Some((first, rest)) if !first.contains('=') => (Some(*first), rest),
-                _ => (None, &args[..]),
-            };
-            let mut a = Args::new("iso8608", "a class A-H, speed, seed, length, nmin, nmax, w", named)?;
-            let class_text = match class_text {
-                Some(c) => c.to_string(),
-                None => {
-                    a.take_text(&["class"]).ok_or(RoadError::MissingParameter { kind: "iso8608", name: "class" })?
-                }
-            };
-            let mut letters = class_text.chars();
-            let class = match (letters.next(), letters.next()) {
-                (Some(c), None) => Iso8608Class::from_letter(c),
-                _ => None,
-            }
-            .ok_or(RoadError::BadChoice {
-                kind: "iso8608",
-                what: "road class",
-                value: class_text.clone(),
-                expected: "a letter A to H",
-            })?;
-            let mut o = Iso8608Options::new(class, a.required(&["speed"])?);
-            o.length = a.or(&["length"], o.length)?;
-            o.n_min = a.or(&["nmin"], o.n_min)?;
-            o.n_max = a.or(&["nmax"], o.n_max)?;
-            o.waviness = a.or(&["w"], o.waviness)?;
-            if let Some(seed) = a.optional(&["seed"])? {
-                if !(seed >= 0.0 && seed.fract() == 0.0 && seed < 2f64.powi(64)) {
-                    return Err(RoadError::BadChoice {
-                        kind: "iso8608",
-                        what: "seed",
-                        value: seed.to_string(),
-                        expected: "a whole number from 0 to 2^64 - 1",
-                    });
-                }
-                o.seed = seed as u64;
-            }
-            a.finish()?;
-            Box::new(Iso8608::new(o)?)
-        }
-        "csv" => {
-            let Some((path, named)) = args.split_first() else {
-                return Err(RoadError::MissingParameter { kind: "csv", name: "path" });
-            };
-            if path.is_empty() {
-                return Err(RoadError::MissingParameter { kind: "csv", name: "path" });
-            }
-            let mut a = Args::new("csv", "a path, speed, interp", named)?;
-            let abscissa = match a.optional(&["speed"])? {
-                Some(speed) => Abscissa::Distance { speed: super::error::positive("csv", "speed", speed)? },
-                None => Abscissa::Time,
-            };
-            let interpolation = match a.take_text(&["interp"]).as_deref() {
-                None | Some("linear") => Interpolation::Linear,
-                Some("cubic") => Interpolation::Cubic,
-                Some(other) => {
-                    return Err(RoadError::BadChoice {
-                        kind: "csv",
-                        what: "interpolation",
-                        value: other.to_string(),
-                        expected: "linear or cubic",
-                    });
-                }
-            };
-            a.finish()?;
-            Box::new(CsvRoad::from_path(path, abscissa, interpolation)?)
-        }
+        "iso8608" | "iso" => parse_iso8608(&args)?,
+        "csv" => parse_csv(&args)?,
         _ => {
             return Err(RoadError::UnknownKind { kind: kind.to_string(), known: KINDS });
         }
     };
     Ok(road)
+}
+
+/// The `iso8608` term: a class letter first (or `class=`), then named numbers.
+fn parse_iso8608(args: &[&str]) -> Result<BoxedRoad, RoadError> {
+    let (class_text, named) = match args.split_first() {
+        Some((first, rest)) if !first.contains('=') => (Some(*first), rest),
+        _ => (None, args),
+    };
+    let mut a = Args::new("iso8608", "a class A-H, speed, seed, length, nmin, nmax, w", named)?;
+    let class_text = match class_text {
+        Some(c) => c.to_string(),
+        None => a.take_text(&["class"]).ok_or(RoadError::MissingParameter { kind: "iso8608", name: "class" })?,
+    };
+    let mut letters = class_text.chars();
+    let class = match (letters.next(), letters.next()) {
+        (Some(c), None) => Iso8608Class::from_letter(c),
+        _ => None,
+    }
+    .ok_or(RoadError::BadChoice {
+        kind: "iso8608",
+        what: "road class",
+        value: class_text.clone(),
+        expected: "a letter A to H",
+    })?;
+    let mut o = Iso8608Options::new(class, a.required(&["speed"])?);
+    o.length = a.or(&["length"], o.length)?;
+    o.n_min = a.or(&["nmin"], o.n_min)?;
+    o.n_max = a.or(&["nmax"], o.n_max)?;
+    o.waviness = a.or(&["w"], o.waviness)?;
+    if let Some(seed) = a.optional(&["seed"])? {
+        if !(seed >= 0.0 && seed.fract() == 0.0 && seed < 2f64.powi(64)) {
+            return Err(RoadError::BadChoice {
+                kind: "iso8608",
+                what: "seed",
+                value: seed.to_string(),
+                expected: "a whole number from 0 to 2^64 - 1",
+            });
+        }
+        o.seed = seed as u64;
+    }
+    a.finish()?;
+    Ok(Box::new(Iso8608::new(o)?))
+}
+
+/// The `csv` term: a path first, then named options.
+fn parse_csv(args: &[&str]) -> Result<BoxedRoad, RoadError> {
+    let Some((path, named)) = args.split_first() else {
+        return Err(RoadError::MissingParameter { kind: "csv", name: "path" });
+    };
+    if path.is_empty() {
+        return Err(RoadError::MissingParameter { kind: "csv", name: "path" });
+    }
+    let mut a = Args::new("csv", "a path, speed, interp", named)?;
+    let abscissa = match a.optional(&["speed"])? {
+        Some(speed) => Abscissa::Distance { speed: super::error::positive("csv", "speed", speed)? },
+        None => Abscissa::Time,
+    };
+    let interpolation = match a.take_text(&["interp"]).as_deref() {
+        None | Some("linear") => Interpolation::Linear,
+        Some("cubic") => Interpolation::Cubic,
+        Some(other) => {
+            return Err(RoadError::BadChoice {
+                kind: "csv",
+                what: "interpolation",
+                value: other.to_string(),
+                expected: "linear or cubic",
+            });
+        }
+    };
+    a.finish()?;
+    Ok(Box::new(CsvRoad::from_path(path, abscissa, interpolation)?))
 }
 
 #[cfg(test)]
