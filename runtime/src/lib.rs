@@ -34,8 +34,8 @@
 // even when the library itself is built without `std`.
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
 
-// The modules whose paths users need are public; the rest are private and their items are re-exported
-// below, so that the root is the one place to find the traits, the driver and their errors.
+// The modules whose paths users need are public. The others are private and their items are
+// re-exported below, so that the traits, the driver and their errors have one path each, at the root.
 #[cfg(feature = "std")]
 pub mod batch;
 pub mod integrate;
