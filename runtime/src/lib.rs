@@ -3,15 +3,19 @@
 //!
 //! Without `std` the crate needs no allocator: the scalar and model traits, the integrators (which run
 //! on caller-provided workspaces), the analytic roads and the model-to-system adapter are all there.
-//! With `std` (the default) come the driver [`simulate::simulate`], the road sum and spec parser,
-//! ISO 8608 random profiles and CSV profiles.
+//! With `std` (the default) come the driver [`simulate()`], the road sum and spec parser, ISO 8608
+//! random profiles, CSV profiles and Monte-Carlo [`batch`]es.
+//!
+//! The traits that emitted solvers implement ([`Model`], [`Scalar`]), the driver and the errors are at
+//! the crate root; [`integrate`], [`road`], [`metrics`], [`batch`], [`models`] (the hand-written linear
+//! quarter car) and [`testing`] (test problems with exact solutions) hold the rest.
 //!
 //! ```
 //! use mechgen_runtime::integrate::Dopri5Options;
-//! use mechgen_runtime::testing::QuarterCar;
+//! use mechgen_runtime::models::QuarterCar;
 //! use mechgen_runtime::{Method, SimOptions, road, simulate};
 //!
-//! // The linear quarter car of the test catalogue on the paper's road (a 50 mm step at 15 s).
+//! // The linear quarter car of `models` on the paper's road (a 50 mm step at 15 s).
 //! let car = QuarterCar::<f64>::default();
 //! let roads = [road::parse("paper").unwrap()];
 //! let options = SimOptions {
@@ -30,25 +34,25 @@
 // even when the library itself is built without `std`.
 #![cfg_attr(not(any(feature = "std", test)), no_std)]
 
+// The modules whose paths users need are public. The others are private and their items are
+// re-exported below, so that the traits, the driver and their errors have one path each, at the root.
 #[cfg(feature = "std")]
 pub mod batch;
-pub mod error;
 pub mod integrate;
 pub mod metrics;
-pub mod model;
+mod model;
+pub mod models;
 pub mod road;
-pub mod scalar;
+mod scalar;
 mod scalar_wide;
 #[cfg(feature = "std")]
-pub mod simulate;
-pub mod system;
+mod simulate;
+mod system;
 pub mod testing;
 
-pub use error::IntegrateError;
-#[cfg(feature = "std")]
-pub use error::SimError;
+pub use integrate::IntegrateError;
 pub use model::{MAX_STEP_COORDINATES, Model, ModelInfo, ParamInfo, Status};
 pub use scalar::Scalar;
 #[cfg(feature = "std")]
-pub use simulate::{Method, SimOptions, Trajectory, simulate};
-pub use system::ModelSystem;
+pub use simulate::{Method, SimError, SimOptions, Trajectory, simulate};
+pub use system::{MAX_INPUTS, ModelSystem, SystemError};

@@ -1,20 +1,21 @@
 //! The bridge from a [`Model`] and its road inputs to the integrators: a [`SecondOrderSystem`] with
 //! state `x = [q, q_dot]`, inputs `u` the road heights and `ud` their derivatives at `t`.
 
-use core::fmt;
 use core::marker::PhantomData;
 
 use crate::integrate::SecondOrderSystem;
+use crate::model::{Model, Status};
 use crate::road::Road;
-use crate::{Model, Scalar, Status};
+use crate::scalar::Scalar;
 
 /// Most inputs a model may have in a [`ModelSystem`] (their values live on the stack).
 pub const MAX_INPUTS: usize = 16;
 
 /// Why a model and its roads do not fit together.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum SystemError {
     /// The number of roads is not the number of model inputs.
+    #[error("the model has {expected} input(s) but {found} road(s) were given")]
     InputCount {
         /// Model inputs.
         expected: usize,
@@ -22,26 +23,12 @@ pub enum SystemError {
         found: usize,
     },
     /// The model has more than [`MAX_INPUTS`] inputs.
+    #[error("the model has {inputs} inputs; at most {MAX_INPUTS} are supported")]
     TooManyInputs {
         /// Model inputs.
         inputs: usize,
     },
 }
-
-impl fmt::Display for SystemError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match *self {
-            Self::InputCount { expected, found } => {
-                write!(f, "the model has {expected} input(s) but {found} road(s) were given")
-            }
-            Self::TooManyInputs { inputs } => {
-                write!(f, "the model has {inputs} inputs; at most {MAX_INPUTS} are supported")
-            }
-        }
-    }
-}
-
-impl core::error::Error for SystemError {}
 
 /// A model driven by one road per input.
 pub struct ModelSystem<'a, S, M, R> {
@@ -130,8 +117,8 @@ impl<S: Scalar, M: Model<S>, R: Road> SecondOrderSystem<S> for ModelSystem<'_, S
 mod tests {
     use super::*;
     use crate::integrate::OdeSystem;
+    use crate::models::QuarterCar;
     use crate::road::{Constant, Sine};
-    use crate::testing::QuarterCar;
 
     #[test]
     fn the_state_is_positions_then_velocities_and_the_road_is_the_input() {
@@ -177,6 +164,10 @@ mod tests {
         assert_eq!(
             ModelSystem::new(&car, &two).err().map(|e| e.to_string()),
             Some("the model has 1 input(s) but 2 road(s) were given".into())
+        );
+        assert_eq!(
+            SystemError::TooManyInputs { inputs: 17 }.to_string(),
+            "the model has 17 inputs; at most 16 are supported"
         );
     }
 }
