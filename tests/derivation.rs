@@ -95,9 +95,10 @@ fn fused_step_rk4_equals_the_runtime_rk4_driver() {
 }
 
 mechgen::mechanism! {
-    /// A bead on a unit circle driven along x: the pose y(x) is singular (a toggle) at x = 1.
+    /// A bead on a unit circle driven along x: the pose y(x) is singular (a toggle) at x = 1, outside
+    /// the declared range.
     model toggle;
-    coordinates x;
+    coordinates x in -0.9..0.9;
     parameter m: "kg" = 1.0;
     dependent y = 1;
     constraint x^2 + y^2 = 1;
@@ -111,8 +112,8 @@ fn a_singular_pose_is_reported_by_status_not_as_a_silent_nan() {
     let p = toggle::Params::<f64>::default();
     let (qdd, status) = toggle::rhs(&p, 0.0, &[0.3], &[0.2], &[], &[]);
     assert!(status.is_ok(), "{status:?}");
-    // y = sqrt(1 - x^2) from three Newton steps off the quadratic start: exact to rounding near x = 0.
-    let h = toggle::outputs(&p, 0.0, &[0.3], &[0.2], &[], &[])[0];
+    // y = sqrt(1 - x^2) in closed form (the constraint is a quadratic in y): exact to rounding.
+    let h = toggle::outputs(&p, 0.0, &[0.3], &[0.2], &[], &[]).0[0];
     assert!((h - (1.0f64 - 0.09).sqrt()).abs() < 1e-12, "{h}");
     // The exact equation of motion: (1 + x^2/y^2) x'' + x x'^2 / y^4 = 0.
     let y2: f64 = 0.91;
@@ -120,6 +121,7 @@ fn a_singular_pose_is_reported_by_status_not_as_a_silent_nan() {
     assert!((qdd[0] - want).abs() < 1e-10, "{} vs {want}", qdd[0]);
     let (_, status) = toggle::rhs(&p, 0.0, &[1.0], &[0.1], &[], &[]);
     assert!(status.contains(mechgen::runtime::Status::SINGULAR), "{status:?}");
+    assert!(status.contains(mechgen::runtime::Status::OUT_OF_DOMAIN), "{status:?}");
     // Through the driver it becomes an error with the time and the state.
     let opts = mechgen::runtime::SimOptions {
         t_end: 20.0,

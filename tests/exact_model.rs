@@ -22,7 +22,7 @@ const ZM0: f64 = 0.5249;
 
 fn pose(zs: f64, zu: f64) -> (f64, f64) {
     let p = exact::Params::<f64>::default();
-    let d = exact::dependents(&p, 0.0, &[zs, zu], &[0.0; 2], &[0.0], &[0.0]);
+    let (d, _) = exact::dependents(&p, 0.0, &[zs, zu], &[0.0; 2], &[0.0], &[0.0]);
     (d[0], d[1])
 }
 
@@ -82,7 +82,7 @@ fn pose_jacobian_matches_finite_differences() {
             let (ym, bm) = pose(zs - h * dzs, zu - h * dzu);
             let fd = [(yp - ym) / (2.0 * h), (bp - bm) / (2.0 * h)];
             let qd = if k == 0 { [1.0, 0.0] } else { [0.0, 1.0] };
-            let o = exact::outputs(&p, 0.0, &[zs, zu], &qd, &[0.0], &[0.0]);
+            let (o, _) = exact::outputs(&p, 0.0, &[zs, zu], &qd, &[0.0], &[0.0]);
             // kinetic_energy with unit velocity along q_k: 1/2 ms qd0^2 + 1/2 mu (YC_dot^2 + zu_dot^2) + 1/2 IC beta_dot^2.
             let i_ke = exact::OUTPUT_NAMES.iter().position(|n| *n == "kinetic_energy").unwrap();
             let ke_fd =
@@ -111,7 +111,7 @@ fn matches_reference_states_and_the_multibody_accelerations() {
                 mb[i]
             );
         }
-        let out = exact::outputs(&p, 0.0, &[zs, zu], &[zs_dot, zu_dot], &[zr], &[zr_dot]);
+        let (out, _) = exact::outputs(&p, 0.0, &[zs, zu], &[zs_dot, zu_dot], &[zr], &[zr_dot]);
         for (k, name) in ["yc", "beta", "theta", "l", "ytl"].iter().enumerate() {
             let i = exact::OUTPUT_NAMES.iter().position(|n| n == name).unwrap();
             let b = row.outputs[k];
@@ -176,7 +176,7 @@ fn energy_is_conserved_in_an_undamped_free_decay() {
 fn motion_ratio_wheel_rate_and_instant_centre() {
     let p = exact::Params::<f64>::default();
     let idx = |name: &str| exact::OUTPUT_NAMES.iter().position(|n| *n == name).unwrap();
-    let out = |zs: f64, zu: f64| exact::outputs(&p, 0.0, &[zs, zu], &[0.0; 2], &[0.0], &[0.0]);
+    let out = |zs: f64, zu: f64| exact::outputs(&p, 0.0, &[zs, zu], &[0.0; 2], &[0.0], &[0.0]).0;
     for &(zs, zu) in &[(0.0, 0.0), (0.0, 0.06), (0.01, -0.05)] {
         let o = out(zs, zu);
         let h = 1e-5;
@@ -252,8 +252,8 @@ fn the_variant_geometry_is_a_different_working_suspension() {
         "the design state is an equilibrium: {qdd:?}"
     );
     let idx = |name: &str| variant::OUTPUT_NAMES.iter().position(|n| *n == name).unwrap();
-    let v = variant::outputs(&p, 0.0, &[0.0, 0.08], &[0.0; 2], &[0.0], &[0.0]);
-    let e = exact::outputs(&exact::Params::<f64>::default(), 0.0, &[0.0, 0.08], &[0.0; 2], &[0.0], &[0.0]);
+    let (v, _) = variant::outputs(&p, 0.0, &[0.0, 0.08], &[0.0; 2], &[0.0], &[0.0]);
+    let (e, _) = exact::outputs(&exact::Params::<f64>::default(), 0.0, &[0.0, 0.08], &[0.0; 2], &[0.0], &[0.0]);
     let ie = |name: &str| exact::OUTPUT_NAMES.iter().position(|n| *n == name).unwrap();
     assert!((v[idx("beta")] - e[ie("beta")]).abs() > 1e-4, "another geometry, another camber curve");
     // The pose is still found over the whole travel: the status stays OK.

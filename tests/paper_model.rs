@@ -147,7 +147,7 @@ fn generated(zs: f64, zu: f64, zs_dot: f64, zu_dot: f64, zr: f64, zr_dot: f64) -
     let p = paper::Params::<f64>::default();
     let (qdd, status) = paper::rhs(&p, 0.0, &[zs, zu], &[zs_dot, zu_dot], &[zr], &[zr_dot]);
     assert!(status.is_ok(), "status {status:?} at {zs} {zu}");
-    let out = paper::outputs(&p, 0.0, &[zs, zu], &[zs_dot, zu_dot], &[zr], &[zr_dot]);
+    let (out, _) = paper::outputs(&p, 0.0, &[zs, zu], &[zs_dot, zu_dot], &[zr], &[zr_dot]);
     (qdd, out)
 }
 

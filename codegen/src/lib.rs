@@ -35,10 +35,11 @@ pub use expr::{
 };
 pub use loc::Loc;
 pub use lower::{
-    ACC, Compiled, DEP, Inst, Layout, LowerError, Lowerer, MASS, NZPIVOT, OUT, OpCount, PIVOT, RESID, Ssa, Value, lower,
+    ACC, CHECKS, Checks, Compiled, DEP, DOMAIN, Inst, Layout, LowerError, Lowerer, MASS, NZPIVOT, OUT, OpCount, PIVOT,
+    RESID, Ssa, Value, lower,
 };
 pub use mechanics::{
-    Derivation, FIT_TRAVEL, FITTED_ITERATIONS, MechError, MechErrorKind, Mechanism, NEWTON_ITERATIONS, Output, Param,
-    Pose, WARM_ITERATIONS,
+    Certificate, Derivation, Domain, LINE_SAMPLES, MAX_STEPS, MechError, MechErrorKind, Mechanism, Output, Param, Pose,
+    StartKind, TOLERANCE, WARM_ITERATIONS,
 };
 pub use pipeline::{FileError, compile, compile_file, expand, generate_file};

@@ -479,7 +479,8 @@ pub mod mcpherson_paper {
         let M_zs_zu: S = p.groupings[9];
         [[M_zs_zs, M_zs_zu], [M_zs_zu, M_zu_zu]]
     }
-    /// The declared outputs, in the order of `OUTPUT_NAMES`.
+    /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `NON_FINITE` when a
+    /// value is not finite, `OUT_OF_DOMAIN` when the state is outside the declared domain.
     #[inline]
     pub fn outputs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -488,7 +489,7 @@ pub mod mcpherson_paper {
         qd: &[S; 2],
         u: &[S; 1],
         ud: &[S; 1],
-    ) -> [S; 5] {
+    ) -> ([S; 5], ::mechgen_runtime::Status) {
         let zs: S = q[0];
         let zu: S = q[1];
         let k2: S = p.groupings[2];
@@ -508,9 +509,13 @@ pub mod mcpherson_paper {
         let t21: S = k2 * zu;
         let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t21;
         let Ytl: S = YC - t22;
-        [YC, beta, theta, l, Ytl]
+        let values = [YC, beta, theta, l, Ytl];
+        let status = ::mechgen_runtime::Status::finite(&values);
+        (values, status)
     }
-    /// The dependent coordinates, in the order of `DEPENDENT_NAMES`.
+    /// The dependent coordinates, in the order of `DEPENDENT_NAMES`, and a status: `SINGULAR` when
+    /// the pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
+    /// state is outside the declared domain.
     #[inline]
     pub fn dependents<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -519,7 +524,7 @@ pub mod mcpherson_paper {
         qd: &[S; 2],
         u: &[S; 1],
         ud: &[S; 1],
-    ) -> [S; 9] {
+    ) -> ([S; 9], ::mechgen_runtime::Status) {
         let zs: S = q[0];
         let zu: S = q[1];
         let theta_ccw: S = <S as ::mechgen_runtime::Scalar>::splat(-4.016064257028113f64)
@@ -542,7 +547,7 @@ pub mod mcpherson_paper {
         let t29: S = <S as ::mechgen_runtime::Scalar>::splat(0.1738401341531582f64) * zu;
         let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.3782f64) - t29;
         let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.249f64) - t6;
-        [
+        let values = [
             t17,
             t21,
             t26,
@@ -552,7 +557,9 @@ pub mod mcpherson_paper {
             YC,
             beta,
             theta_ccw,
-        ]
+        ];
+        let status = ::mechgen_runtime::Status::finite(&values);
+        (values, status)
     }
     /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
     /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
@@ -695,6 +702,7 @@ pub mod mcpherson_paper {
             qd[1] = x.qd[1];
             status
         }
+        /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
         fn outputs(
             &self,
             t: S,
@@ -704,17 +712,23 @@ pub mod mcpherson_paper {
             ud: &[S],
             out: &mut [S],
         ) -> ::mechgen_runtime::Status {
-            let o = outputs(self, t, &[q[0], q[1]], &[qd[0], qd[1]], &[u[0]], &[ud[0]]);
-            out[0] = o[0];
-            out[1] = o[1];
-            out[2] = o[2];
-            out[3] = o[3];
-            out[4] = o[4];
-            ::mechgen_runtime::Status::finite(&o)
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(out)) = (
+                q.first_chunk::<2>(),
+                qd.first_chunk::<2>(),
+                u.first_chunk::<1>(),
+                ud.first_chunk::<1>(),
+                out.first_chunk_mut::<5>(),
+            ) else {
+                return ::mechgen_runtime::Status::NON_FINITE;
+            };
+            let (o, status) = outputs(self, t, q, qd, u, ud);
+            *out = o;
+            status
         }
         fn dependent_names(&self) -> &'static [&'static str] {
             &DEPENDENT_NAMES
         }
+        /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
         fn dependents(
             &self,
             t: S,
@@ -724,24 +738,18 @@ pub mod mcpherson_paper {
             ud: &[S],
             out: &mut [S],
         ) -> ::mechgen_runtime::Status {
-            let d = dependents(
-                self,
-                t,
-                &[q[0], q[1]],
-                &[qd[0], qd[1]],
-                &[u[0]],
-                &[ud[0]],
-            );
-            out[0] = d[0];
-            out[1] = d[1];
-            out[2] = d[2];
-            out[3] = d[3];
-            out[4] = d[4];
-            out[5] = d[5];
-            out[6] = d[6];
-            out[7] = d[7];
-            out[8] = d[8];
-            ::mechgen_runtime::Status::finite(&d)
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(out)) = (
+                q.first_chunk::<2>(),
+                qd.first_chunk::<2>(),
+                u.first_chunk::<1>(),
+                ud.first_chunk::<1>(),
+                out.first_chunk_mut::<9>(),
+            ) else {
+                return ::mechgen_runtime::Status::NON_FINITE;
+            };
+            let (d, status) = dependents(self, t, q, qd, u, ud);
+            *out = d;
+            status
         }
         fn param(&self, index: usize) -> S {
             match index {

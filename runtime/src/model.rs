@@ -60,6 +60,9 @@ impl Status {
     pub const SINGULAR: Status = Status(1);
     /// A result was not finite in some lane.
     pub const NON_FINITE: Status = Status(2);
+    /// The state is outside the domain the solver is certified for (a declared range of a coordinate
+    /// or of a combination of coordinates) in some lane.
+    pub const OUT_OF_DOMAIN: Status = Status(4);
 
     /// True when nothing failed.
     pub fn is_ok(self) -> bool {
@@ -74,14 +77,20 @@ impl Status {
         Status(self.0 | other.0)
     }
     /// A short name for the status (one line, as error messages quote it): `ok`, `singular pose or mass
-    /// matrix`, `non-finite result`, both joined, or `unknown failure`.
+    /// matrix`, `non-finite result`, `state outside the declared domain`, several joined, or `unknown
+    /// failure`.
     pub fn name(self) -> &'static str {
-        match (self.contains(Status::SINGULAR), self.contains(Status::NON_FINITE)) {
-            (true, true) => "singular pose or mass matrix, and a non-finite result",
-            (true, false) => "singular pose or mass matrix",
-            (false, true) => "non-finite result",
-            (false, false) if self.is_ok() => "ok",
-            (false, false) => "unknown failure",
+        let outside = self.contains(Status::OUT_OF_DOMAIN);
+        match (outside, self.contains(Status::SINGULAR), self.contains(Status::NON_FINITE)) {
+            (true, false, false) => "state outside the declared domain",
+            (true, true, false) => "state outside the declared domain, singular pose or mass matrix",
+            (true, false, true) => "state outside the declared domain, non-finite result",
+            (true, true, true) => "state outside the declared domain, singular pose or mass matrix, non-finite result",
+            (false, true, true) => "singular pose or mass matrix, and a non-finite result",
+            (false, true, false) => "singular pose or mass matrix",
+            (false, false, true) => "non-finite result",
+            (false, false, false) if self.is_ok() => "ok",
+            (false, false, false) => "unknown failure",
         }
     }
     /// `SINGULAR` unless `|pivot| > tolerance` in every lane.
@@ -117,6 +126,17 @@ impl Status {
             any |= flag.lane(lane) != 0.0 || !residual.lane(lane).is_finite();
         }
         if any { Status::SINGULAR } else { Status::OK }
+    }
+
+    /// `OUT_OF_DOMAIN` unless `lo <= value <= hi` in every lane (a NaN value is outside).
+    #[inline]
+    pub fn within<S: Scalar>(value: S, lo: f64, hi: f64) -> Status {
+        let mut out = false;
+        for lane in 0..S::LANES {
+            let v = value.lane(lane);
+            out |= !(v >= lo && v <= hi);
+        }
+        if out { Status::OUT_OF_DOMAIN } else { Status::OK }
     }
 
     /// `NON_FINITE` unless every value is finite in every lane.

@@ -8,11 +8,11 @@ use quote::quote;
 use super::EmitError;
 use super::module::{Ctx, lit};
 use super::statements::{emit_statements, f64_literal};
-use crate::lower::{ACC, Compiled, DEP, Inst, MASS, NZPIVOT, OUT, PIVOT, RESID, Ssa};
+use crate::lower::{ACC, Compiled, DEP, DOMAIN, Inst, MASS, NZPIVOT, OUT, PIVOT, RESID, Ssa};
 
-/// The list of `rhs`: accelerations, pivots and pose checks.
+/// The list of `rhs`: accelerations, pivots, pose checks and the domain.
 pub(super) fn rhs_list(c: &Compiled) -> Ssa {
-    c.function(&[ACC, PIVOT, NZPIVOT, RESID])
+    c.function(&[ACC, PIVOT, NZPIVOT, RESID, DOMAIN])
 }
 
 /// Every solver function, in the order of the module.
@@ -48,15 +48,15 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
     }
     let mass_rows: Vec<TokenStream> = mass_entries.iter().map(|row| quote!([#(#row),*])).collect();
 
-    let outs = c.function(&[OUT]);
-    let (out_body, out_vals) = emit_statements(&outs, &cx.bindings, opts)?;
+    let outs = c.function(&[OUT, NZPIVOT, RESID, DOMAIN]);
+    let out_core = checked_values(cx, &outs, OUT)?;
     let outputs_fns = match &c.pose {
         None => quote! {
-            /// The declared outputs, in the order of `OUTPUT_NAMES`.
+            /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `NON_FINITE` when a
+            /// value is not finite, `OUT_OF_DOMAIN` when the state is outside the declared domain.
             #[inline]
-            pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #nout_l] {
-                #out_body
-                [#(#out_vals),*]
+            pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
+                #out_core
             }
         },
         Some(_) => {
@@ -64,24 +64,25 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
             // With a pose solve, also at a given pose, so accelerations and outputs at one state can
             // share one pose (`Model::accelerations_and_outputs`).
             quote! {
-                /// The declared outputs, in the order of `OUTPUT_NAMES`.
+                /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `SINGULAR` when the
+                /// pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
+                /// state is outside the declared domain.
                 #[inline]
-                pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #nout_l] {
+                pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
                     let pose = solve_pose(p, q);
                     outputs_at_pose(p, t, q, qd, u, ud, &pose)
                 }
 
-                /// The declared outputs at a given pose (as `solve_pose` returns it).
+                /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
                 #[inline]
-                pub fn outputs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> [#s; #nout_l] {
-                    #out_body
-                    [#(#out_vals),*]
+                pub fn outputs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #nout_l], #rt::Status) {
+                    #out_core
                 }
             }
         }
     };
-    let deps = c.function(&[DEP]);
-    let (dep_body, dep_vals) = emit_statements(&deps, &cx.bindings, opts)?;
+    let deps = c.function(&[DEP, NZPIVOT, RESID, DOMAIN]);
+    let dep_core = checked_values(cx, &deps, DEP)?;
     let steps = step_functions(cx);
     Ok(quote! {
         #rhs_fns
@@ -96,12 +97,13 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
 
         #outputs_fns
 
-        /// The dependent coordinates, in the order of `DEPENDENT_NAMES`.
+        /// The dependent coordinates, in the order of `DEPENDENT_NAMES`, and a status: `SINGULAR` when
+        /// the pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
+        /// state is outside the declared domain.
         #[inline]
-        pub fn dependents<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [#s; #ndep_l] {
+        pub fn dependents<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #ndep_l], #rt::Status) {
             #prelude
-            #dep_body
-            [#(#dep_vals),*]
+            #dep_core
         }
 
         #steps
@@ -110,37 +112,66 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
 
 /// The body of `rhs` (or `rhs_at_pose`): the list, the accelerations and the status.
 fn rhs_core(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, EmitError> {
+    let (body, values, status) = checked(cx, rhs, ACC)?;
+    Ok(quote! {
+        #body
+        let qdd = [#(#values),*];
+        let status = #status;
+        (qdd, status)
+    })
+}
+
+/// The body of `outputs` or `dependents` (values with `prefix`): the values and their status.
+fn checked_values(cx: &Ctx<'_>, list: &Ssa, prefix: &str) -> Result<TokenStream, EmitError> {
+    let (body, values, status) = checked(cx, list, prefix)?;
+    Ok(quote! {
+        #body
+        let values = [#(#values),*];
+        let status = #status;
+        (values, status)
+    })
+}
+
+/// The statements of a list whose outputs are values (names starting with `prefix`) and checks, the
+/// values, and the status expression: mass-matrix pivots positive, pose pivots and residuals within
+/// their tolerances, the state inside the declared domain, the values finite. The values must be bound
+/// to `qdd` (for `rhs`) or `values` before the status expression.
+fn checked(cx: &Ctx<'_>, list: &Ssa, prefix: &str) -> Result<(TokenStream, Vec<TokenStream>, TokenStream), EmitError> {
     let rt = cx.rt;
-    let (rhs_body, rhs_outs) = emit_statements(rhs, &cx.bindings, cx.opts)?;
+    let (body, outs) = emit_statements(list, &cx.bindings, cx.opts)?;
     let no_checks = Vec::new();
     let (nonzero, residual) = match &cx.c.derivation.pose {
         Some(p) => (&p.nonzero_pivots, &p.residual_checks),
         None => (&no_checks, &no_checks),
     };
-    let mut acc_outs: Vec<TokenStream> = Vec::new();
+    let mut values: Vec<TokenStream> = Vec::new();
     let mut pivot_outs: Vec<TokenStream> = Vec::new();
-    let mut nz_checks: Vec<TokenStream> = Vec::new();
-    for ((name, _), t) in rhs.outputs.iter().zip(rhs_outs) {
-        if name.starts_with(ACC) {
-            acc_outs.push(t);
+    let mut checks: Vec<TokenStream> = Vec::new();
+    for ((name, _), t) in list.outputs.iter().zip(outs) {
+        let index = |k: &str| k.parse::<usize>().unwrap_or(0);
+        if name.starts_with(prefix) {
+            values.push(t);
         } else if let Some(k) = name.strip_prefix(NZPIVOT) {
-            let k: usize = k.parse().unwrap_or(0);
-            let tol = f64_literal(nonzero.get(k).map_or(0.0, |p| p.1))?;
-            nz_checks.push(quote!(.union(#rt::Status::pivot(#t, #tol))));
+            let tol = f64_literal(nonzero.get(index(k)).map_or(0.0, |p| p.1))?;
+            checks.push(quote!(.union(#rt::Status::pivot(#t, #tol))));
         } else if let Some(k) = name.strip_prefix(RESID) {
-            let k: usize = k.parse().unwrap_or(0);
-            let tol = f64_literal(residual.get(k).map_or(0.0, |p| p.1))?;
-            nz_checks.push(quote!(.union(#rt::Status::small(#t, #tol))));
-        } else {
+            let tol = f64_literal(residual.get(index(k)).map_or(0.0, |p| p.1))?;
+            checks.push(quote!(.union(#rt::Status::small(#t, #tol))));
+        } else if let Some(k) = name.strip_prefix(DOMAIN) {
+            let (lo, hi) = cx.c.mechanism.domains.get(index(k)).map_or((0.0, 0.0), |d| (d.lo, d.hi));
+            let (lo, hi) = (f64_literal(lo)?, f64_literal(hi)?);
+            checks.push(quote!(.union(#rt::Status::within(#t, #lo, #hi))));
+        } else if name.starts_with(PIVOT) {
             pivot_outs.push(t);
         }
     }
-    Ok(quote! {
-        #rhs_body
-        let qdd = [#(#acc_outs),*];
-        let status = #rt::Status::positive(&[#(#pivot_outs),*]) #(#nz_checks)* .union(#rt::Status::finite(&qdd));
-        (qdd, status)
-    })
+    let bound = if prefix == ACC { quote!(qdd) } else { quote!(values) };
+    let status = if prefix == ACC {
+        quote!(#rt::Status::positive(&[#(#pivot_outs),*]) #(#checks)* .union(#rt::Status::finite(&#bound)))
+    } else {
+        quote!(#rt::Status::finite(&#bound) #(#checks)*)
+    };
+    Ok((body, values, status))
 }
 
 /// The functions of a pose solve: cold and warm poses, `rhs` at a pose, `rhs` and `rhs_warm`.

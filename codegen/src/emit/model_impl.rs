@@ -11,15 +11,14 @@ use super::module::{Ctx, lit};
 pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
     let (rt, s) = (cx.rt, cx.s);
     let (n_l, nu_l, nout_l) = (&cx.n_l, &cx.nu_l, &cx.nout_l);
-    let (qi, qdi, ui, udi) = (&cx.qi, &cx.qdi, &cx.ui, &cx.udi);
+    let (qi, qdi) = (&cx.qi, &cx.qdi);
+    let ndep_l = &cx.ndep_l;
     let pnames = &cx.pnames;
     let setters: Vec<proc_macro2::Ident> =
         cx.c.mechanism.params.iter().map(|p| quote::format_ident!("set_{}", p.name)).collect();
     let indices: Vec<Literal> = (0..pnames.len()).map(lit).collect();
-    let out_idx: Vec<Literal> = (0..cx.c.derivation.outputs.len()).map(lit).collect();
     let acc_idx: Vec<Literal> = (0..cx.lay.n).map(lit).collect();
     let in_idx: Vec<Literal> = (0..cx.lay.m).map(lit).collect();
-    let dep_idx: Vec<Literal> = (0..cx.c.derivation.dependents.len()).map(lit).collect();
     let acc_out_impl = match &cx.c.pose {
         None => quote!(),
         Some(_) => quote! {
@@ -39,8 +38,9 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
                 let pose = solve_pose(self, q);
                 let (a, status) = rhs_at_pose(self, t, q, qd, u, ud, &pose);
                 *qdd = a;
-                *out = outputs_at_pose(self, t, q, qd, u, ud, &pose);
-                status.union(#rt::Status::finite(out))
+                let (o, out_status) = outputs_at_pose(self, t, q, qd, u, ud, &pose);
+                *out = o;
+                status.union(out_status)
             }
         },
     };
@@ -95,10 +95,20 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
             status
         }
 
+        /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
         fn outputs(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
-            let o = outputs(self, t, &[#(#qi),*], &[#(#qdi),*], &[#(#ui),*], &[#(#udi),*]);
-            #(out[#out_idx] = o[#out_idx];)*
-            #rt::Status::finite(&o)
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(out)) = (
+                q.first_chunk::<#n_l>(),
+                qd.first_chunk::<#n_l>(),
+                u.first_chunk::<#nu_l>(),
+                ud.first_chunk::<#nu_l>(),
+                out.first_chunk_mut::<#nout_l>(),
+            ) else {
+                return #rt::Status::NON_FINITE;
+            };
+            let (o, status) = outputs(self, t, q, qd, u, ud);
+            *out = o;
+            status
         }
 
         #acc_out_impl
@@ -107,10 +117,20 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
             &DEPENDENT_NAMES
         }
 
+        /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
         fn dependents(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
-            let d = dependents(self, t, &[#(#qi),*], &[#(#qdi),*], &[#(#ui),*], &[#(#udi),*]);
-            #(out[#dep_idx] = d[#dep_idx];)*
-            #rt::Status::finite(&d)
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(out)) = (
+                q.first_chunk::<#n_l>(),
+                qd.first_chunk::<#n_l>(),
+                u.first_chunk::<#nu_l>(),
+                ud.first_chunk::<#nu_l>(),
+                out.first_chunk_mut::<#ndep_l>(),
+            ) else {
+                return #rt::Status::NON_FINITE;
+            };
+            let (d, status) = dependents(self, t, q, qd, u, ud);
+            *out = d;
+            status
         }
 
         fn param(&self, index: usize) -> #s {

@@ -44,11 +44,9 @@ pub(super) struct Ctx<'c> {
     pub ndep_l: Literal,
     /// Input bindings of the main list (`t`, `q[i]`, ..., `pose[k]`, `p.groupings[k]`).
     pub bindings: Vec<TokenStream>,
-    /// `q[i]`, `qd[i]`, `u[i]`, `ud[i]`.
+    /// `q[i]`, `qd[i]`.
     pub qi: Vec<TokenStream>,
     pub qdi: Vec<TokenStream>,
-    pub ui: Vec<TokenStream>,
-    pub udi: Vec<TokenStream>,
     /// The parameters' field names.
     pub pnames: Vec<Ident>,
 }
@@ -82,8 +80,6 @@ impl<'c> Ctx<'c> {
             bindings,
             qi: entries("q", n),
             qdi: entries("qd", n),
-            ui: entries("u", nu),
-            udi: entries("ud", nu),
             pnames,
         })
     }

@@ -13,6 +13,7 @@ pub mod eval;
 mod node;
 mod order;
 mod parse;
+pub mod tape;
 
 use num_traits::{One, Zero};
 

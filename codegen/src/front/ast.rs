@@ -86,6 +86,20 @@ pub struct Constraint {
     pub loc: Loc,
 }
 
+/// A declared range: `coordinates phi in -pi..pi;` (the expression is the coordinate) or
+/// `domain zu - zs in -0.12..0.12;` (a linear combination of the coordinates).
+#[derive(Clone, Debug)]
+pub struct DomainDecl {
+    /// The bounded expression.
+    pub expr: Source,
+    /// Lower bound (a constant expression).
+    pub lo: Source,
+    /// Upper bound (a constant expression).
+    pub hi: Source,
+    /// Location of the statement (the coordinate's name, or the `domain` keyword).
+    pub loc: Loc,
+}
+
 /// A declared option.
 #[derive(Clone, Debug)]
 pub enum OptionDecl {
@@ -143,6 +157,10 @@ pub struct Declaration {
     pub options: Vec<OptionDecl>,
     /// Outputs, in declaration order.
     pub outputs: Vec<NamedExpr>,
+    /// Declared ranges of coordinates and of combinations of them, in declaration order.
+    pub domains: Vec<DomainDecl>,
+    /// Ranges a `geometry` statement supplies, used when the declaration states none of its own.
+    pub geometry_domains: Vec<DomainDecl>,
     /// Where a `geometry` statement generated items.
     pub geometry: Option<Loc>,
 }
@@ -173,6 +191,7 @@ impl Declaration {
         self.forces.extend(g.forces);
         self.options.extend(g.options);
         self.outputs.extend(g.outputs);
+        self.geometry_domains.extend(g.domains);
         Ok(())
     }
 }

@@ -18,6 +18,7 @@ pub const MCPHERSON_PARAMS: [&str; 9] = ["ms", "mu", "ks", "bs", "kt", "ktl", "b
 const MCPHERSON: &str = r#"
 coordinates zs, zu;
 inputs zr;
+domain zu - zs in -0.2..0.2;
 constant YQ0 = {YQ};
 constant ZQ0 = {ZQ};
 constant YC0 = {YC};

@@ -26,7 +26,8 @@ use syn::parse::{ParseStream, Parser as _};
 use syn::{Ident, LitStr, Token};
 
 use super::Spans;
-use super::ast::{Constraint, Declaration, Energy, Name, NamedExpr, OptionDecl, ParamDecl, Source};
+use super::ast::{Constraint, Declaration, DomainDecl, Energy, Name, NamedExpr, OptionDecl, ParamDecl, Source};
+use crate::loc::Loc;
 
 mod kw {
     syn::custom_keyword!(model);
@@ -43,6 +44,7 @@ mod kw {
     syn::custom_keyword!(option);
     syn::custom_keyword!(output);
     syn::custom_keyword!(geometry);
+    syn::custom_keyword!(domain);
 }
 
 /// Parses a whole declaration, recording the span of every name and expression token in `spans`.
@@ -71,14 +73,25 @@ fn docs(input: ParseStream) -> syn::Result<String> {
     Ok(lines.join(" "))
 }
 
-/// Tokens up to (not including) the next top-level `;` (or `=`, or `,`).
-fn tokens_until(input: ParseStream, stop_at_eq: bool, stop_at_comma: bool) -> syn::Result<Vec<TokenTree>> {
+/// Where an expression ends besides the statement's `;`.
+#[derive(Clone, Copy, Default)]
+struct Stops {
+    eq: bool,
+    comma: bool,
+    range: bool,
+    keyword_in: bool,
+}
+
+/// Tokens up to (not including) the next top-level `;` or one of `stops`.
+fn tokens_until(input: ParseStream, stops: Stops) -> syn::Result<Vec<TokenTree>> {
     let mut tokens = Vec::new();
     let at_end = |input: ParseStream| {
         input.is_empty()
             || input.peek(Token![;])
-            || (stop_at_comma && input.peek(Token![,]))
-            || (stop_at_eq && input.peek(Token![=]) && !input.peek(Token![==]))
+            || (stops.comma && input.peek(Token![,]))
+            || (stops.eq && input.peek(Token![=]) && !input.peek(Token![==]))
+            || (stops.range && input.peek(Token![..]))
+            || (stops.keyword_in && input.peek(Token![in]))
     };
     while !at_end(input) {
         tokens.push(input.parse::<TokenTree>()?);
@@ -109,7 +122,7 @@ impl Statements<'_> {
 
     /// An expression up to the next top-level `;` (or `=`), `at` the statement's keyword.
     fn expr(&mut self, input: ParseStream, stop_at_eq: bool, at: Span) -> syn::Result<Source> {
-        let tokens = tokens_until(input, stop_at_eq, false)?;
+        let tokens = tokens_until(input, Stops { eq: stop_at_eq, ..Stops::default() })?;
         if tokens.is_empty() {
             return Err(syn::Error::new(at, "expected an expression"));
         }
@@ -118,11 +131,66 @@ impl Statements<'_> {
 
     /// A design value up to the next top-level `,` or `;`.
     fn design_value(&mut self, input: ParseStream, at: Span) -> syn::Result<Source> {
-        let tokens = tokens_until(input, false, true)?;
+        let tokens = tokens_until(input, Stops { comma: true, ..Stops::default() })?;
         if tokens.is_empty() {
             return Err(syn::Error::new(at, "expected a design value"));
         }
         Ok(self.source(&tokens))
+    }
+
+    /// `in LO..HI` after the expression `expr` of a range declared at `loc`.
+    fn range(&mut self, input: ParseStream, expr: Source, loc: Loc) -> syn::Result<DomainDecl> {
+        let k: Token![in] = input.parse()?;
+        let lo = tokens_until(input, Stops { range: true, comma: true, ..Stops::default() })?;
+        if lo.is_empty() {
+            return Err(syn::Error::new(k.span, "expected the lower bound of the range (`in LO..HI`)"));
+        }
+        let dots: Token![..] = input.parse()?;
+        let hi = tokens_until(input, Stops { comma: true, ..Stops::default() })?;
+        if hi.is_empty() {
+            return Err(syn::Error::new(dots.spans[1], "expected the upper bound of the range (`in LO..HI`)"));
+        }
+        Ok(DomainDecl { expr, lo: self.source(&lo), hi: self.source(&hi), loc })
+    }
+
+    /// `coordinates q1 [in LO..HI], q2 [in LO..HI], ...`.
+    fn coordinates(&mut self, input: ParseStream, d: &mut Declaration) -> syn::Result<()> {
+        loop {
+            let ident = input.call(syn::ext::IdentExt::parse_any)?;
+            let name = self.name(&ident);
+            if input.peek(Token![in]) {
+                let expr = self.source(&[TokenTree::Ident(ident.clone())]);
+                let range = self.range(input, expr, name.loc)?;
+                d.domains.push(range);
+            }
+            d.coordinates.push(name);
+            if !input.peek(Token![,]) {
+                return Ok(());
+            }
+            input.parse::<Token![,]>()?;
+        }
+    }
+
+    /// `domain EXPR in LO..HI`.
+    fn domain(&mut self, input: ParseStream, d: &mut Declaration, at: Span) -> syn::Result<()> {
+        let tokens = tokens_until(input, Stops { keyword_in: true, ..Stops::default() })?;
+        if tokens.is_empty() {
+            return Err(syn::Error::new(
+                at,
+                "expected a combination of the coordinates (`domain zu - zs in -0.1..0.1;`)",
+            ));
+        }
+        if !input.peek(Token![in]) {
+            return Err(syn::Error::new(
+                at,
+                "expected `in LO..HI` after the combination (`domain zu - zs in -0.1..0.1;`)",
+            ));
+        }
+        let expr = self.source(&tokens);
+        let loc = self.spans.at(at);
+        let range = self.range(input, expr, loc)?;
+        d.domains.push(range);
+        Ok(())
     }
 
     /// The expression text of `tokens` with the location of each token.
@@ -187,6 +255,10 @@ impl Statements<'_> {
                 ));
             }
         }
+        // A geometry's own range applies unless the declaration states its domain.
+        if d.domains.is_empty() {
+            d.domains = std::mem::take(&mut d.geometry_domains);
+        }
         Ok(d)
     }
 
@@ -205,8 +277,10 @@ impl Statements<'_> {
             d.doc = doc;
         } else if la.peek(kw::coordinates) {
             input.parse::<kw::coordinates>()?;
-            let names = self.ident_list(input)?;
-            d.coordinates.extend(names);
+            self.coordinates(input, d)?;
+        } else if la.peek(kw::domain) {
+            let k: kw::domain = input.parse()?;
+            self.domain(input, d, k.span)?;
         } else if la.peek(kw::inputs) {
             input.parse::<kw::inputs>()?;
             let names = self.ident_list(input)?;

@@ -22,6 +22,10 @@ pub const MASS: &str = "mass:";
 pub const OUT: &str = "out:";
 /// Dependent coordinates.
 pub const DEP: &str = "dep:";
+/// Declared ranges (`dom:k`: the combination of domain `k`, bounds in the mechanism).
+pub const DOMAIN: &str = "dom:";
+/// The checks every function that reads the pose reports: its pivots, residuals and the domain.
+pub const CHECKS: [&str; 3] = [NZPIVOT, RESID, DOMAIN];
 
 /// A mechanism lowered and ready to emit or to interpret.
 #[derive(Clone, Debug)]
@@ -38,6 +42,24 @@ pub struct Compiled {
     /// For nonlinear constraints, the pose solve from the Taylor start (inputs `q`, then the parameters)
     /// and from a warm start (inputs `q`, the start, then the parameters).
     pub pose: Option<(Ssa, Ssa)>,
+}
+
+/// What a function reports besides its numbers (the interpreter's side of the emitted status).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Checks {
+    /// A pivot fell below its tolerance or a pose residual stayed above its tolerance.
+    pub singular: bool,
+    /// A result is not finite.
+    pub non_finite: bool,
+    /// The state is outside the declared domain.
+    pub out_of_domain: bool,
+}
+
+impl Checks {
+    /// True when nothing failed.
+    pub fn is_ok(&self) -> bool {
+        !(self.singular || self.non_finite || self.out_of_domain)
+    }
 }
 
 /// Input slot layout of [`Compiled::main`].
@@ -133,6 +155,9 @@ impl Compiled {
         for &(s, e) in &derivation.dependents {
             outputs.push((format!("{DEP}{}", pool.symbol(s).name), e));
         }
+        for (k, d) in m.domains.iter().enumerate() {
+            outputs.push((format!("{DOMAIN}{k}"), d.expr));
+        }
         let mut lw = Lowerer::new(pool, &inputs);
         lw.invariant_inputs(n_state);
         for &(sym, node) in pose_trig {
@@ -201,6 +226,34 @@ impl Compiled {
     /// Evaluates the groupings of a parameter set.
     pub fn groupings_of(&self, params: &[f64]) -> Vec<f64> {
         self.groupings.eval(params)
+    }
+
+    /// What the emitted functions report at a state, from the values of [`Compiled::eval`]: the same
+    /// checks the emitted status computes (pivots, pose residuals, domain, finiteness). `values` are the
+    /// prefixes of the results the function returns (`acc:` for `rhs`).
+    pub fn checks(&self, vals: &[(String, f64)], values: &[&str]) -> Checks {
+        let pose = self.derivation.pose.as_ref();
+        let tolerance = |list: Option<&Vec<(ExprId, f64)>>, k: &str| {
+            k.parse::<usize>().ok().and_then(|k| list.and_then(|l| l.get(k))).map_or(0.0, |p| p.1)
+        };
+        let mut c = Checks::default();
+        let rhs = values.contains(&ACC);
+        for (name, v) in vals {
+            let v = *v;
+            if values.iter().any(|p| name.starts_with(p)) {
+                c.non_finite |= !v.is_finite();
+            } else if let Some(k) = name.strip_prefix(NZPIVOT) {
+                c.singular |= v.abs() < tolerance(pose.map(|p| &p.nonzero_pivots), k);
+            } else if let Some(k) = name.strip_prefix(RESID) {
+                c.singular |= v.is_nan() || v.abs() > tolerance(pose.map(|p| &p.residual_checks), k);
+            } else if let Some(k) = name.strip_prefix(DOMAIN) {
+                let d = k.parse::<usize>().ok().and_then(|k| self.mechanism.domains.get(k));
+                c.out_of_domain |= d.is_some_and(|d| v.is_nan() || v < d.lo || v > d.hi);
+            } else if name.starts_with(PIVOT) && rhs {
+                c.singular |= v.is_nan() || v <= 0.0;
+            }
+        }
+        c
     }
 
     /// Evaluates everything at a state: the outputs of [`Compiled::main`] by name.

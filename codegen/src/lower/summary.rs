@@ -43,10 +43,16 @@ impl Compiled {
             }
         }
         if let Some(pose) = &self.derivation.pose {
+            let c = &pose.certificate;
             let _ = writeln!(
                 s,
-                "pose: {} Newton iterations from a Taylor start; singular when |det_Phi_x| <= {:e}",
-                pose.iterations,
+                "pose: {} then {} Newton step(s), certified over {} ({} points): worst error {:.1e} relative, at {}; singular when |det_Phi_x| <= {:e}",
+                c.start,
+                c.steps,
+                c.region,
+                c.points,
+                c.worst,
+                c.worst_at,
                 pose.nonzero_pivots.first().map_or(0.0, |p| p.1)
             );
         }

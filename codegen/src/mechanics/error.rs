@@ -53,6 +53,73 @@ pub enum MechErrorKind {
     /// An algebraic failure (division by an exact zero, a constant that is not finite, ...).
     #[error("{0}")]
     Algebra(#[from] AlgebraError),
+    /// A declaration of `pi`.
+    #[error("`pi` is the built-in constant π and cannot be redeclared")]
+    PiRedeclared,
+    /// A domain of something that is not a linear combination of the coordinates.
+    #[error(
+        "a domain bounds a coordinate or a linear combination of the coordinates with constant coefficients (`domain zu - zs in -0.1..0.1;`); `{0}` is not one"
+    )]
+    DomainNotLinear(String),
+    /// A range bound that is not a finite constant.
+    #[error("a range bound must be a finite constant expression")]
+    BoundNotConstant,
+    /// A range whose lower bound is not below its upper bound.
+    #[error("the range of `{text}` is empty: the lower bound {lo} is not below the upper bound {hi}")]
+    EmptyRange {
+        /// The bounded combination.
+        text: String,
+        /// Lower bound.
+        lo: f64,
+        /// Upper bound.
+        hi: f64,
+    },
+    /// A nonlinear pose whose domain is not bounded.
+    #[error(
+        "the pose of these nonlinear constraints is certified over a declared domain: bound `{0}` (`coordinates q in LO..HI;` for a coordinate, `domain {0} in LO..HI;` for a combination)"
+    )]
+    NoDomain(String),
+    /// The declared ranges leave nothing of the pose's combination.
+    #[error("the declared ranges leave no values of `{0}`")]
+    EmptyDomain(String),
+    /// A pose of too many independent coordinates.
+    #[error("the pose depends on {0} coordinates independently; certification supports at most 3")]
+    TooManyDimensions(usize),
+    /// No pose at a point of the domain.
+    #[error(
+        "the pose is not certified over the declared domain: at {at} Newton's method finds no pose connected to the design pose (last change {change:e}); there is no pose there or a toggle on the way: narrow the domain or change the design values"
+    )]
+    NoPose {
+        /// The point.
+        at: String,
+        /// Newton's last change there.
+        change: f64,
+    },
+    /// A toggle point in the domain.
+    #[error(
+        "the declared domain contains a toggle point near {at}: the constraint Jacobian's determinant falls to {ratio:e} of its design value, so the pose is not unique there; narrow the domain"
+    )]
+    Toggle {
+        /// The point.
+        at: String,
+        /// `det Phi_x` there over its design value.
+        ratio: f64,
+    },
+    /// No candidate start reaches the converged pose everywhere.
+    #[error(
+        "the pose is not certified over the declared domain: the best start misses the converged pose by {error:e} (relative) at {at} after {steps} Newton steps; narrow the domain"
+    )]
+    NotCertified {
+        /// The worst point of the best candidate.
+        at: String,
+        /// Its error.
+        error: f64,
+        /// The steps tried.
+        steps: usize,
+    },
+    /// Nonlinear constraints that read an input.
+    #[error("the nonlinear constraints read the input `{0}`: a pose solve depends on the coordinates only")]
+    ConstraintsReadInput(String),
     /// No `model NAME;`.
     #[error("missing `model NAME;`: every mechanism needs a name")]
     MissingName,

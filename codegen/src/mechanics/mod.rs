@@ -5,15 +5,20 @@
 //! This stage knows no syntax: it reads the front end's syntax-free tree ([`validate`]) and reports
 //! [`MechError`]s at opaque locations that the pipeline maps back to the user's tokens.
 
+mod certify;
+mod choose;
+mod closed;
+mod combination;
 mod constraints;
 mod error;
-mod fit;
 mod lagrange;
+mod newton;
 mod pose;
 mod validate;
 
+pub use certify::{Certificate, LINE_SAMPLES, MAX_STEPS, StartKind, TOLERANCE};
 pub use error::{MechError, MechErrorKind};
-pub use pose::{FIT_TRAVEL, FITTED_ITERATIONS, NEWTON_ITERATIONS, WARM_ITERATIONS};
+pub use pose::WARM_ITERATIONS;
 pub use validate::validate;
 
 use crate::expr::{AlgebraError, ExprId, Pool, SymbolId, SymbolKind};
@@ -45,6 +50,39 @@ pub struct Output {
     pub doc: String,
     /// Where it was declared.
     pub loc: Loc,
+}
+
+/// A declared range of a linear combination of the coordinates, `lo <= coeffs . q + offset <= hi`
+/// (a coordinate's own range has one coefficient 1).
+#[derive(Clone, Debug)]
+pub struct Domain {
+    /// The combination as an expression of the coordinates.
+    pub expr: ExprId,
+    /// Its coefficient of each coordinate.
+    pub coeffs: Vec<f64>,
+    /// Its value at `q = 0`.
+    pub offset: f64,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+    /// The combination as written.
+    pub text: String,
+    /// Where it was declared.
+    pub loc: Loc,
+}
+
+impl Domain {
+    /// The combination's value at `q`.
+    pub fn value(&self, q: &[f64]) -> f64 {
+        self.offset + self.coeffs.iter().zip(q).map(|(c, q)| c * q).sum::<f64>()
+    }
+
+    /// True when `q` satisfies the range (NaN does not).
+    pub fn contains(&self, q: &[f64]) -> bool {
+        let v = self.value(q);
+        v >= self.lo && v <= self.hi
+    }
 }
 
 /// A validated mechanism, its symbols in `pool`.
@@ -98,6 +136,8 @@ pub struct Mechanism {
     pub small_angle: Vec<SymbolId>,
     /// Outputs.
     pub outputs: Vec<Output>,
+    /// Declared ranges of coordinates and combinations: the domain the solver is certified for.
+    pub domains: Vec<Domain>,
 }
 
 /// The equations of motion.
@@ -125,6 +165,8 @@ pub struct Derivation {
 /// generation time, and the checks that tell a pose that was not found.
 #[derive(Clone, Debug)]
 pub struct Pose {
+    /// What certification proved of the pose solve over the declared domain.
+    pub certificate: Certificate,
     /// Newton iterations of the pose solve from its start.
     pub iterations: usize,
     /// Newton iterations from a warm start (a pose given at run time).

@@ -1,64 +1,56 @@
 //! The pose of nonlinear constraints `Phi(x, q) = 0`: the dependents become implicit functions with
 //! partial derivatives `J = -Phi_x^-1 Phi_q` (the implicit-function theorem, emitted symbolically)
 //! and second partials by the same theorem, and their definition is a fixed number of unrolled Newton
-//! steps from a start computed at generation time. When the constraints depend on the coordinates
-//! only through one linear combination `s = c . q` (found numerically, then proved symbolically), the
-//! start is a polynomial in `s` fitted to the exact pose ([`super::fit`]); otherwise it is the
-//! first-order Taylor polynomial in `q`.
+//! steps from a start computed at generation time and certified over the declared domain
+//! ([`super::choose`]): a closed form, a polynomial fitted along the invariant combination of the
+//! coordinates ([`super::combination`]), or the Taylor polynomial.
 
-use std::collections::HashSet;
-
+use super::choose::{Setup, Start};
 use super::constraints::SolvedConstraints;
 use super::error::{MechError, MechErrorKind};
+use super::newton::Trig;
 use super::{Mechanism, Pose, at};
 use crate::algebra::matrix::adjugate;
 use crate::algebra::numeric::exact_f64;
 use crate::expr::{AlgebraError, ExprId, Rational, SymbolId};
 use crate::loc::Loc;
 
-/// Newton iterations of the emitted pose solve, from the Taylor start.
-pub const NEWTON_ITERATIONS: usize = 3;
-/// Newton iterations from a start fitted to the exact pose over [`FIT_TRAVEL`] (see `Mechanism::fit_start`).
-pub const FITTED_ITERATIONS: usize = 2;
-/// Half-width (in the invariant combination's units, metres for `zu - zs`) of the range over which the
-/// Newton start is fitted to the exact pose. Outside it the start extrapolates and the emitted pose
-/// check reports a pose that Newton's method did not find.
-pub const FIT_TRAVEL: f64 = 0.2;
-/// Degree of the fitted start polynomial.
-pub(super) const FIT_DEGREE: usize = 12;
 /// Newton iterations from a warm start (the previous pose): one fewer, as the start is closer.
 pub const WARM_ITERATIONS: usize = 2;
 
-/// Newton's method on polynomial residuals (see `Mechanism::polynomial_system`).
-struct Poly {
-    /// The constraints with companions for sines and cosines, then `sin^2 + cos^2 - 1` per angle.
-    eqs: Vec<ExprId>,
-    /// Their Jacobian with respect to `unknowns`.
-    jac: Vec<Vec<ExprId>>,
-    /// The dependents that are not angles, then each angle's sine and cosine companions.
-    unknowns: Vec<SymbolId>,
-    /// Where each unknown sits in the pose layout (dependents, then companions).
-    positions: Vec<usize>,
-}
-
-/// A dependent of nonlinear constraints whose sine and cosine the constraints use.
-struct Trig {
-    /// Its index among the dependents.
-    index: usize,
-    /// The nodes `sin(x)` and `cos(x)`.
-    nodes: [ExprId; 2],
-    /// The companion symbols standing for them.
-    syms: [SymbolId; 2],
-}
-
 /// The design point `x = x0, q = 0`, inputs 0, parameters at their defaults, for numeric evaluation.
-struct Design {
+pub(super) struct Design {
     subst: Vec<(SymbolId, ExprId)>,
-    params: Vec<(SymbolId, f64)>,
+    /// The parameters at their defaults.
+    pub params: Vec<(SymbolId, f64)>,
     loc: Loc,
 }
 
 impl Design {
+    /// The value of `e` at the design point, `None` when it cannot be evaluated.
+    pub fn eval_expr(&self, m: &mut Mechanism, e: ExprId) -> Option<f64> {
+        self.eval(m, e).ok().filter(|v| v.is_finite())
+    }
+
+    /// A point near the design point (not on the constraints): dependents and coordinates moved by
+    /// small, unrelated amounts.
+    fn perturbed(&self, m: &mut Mechanism) -> Design {
+        let mut subst = self.subst.clone();
+        for (k, (s, v)) in subst.iter_mut().enumerate() {
+            if m.dependents.contains(s) || m.coords.contains(s) {
+                let delta = m.pool.num(exact_f64(0.0137 * (1.0 + 0.618 * k as f64)));
+                *v = m.pool.add2(*v, delta);
+            }
+        }
+        Design { subst, params: self.params.clone(), loc: self.loc }
+    }
+
+    /// The design value of the symbol `x` (a dependent).
+    pub fn value_of(&self, m: &mut Mechanism, x: SymbolId) -> Option<f64> {
+        let v = self.subst.iter().find(|p| p.0 == x)?.1;
+        self.eval_expr(m, v)
+    }
+
     /// The value of `e` at the design point.
     fn eval(&self, m: &mut Mechanism, e: ExprId) -> Result<f64, MechError> {
         let err = at(self.loc);
@@ -69,6 +61,9 @@ impl Design {
             .map_err(|e| MechError::new(self.loc, MechErrorKind::DesignEvaluation(e.to_string())))
     }
 }
+
+/// The companions defined at the pose `(symbol, sin or cos node)` and the residual checks.
+type PoseChecks = (Vec<(SymbolId, ExprId)>, Vec<(ExprId, f64)>);
 
 /// The constraint Jacobians `Phi_x` (by dependent) and `Phi_q` (by coordinate), by rows.
 struct Jacobians {
@@ -105,6 +100,14 @@ impl Mechanism {
         for d in self.design.clone() {
             let v = d.expect("checked by the caller");
             x0.push(self.pool.fold_constants(v).map_err(&err)?);
+        }
+        for &eq in eqs {
+            let inlined = self.pool.inline_intermediates(eq).map_err(&err)?;
+            if let Some(&u) =
+                self.pool.free_symbols(inlined).iter().find(|s| self.inputs.contains(s) || self.input_rates.contains(s))
+            {
+                return Err(MechError::new(loc, MechErrorKind::ConstraintsReadInput(self.name_of(u))));
+            }
         }
         let jacs = self.constraint_jacobians(eqs).map_err(&err)?;
         let design = self.design_point(&x0, loc);
@@ -162,43 +165,101 @@ impl Mechanism {
         let warm = self
             .iterate(&poly, &eqs_t, &phix_t, &trig, start_syms.clone(), WARM_ITERATIONS, "__warm_")
             .map_err(&err)?;
-        // With an invariant combination the pose is a function of one variable s: a polynomial fitted
-        // to the exact pose over the travel range starts Newton close enough for fewer steps.
-        let mut iterations = NEWTON_ITERATIONS;
-        if let Some((c, k_star)) = &imp.reduced
-            && let Some((fitted, fit)) = {
-                // One Newton step as an expression of the start (a single step declares no symbols).
-                let one = self.iterate(&poly, &eqs_t, &phix_t, &trig, start_syms.clone(), 1, "__fit_").map_err(&err)?;
-                // Fitted: the unknowns' starts (with polynomial Newton the companions are unknowns).
-                let fitted: Vec<usize> = match &poly {
-                    Some(p) => p.positions.clone(),
-                    None => (0..nx).collect(),
-                };
-                self.fit_start(&starts, &fitted, &one, *k_star, &design.params).map(|f| (fitted, f))
-            }
-        {
-            let s_e = self.combination(c);
-            for (&j, coefs) in fitted.iter().zip(&fit) {
-                // A sum of powers, not Horner's rule: a few more products, but the powers are shared and
-                // the sum is a balanced tree, so the start is a short chain ahead of the Newton steps.
-                let mut terms = Vec::with_capacity(coefs.len());
-                for (p, &a) in coefs.iter().enumerate() {
-                    let a = self.pool.num(exact_f64(a));
-                    let sp = self.pool.powi(s_e, p as i64).map_err(&err)?;
-                    terms.push(self.pool.mul2(a, sp));
-                }
-                let value = self.pool.add(&terms);
-                let name = self.name_of(starts[j]);
-                self.pool.declare_intermediate(&name, value).map_err(&err)?;
-            }
-            iterations = FITTED_ITERATIONS;
-        }
+        // Certification: the start and the number of steps that reach the converged pose everywhere in
+        // the declared domain, chosen among a closed form, fitted polynomials and the Taylor start.
+        // One Newton step as an expression of the start (a single step declares no symbols).
+        let one = self.iterate(&poly, &eqs_t, &phix_t, &trig, start_syms.clone(), 1, "__fit_").map_err(&err)?;
+        // Fitted: the unknowns' starts (with polynomial Newton the companions are unknowns).
+        let fitted: Vec<usize> = match &poly {
+            Some(p) => p.positions.clone(),
+            None => (0..nx).collect(),
+        };
+        let closed = if trig.is_empty() { self.closed_form(eqs, &design).map_err(&err)? } else { None };
+        let setup = Setup {
+            phiq: &jacs.phiq,
+            reduced: imp.reduced.as_ref(),
+            det: imp.det,
+            det0: imp.det0,
+            starts: &starts,
+            one: &one,
+            fitted: &fitted,
+            closed,
+            loc,
+        };
+        let plan = self.certify(setup, &design)?;
+        self.define_start(&plan.start, &starts, &fitted, &imp, &jacs).map_err(&err)?;
+        let iterations = plan.steps;
         let x = self.iterate(&poly, &eqs_t, &phix_t, &trig, start_syms, iterations, "__newton_").map_err(&err)?;
         let mut dependents = Vec::with_capacity(nx);
         for j in 0..nx {
             self.pool.declare_intermediate(&names[j], x[j]).map_err(&err)?;
             dependents.push((xs[j], x[j]));
         }
+        let (pose_trig, residual_checks) = self.pose_checks(eqs, &jacs, &design, &trig, &x)?;
+        let pose = Pose {
+            certificate: plan.certificate,
+            iterations,
+            warm_iterations: WARM_ITERATIONS,
+            starts,
+            warm,
+            trig: pose_trig,
+            nonzero_pivots: vec![(imp.det, 1e-9 * imp.det0.abs())],
+            residual_checks,
+        };
+        Ok(SolvedConstraints { dependents, shared_denominator: None, pose: Some(pose) })
+    }
+
+    /// Defines the start symbols of the chosen start (the Taylor start is their definition already).
+    fn define_start(
+        &mut self,
+        start: &Start,
+        starts: &[SymbolId],
+        fitted: &[usize],
+        imp: &Implicit,
+        jacs: &Jacobians,
+    ) -> Result<(), AlgebraError> {
+        match start {
+            Start::Taylor => {}
+            Start::Closed(values) => {
+                for (j, &v) in values.iter().enumerate() {
+                    let name = self.name_of(starts[j]);
+                    self.pool.declare_intermediate(&name, v)?;
+                }
+            }
+            Start::Fitted { coefs, center } => {
+                let reduced = imp.reduced.clone().unwrap_or_else(|| (vec![Rational::from_integer(1.into())], 0));
+                let s_e = self.line_variable(&reduced, jacs, *center)?;
+                for (&j, coefs) in fitted.iter().zip(coefs) {
+                    // A sum of powers, not Horner's rule: a few more products, but the powers are shared
+                    // and the sum is a balanced tree, so the start is a short chain ahead of the steps.
+                    let mut terms = Vec::with_capacity(coefs.len());
+                    for (p, &a) in coefs.iter().enumerate() {
+                        let a = self.pool.num(exact_f64(a));
+                        let sp = self.pool.powi(s_e, p as i64)?;
+                        terms.push(self.pool.mul2(a, sp));
+                    }
+                    let value = self.pool.add(&terms);
+                    let name = self.name_of(starts[j]);
+                    self.pool.declare_intermediate(&name, value)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The companions defined at the pose, and the residual checks of the emitted pose: companions on
+    /// the unit circle, constraint residuals against a tolerance scaled by the constraint's gradient.
+    #[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
+    fn pose_checks(
+        &mut self,
+        eqs: &[ExprId],
+        jacs: &Jacobians,
+        design: &Design,
+        trig: &[Trig],
+        x: &[ExprId],
+    ) -> Result<PoseChecks, MechError> {
+        let err = at(design.loc);
+        let nx = self.dependents.len();
         let mut residual_checks = Vec::new();
         let mut pose_trig = Vec::new();
         for (t_index, t) in trig.iter().enumerate() {
@@ -224,16 +285,7 @@ impl Mechanism {
             }
             residual_checks.push((eqs[i], 1e-9 * scale));
         }
-        let pose = Pose {
-            iterations,
-            warm_iterations: WARM_ITERATIONS,
-            starts,
-            warm,
-            trig: pose_trig,
-            nonzero_pivots: vec![(imp.det, 1e-9 * imp.det0.abs())],
-            residual_checks,
-        };
-        Ok(SolvedConstraints { dependents, shared_denominator: None, pose: Some(pose) })
+        Ok((pose_trig, residual_checks))
     }
 
     /// `Phi_x` and `Phi_q` of the constraints.
@@ -261,6 +313,29 @@ impl Mechanism {
         subst.extend(self.inputs.iter().chain(&self.input_rates).map(|&u| (u, zero)));
         let params = self.params.iter().map(|p| (p.symbol, p.default)).collect();
         Design { subst, params, loc }
+    }
+
+    /// `s - center` for the combination `s = c . q` of `reduced` (`q[k]` alone for a pose of one
+    /// coordinate `k`).
+    fn line_variable(
+        &mut self,
+        reduced: &(Vec<Rational>, usize),
+        jacs: &Jacobians,
+        center: f64,
+    ) -> Result<ExprId, AlgebraError> {
+        let s_e = if reduced.0.len() == self.coords.len() {
+            self.combination(&reduced.0)
+        } else {
+            // A pose of one coordinate: the one its constraints read.
+            let zero = self.pool.zero();
+            let k = (0..self.coords.len()).find(|&k| jacs.phiq.iter().any(|r| r[k] != zero)).unwrap_or(0);
+            self.pool.sym(self.coords[k])
+        };
+        if center == 0.0 {
+            return Ok(s_e);
+        }
+        let c = self.pool.num(exact_f64(center));
+        Ok(self.pool.sub(s_e, c))
     }
 
     /// The combination `s = c . q` as an expression.
@@ -297,6 +372,16 @@ impl Mechanism {
         for i in 0..nx {
             for k in 0..qs.len() {
                 g[i][k] = design.eval(self, jacs.phiq[i][k])?;
+            }
+        }
+        if g.iter().flatten().all(|v| *v == 0.0) {
+            // The gradient vanishes at the design point (a crank at a dead centre): read it off a
+            // nearby point instead (the proportionality is checked symbolically everywhere).
+            let near = design.perturbed(self);
+            for i in 0..nx {
+                for k in 0..qs.len() {
+                    g[i][k] = near.eval(self, jacs.phiq[i][k])?;
+                }
             }
         }
         let reduced = self.invariant_combination(&g, &jacs.phiq).map_err(&err)?;
@@ -462,197 +547,5 @@ impl Mechanism {
             }
         }
         Ok(start)
-    }
-
-    /// The dependents whose sine or cosine the constraints (or their Jacobian) read, with companion
-    /// symbols `sin_x`, `cos_x` declared for them.
-    fn companions(
-        &mut self,
-        eqs: &[ExprId],
-        phix: &[Vec<ExprId>],
-        names: &[String],
-    ) -> Result<Vec<Trig>, AlgebraError> {
-        let mut trig: Vec<Trig> = Vec::new();
-        let mut roots: Vec<ExprId> = eqs.to_vec();
-        roots.extend(phix.iter().flatten());
-        let reach: HashSet<ExprId> = self.pool.reachable(&roots).into_iter().collect();
-        for (j, &x) in self.dependents.clone().iter().enumerate() {
-            let xe = self.pool.sym(x);
-            let nodes = [self.pool.sin(xe), self.pool.cos(xe)];
-            if nodes.iter().any(|n| reach.contains(n)) {
-                let mut syms = [x; 2];
-                for (k, f) in ["sin", "cos"].iter().enumerate() {
-                    let name = format!("{f}_{}", names[j]);
-                    let name = if self.pool.lookup(&name).is_none() { name } else { format!("__{name}") };
-                    syms[k] = self.pool.declare_intermediate(&name, nodes[k])?;
-                }
-                trig.push(Trig { index: j, nodes, syms });
-            }
-        }
-        Ok(trig)
-    }
-
-    /// `iterations` unrolled Newton steps `x <- x - Phi_x(x)^-1 Phi(x)` from `x` (the dependents).
-    #[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
-    fn newton(
-        &mut self,
-        eqs: &[ExprId],
-        phix: &[Vec<ExprId>],
-        mut x: Vec<ExprId>,
-        iterations: usize,
-        prefix: &str,
-    ) -> Result<Vec<ExprId>, AlgebraError> {
-        let xs = self.dependents.clone();
-        let nx = xs.len();
-        let zero = self.pool.zero();
-        // Names of the iterates: each step's values are named symbols, so the next step reads them as
-        // atoms (a sum substituted into a scaled term would otherwise be multiplied out at every use).
-        let bases: Vec<String> = xs.iter().map(|&x| self.name_of(x)).collect();
-        for step in 0..iterations {
-            let map: Vec<(SymbolId, ExprId)> = xs.iter().copied().zip(x.iter().copied()).collect();
-            let mut a = vec![vec![zero; nx]; nx];
-            let mut r = vec![zero; nx];
-            for i in 0..nx {
-                r[i] = self.pool.subst(eqs[i], &map)?;
-                for j in 0..nx {
-                    a[i][j] = self.pool.subst(phix[i][j], &map)?;
-                }
-            }
-            let (d, ad) = adjugate(&mut self.pool, &a)?;
-            let inv = self.pool.powi(d, -1)?;
-            let mut next = Vec::with_capacity(nx);
-            for j in 0..nx {
-                let terms: Vec<ExprId> = (0..nx).map(|i| self.pool.mul2(ad[j][i], r[i])).collect();
-                let sum = self.pool.add(&terms);
-                let delta = self.pool.mul2(sum, inv);
-                next.push(self.pool.sub(x[j], delta));
-            }
-            if step + 1 < iterations {
-                for (k, e) in next.iter_mut().enumerate() {
-                    let mut name = format!("{prefix}{}_{}", bases[k], step + 1);
-                    while self.pool.lookup(&name).is_some() {
-                        name.insert(0, '_');
-                    }
-                    let sym = self.pool.declare_intermediate(&name, *e)?;
-                    *e = self.pool.sym(sym);
-                }
-            }
-            x = next;
-        }
-        Ok(x)
-    }
-
-    /// The polynomial Newton system of [`Mechanism::solve_nonlinear`], when the constraints `eqs` (with
-    /// the companions of `trig` in place of sines and cosines) no longer read the angles themselves and
-    /// the unknowns are at most three; `None` otherwise (plain Newton on the dependents then).
-    fn polynomial_system(&mut self, eqs: &[ExprId], trig: &[Trig]) -> Result<Option<Poly>, AlgebraError> {
-        if trig.is_empty() {
-            return Ok(None);
-        }
-        let nx = self.dependents.len();
-        let mut free = std::collections::HashSet::new();
-        for &e in eqs {
-            free.extend(self.pool.free_symbols(e));
-        }
-        if trig.iter().any(|t| free.contains(&self.dependents[t.index])) || nx + trig.len() > 3 {
-            return Ok(None);
-        }
-        let mut unknowns = Vec::new();
-        let mut positions = Vec::new();
-        for j in 0..nx {
-            if !trig.iter().any(|t| t.index == j) {
-                unknowns.push(self.dependents[j]);
-                positions.push(j);
-            }
-        }
-        let mut all = eqs.to_vec();
-        for (t_index, t) in trig.iter().enumerate() {
-            for k in 0..2 {
-                unknowns.push(t.syms[k]);
-                positions.push(nx + 2 * t_index + k);
-            }
-            let (sv, cv) = (self.pool.sym(t.syms[0]), self.pool.sym(t.syms[1]));
-            let s2 = self.pool.powi(sv, 2)?;
-            let c2 = self.pool.powi(cv, 2)?;
-            let minus_one = self.pool.int(-1);
-            all.push(self.pool.add(&[s2, c2, minus_one]));
-        }
-        let mut jac = vec![Vec::with_capacity(unknowns.len()); all.len()];
-        for (i, &e) in all.iter().enumerate() {
-            for &u in &unknowns {
-                jac[i].push(self.pool.diff(e, u)?);
-            }
-        }
-        Ok(Some(Poly { eqs: all, jac, unknowns, positions }))
-    }
-
-    /// Newton steps in the pose layout (dependents, then companions): polynomial when `poly` is
-    /// given, else on the dependents alone ([`Mechanism::newton`]; there are no companions then).
-    #[allow(clippy::too_many_arguments)]
-    fn iterate(
-        &mut self,
-        poly: &Option<Poly>,
-        eqs: &[ExprId],
-        phix: &[Vec<ExprId>],
-        trig: &[Trig],
-        x: Vec<ExprId>,
-        iterations: usize,
-        prefix: &str,
-    ) -> Result<Vec<ExprId>, AlgebraError> {
-        match poly {
-            None => self.newton(eqs, phix, x, iterations, prefix),
-            Some(p) => self.newton_poly(p, trig, x, iterations, prefix),
-        }
-    }
-
-    /// `iterations` Newton steps on the polynomial system `p`, in the pose layout; the angles of `trig`
-    /// are `atan2(sin, cos)` of the result (they are not unknowns).
-    #[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
-    fn newton_poly(
-        &mut self,
-        p: &Poly,
-        trig: &[Trig],
-        mut x: Vec<ExprId>,
-        iterations: usize,
-        prefix: &str,
-    ) -> Result<Vec<ExprId>, AlgebraError> {
-        let n = p.unknowns.len();
-        let bases: Vec<String> = p.unknowns.iter().map(|&u| self.name_of(u)).collect();
-        for step in 0..iterations {
-            let map: Vec<(SymbolId, ExprId)> = p.unknowns.iter().zip(&p.positions).map(|(&u, &k)| (u, x[k])).collect();
-            let mut a = vec![Vec::with_capacity(n); n];
-            let mut r = Vec::with_capacity(n);
-            for i in 0..n {
-                r.push(self.pool.subst(p.eqs[i], &map)?);
-                for j in 0..n {
-                    let v = self.pool.subst(p.jac[i][j], &map)?;
-                    a[i].push(v);
-                }
-            }
-            let (d, ad) = adjugate(&mut self.pool, &a)?;
-            let inv = self.pool.powi(d, -1)?;
-            for u in 0..n {
-                let terms: Vec<ExprId> = (0..n).map(|i| self.pool.mul2(ad[u][i], r[i])).collect();
-                let sum = self.pool.add(&terms);
-                let delta = self.pool.mul2(sum, inv);
-                let k = p.positions[u];
-                let next = self.pool.sub(x[k], delta);
-                x[k] = if step + 1 < iterations {
-                    let mut name = format!("{prefix}{}_{}", bases[u], step + 1);
-                    while self.pool.lookup(&name).is_some() {
-                        name.insert(0, '_');
-                    }
-                    let sym = self.pool.declare_intermediate(&name, next)?;
-                    self.pool.sym(sym)
-                } else {
-                    next
-                };
-            }
-        }
-        let nx = self.dependents.len();
-        for (t_index, t) in trig.iter().enumerate() {
-            x[t.index] = self.pool.atan2(x[nx + 2 * t_index], x[nx + 2 * t_index + 1]);
-        }
-        Ok(x)
     }
 }

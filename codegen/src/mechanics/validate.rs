@@ -4,10 +4,13 @@
 use std::collections::HashMap;
 
 use super::error::{Errors, MechError, MechErrorKind};
-use super::{Mechanism, Output, Param};
+use super::{Domain, Mechanism, Output, Param};
 use crate::expr::{ExprId, Pool, SymbolId, SymbolKind};
 use crate::front::ast::{Declaration, Energy, Name, OptionDecl, Source};
 use crate::loc::Loc;
+
+/// π to 50 decimal places, the value of the built-in constant `pi`.
+const PI_DIGITS: &str = "3.14159265358979323846264338327950288419716939937511";
 
 /// Names in scope and what they stand for.
 struct Scope {
@@ -35,6 +38,10 @@ impl Builder {
         }
         if s == "t" {
             self.errors.at(name.loc, MechErrorKind::TimeRedeclared);
+            return false;
+        }
+        if s == "pi" {
+            self.errors.at(name.loc, MechErrorKind::PiRedeclared);
             return false;
         }
         if self.declared.contains_key(s) {
@@ -84,6 +91,13 @@ impl Builder {
         let scope = &mut self.scope;
         let result = self.pool.parse_with(&e.text, &mut |pool, name| {
             if let Some(&id) = scope.names.get(name) {
+                return Some(id);
+            }
+            if name == "pi" {
+                // The built-in constant, declared on first use (50 digits: exact to far below f64).
+                let digits = pool.parse(PI_DIGITS).ok()?;
+                let id = pool.declare_constant("pi", digits).ok()?;
+                scope.names.insert(name.to_string(), id);
                 return Some(id);
             }
             let base = name.strip_suffix("_dot")?;
@@ -251,6 +265,61 @@ fn options(b: &mut Builder, decl: &Declaration) -> (bool, Vec<SymbolId>) {
     (drop_velocity_products, small_angle)
 }
 
+/// A constant bound of a range, as `f64`.
+fn bound(b: &mut Builder, e: &Source) -> Option<f64> {
+    let v = b.expr(e)?;
+    let value = b.pool.fold_constants(v).ok().and_then(|v| b.pool.eval_exact_f64(v));
+    match value {
+        Some(v) if v.is_finite() => Some(v),
+        _ => {
+            b.errors.at(e.loc, MechErrorKind::BoundNotConstant);
+            None
+        }
+    }
+}
+
+/// The declared ranges: each a linear combination of the coordinates with constant coefficients.
+fn domains(b: &mut Builder, decl: &Declaration, coords: &[SymbolId]) -> Vec<Domain> {
+    let mut out = Vec::new();
+    for d in &decl.domains {
+        let (e, lo, hi) = (b.expr(&d.expr), bound(b, &d.lo), bound(b, &d.hi));
+        let (Some(e), Some(lo), Some(hi)) = (e, lo, hi) else { continue };
+        let text = d.expr.text.clone();
+        let Some((coeffs, offset)) = linear_in(&mut b.pool, e, coords) else {
+            b.errors.at(d.expr.loc, MechErrorKind::DomainNotLinear(text));
+            continue;
+        };
+        if lo >= hi {
+            b.errors.at(d.lo.loc, MechErrorKind::EmptyRange { text, lo, hi });
+            continue;
+        }
+        out.push(Domain { expr: e, coeffs, offset, lo, hi, text, loc: d.loc });
+    }
+    out
+}
+
+/// `e` as `coeffs . q + offset` with numeric coefficients, if it is linear in `coords` and reads
+/// nothing else.
+fn linear_in(pool: &mut Pool, e: ExprId, coords: &[SymbolId]) -> Option<(Vec<f64>, f64)> {
+    let e = pool.fold_constants(e).ok()?;
+    if pool.free_symbols(e).iter().any(|s| !coords.contains(s)) {
+        return None;
+    }
+    let mut coeffs = Vec::with_capacity(coords.len());
+    let mut rest = e;
+    for &q in coords {
+        let c = pool.diff(e, q).ok()?;
+        let value = pool.eval_exact_f64(c)?;
+        let qe = pool.sym(q);
+        let term = pool.mul2(c, qe);
+        rest = pool.sub(rest, term);
+        coeffs.push(value);
+    }
+    let rest = pool.expand(rest).ok()?;
+    let offset = pool.eval_exact_f64(rest)?;
+    Some((coeffs, offset))
+}
+
 fn outputs(b: &mut Builder, decl: &Declaration) -> Vec<Output> {
     let mut outputs = Vec::new();
     let mut output_names: HashMap<String, Loc> = HashMap::new();
@@ -295,6 +364,7 @@ pub fn validate(decl: &Declaration) -> Result<Mechanism, Vec<MechError>> {
     let forces = forces(&mut b, decl, vars.coords.len());
     let (drop_velocity_products, small_angle) = options(&mut b, decl);
     let outputs = outputs(&mut b, decl);
+    let domains = domains(&mut b, decl, &vars.coords);
     if !b.errors.is_empty() {
         b.errors.finish()?;
     }
@@ -331,6 +401,7 @@ pub fn validate(decl: &Declaration) -> Result<Mechanism, Vec<MechError>> {
         drop_velocity_products,
         small_angle,
         outputs,
+        domains,
         pool: b.pool,
     })
 }
