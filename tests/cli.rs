@@ -446,11 +446,12 @@ fn eval_prints_accelerations_and_outputs_at_given_states() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("zs,zu,zs_dot,zu_dot,zr,zr_dot,zs_ddot,zu_ddot,suspension_deflection,tyre_deflection,tyre_force")
+        Some("zs,zu,zs_dot,zu_dot,zr,zr_dot,zs_ddot,zu_ddot,suspension_deflection,tyre_deflection,tyre_force,status")
     );
-    assert_eq!(lines.next(), Some("0,0,0,0,0,0,0,0,0,0,0"));
+    assert_eq!(lines.next(), Some("0,0,0,0,0,0,0,0,0,0,0,ok"));
     // zs'' = -ks zs / ms; zu'' = (ks zs + kt zr) / mu; the tyre pushes with kt zr.
-    let row: Vec<f64> = lines.next().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let line = lines.next().unwrap();
+    let row: Vec<f64> = line.strip_suffix(",ok").unwrap().split(',').map(|v| v.parse().unwrap()).collect();
     assert!((row[6] + 38404.0 * 0.02 / 439.4).abs() < 1e-12, "{row:?}");
     assert!((row[7] - (38404.0 * 0.02 + 310000.0 * 0.01) / 42.3).abs() < 1e-9, "{row:?}");
     ok(d, &["eval", "--model", "quarter-car-linear", "--states", "states.csv", "-o", "out.csv"]);
@@ -601,4 +602,57 @@ fn bench_json_is_one_object_with_the_four_figures() {
     let table = ok(d, &["bench", "--model", "quarter-car-linear", "--quick"]);
     assert!(table.starts_with("quarter-car-linear:") && table.contains("rk4_step_ns"), "{table}");
     fails(d, 2, &["bench", "--model", "nope"], "unknown model `nope`", &[]);
+}
+
+#[test]
+fn eval_reports_states_outside_the_domain_in_a_status_column_and_exits_1() {
+    let dir = tempdir();
+    let d = dir.path();
+    std::fs::write(
+        d.join("states.csv"),
+        "zs,zu,zs_dot,zu_dot,zr,zr_dot\n0,0.1,0,0,0,0\n0,0.25,0,0,0,0\n0.1,-0.15,0,0,0,0\n",
+    )
+    .unwrap();
+    let mech = Path::new(env!("CARGO_MANIFEST_DIR")).join("generated/models/mcpherson_exact.mech");
+    let mut texts = Vec::new();
+    for source in [["--model", "mcpherson-exact"], ["--mech", mech.to_str().unwrap()]] {
+        let args = ["eval", source[0], source[1], "--states", "states.csv", "-o", "out.csv"];
+        let o = mechgen(d, &args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("2 of 3 states are not ok") && err.contains("row 3 (out_of_domain"), "{err}");
+        // The output is written whole: every row, each with its status.
+        let text = std::fs::read_to_string(d.join("out.csv")).unwrap();
+        let status: Vec<&str> = text.lines().map(|l| l.rsplit(',').next().unwrap()).collect();
+        // 0.25 m of bump or rebound is beyond where the certified pose solve finds the pose, too.
+        assert_eq!(status, ["status", "ok", "out_of_domain+singular", "out_of_domain+singular"], "{text}");
+        texts.push(text);
+    }
+    // The interpreter applies the same checks as the emitted solver, and gives the same numbers where
+    // the state is OK (outside, the values are flagged and need not agree to the last bit).
+    let ok_rows = |t: &str| {
+        t.lines().filter(|l| l.ends_with(",ok") || l.ends_with(",status")).map(str::to_string).collect::<Vec<_>>()
+    };
+    assert_eq!(ok_rows(&texts[0]), ok_rows(&texts[1]));
+}
+
+#[test]
+fn generate_refuses_a_domain_the_mechanism_cannot_reach() {
+    let dir = tempdir();
+    let d = dir.path();
+    let decl = "model bead;\ncoordinates x in -1.2..1.2;\nparameter m: \"kg\" = 1;\ndependent y = 1;\nconstraint x^2 + y^2 = 1;\nkinetic = 1/2*m*(x_dot^2 + y_dot^2);\n";
+    std::fs::write(d.join("bead.mech"), decl).unwrap();
+    let err = fails(
+        d,
+        2,
+        &["generate", "bead.mech", "-o", "bead.rs"],
+        "bead.mech:5:1: the pose is not certified",
+        &["bead.mech"],
+    );
+    assert!(err.contains("at x = 1.00") && err.contains("narrow the domain"), "{err}");
+    // Narrowed, it generates: the closed form y = sqrt(1 - x^2), certified.
+    std::fs::write(d.join("bead.mech"), decl.replace("-1.2..1.2", "-0.9..0.9")).unwrap();
+    ok(d, &["generate", "bead.mech", "-o", "bead.rs"]);
+    assert!(std::fs::read_to_string(d.join("bead.rs")).unwrap().contains("closed form then 0 Newton step(s)"));
 }

@@ -74,7 +74,8 @@ fn eval_of_the_shipped_model_and_of_its_declaration_agree_with_the_reference() {
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
     for (line, want) in lines.zip(&expected) {
-        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let numbers = line.strip_suffix(",ok").expect("every reference state is ok");
+        let v: Vec<f64> = numbers.split(',').map(|x| x.parse().unwrap()).collect();
         for (name, k) in [("zs_ddot", 6), ("zu_ddot", 7), ("yc", 8), ("beta", 9), ("theta", 10), ("l", 11), ("ytl", 12)]
         {
             let (a, b) = (v[col(name)], want[k]);

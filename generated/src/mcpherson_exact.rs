@@ -385,7 +385,7 @@ pub mod mcpherson_exact {
         /// Their time derivatives.
         pub ud: [S; 1],
     }
-    /// The pose: 2 Newton steps from a start computed at generation time (a polynomial fitted to the exact pose over the travel range where one exists, else the Taylor polynomial). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
+    /// The pose: fitted polynomial of degree 12 then 2 Newton step(s), certified at generation time over zu - zs in [-0.2, 0.2] (2049 points) to 1.4e-15 relative to each entry's range. The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
     #[inline]
     pub fn solve_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,

@@ -8,6 +8,8 @@ use super::CliError;
 use super::format::exact;
 use super::generate::{mech_error, read_mech};
 use super::output::Output;
+use mechgen::codegen::{ACC, DEP, OUT};
+use mechgen::runtime::Status;
 
 /// Arguments of `mechgen eval`.
 #[derive(Debug, clap::Args)]
@@ -31,8 +33,9 @@ pub struct Args {
     pub output: Option<PathBuf>,
 }
 
-/// Results (accelerations, dependents, outputs) of one state `[q, q_dot, u, u_dot]`.
-type Evaluator = Box<dyn Fn(&[f64]) -> Result<Vec<f64>, String>>;
+/// Results (accelerations, dependents, outputs) of one state `[q, q_dot, u, u_dot]`, and the status of
+/// the functions that computed them.
+type Evaluator = Box<dyn Fn(&[f64]) -> (Vec<f64>, Status)>;
 
 /// What one evaluation needs to know about a model.
 struct Columns {
@@ -133,7 +136,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 inputs: info.inputs.iter().map(|s| s.to_string()).collect(),
                 results,
             };
-            let f = move |s: &[f64]| -> Result<Vec<f64>, String> {
+            let f = move |s: &[f64]| -> (Vec<f64>, Status) {
                 let (q, rest) = s.split_at(n);
                 let (qd, rest) = rest.split_at(n);
                 let (u, ud) = rest.split_at(m);
@@ -143,12 +146,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 let st1 = model.dependents(0.0, q, qd, u, ud, &mut dep);
                 let mut out = vec![0.0; k];
                 let st2 = model.outputs(0.0, q, qd, u, ud, &mut out);
-                if !st.is_ok() || !st1.is_ok() || !st2.is_ok() {
-                    return Err(format!("the model failed ({st:?}) at state {s:?}"));
-                }
                 qdd.extend(shown.iter().map(|&i| dep[i]));
                 qdd.extend(out);
-                Ok(qdd)
+                (qdd, st.union(st1).union(st2))
             };
             (cols, Box::new(f))
         }
@@ -179,14 +179,25 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             let (n, m) = (coords.len(), inputs.len());
             let groupings = compiled.groupings_of(&params);
             let cols = Columns { coords, inputs, results };
-            let f = move |s: &[f64]| -> Result<Vec<f64>, String> {
+            let f = move |s: &[f64]| -> (Vec<f64>, Status) {
                 let (q, rest) = s.split_at(n);
                 let (qd, rest) = rest.split_at(n);
                 let (u, ud) = rest.split_at(m);
                 let vals = compiled.eval(&params, &groupings, 0.0, q, qd, u, ud);
-                keys.iter()
-                    .map(|k| vals.iter().find(|(n, _)| n == k).map(|v| v.1).ok_or_else(|| format!("no value for {k}")))
-                    .collect()
+                // The checks of `rhs`, `dependents` and `outputs` together, as the emitted solver reports them.
+                let checks = compiled.checks(&vals, &[ACC, DEP, OUT]);
+                let mut status = Status::OK;
+                for (failed, bit) in [
+                    (checks.singular, Status::SINGULAR),
+                    (checks.non_finite, Status::NON_FINITE),
+                    (checks.out_of_domain, Status::OUT_OF_DOMAIN),
+                ] {
+                    if failed {
+                        status = status.union(bit);
+                    }
+                }
+                let values = keys.iter().map(|k| vals.iter().find(|(n, _)| n == k).map_or(f64::NAN, |v| v.1)).collect();
+                (values, status)
             };
             (cols, Box::new(f))
         }
@@ -195,13 +206,55 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let (names, rows) = read_states(&args.states, &cols)?;
     let mut text = String::new();
     text.push_str(&names.iter().chain(cols.results.iter()).cloned().collect::<Vec<_>>().join(","));
-    text.push('\n');
-    for row in &rows {
-        let res = eval(row).map_err(CliError::Numerical)?;
+    text.push_str(",status\n");
+    let mut failed: Vec<(usize, Status)> = Vec::new();
+    for (i, row) in rows.iter().enumerate() {
+        let (res, status) = eval(row);
         let cells: Vec<String> = row.iter().chain(res.iter()).map(|&v| exact(v)).collect();
         text.push_str(&cells.join(","));
+        text.push(',');
+        text.push_str(status_cell(status));
         text.push('\n');
+        if !status.is_ok() {
+            failed.push((i, status));
+        }
     }
+    write_text(args, &text)?;
+    match failed.first() {
+        None => Ok(()),
+        Some(&(first, status)) => Err(CliError::Numerical(format!(
+            "{} of {} states are not ok (the status column says why); the first is row {} ({}): {}",
+            failed.len(),
+            rows.len(),
+            first + 2,
+            status_cell(status),
+            status.name()
+        ))),
+    }
+}
+
+/// The `status` column: `ok`, or the failures joined by `+` (`out_of_domain+singular`).
+fn status_cell(status: Status) -> &'static str {
+    let flags = (
+        status.contains(Status::OUT_OF_DOMAIN),
+        status.contains(Status::SINGULAR),
+        status.contains(Status::NON_FINITE),
+    );
+    match flags {
+        (false, false, false) if status.is_ok() => "ok",
+        (false, false, false) => "unknown",
+        (true, false, false) => "out_of_domain",
+        (false, true, false) => "singular",
+        (false, false, true) => "non_finite",
+        (true, true, false) => "out_of_domain+singular",
+        (true, false, true) => "out_of_domain+non_finite",
+        (false, true, true) => "singular+non_finite",
+        (true, true, true) => "out_of_domain+singular+non_finite",
+    }
+}
+
+/// Writes the result whole (to the file, or to standard output).
+fn write_text(args: &Args, text: &str) -> Result<(), CliError> {
     match &args.output {
         Some(path) => {
             let mut out = Output::create(path)?;

@@ -212,7 +212,6 @@ fn pose_functions(
     warm_bind.extend(cx.pnames.iter().map(|p| quote!(p.#p)));
     let (warm_body, warm_outs) = emit_statements(warm, &warm_bind, opts)?;
     let pose = c.derivation.pose.as_ref();
-    let iters = pose.map_or(0, |p| p.iterations);
     let warm_iters = pose.map_or(0, |p| p.warm_iterations);
     let trig: Vec<String> =
         pose.map_or(&[][..], |p| &p.trig).iter().map(|t| format!("`{}`", c.mechanism.pool.symbol(t.0).name)).collect();
@@ -224,9 +223,16 @@ fn pose_functions(
             trig.join(", ")
         )
     };
-    let cold_doc = format!(
-        " The pose: {iters} Newton steps from a start computed at generation time (a polynomial fitted to the exact pose over the travel range where one exists, else the Taylor polynomial).{layout_doc}"
-    );
+    let cold_doc = match pose {
+        Some(p) => {
+            let c = &p.certificate;
+            format!(
+                " The pose: {} then {} Newton step(s), certified at generation time over {} ({} points) to {:.1e} relative to each entry's range.{layout_doc}",
+                c.start, c.steps, c.region, c.points, c.worst
+            )
+        }
+        None => format!(" The pose.{layout_doc}"),
+    };
     let warm_doc = format!(
         " The pose after {warm_iters} Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it).{layout_doc}"
     );

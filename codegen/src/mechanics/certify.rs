@@ -120,6 +120,8 @@ pub(super) struct Problem {
     pub step: Tape,
     /// `det Phi_x`: inputs `q`, the dependents, then `fixed`.
     pub det: Tape,
+    /// The constraint residuals: inputs as `det`.
+    pub residual: Tape,
     /// Parameters at their defaults, then zeros for inputs, their rates and time.
     pub fixed: Vec<f64>,
     /// Coordinates.
@@ -150,16 +152,24 @@ impl Problem {
         self.det.eval(&self.inputs(q, &pose[..self.nx]))[0]
     }
 
-    /// Newton's method iterated to convergence from `guess` at `q`: the pose, or `None` (with the last
-    /// change) when it does not settle.
-    fn converge(&self, q: &[f64], guess: &[f64]) -> Result<Vec<f64>, f64> {
+    /// The largest constraint residual at `pose`.
+    fn residual(&self, q: &[f64], pose: &[f64]) -> f64 {
+        self.residual
+            .eval(&self.inputs(q, &pose[..self.nx]))
+            .iter()
+            .fold(0.0, |m, r| if r.is_nan() { f64::NAN } else { m.max(r.abs()) })
+    }
+
+    /// Newton's method iterated to convergence from `guess` at `q`: the pose, or the last iterate
+    /// when it does not settle.
+    fn converge(&self, q: &[f64], guess: &[f64]) -> Result<Vec<f64>, Vec<f64>> {
         let (mut scratch, mut next) = (Vec::new(), Vec::new());
         let mut x = guess.to_vec();
         let mut last = f64::INFINITY;
         for _ in 0..60 {
             self.step(q, &x, &mut scratch, &mut next);
             if next.iter().any(|v| !v.is_finite()) {
-                return Err(f64::NAN);
+                return Err(x);
             }
             let change = next.iter().zip(&x).map(|(a, b)| (a - b).abs() / b.abs().max(1.0)).fold(0.0, f64::max);
             std::mem::swap(&mut x, &mut next);
@@ -168,7 +178,7 @@ impl Problem {
             }
             last = change;
         }
-        Err(last)
+        Err(x)
     }
 
     /// The pose at `to` traced from the pose `from_pose` at `from`, halving the way where Newton's
@@ -178,7 +188,7 @@ impl Problem {
         match self.converge(to, from_pose) {
             Ok(p) if self.det(to, &p).signum() == sign => return Ok(p),
             Ok(p) if depth >= 16 => return Err(WalkError::Toggle(self.det(to, &p))),
-            Err(change) if depth >= 16 => return Err(WalkError::NoPose(change)),
+            Err(x) if depth >= 16 => return Err(WalkError::NoPose(self.residual(to, &x))),
             _ => {}
         }
         let mid: Vec<f64> = from.iter().zip(to).map(|(a, b)| 0.5 * (a + b)).collect();
@@ -214,7 +224,7 @@ impl Problem {
     fn walk_error(&self, e: WalkError, samples: &Samples, q: &[f64]) -> MechError {
         let at = samples.label(q);
         let kind = match e {
-            WalkError::NoPose(change) => MechErrorKind::NoPose { at, change },
+            WalkError::NoPose(residual) => MechErrorKind::NoPose { at, residual },
             WalkError::Toggle(det) => MechErrorKind::Toggle { at, ratio: det / self.det0 },
         };
         MechError::new(self.loc, kind)
@@ -262,7 +272,7 @@ impl Problem {
 
 /// Why a continuation failed.
 enum WalkError {
-    /// Newton's method does not settle (its last change).
+    /// Newton's method does not settle (the constraint residual where it stops).
     NoPose(f64),
     /// The constraint determinant vanishes or changes sign (its value).
     Toggle(f64),

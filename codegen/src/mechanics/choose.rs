@@ -41,6 +41,8 @@ pub(super) struct Plan {
 
 /// What certification needs of the pose solve being built.
 pub(super) struct Setup<'a> {
+    /// The constraints `Phi(x, q)`.
+    pub eqs: &'a [ExprId],
     /// `Phi_q` of the constraints (which coordinates the pose depends on).
     pub phiq: &'a [Vec<ExprId>],
     /// The invariant combination `s = c . q` and its leading coordinate, if any.
@@ -184,11 +186,13 @@ impl Mechanism {
         det_in.extend(&self.dependents);
         det_in.extend(&tail);
         let det = Tape::new(&self.pool, &det_in, &[setup.det]).map_err(&err)?;
+        let residual = Tape::new(&self.pool, &det_in, setup.eqs).map_err(&err)?;
         let mut fixed: Vec<f64> = design.params.iter().map(|p| p.1).collect();
         fixed.extend(std::iter::repeat_n(0.0, tail.len() - self.params.len()));
         Ok(Problem {
             step,
             det,
+            residual,
             fixed,
             n: self.coords.len(),
             nx: self.dependents.len(),

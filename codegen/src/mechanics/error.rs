@@ -87,17 +87,17 @@ pub enum MechErrorKind {
     TooManyDimensions(usize),
     /// No pose at a point of the domain.
     #[error(
-        "the pose is not certified over the declared domain: at {at} Newton's method finds no pose connected to the design pose (last change {change:e}); there is no pose there or a toggle on the way: narrow the domain or change the design values"
+        "the pose is not certified over the declared domain: at {at} no pose connected to the design pose exists (Newton's method stops at a constraint residual of {residual:.1e}): the mechanism cannot reach that state, or passes a toggle on the way; narrow the domain or change the design values"
     )]
     NoPose {
         /// The point.
         at: String,
-        /// Newton's last change there.
-        change: f64,
+        /// The constraint residual where Newton's method stops.
+        residual: f64,
     },
     /// A toggle point in the domain.
     #[error(
-        "the declared domain contains a toggle point near {at}: the constraint Jacobian's determinant falls to {ratio:e} of its design value, so the pose is not unique there; narrow the domain"
+        "the declared domain contains a toggle point near {at}: the constraint Jacobian's determinant falls to {ratio:.1e} of its design value, so the pose is not unique there; narrow the domain"
     )]
     Toggle {
         /// The point.
@@ -107,7 +107,7 @@ pub enum MechErrorKind {
     },
     /// No candidate start reaches the converged pose everywhere.
     #[error(
-        "the pose is not certified over the declared domain: the best start misses the converged pose by {error:e} (relative) at {at} after {steps} Newton steps; narrow the domain"
+        "the pose is not certified over the declared domain: the best start misses the converged pose by {error:.1e} (relative) at {at} after {steps} Newton steps; narrow the domain"
     )]
     NotCertified {
         /// The worst point of the best candidate.

@@ -176,6 +176,7 @@ impl Mechanism {
         };
         let closed = if trig.is_empty() { self.closed_form(eqs, &design).map_err(&err)? } else { None };
         let setup = Setup {
+            eqs,
             phiq: &jacs.phiq,
             reduced: imp.reduced.as_ref(),
             det: imp.det,
