@@ -107,9 +107,22 @@ impl Tape {
         Ok(Tape { ops: b.ops, outputs: outs, inputs: inputs.len() })
     }
 
-    /// Number of operations (a measure of the cost of what the tape computes).
-    pub fn len(&self) -> usize {
-        self.ops.len()
+    /// An estimate of the cost of evaluating the tape, in additions: sums and products by their
+    /// operations, a square root or division as 4, a transcendental call as 20 and `atan2` as 25 (the
+    /// ratios of their latencies on current x86-64 cores, roughly).
+    pub fn cost(&self) -> usize {
+        self.ops
+            .iter()
+            .map(|op| match op {
+                Op::Input(_) | Op::Const(_) => 0,
+                Op::Add(xs) | Op::Mul(xs) => xs.len().saturating_sub(1),
+                Op::Pow(_, x) if x.is_integer() && *x.numer() > 0.into() => 1,
+                Op::Pow(_, x) if x.is_integer() || *x.denom() == 2.into() => 4,
+                Op::Pow(..) => 20,
+                Op::Call(..) => 20,
+                Op::Atan2(..) => 25,
+            })
+            .sum()
     }
 
     /// Evaluates the outputs at `inputs` (in the order given to [`Tape::new`]); `scratch` is reused

@@ -96,7 +96,7 @@ impl Mechanism {
             candidates.push(Candidate {
                 start: Start::Closed(closed.clone()),
                 kind: StartKind::ClosedForm,
-                cost: tape.len(),
+                cost: tape.cost(),
                 errors,
             });
         }
@@ -129,8 +129,8 @@ impl Mechanism {
             }
         }
         let errors = problem.errors(&samples, &reference, &scale, &taylor_starts, 1);
-        candidates.push(Candidate { start: Start::Taylor, kind: StartKind::Taylor, cost: taylor.len(), errors });
-        let Some((c, steps)) = certify::choose(&candidates, problem.step.len()) else {
+        candidates.push(Candidate { start: Start::Taylor, kind: StartKind::Taylor, cost: taylor.cost(), errors });
+        let Some((c, steps)) = certify::choose(&candidates, problem.step.cost()) else {
             let best = candidates
                 .iter()
                 .map(|c| c.errors[MAX_STEPS])
