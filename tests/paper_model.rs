@@ -106,15 +106,15 @@ mechgen::mechanism! {
     option drop_velocity_products;
 
     /// Lateral position of the wheel centre C.
-    output yc = YC;
+    output yc: "m" = YC;
     /// Camber angle, positive when the top of the wheel moves outboard.
-    output beta = beta;
+    output beta: "rad" = beta;
     /// Control-arm rotation, clockwise positive.
-    output theta = theta;
+    output theta: "rad" = theta;
     /// Strut deflection.
-    output l = l;
+    output l: "m" = l;
     /// Tyre lateral deflection.
-    output ytl = Ytl;
+    output ytl: "m" = Ytl;
 // END INLINE
 }
 

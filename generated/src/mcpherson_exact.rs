@@ -55,6 +55,22 @@ pub mod mcpherson_exact {
         "kinetic_energy",
         "potential_energy",
     ];
+    /// Units of the outputs as declared (empty where none was declared).
+    pub const OUTPUT_UNITS: [&str; 13] = [
+        "m",
+        "rad",
+        "rad",
+        "m",
+        "m",
+        "m",
+        "m",
+        "1",
+        "N/m",
+        "m",
+        "m",
+        "J",
+        "J",
+    ];
     /// Names of the dependent coordinates.
     pub const DEPENDENT_NAMES: [&str; 2] = ["YC", "beta"];
     /// The parameters.
@@ -120,6 +136,7 @@ pub mod mcpherson_exact {
         coordinates: &COORDINATE_NAMES,
         inputs: &INPUT_NAMES,
         outputs: &OUTPUT_NAMES,
+        output_units: &OUTPUT_UNITS,
         parameters: &PARAMETERS,
     };
     /// One parameter set (one per lane for SIMD scalars). `Default` is the declared defaults.

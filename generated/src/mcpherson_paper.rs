@@ -41,6 +41,8 @@ pub mod mcpherson_paper {
     pub const INPUT_NAMES: [&str; 1] = ["zr"];
     /// Names of the outputs.
     pub const OUTPUT_NAMES: [&str; 5] = ["yc", "beta", "theta", "l", "ytl"];
+    /// Units of the outputs as declared (empty where none was declared).
+    pub const OUTPUT_UNITS: [&str; 5] = ["m", "rad", "rad", "m", "m"];
     /// Names of the dependent coordinates.
     pub const DEPENDENT_NAMES: [&str; 9] = [
         "YN",
@@ -116,6 +118,7 @@ pub mod mcpherson_paper {
         coordinates: &COORDINATE_NAMES,
         inputs: &INPUT_NAMES,
         outputs: &OUTPUT_NAMES,
+        output_units: &OUTPUT_UNITS,
         parameters: &PARAMETERS,
     };
     /// One parameter set (one per lane for SIMD scalars). `Default` is the declared defaults.

@@ -53,6 +53,20 @@ pub mod mcpherson_variant {
         "ic_y",
         "ic_z",
     ];
+    /// Units of the outputs as declared (empty where none was declared).
+    pub const OUTPUT_UNITS: [&str; 11] = [
+        "m",
+        "rad",
+        "rad",
+        "m",
+        "m",
+        "m",
+        "m",
+        "1",
+        "N/m",
+        "m",
+        "m",
+    ];
     /// Names of the dependent coordinates.
     pub const DEPENDENT_NAMES: [&str; 2] = ["YC", "beta"];
     /// The parameters.
@@ -118,6 +132,7 @@ pub mod mcpherson_variant {
         coordinates: &COORDINATE_NAMES,
         inputs: &INPUT_NAMES,
         outputs: &OUTPUT_NAMES,
+        output_units: &OUTPUT_UNITS,
         parameters: &PARAMETERS,
     };
     /// One parameter set (one per lane for SIMD scalars). `Default` is the declared defaults.

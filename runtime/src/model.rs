@@ -31,6 +31,8 @@ pub struct ModelInfo {
     pub inputs: &'static [&'static str],
     /// Named outputs, in the order `Model::outputs` writes them.
     pub outputs: &'static [&'static str],
+    /// The unit of each output as declared (`"m"`, `"rad"`; empty when none was declared).
+    pub output_units: &'static [&'static str],
     /// Runtime parameters, in the order of `Model::param`/`Model::set_param` indices.
     pub parameters: &'static [ParamInfo],
 }
@@ -43,6 +45,10 @@ impl ModelInfo {
     /// Index of an output by name.
     pub fn output_index(&self, name: &str) -> Option<usize> {
         self.outputs.iter().position(|o| o == &name)
+    }
+    /// The declared unit of an output (empty when none was declared or the output is unknown).
+    pub fn output_unit(&self, name: &str) -> &'static str {
+        self.output_index(name).and_then(|i| self.output_units.get(i)).copied().unwrap_or("")
     }
 }
 

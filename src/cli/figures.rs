@@ -324,8 +324,9 @@ mod tests {
     struct MockMcPherson<const V: u8>(QuarterCar<f64>);
 
     const OUTPUTS: &[&str] = &["yc", "beta", "theta", "l", "ytl"];
-    const INFO_A: ModelInfo = ModelInfo { name: "mcpherson-paper", outputs: OUTPUTS, ..QUARTER };
-    const INFO_B: ModelInfo = ModelInfo { name: "mcpherson-exact", outputs: OUTPUTS, ..QUARTER };
+    const UNITS: &[&str] = &["m", "rad", "rad", "m", "m"];
+    const INFO_A: ModelInfo = ModelInfo { name: "mcpherson-paper", outputs: OUTPUTS, output_units: UNITS, ..QUARTER };
+    const INFO_B: ModelInfo = ModelInfo { name: "mcpherson-exact", outputs: OUTPUTS, output_units: UNITS, ..QUARTER };
     const QUARTER: ModelInfo = mechgen_runtime::models::QUARTER_CAR_INFO;
 
     impl<const V: u8> Model<f64> for MockMcPherson<V> {

@@ -160,6 +160,7 @@ fn header(cx: &Ctx<'_>, rhs_ops: &crate::lower::OpCount) -> Result<TokenStream, 
     let coord_names: Vec<String> = m.coords.iter().map(|&x| pool.symbol(x).name.clone()).collect();
     let input_names: Vec<String> = m.inputs.iter().map(|&x| pool.symbol(x).name.clone()).collect();
     let output_names: Vec<String> = c.derivation.outputs.iter().map(|(o, _)| o.clone()).collect();
+    let output_units: Vec<String> = m.outputs.iter().map(|o| o.unit.clone()).collect();
     let dep_names: Vec<String> = c.derivation.dependents.iter().map(|&(d, _)| pool.symbol(d).name.clone()).collect();
     let defaults: Vec<Literal> = m.params.iter().map(|p| f64_literal(p.default)).collect::<Result<_, _>>()?;
     let pinfo: Vec<TokenStream> = m
@@ -206,6 +207,8 @@ fn header(cx: &Ctx<'_>, rhs_ops: &crate::lower::OpCount) -> Result<TokenStream, 
         pub const INPUT_NAMES: [&str; #nu_l] = [#(#input_names),*];
         /// Names of the outputs.
         pub const OUTPUT_NAMES: [&str; #nout_l] = [#(#output_names),*];
+        /// Units of the outputs as declared (empty where none was declared).
+        pub const OUTPUT_UNITS: [&str; #nout_l] = [#(#output_units),*];
         /// Names of the dependent coordinates.
         pub const DEPENDENT_NAMES: [&str; #ndep_l] = [#(#dep_names),*];
         /// The parameters.
@@ -216,6 +219,7 @@ fn header(cx: &Ctx<'_>, rhs_ops: &crate::lower::OpCount) -> Result<TokenStream, 
             coordinates: &COORDINATE_NAMES,
             inputs: &INPUT_NAMES,
             outputs: &OUTPUT_NAMES,
+            output_units: &OUTPUT_UNITS,
             parameters: &PARAMETERS,
         };
     })

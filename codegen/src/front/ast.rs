@@ -69,6 +69,8 @@ pub struct ParamDecl {
 pub struct NamedExpr {
     /// Name.
     pub name: Name,
+    /// Unit as written (`output l: "m" = ...`; empty when none is given).
+    pub unit: String,
     /// Definition.
     pub expr: Source,
     /// The doc comment.

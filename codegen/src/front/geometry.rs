@@ -60,17 +60,17 @@ let a_ic = (-(YM0 - YQ0)*NZ + NY*(ZM - ZQ))/det_ic;
 kinetic = 1/2*ms*zs_dot^2 + 1/2*mu*(YC_dot^2 + zu_dot^2) + 1/2*IC*beta_dot^2;
 potential = 1/2*ks*l^2 + 1/2*kt*Zt^2 + 1/2*ktl*Ytl^2;
 dissipation = 1/2*bs*l_dot^2 + 1/2*bt*Zt_dot^2;
-output yc = YC;
-output beta = beta;
-output theta = theta;
-output l = l;
-output ytl = Ytl;
-output yc_shift = YC - YC0;
-output strut_length = l + LTM;
-output motion_ratio = d(l, zu);
-output wheel_rate = d(ks*l*d(l, zu), zu);
-output ic_y = YQ0 + a_ic*(YP - YQ0);
-output ic_z = ZQ + a_ic*(ZP - ZQ);
+output yc: "m" = YC;
+output beta: "rad" = beta;
+output theta: "rad" = theta;
+output l: "m" = l;
+output ytl: "m" = Ytl;
+output yc_shift: "m" = YC - YC0;
+output strut_length: "m" = l + LTM;
+output motion_ratio: "1" = d(l, zu);
+output wheel_rate: "N/m" = d(ks*l*d(l, zu), zu);
+output ic_y: "m" = YQ0 + a_ic*(YP - YQ0);
+output ic_z: "m" = ZQ + a_ic*(ZP - ZQ);
 "#;
 
 /// The declaration items of a McPherson geometry with the given hardpoints (`points[i]` is the text of

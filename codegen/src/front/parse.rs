@@ -328,7 +328,7 @@ impl Statements<'_> {
             self.geometry(input, d, k.span)?;
         } else if la.peek(kw::output) {
             let k: kw::output = input.parse()?;
-            let named = self.named(input, k.span, doc)?;
+            let named = self.named_with_unit(input, k.span, doc)?;
             d.outputs.push(named);
         } else {
             return Err(la.error());
@@ -341,7 +341,21 @@ impl Statements<'_> {
         let name = self.ident(input)?;
         input.parse::<Token![=]>()?;
         let expr = self.expr(input, false, at)?;
-        Ok(NamedExpr { name, expr, doc })
+        Ok(NamedExpr { name, unit: String::new(), expr, doc })
+    }
+
+    /// `NAME [: "unit"] = expression` after a keyword at `at`.
+    fn named_with_unit(&mut self, input: ParseStream, at: Span, doc: String) -> syn::Result<NamedExpr> {
+        let name = self.ident(input)?;
+        let unit = if input.peek(Token![:]) {
+            input.parse::<Token![:]>()?;
+            input.parse::<LitStr>()?.value()
+        } else {
+            String::new()
+        };
+        input.parse::<Token![=]>()?;
+        let expr = self.expr(input, false, at)?;
+        Ok(NamedExpr { name, unit, expr, doc })
     }
 
     /// `dependent x [= design], y [= design], ...`.

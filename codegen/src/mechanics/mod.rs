@@ -44,6 +44,8 @@ pub struct Param {
 pub struct Output {
     /// Name.
     pub name: String,
+    /// Unit as declared (empty when none).
+    pub unit: String,
     /// Expression.
     pub expr: ExprId,
     /// Description.

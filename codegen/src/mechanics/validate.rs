@@ -330,7 +330,13 @@ fn outputs(b: &mut Builder, decl: &Declaration) -> Vec<Output> {
             continue;
         }
         if let Some(e) = e {
-            outputs.push(Output { name: o.name.text.clone(), expr: e, doc: o.doc.clone(), loc: o.name.loc });
+            outputs.push(Output {
+                name: o.name.text.clone(),
+                unit: o.unit.clone(),
+                expr: e,
+                doc: o.doc.clone(),
+                loc: o.name.loc,
+            });
         }
     }
     outputs

@@ -47,6 +47,7 @@ pub const QUARTER_CAR_INFO: ModelInfo = ModelInfo {
     coordinates: &["zs", "zu"],
     inputs: &["zr"],
     outputs: &["suspension_deflection", "tyre_deflection", "tyre_force"],
+    output_units: &["m", "m", "N"],
     parameters: &QUARTER_CAR_PARAMS,
 };
 
