@@ -15,7 +15,7 @@ use crate::scalar::Scalar;
 /// mu zu'' =  ks (zs - zu) + cs (zs' - zu') - kt (zu - zr) - ct (zu' - zr')
 /// ```
 ///
-/// The defaults are Table II of the paper (EQUATIONS.md section 9), without tyre damping.
+/// The defaults are Table II of the paper (docs/mcpherson.md#table-ii-parameters), without tyre damping.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QuarterCar<S = f64> {
     /// Sprung mass (kg).

@@ -10,7 +10,7 @@ use super::input::{Road, first_after};
 ///
 /// The height jumps, so its derivative is 0 everywhere except at the jumps, which are the breakpoints.
 /// At a jump time `eval` gives the value after the jump. The paper's input is
-/// `Pulse::new(0.05, 40.0, 15.0, 0.5)` (EQUATIONS.md section 10), with instantaneous edges.
+/// `Pulse::new(0.05, 40.0, 15.0, 0.5)` (docs/mcpherson.md#road-input), with instantaneous edges.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pulse {
     amplitude: f64,

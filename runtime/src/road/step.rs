@@ -1,4 +1,4 @@
-//! Smooth steps: Adams' cubic `STEP` and the quintic `STEP5` (EQUATIONS.md section 10, eq. (41)).
+//! Smooth steps: Adams' cubic `STEP` and the quintic `STEP5` (docs/mcpherson.md#road-input, the paper's Eq. (41)).
 
 use super::error::{InvalidRoad, finite};
 use super::input::{Road, first_after};

@@ -55,7 +55,7 @@ impl Road for Sum {
 }
 
 /// The paper's road, eq. (41) in metres: `STEP(t, 15, 0, 15.01, 0.05) + STEP(t, 35, 0, 35.01, -0.05)`
-/// (EQUATIONS.md section 10): a 50 mm rise at 15 s, back down at 35 s.
+/// (docs/mcpherson.md#road-input): a 50 mm rise at 15 s, back down at 35 s.
 pub fn paper() -> Sum {
     let mut sum = Sum::default();
     // Both steps have finite parameters with t1 > t0, so construction cannot fail; a failure would be
