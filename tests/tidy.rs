@@ -1,6 +1,6 @@
-//! Repository rules of the symbolic core, checked as ordinary tests (rust-analyzer's tidy): the data
-//! flows one way through the pipeline (front → mechanics → lower → emit), the derivation knows no
-//! syntax, every module says what it is for, and rooms stay small.
+//! Repository rules, checked as ordinary tests (rust-analyzer's tidy): in the symbolic core the data
+//! flows one way through the pipeline (front → mechanics → lower → emit) and the derivation knows no
+//! syntax; in the core and the runtime every module says what it is for and rooms stay small.
 
 use std::path::{Path, PathBuf};
 
@@ -18,8 +18,9 @@ fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-fn all_sources() -> Vec<(String, String)> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+/// The sources of the symbolic core (`codegen/src`) or the runtime (`runtime/src`), by path relative to it.
+fn sources_of(krate: &str) -> Vec<(String, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(krate).join("src");
     let mut files = Vec::new();
     sources(&root, &mut files);
     files.sort();
@@ -56,7 +57,7 @@ fn crate_paths(text: &str) -> Vec<String> {
 #[test]
 fn no_stage_imports_a_later_stage() {
     let mut violations = Vec::new();
-    for (rel, text) in all_sources() {
+    for (rel, text) in sources_of("codegen") {
         let Some(stage) = stage_of(&rel) else { continue };
         for module in crate_paths(&text) {
             if let Some(other) = STAGES.iter().position(|s| *s == module)
@@ -75,7 +76,7 @@ fn no_stage_imports_a_later_stage() {
 #[test]
 fn derivation_and_lowering_know_no_syntax() {
     let mut violations = Vec::new();
-    for (rel, text) in all_sources() {
+    for (rel, text) in sources_of("codegen") {
         let Some(stage) = stage_of(&rel) else { continue };
         if !matches!(STAGES[stage], "mechanics" | "lower") {
             continue;
@@ -91,9 +92,11 @@ fn derivation_and_lowering_know_no_syntax() {
 
 #[test]
 fn every_module_says_what_it_is_for() {
-    let missing: Vec<String> =
-        all_sources().into_iter().filter(|(_, t)| !t.starts_with("//!")).map(|(rel, _)| rel).collect();
-    assert!(missing.is_empty(), "files without a `//!` module doc: {missing:?}");
+    for krate in ["codegen", "runtime"] {
+        let missing: Vec<String> =
+            sources_of(krate).into_iter().filter(|(_, t)| !t.starts_with("//!")).map(|(rel, _)| rel).collect();
+        assert!(missing.is_empty(), "{krate}: files without a `//!` module doc: {missing:?}");
+    }
 }
 
 /// Lengths of the functions of a file: `(name, first line, lines)`, by brace matching from each `fn`.
@@ -138,7 +141,7 @@ fn function_lengths(text: &str) -> Vec<(String, usize, usize)> {
 #[test]
 fn rooms_stay_small() {
     let mut violations = Vec::new();
-    for (rel, text) in all_sources() {
+    for (rel, text) in sources_of("codegen").into_iter().chain(sources_of("runtime")) {
         let n = text.lines().count();
         if n > 700 {
             violations.push(format!("{rel}: {n} lines (at most 700)"));
