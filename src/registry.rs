@@ -83,7 +83,8 @@ pub trait DynModel {
     /// The value of the parameter called `name`.
     fn param(&self, name: &str) -> Result<f64, UnknownParameter>;
 
-    /// Sets the parameter called `name` (derived parameter groupings follow).
+    /// Sets the parameter called `name` (derived parameter groupings follow); refuses a value that is not
+    /// finite or is outside the parameter's declared range.
     fn set_param(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter>;
 
     /// A boxed copy with the same parameter values.
@@ -131,6 +132,7 @@ impl<M: Model<f64> + Clone + Default + 'static> DynModel for M {
 
     fn set_param(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
         let index = param_index(M::INFO, name)?;
+        M::INFO.parameters[index].check(value).map_err(UnknownParameter::OutOfRange)?;
         <M as Model<f64>>::set_param(self, index, value);
         Ok(())
     }
@@ -168,7 +170,7 @@ impl fmt::Debug for dyn DynModel {
 }
 
 fn param_index(info: &'static ModelInfo, name: &str) -> Result<usize, UnknownParameter> {
-    info.param_index(name).ok_or_else(|| UnknownParameter { info, name: name.to_string() })
+    info.param_index(name).ok_or_else(|| UnknownParameter::Unknown { info, name: name.to_string() })
 }
 
 /// A model that reports its time to an observer: the wrapper is generic, so its `INFO` is the wrapped
@@ -312,19 +314,29 @@ impl fmt::Display for UnknownModel {
 
 impl std::error::Error for UnknownModel {}
 
-/// A model has no parameter of the requested name.
+/// A model has no parameter of the requested name, or the value is outside the parameter's range.
 #[derive(Clone, Debug, PartialEq)]
-pub struct UnknownParameter {
-    /// The model asked.
-    pub info: &'static ModelInfo,
-    /// The name asked for.
-    pub name: String,
+pub enum UnknownParameter {
+    /// No parameter of that name.
+    Unknown {
+        /// The model asked.
+        info: &'static ModelInfo,
+        /// The name asked for.
+        name: String,
+    },
+    /// The value is not finite or outside the declared range.
+    OutOfRange(mechgen_runtime::ParamOutOfRange),
 }
 
 impl fmt::Display for UnknownParameter {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let known: Vec<&str> = self.info.parameters.iter().map(|p| p.name).collect();
-        write!(f, "model `{}` has no parameter `{}` (parameters: {})", self.info.name, self.name, known.join(", "))
+        match self {
+            Self::Unknown { info, name } => {
+                let known: Vec<&str> = info.parameters.iter().map(|p| p.name).collect();
+                write!(f, "model `{}` has no parameter `{name}` (parameters: {})", info.name, known.join(", "))
+            }
+            Self::OutOfRange(e) => write!(f, "{e}"),
+        }
     }
 }
 

@@ -244,7 +244,7 @@ fn a_failing_sample_is_reported_with_its_index_and_time_and_leaves_the_others_al
     let ms = mcpherson_paper::INFO.param_index("ms").unwrap();
     let o = BatchOptions { chunk: 8, threads: 2, ..options(12, 0.3, MetricSet::ALL) };
     let good = |i: usize, v: &mut [f64]| Variation::apply(&vary, SEED, i, v);
-    // Sample 6 gets a negative sprung mass: its mass matrix is not positive definite from the start.
+    // Sample 6 gets a negative sprung mass: outside the range of a mass, so it does not run.
     let bad = |i: usize, v: &mut [f64]| {
         Variation::apply(&vary, SEED, i, v);
         if i == 6 {
@@ -257,9 +257,10 @@ fn a_failing_sample_is_reported_with_its_index_and_time_and_leaves_the_others_al
     let failures: Vec<_> = out.failures().collect();
     assert_eq!(failures.len(), 1);
     let f = failures[0];
-    assert_eq!((f.sample, f.t, f.status), (6, 0.0, Status::SINGULAR));
+    assert_eq!((f.sample, f.t), (6, 0.0));
+    assert_eq!(f.parameter.map(|p| (p.name, p.value)), Some(("ms", -400.0)));
     assert_eq!(f.state, vec![0.0; 4]);
-    assert!(f.to_string().starts_with("sample 6 failed after t = 0 s (singular pose or mass matrix)"), "{f}");
+    assert_eq!(f.to_string(), "sample 6 did not run: parameter `ms` = -400 is outside its range (0, inf)");
     let (mut a, mut b) = (bits(&reference), bits(&out));
     drop((a.remove(6), b.remove(6)));
     assert_eq!(a, b, "the other samples are the same bits with and without the failure");

@@ -572,8 +572,8 @@ fn montecarlo_lists_failed_samples_and_exits_with_status_1() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.starts_with("error: ") && err.contains("samples failed numerically"), "{err}");
-    assert!(err.contains("failed after t = 0 s (singular pose or mass matrix)"), "{err}");
+    assert!(err.starts_with("error: ") && err.contains("samples failed (the outputs list them)"), "{err}");
+    assert!(err.contains("did not run: parameter `ms` = -") && err.contains("is outside its range (0, inf)"), "{err}");
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("mc.json")).unwrap()).unwrap();
     let failures = s["failures"].as_u64().unwrap();
     assert!(failures > 0 && failures < 16, "{failures}");

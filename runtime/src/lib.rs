@@ -51,7 +51,7 @@ mod system;
 pub mod testing;
 
 pub use integrate::IntegrateError;
-pub use model::{MAX_STEP_COORDINATES, Model, ModelInfo, ParamInfo, Status};
+pub use model::{MAX_STEP_COORDINATES, Model, ModelInfo, ParamInfo, ParamOutOfRange, ParamRange, Status};
 pub use scalar::Scalar;
 #[cfg(feature = "std")]
 pub use simulate::{Method, SimError, SimOptions, Trajectory, simulate};

@@ -18,6 +18,81 @@ pub struct ParamInfo {
     pub doc: &'static str,
     /// Declared default value.
     pub default: f64,
+    /// The values the parameter may take.
+    pub range: ParamRange,
+}
+
+impl ParamInfo {
+    /// `Ok` when `value` is a finite value inside the parameter's range, else the reason, one line.
+    pub fn check(&self, value: f64) -> Result<(), ParamOutOfRange> {
+        if value.is_finite() && self.range.contains(value) {
+            Ok(())
+        } else {
+            Err(ParamOutOfRange { name: self.name, value, range: self.range })
+        }
+    }
+}
+
+/// An interval of parameter values: `(0, inf)` for a mass, `[0, 1]`, or every finite value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamRange {
+    /// Lower bound (`-inf` for none).
+    pub lo: f64,
+    /// Upper bound (`inf` for none).
+    pub hi: f64,
+    /// Whether the lower bound itself is excluded.
+    pub lo_open: bool,
+    /// Whether the upper bound itself is excluded.
+    pub hi_open: bool,
+}
+
+impl ParamRange {
+    /// Every finite value.
+    pub const ANY: ParamRange = ParamRange { lo: f64::NEG_INFINITY, hi: f64::INFINITY, lo_open: true, hi_open: true };
+    /// The positive values `(0, inf)`.
+    pub const POSITIVE: ParamRange = ParamRange { lo: 0.0, hi: f64::INFINITY, lo_open: true, hi_open: true };
+    /// The values that are not negative `[0, inf)`.
+    pub const NON_NEGATIVE: ParamRange = ParamRange { lo: 0.0, hi: f64::INFINITY, lo_open: false, hi_open: true };
+
+    /// True when `value` is inside (NaN is not).
+    pub fn contains(&self, value: f64) -> bool {
+        let above = if self.lo_open { value > self.lo } else { value >= self.lo };
+        let below = if self.hi_open { value < self.hi } else { value <= self.hi };
+        above && below
+    }
+}
+
+impl fmt::Display for ParamRange {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(if self.lo_open { "(" } else { "[" })?;
+        write_bound(f, self.lo)?;
+        f.write_str(", ")?;
+        write_bound(f, self.hi)?;
+        f.write_str(if self.hi_open { ")" } else { "]" })
+    }
+}
+
+/// A bound as the declaration language writes it (`inf`, `-inf`, or the number).
+fn write_bound(f: &mut fmt::Formatter<'_>, v: f64) -> fmt::Result {
+    if v == f64::INFINITY {
+        f.write_str("inf")
+    } else if v == f64::NEG_INFINITY {
+        f.write_str("-inf")
+    } else {
+        write!(f, "{v}")
+    }
+}
+
+/// A parameter value outside its declared range.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("parameter `{name}` = {value} is outside its range {range}")]
+pub struct ParamOutOfRange {
+    /// The parameter.
+    pub name: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// Its range.
+    pub range: ParamRange,
 }
 
 /// Static description of a model: what its slices mean.

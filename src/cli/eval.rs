@@ -162,6 +162,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                     let known: Vec<&str> = mech.params.iter().map(|p| p.name.as_str()).collect();
                     CliError::input(format!("unknown parameter `{n}` (parameters: {})", known.join(", ")))
                 })?;
+                let p = &mech.params[i];
+                if !p.range.contains(*v) {
+                    return Err(CliError::input(format!("parameter `{n}` = {v} is outside its range {}", p.range)));
+                }
                 params[i] = *v;
             }
             let name = |s| mech.pool.symbol(s).name.clone();

@@ -54,7 +54,7 @@ Metrics (--metrics, default: all the model supports), over the steps after --war
   camber_rms             RMS of beta less its start value (rad)
 Every run starts at rest at zero; --warmup 2 leaves the start-up out of the metrics.
 
-Exit status 1 when some samples failed numerically; the outputs are still written and list them.";
+Exit status 1 when some samples failed (numerically, or a parameter draw outside its range); the outputs are still written and list them.";
 
 /// Arguments of `mechgen montecarlo`.
 #[derive(Debug, clap::Args)]
@@ -195,7 +195,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     ));
     match out.failures().next() {
         Some(first) => Err(CliError::Numerical(format!(
-            "{failures} of {} samples failed numerically (the outputs list them); the first: {first}",
+            "{failures} of {} samples failed (the outputs list them); the first: {first}",
             args.samples
         ))),
         None => Ok(()),
@@ -424,7 +424,7 @@ fn summarize(
     let failed_samples = out
         .failures()
         .take(LISTED_FAILURES)
-        .map(|f| FailureSummary { sample: f.sample, t: f.t, status: f.status.name(), state: f.state.clone() })
+        .map(|f| FailureSummary { sample: f.sample, t: f.t, status: failure_name(f), state: f.state.clone() })
         .collect();
     let wall_s = wall.max(1e-9);
     Summary {
@@ -451,6 +451,12 @@ fn summarize(
             sample_steps_per_s: args.samples as f64 * out.steps as f64 / wall_s,
         },
     }
+}
+
+/// What a failed sample reports in the outputs: the model's status, or that a parameter draw was outside
+/// its range (the sample did not run).
+fn failure_name(f: &mechgen::runtime::batch::SampleFailure) -> &'static str {
+    if f.parameter.is_some() { "parameter outside its range" } else { f.status.name() }
 }
 
 /// One row per sample: index, the varied parameters, the metrics, the status and the failure time.
@@ -485,7 +491,7 @@ fn per_sample_csv(entry: &ModelEntry, base: &[f64], variations: &[Variation], se
             }
             Err(f) => {
                 text.push_str(&",".repeat(out.metrics.len()));
-                text.push_str(&format!(",{},{}\n", f.status.name(), exact(f.t)));
+                text.push_str(&format!(",{},{}\n", failure_name(f), exact(f.t)));
             }
         }
     }

@@ -163,15 +163,25 @@ fn header(cx: &Ctx<'_>, rhs_ops: &crate::lower::OpCount) -> Result<TokenStream, 
     let output_units: Vec<String> = m.outputs.iter().map(|o| o.unit.clone()).collect();
     let dep_names: Vec<String> = c.derivation.dependents.iter().map(|&(d, _)| pool.symbol(d).name.clone()).collect();
     let defaults: Vec<Literal> = m.params.iter().map(|p| f64_literal(p.default)).collect::<Result<_, _>>()?;
-    let pinfo: Vec<TokenStream> = m
-        .params
-        .iter()
-        .zip(&defaults)
-        .map(|(p, d)| {
-            let (name, unit, doc) = (&p.name, &p.unit, &p.doc);
-            quote!(#rt::ParamInfo { name: #name, unit: #unit, doc: #doc, default: #d })
+    let bound = |v: f64| -> Result<TokenStream, EmitError> {
+        Ok(match v {
+            f64::INFINITY => quote!(f64::INFINITY),
+            f64::NEG_INFINITY => quote!(f64::NEG_INFINITY),
+            v => {
+                let l = f64_literal(v)?;
+                quote!(#l)
+            }
         })
-        .collect();
+    };
+    let mut pinfo: Vec<TokenStream> = Vec::with_capacity(m.params.len());
+    for (p, d) in m.params.iter().zip(&defaults) {
+        let (name, unit, doc) = (&p.name, &p.unit, &p.doc);
+        let (lo, hi, open) = (bound(p.range.lo)?, bound(p.range.hi)?, p.range.open);
+        pinfo.push(quote!(#rt::ParamInfo {
+            name: #name, unit: #unit, doc: #doc, default: #d,
+            range: #rt::ParamRange { lo: #lo, hi: #hi, lo_open: #open, hi_open: #open },
+        }));
+    }
     let display = &m.display_name;
     let rhs_ops_text = rhs_ops.to_string();
     let (adds, muls, divs, sqrts, trigs) = (rhs_ops.add, rhs_ops.mul, rhs_ops.div, rhs_ops.sqrt, rhs_ops.trig);

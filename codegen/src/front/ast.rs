@@ -60,8 +60,23 @@ pub struct ParamDecl {
     pub unit: String,
     /// Default value (a constant expression).
     pub default: Source,
+    /// Its declared range, `in (lo, hi)` (open) or `in [lo, hi]` (closed).
+    pub range: Option<RangeDecl>,
     /// The doc comment.
     pub doc: String,
+}
+
+/// A declared interval of parameter values.
+#[derive(Clone, Debug)]
+pub struct RangeDecl {
+    /// Lower bound (a constant expression, or `-inf`).
+    pub lo: Source,
+    /// Upper bound (a constant expression, or `inf`).
+    pub hi: Source,
+    /// Parentheses (bounds excluded) or brackets (bounds included).
+    pub open: bool,
+    /// Where it was written.
+    pub loc: Loc,
 }
 
 /// A named expression: a constant, an intermediate, a force or an output.

@@ -26,7 +26,9 @@ use syn::parse::{ParseStream, Parser as _};
 use syn::{Ident, LitStr, Token};
 
 use super::Spans;
-use super::ast::{Constraint, Declaration, DomainDecl, Energy, Name, NamedExpr, OptionDecl, ParamDecl, Source};
+use super::ast::{
+    Constraint, Declaration, DomainDecl, Energy, Name, NamedExpr, OptionDecl, ParamDecl, RangeDecl, Source,
+};
 use crate::loc::Loc;
 
 mod kw {
@@ -151,6 +153,33 @@ impl Statements<'_> {
             return Err(syn::Error::new(dots.spans[1], "expected the upper bound of the range (`in LO..HI`)"));
         }
         Ok(DomainDecl { expr, lo: self.source(&lo), hi: self.source(&hi), loc })
+    }
+
+    /// `in (LO, HI)` or `in [LO, HI]` after a parameter's default.
+    fn param_range(&mut self, input: ParseStream) -> syn::Result<RangeDecl> {
+        let k: Token![in] = input.parse()?;
+        let group: proc_macro2::Group = match input.parse::<TokenTree>() {
+            Ok(TokenTree::Group(g)) if matches!(g.delimiter(), Delimiter::Parenthesis | Delimiter::Bracket) => g,
+            _ => {
+                return Err(syn::Error::new(
+                    k.span,
+                    "expected a range after `in`: `(lo, hi)` excludes its bounds, `[lo, hi]` includes them (`inf` for none)",
+                ));
+            }
+        };
+        let open = group.delimiter() == Delimiter::Parenthesis;
+        let loc = self.spans.at(group.span());
+        let bounds = |input: ParseStream| -> syn::Result<(Vec<TokenTree>, Vec<TokenTree>)> {
+            let lo = tokens_until(input, Stops { comma: true, ..Stops::default() })?;
+            input.parse::<Token![,]>()?;
+            let hi = tokens_until(input, Stops::default())?;
+            Ok((lo, hi))
+        };
+        let (lo, hi) = bounds.parse2(group.stream())?;
+        if lo.is_empty() || hi.is_empty() {
+            return Err(syn::Error::new(group.span(), "expected two bounds: `(lo, hi)` or `[lo, hi]`"));
+        }
+        Ok(RangeDecl { lo: self.source(&lo), hi: self.source(&hi), open, loc })
     }
 
     /// `coordinates q1 [in LO..HI], q2 [in LO..HI], ...`.
@@ -295,8 +324,13 @@ impl Statements<'_> {
                 String::new()
             };
             input.parse::<Token![=]>()?;
-            let default = self.expr(input, false, k.span)?;
-            d.params.push(ParamDecl { name, unit, default, doc });
+            let tokens = tokens_until(input, Stops { keyword_in: true, ..Stops::default() })?;
+            if tokens.is_empty() {
+                return Err(syn::Error::new(k.span, "expected an expression"));
+            }
+            let default = self.source(&tokens);
+            let range = if input.peek(Token![in]) { Some(self.param_range(input)?) } else { None };
+            d.params.push(ParamDecl { name, unit, default, range, doc });
         } else if la.peek(kw::constant) {
             let k: kw::constant = input.parse()?;
             let named = self.named(input, k.span, doc)?;

@@ -129,6 +129,29 @@ pub enum MechErrorKind {
     /// No kinetic energy.
     #[error("missing `kinetic = ...;`: the kinetic energy T is required")]
     MissingKinetic,
+    /// A parameter default outside its declared range.
+    #[error("the default {value} of `{name}` is outside its range {range}")]
+    DefaultOutsideRange {
+        /// The parameter.
+        name: String,
+        /// Its default.
+        value: f64,
+        /// Its range, as text.
+        range: String,
+    },
+    /// An empty parameter range.
+    #[error("the range {0} is empty: the lower bound must be below the upper bound")]
+    EmptyParamRange(String),
+    /// A kinetic energy that is not positive definite at the design pose.
+    #[error(
+        "the kinetic energy is not positive definite at the design pose: the mass matrix has pivot {pivot} for `{coordinate}` (every coordinate needs a positive inertia; check the signs and the masses)"
+    )]
+    KineticNotPositive {
+        /// The coordinate whose pivot failed.
+        coordinate: String,
+        /// The pivot.
+        pivot: f64,
+    },
     /// A parameter default that is not a finite number.
     #[error("default of `{0}` is not a finite number")]
     DefaultNotFinite(String),

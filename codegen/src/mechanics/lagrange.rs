@@ -60,8 +60,52 @@ impl Mechanism {
             let h = if self.drop_velocity_products { self.drop_products(h)? } else { h };
             bias.push(h);
         }
+        self.check_positive_definite(&mass)?;
         let solved = self.solve_accelerations(&mass, &bias)?;
         Ok(Motion { mass, bias, accelerations: solved.accelerations, pivots: solved.pivots })
+    }
+
+    /// Refuses a kinetic energy that is not positive definite at the design pose (all coordinates,
+    /// velocities and inputs 0, parameters at their defaults): an `LDLᵀ` factorisation of the mass matrix
+    /// there must have positive pivots (relative to the largest diagonal entry). A matrix that cannot be
+    /// evaluated there is left to the run-time pivot check.
+    fn check_positive_definite(&self, mass: &[Vec<ExprId>]) -> Result<(), MechError> {
+        let params: Vec<(SymbolId, f64)> = self.params.iter().map(|p| (p.symbol, p.default)).collect();
+        let env = |s: SymbolId| -> Option<f64> {
+            if let Some(p) = params.iter().find(|p| p.0 == s) {
+                return Some(p.1);
+            }
+            let state = self.coords.contains(&s)
+                || self.vels.contains(&s)
+                || self.inputs.contains(&s)
+                || self.input_rates.contains(&s)
+                || s == self.time;
+            state.then_some(0.0)
+        };
+        let n = mass.len();
+        let entries: Vec<ExprId> = mass.iter().flatten().copied().collect();
+        let Ok(values) = crate::expr::eval::eval_many(&self.pool, &entries, &env) else { return Ok(()) };
+        if values.iter().any(|v| !v.is_finite()) {
+            return Ok(());
+        }
+        let m = |i: usize, j: usize| values[i * n + j];
+        let scale = (0..n).map(|i| m(i, i).abs()).fold(0.0, f64::max);
+        let mut l = vec![vec![0.0; n]; n];
+        let mut d = vec![0.0; n];
+        for j in 0..n {
+            d[j] = m(j, j) - (0..j).map(|k| l[j][k] * l[j][k] * d[k]).sum::<f64>();
+            if d[j] <= 1e-12 * scale {
+                let coordinate = self.name_of(self.coords[j]);
+                return Err(MechError::new(
+                    self.kinetic_loc,
+                    MechErrorKind::KineticNotPositive { coordinate, pivot: d[j] },
+                ));
+            }
+            for i in j + 1..n {
+                l[i][j] = (m(i, j) - (0..j).map(|k| l[i][k] * l[j][k] * d[k]).sum::<f64>()) / d[j];
+            }
+        }
+        Ok(())
     }
 
     /// True when no entry of `mass` depends on the state (coordinates, velocities, inputs, time).

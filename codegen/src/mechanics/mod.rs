@@ -37,6 +37,43 @@ pub struct Param {
     pub doc: String,
     /// Default value.
     pub default: f64,
+    /// The values it may take.
+    pub range: ParamRange,
+}
+
+/// An interval of parameter values (`(0, inf)` for a mass).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamRange {
+    /// Lower bound (`-inf` for none).
+    pub lo: f64,
+    /// Upper bound (`inf` for none).
+    pub hi: f64,
+    /// Whether the bounds themselves are excluded.
+    pub open: bool,
+}
+
+impl ParamRange {
+    /// Every value.
+    pub const ANY: ParamRange = ParamRange { lo: f64::NEG_INFINITY, hi: f64::INFINITY, open: true };
+    /// The positive values.
+    pub const POSITIVE: ParamRange = ParamRange { lo: 0.0, hi: f64::INFINITY, open: true };
+
+    /// True when `v` is inside.
+    pub fn contains(&self, v: f64) -> bool {
+        if self.open { v > self.lo && v < self.hi } else { v >= self.lo && v <= self.hi }
+    }
+}
+
+impl std::fmt::Display for ParamRange {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let b = |v: f64| match v {
+            f64::INFINITY => "inf".to_string(),
+            f64::NEG_INFINITY => "-inf".to_string(),
+            v => v.to_string(),
+        };
+        let (l, r) = if self.open { ('(', ')') } else { ('[', ']') };
+        write!(f, "{l}{}, {}{r}", b(self.lo), b(self.hi))
+    }
 }
 
 /// A declared output.

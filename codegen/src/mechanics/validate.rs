@@ -4,9 +4,9 @@
 use std::collections::HashMap;
 
 use super::error::{Errors, MechError, MechErrorKind};
-use super::{Domain, Mechanism, Output, Param};
+use super::{Domain, Mechanism, Output, Param, ParamRange};
 use crate::expr::{ExprId, Pool, SymbolId, SymbolKind};
-use crate::front::ast::{Declaration, Energy, Name, OptionDecl, Source};
+use crate::front::ast::{Declaration, Energy, Name, OptionDecl, RangeDecl, Source};
 use crate::loc::Loc;
 
 /// π to 50 decimal places, the value of the built-in constant `pi`.
@@ -162,13 +162,23 @@ fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
         let Some(s) = b.declare(&p.name, SymbolKind::Parameter) else { continue };
         let Some(default) = default else { continue };
         let value = b.pool.fold_constants(default).ok().and_then(|v| b.pool.eval_exact_f64(v));
+        let range = match &p.range {
+            Some(r) => param_range(b, r),
+            None => Some(default_range(&p.unit)),
+        };
+        let Some(range) = range else { continue };
         match value {
+            Some(v) if v.is_finite() && !range.contains(v) => b.errors.at(
+                p.default.loc,
+                MechErrorKind::DefaultOutsideRange { name: p.name.text.clone(), value: v, range: range.to_string() },
+            ),
             Some(v) if v.is_finite() => params.push(Param {
                 symbol: s,
                 name: p.name.text.clone(),
                 unit: p.unit.clone(),
                 doc: p.doc.clone(),
                 default: v,
+                range,
             }),
             Some(_) => b.errors.at(p.default.loc, MechErrorKind::DefaultNotFinite(p.name.text.clone())),
             None => b.errors.at(p.default.loc, MechErrorKind::DefaultNotConstant(p.name.text.clone())),
@@ -263,6 +273,32 @@ fn options(b: &mut Builder, decl: &Declaration) -> (bool, Vec<SymbolId>) {
         }
     }
     (drop_velocity_products, small_angle)
+}
+
+/// The range of a parameter without a declared one: masses and inertias (units `kg`, `kg*m^2`) are
+/// positive, everything else may take any finite value.
+fn default_range(unit: &str) -> ParamRange {
+    let unit: String = unit.chars().filter(|c| !c.is_whitespace()).collect();
+    match unit.as_str() {
+        "kg" | "kg*m^2" | "kg*m2" | "kg.m^2" => ParamRange::POSITIVE,
+        _ => ParamRange::ANY,
+    }
+}
+
+/// A declared parameter range: bounds are constant expressions or `inf`, `-inf`.
+fn param_range(b: &mut Builder, r: &RangeDecl) -> Option<ParamRange> {
+    let mut value_of = |s: &Source| match s.text.replace(' ', "").as_str() {
+        "inf" | "+inf" => Some(f64::INFINITY),
+        "-inf" => Some(f64::NEG_INFINITY),
+        _ => bound(b, s),
+    };
+    let (lo, hi) = (value_of(&r.lo)?, value_of(&r.hi)?);
+    let range = ParamRange { lo, hi, open: r.open };
+    if !(lo < hi || (!r.open && lo == hi)) {
+        b.errors.at(r.loc, MechErrorKind::EmptyParamRange(range.to_string()));
+        return None;
+    }
+    Some(range)
 }
 
 /// A constant bound of a range, as `f64`.

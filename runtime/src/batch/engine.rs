@@ -12,7 +12,7 @@ use super::output::{BatchOutput, SampleFailure, SampleResult};
 use super::plan::Plan;
 use super::roads::SampleRoads;
 use crate::metrics::{MaxAbs, Rms, WkFilter};
-use crate::model::{MAX_STEP_COORDINATES, Model, Status};
+use crate::model::{MAX_STEP_COORDINATES, Model, ParamOutOfRange, Status};
 use crate::road::Road;
 use crate::scalar::Scalar;
 use crate::system::MAX_INPUTS;
@@ -215,11 +215,19 @@ where
                     roads.push(road);
                 }
             }
-            // Padding lanes (past the last sample) repeat lane 0: same parameters, same road.
-            for lane in 0..lanes {
+            // Padding lanes (past the last sample) repeat lane 0: same parameters, same road. A draw
+            // outside a parameter's range fails its sample; the lane computes with the defaults instead,
+            // so the other lanes are unaffected.
+            let mut refused: [Option<ParamOutOfRange>; MAX_LANES] = [None; MAX_LANES];
+            for (lane, refusal) in refused.iter_mut().enumerate().take(lanes) {
                 let values = &mut scratch.values[lane * np..(lane + 1) * np];
                 values.copy_from_slice(&defaults);
                 (self.params)(if lane < real { base + lane } else { base }, values);
+                let bad = M::INFO.parameters.iter().zip(values.iter()).find_map(|(p, &v)| p.check(v).err());
+                if let Some(e) = bad {
+                    values.copy_from_slice(&defaults);
+                    *refusal = Some(e);
+                }
             }
             let mut model = self.model.clone();
             let mut column = [0.0; MAX_LANES];
@@ -230,6 +238,11 @@ where
                 model.set_param(i, S::from_lanes(&column[..lanes]));
             }
             self.vector(&mut model, &roads, real, base, slots, &mut scratch);
+            for (lane, slot) in slots.iter_mut().enumerate() {
+                if let Some(e) = refused[lane] {
+                    *slot = Err(SampleFailure::parameter(base + lane, e, 2 * M::INFO.coordinates.len()));
+                }
+            }
         }
         Ok(())
     }
@@ -387,6 +400,7 @@ where
                     t,
                     state: scratch.failed_states[lane * n2..(lane + 1) * n2].to_vec(),
                     status,
+                    parameter: None,
                 }),
                 (None, Some(acc)) => {
                     let mut values = SampleMetrics::NONE.values;

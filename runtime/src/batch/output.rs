@@ -4,11 +4,10 @@ use core::fmt;
 
 use super::metric::{Metric, MetricSet, SampleMetrics};
 use crate::metrics::Stats;
-use crate::model::Status;
+use crate::model::{ParamOutOfRange, Status};
 
 /// What went wrong with one sample.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("sample {sample} failed after t = {t} s ({status}); state there: [{}]", Numbers(state))]
+#[derive(Clone, Debug, PartialEq)]
 pub struct SampleFailure {
     /// Index of the sample in the batch.
     pub sample: usize,
@@ -19,7 +18,35 @@ pub struct SampleFailure {
     pub state: Vec<f64>,
     /// What the model reported (`NON_FINITE` also when the step gave a non-finite state).
     pub status: Status,
+    /// A parameter value drawn outside its range (the sample did not run).
+    pub parameter: Option<ParamOutOfRange>,
 }
+
+impl SampleFailure {
+    /// The failure of a sample whose parameter draw is outside its range (at the initial state, `n2`
+    /// state entries).
+    pub fn parameter(sample: usize, error: ParamOutOfRange, n2: usize) -> SampleFailure {
+        SampleFailure { sample, t: 0.0, state: vec![0.0; n2], status: Status::OK, parameter: Some(error) }
+    }
+}
+
+impl fmt::Display for SampleFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.parameter {
+            Some(e) => write!(f, "sample {} did not run: {e}", self.sample),
+            None => write!(
+                f,
+                "sample {} failed after t = {} s ({}); state there: [{}]",
+                self.sample,
+                self.t,
+                self.status,
+                Numbers(&self.state)
+            ),
+        }
+    }
+}
+
+impl core::error::Error for SampleFailure {}
 
 /// Numbers separated by `, `, as a message lists a state.
 struct Numbers<'a>(&'a [f64]);
@@ -80,7 +107,8 @@ mod tests {
 
     #[test]
     fn a_failure_is_one_line_naming_the_sample_time_status_and_state() {
-        let failure = SampleFailure { sample: 3, t: 0.5, state: vec![1.0, -2.5], status: Status::NON_FINITE };
+        let failure =
+            SampleFailure { sample: 3, t: 0.5, state: vec![1.0, -2.5], status: Status::NON_FINITE, parameter: None };
         assert_eq!(failure.to_string(), "sample 3 failed after t = 0.5 s (non-finite result); state there: [1, -2.5]");
         let failure = SampleFailure { state: Vec::new(), status: Status::SINGULAR, ..failure };
         assert_eq!(

@@ -3,7 +3,7 @@
 
 use core::f64::consts::PI;
 
-use crate::model::{Model, ModelInfo, ParamInfo, Status};
+use crate::model::{Model, ModelInfo, ParamInfo, ParamRange, Status};
 use crate::scalar::Scalar;
 
 /// The linear quarter car: sprung mass `ms` on a spring `ks` and damper `cs` over the unsprung mass
@@ -33,12 +33,12 @@ pub struct QuarterCar<S = f64> {
 }
 
 const QUARTER_CAR_PARAMS: [ParamInfo; 6] = [
-    ParamInfo { name: "ms", unit: "kg", doc: "sprung mass", default: 439.4 },
-    ParamInfo { name: "mu", unit: "kg", doc: "unsprung mass", default: 42.3 },
-    ParamInfo { name: "ks", unit: "N/m", doc: "suspension stiffness", default: 38404.0 },
-    ParamInfo { name: "cs", unit: "N*s/m", doc: "suspension damping", default: 3593.4 },
-    ParamInfo { name: "kt", unit: "N/m", doc: "tyre stiffness", default: 310000.0 },
-    ParamInfo { name: "ct", unit: "N*s/m", doc: "tyre damping", default: 0.0 },
+    ParamInfo { name: "ms", unit: "kg", doc: "sprung mass", default: 439.4, range: ParamRange::POSITIVE },
+    ParamInfo { name: "mu", unit: "kg", doc: "unsprung mass", default: 42.3, range: ParamRange::POSITIVE },
+    ParamInfo { name: "ks", unit: "N/m", doc: "suspension stiffness", default: 38404.0, range: ParamRange::ANY },
+    ParamInfo { name: "cs", unit: "N*s/m", doc: "suspension damping", default: 3593.4, range: ParamRange::ANY },
+    ParamInfo { name: "kt", unit: "N/m", doc: "tyre stiffness", default: 310000.0, range: ParamRange::ANY },
+    ParamInfo { name: "ct", unit: "N*s/m", doc: "tyre damping", default: 0.0, range: ParamRange::ANY },
 ];
 
 /// What the slices of [`QuarterCar`] mean.
