@@ -30,8 +30,8 @@ pub mod testing;
 pub use emit::{EmitError, EmitOptions, emit_array_fn, emit_module, emit_statements, pretty};
 pub use expr::eval::{EvalError, eval_dag, eval_many};
 pub use expr::{
-    AlgebraError, DisplayExpr, ExprId, Func, Node, ParseError, ParseErrorKind, Pool, Rational, Symbol, SymbolId,
-    SymbolKind, display_rational, int, ratio,
+    AlgebraError, DisplayExpr, ExprId, Func, MAX_DEPTH, Node, ParseError, ParseErrorKind, Pool, Rational, Symbol,
+    SymbolId, SymbolKind, display_rational, int, ratio, short_rational,
 };
 pub use loc::Loc;
 pub use lower::{
@@ -42,4 +42,4 @@ pub use mechanics::{
     Certificate, Derivation, Domain, LINE_SAMPLES, MAX_STEPS, MechError, MechErrorKind, Mechanism, Output, Param,
     ParamRange, Pose, StartKind, TOLERANCE, WARM_ITERATIONS,
 };
-pub use pipeline::{FileError, compile, compile_file, expand, generate_file};
+pub use pipeline::{FileError, MAX_DECLARATION_BYTES, compile, compile_file, expand, generate_file};

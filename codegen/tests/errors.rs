@@ -165,3 +165,51 @@ fn evaluation_of_an_unbound_symbol() {
     let x = p.lookup("x").unwrap();
     assert_eq!(eval_dag(&p, e, &|s| (s == x).then_some(1.0)), Err(EvalError::Unbound("y".into())));
 }
+
+#[test]
+fn even_root_of_a_negative_number() {
+    let mut p = Pool::new();
+    let m = p.int(-4);
+    assert_eq!(p.pow(m, &mechgen_codegen::ratio(1, 2)), Err(AlgebraError::RootOfNegative));
+    assert_eq!(p.parse("sqrt(-2)").map_err(|e| e.kind), Err(ParseErrorKind::Algebra(AlgebraError::RootOfNegative)));
+    // Odd roots of negative numbers are real.
+    assert!(p.pow(m, &mechgen_codegen::ratio(1, 3)).is_ok());
+}
+
+#[test]
+fn nesting_deeper_than_the_limit() {
+    let mut p = Pool::new();
+    let limit = mechgen_codegen::MAX_DEPTH;
+    // At the limit the parser accepts; one level more, and far more, are refused without overflowing
+    // the stack, at the token where the limit is passed.
+    let nested = |n: usize| format!("{}x{}", "(".repeat(n), ")".repeat(n));
+    assert!(p.parse(&nested(limit - 1)).is_ok());
+    for n in [limit, 30_000] {
+        let e = p.parse(&nested(n)).unwrap_err();
+        assert_eq!(e.kind, ParseErrorKind::TooDeep, "{n}");
+        assert_eq!(e.span.start, limit, "{n}");
+    }
+    let signs = p.parse(&format!("{}x", "-".repeat(30_000))).unwrap_err();
+    assert_eq!(signs.kind, ParseErrorKind::TooDeep);
+    let powers = p.parse(&format!("x{}", "^2".repeat(30_000))).unwrap_err();
+    assert_eq!(powers.kind, ParseErrorKind::TooDeep);
+    assert_eq!(signs.kind.to_string(), format!("the expression is nested more than {limit} levels deep"));
+}
+
+#[test]
+fn the_file_door_refuses_pathological_nesting_and_size_before_tokenizing() {
+    let deep = format!("model m;\ncoordinates x;\nkinetic = {}x{};\n", "(".repeat(100_000), ")".repeat(100_000));
+    let errors = mechgen_codegen::compile_file(&deep, "deep.mech").map(|_| ()).unwrap_err();
+    assert_eq!((errors[0].line, errors[0].column), (3, 11 + 4 * mechgen_codegen::MAX_DEPTH));
+    assert!(errors[0].message.contains("nested more than"), "{}", errors[0]);
+    let big = " ".repeat(mechgen_codegen::MAX_DECLARATION_BYTES + 1);
+    let errors = mechgen_codegen::compile_file(&big, "big.mech").map(|_| ()).unwrap_err();
+    assert!(errors[0].message.starts_with("the declaration is 1048577 bytes"), "{}", errors[0]);
+}
+
+#[test]
+fn huge_constants_are_named_by_their_magnitude() {
+    let r = num_rational::BigRational::from_integer(num_traits::pow(BigInt::from(10), 600) * 4);
+    assert_eq!(mechgen_codegen::short_rational(&r), "of order 1e600");
+    assert_eq!(mechgen_codegen::short_rational(&mechgen_codegen::ratio(-3, 7)), "-3/7");
+}

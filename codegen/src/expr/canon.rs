@@ -258,6 +258,9 @@ impl Pool {
         if exponent.is_negative() && self.as_num(base).is_some_and(|r| r.is_zero()) {
             return Err(AlgebraError::DivisionByZero);
         }
+        if exponent.denom().is_even() && self.as_num(base).is_some_and(|r| r.is_negative()) {
+            return Err(AlgebraError::RootOfNegative);
+        }
         Ok(self.pow_unchecked(base, exponent))
     }
 

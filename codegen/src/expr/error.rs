@@ -14,6 +14,9 @@ pub enum AlgebraError {
     /// `ln` of an exact number that is not positive.
     #[error("logarithm of a non-positive number")]
     LogOfNonPositive,
+    /// An even root (a square root, say) of an exact negative number.
+    #[error("square root (or other even root) of a negative number")]
+    RootOfNegative,
     /// A constant whose value is not a finite number.
     #[error("constant `{name}` is not finite")]
     NonFiniteConstant {

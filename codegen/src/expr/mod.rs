@@ -21,8 +21,10 @@ use crate::hash::FxHashMap as HashMap;
 
 pub use display::DisplayExpr;
 pub use error::AlgebraError;
-pub use node::{ExprId, Func, Node, Rational, RebuildFn, Symbol, SymbolId, SymbolKind, display_rational, int, ratio};
-pub use parse::{ParseError, ParseErrorKind};
+pub use node::{
+    ExprId, Func, Node, Rational, RebuildFn, Symbol, SymbolId, SymbolKind, display_rational, int, ratio, short_rational,
+};
+pub use parse::{MAX_DEPTH, ParseError, ParseErrorKind};
 
 /// The store of all expressions and symbols of one derivation.
 #[derive(Clone, Debug)]

@@ -161,3 +161,16 @@ pub fn ratio(numer: i64, denom: i64) -> Rational {
 pub fn display_rational(r: &Rational) -> String {
     super::display::format_rational(r)
 }
+
+/// A rational for a message: its canonical text when short, else its order of magnitude (`of order
+/// 1e600`), so an error stays one readable line.
+pub fn short_rational(r: &Rational) -> String {
+    let text = display_rational(r);
+    if text.len() <= 32 {
+        return text;
+    }
+    let digits = |x: &BigInt| x.magnitude().to_string().len() as i64;
+    let exponent = digits(r.numer()) - digits(r.denom());
+    let sign = if r.numer().sign() == num_bigint::Sign::Minus { "-" } else { "" };
+    format!("of order {sign}1e{exponent}")
+}

@@ -43,7 +43,13 @@ pub enum ParseErrorKind {
     NotASymbol,
     /// An algebra failure while building the expression (division by an exact zero, ...).
     Algebra(AlgebraError),
+    /// Parentheses, calls, signs or powers nested deeper than [`MAX_DEPTH`].
+    TooDeep,
 }
+
+/// How deeply an expression may nest (parentheses, calls, unary signs, powers): the parser recurses
+/// once per level, so the limit bounds its stack.
+pub const MAX_DEPTH: usize = 256;
 
 /// A parse error and the byte range of the text it concerns.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -71,6 +77,7 @@ impl fmt::Display for ParseErrorKind {
             ParseErrorKind::NonConstantExponent => write!(f, "exponent must be an exact number"),
             ParseErrorKind::NotASymbol => write!(f, "the second argument of `d(e, x)` must be a symbol"),
             ParseErrorKind::Algebra(e) => write!(f, "{e}"),
+            ParseErrorKind::TooDeep => write!(f, "the expression is nested more than {MAX_DEPTH} levels deep"),
         }
     }
 }
@@ -177,6 +184,8 @@ struct Parser<'p, 'r> {
     pos: usize,
     end: usize,
     resolve: &'p mut Resolver<'r>,
+    /// The current nesting depth (levels of `unary`, through which every recursion passes).
+    depth: usize,
 }
 
 impl Pool {
@@ -191,7 +200,7 @@ impl Pool {
     /// Parses `text`, resolving names with `resolve`; a name it rejects is an `UnknownSymbol` error.
     pub fn parse_with(&mut self, text: &str, resolve: &mut Resolver<'_>) -> Result<ExprId, ParseError> {
         let toks = lex(text)?;
-        let mut p = Parser { pool: self, toks, pos: 0, end: text.len(), resolve };
+        let mut p = Parser { pool: self, toks, pos: 0, end: text.len(), resolve, depth: 0 };
         let e = p.expr()?;
         if let Some((t, span)) = p.toks.get(p.pos) {
             return Err(ParseError { kind: ParseErrorKind::UnexpectedToken(tok_text(t)), span: span.clone() });
@@ -252,6 +261,16 @@ impl Parser<'_, '_> {
     }
 
     fn unary(&mut self) -> Result<ExprId, ParseError> {
+        if self.depth >= MAX_DEPTH {
+            return Err(ParseError { kind: ParseErrorKind::TooDeep, span: self.here() });
+        }
+        self.depth += 1;
+        let e = self.unary_inner();
+        self.depth -= 1;
+        e
+    }
+
+    fn unary_inner(&mut self) -> Result<ExprId, ParseError> {
         match self.peek_op() {
             Some('-') => {
                 self.pos += 1;
@@ -367,7 +386,8 @@ impl Parser<'_, '_> {
             }
             "sqrt" => {
                 arity(1)?;
-                Ok(self.pool.sqrt(args[0]))
+                let r = self.pool.pow(args[0], &super::ratio(1, 2));
+                self.alg(r, full)
             }
             "atan2" => {
                 arity(2)?;

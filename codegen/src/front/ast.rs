@@ -38,6 +38,8 @@ pub struct Source {
     pub loc: Loc,
     /// A bracket or brace group inside the expression (not a scalar expression), if any.
     pub bracket: Option<Loc>,
+    /// A group nested more deeply than the expression parser allows, if any (its text stops there).
+    pub too_deep: Option<Loc>,
 }
 
 impl Source {

@@ -29,6 +29,7 @@ use super::Spans;
 use super::ast::{
     Constraint, Declaration, DomainDecl, Energy, Name, NamedExpr, OptionDecl, ParamDecl, RangeDecl, Source,
 };
+use crate::expr::MAX_DEPTH;
 use crate::loc::Loc;
 
 mod kw {
@@ -224,15 +225,15 @@ impl Statements<'_> {
 
     /// The expression text of `tokens` with the location of each token.
     fn source(&mut self, tokens: &[TokenTree]) -> Source {
-        let mut source =
-            Source { text: String::new(), pieces: Vec::new(), loc: self.spans.at(tokens[0].span()), bracket: None };
-        self.walk(tokens, &mut source);
+        let loc = self.spans.at(tokens[0].span());
+        let mut source = Source { text: String::new(), pieces: Vec::new(), loc, bracket: None, too_deep: None };
+        self.walk(tokens, &mut source, 0);
         source
     }
 
-    fn walk(&mut self, tts: &[TokenTree], out: &mut Source) {
+    fn walk(&mut self, tts: &[TokenTree], out: &mut Source, depth: usize) {
         for tt in tts {
-            if out.bracket.is_some() {
+            if out.bracket.is_some() || out.too_deep.is_some() {
                 return;
             }
             if !out.text.is_empty() {
@@ -241,11 +242,15 @@ impl Statements<'_> {
             let start = out.text.len();
             match tt {
                 TokenTree::Group(g) => match g.delimiter() {
+                    Delimiter::Parenthesis | Delimiter::None if depth >= MAX_DEPTH => {
+                        out.too_deep = Some(self.spans.at(g.span_open()));
+                        return;
+                    }
                     Delimiter::Parenthesis | Delimiter::None => {
                         out.text.push('(');
                         out.pieces.push((start..start + 1, self.spans.at(g.span_open())));
                         let inner: Vec<TokenTree> = g.stream().into_iter().collect();
-                        self.walk(&inner, out);
+                        self.walk(&inner, out, depth + 1);
                         let end = out.text.len();
                         out.text.push(')');
                         out.pieces.push((end..end + 1, self.spans.at(g.span_close())));

@@ -137,7 +137,7 @@ impl<'p> Lowerer<'p> {
 
     fn rational(&mut self, r: &Rational) -> Result<Value, LowerError> {
         let c = r.to_f64().unwrap_or(f64::INFINITY);
-        self.konst(c, || crate::expr::display_rational(r))
+        self.konst(c, || crate::expr::short_rational(r))
     }
 
     /// The value of `e`, lowering it and its operands first.
@@ -232,7 +232,7 @@ impl<'p> Lowerer<'p> {
             _ => {
                 let e = x.to_f64().unwrap_or(f64::NAN);
                 if !e.is_finite() {
-                    return Err(LowerError::NonFiniteConstant(crate::expr::display_rational(x)));
+                    return Err(LowerError::NonFiniteConstant(crate::expr::short_rational(x)));
                 }
                 Ok(self.push(Inst::Powf(b, e)))
             }
@@ -355,7 +355,7 @@ impl<'p> Lowerer<'p> {
         });
         let negate = scale == -1.0;
         if scale != 1.0 && !negate {
-            let v = self.konst(scale, || crate::expr::display_rational(c))?;
+            let v = self.konst(scale, || crate::expr::short_rational(c))?;
             num.insert(0, v);
         }
         let mut acc = self.tree(&num, Inst::Mul);

@@ -152,6 +152,16 @@ pub enum MechErrorKind {
         /// The pivot.
         pivot: f64,
     },
+    /// Equations of motion that are not finite at the design state.
+    #[error(
+        "the equations of motion are not finite at the design state (every coordinate, velocity and input 0, the parameters at their defaults): {what} is {value}"
+    )]
+    NotFiniteAtDesign {
+        /// Which entry.
+        what: String,
+        /// Its value there.
+        value: f64,
+    },
     /// A parameter default that is not a finite number.
     #[error("default of `{0}` is not a finite number")]
     DefaultNotFinite(String),

@@ -60,16 +60,21 @@ impl Mechanism {
             let h = if self.drop_velocity_products { self.drop_products(h)? } else { h };
             bias.push(h);
         }
-        self.check_positive_definite(&mass)?;
+        self.check_design_state(&mass, &bias)?;
         let solved = self.solve_accelerations(&mass, &bias)?;
         Ok(Motion { mass, bias, accelerations: solved.accelerations, pivots: solved.pivots })
     }
 
-    /// Refuses a kinetic energy that is not positive definite at the design pose (all coordinates,
-    /// velocities and inputs 0, parameters at their defaults): an `LDLᵀ` factorisation of the mass matrix
-    /// there must have positive pivots (relative to the largest diagonal entry). A matrix that cannot be
-    /// evaluated there is left to the run-time pivot check.
-    fn check_positive_definite(&self, mass: &[Vec<ExprId>]) -> Result<(), MechError> {
+    /// Checks the equations of motion at the design state (all coordinates, velocities and inputs 0,
+    /// parameters at their defaults) when it is inside the declared domain: they must be finite there
+    /// (a `sqrt` of a negative number, say, is refused), and the kinetic energy positive definite (an
+    /// `LDLᵀ` factorisation of the mass matrix must have positive pivots, relative to the largest
+    /// diagonal entry).
+    fn check_design_state(&self, mass: &[Vec<ExprId>], bias: &[ExprId]) -> Result<(), MechError> {
+        let zero = vec![0.0; self.coords.len()];
+        if !self.domains.iter().all(|d| d.contains(&zero)) {
+            return Ok(());
+        }
         let params: Vec<(SymbolId, f64)> = self.params.iter().map(|p| (p.symbol, p.default)).collect();
         let env = |s: SymbolId| -> Option<f64> {
             if let Some(p) = params.iter().find(|p| p.0 == s) {
@@ -83,10 +88,16 @@ impl Mechanism {
             state.then_some(0.0)
         };
         let n = mass.len();
-        let entries: Vec<ExprId> = mass.iter().flatten().copied().collect();
+        let mut entries: Vec<ExprId> = mass.iter().flatten().copied().collect();
+        entries.extend(bias);
         let Ok(values) = crate::expr::eval::eval_many(&self.pool, &entries, &env) else { return Ok(()) };
-        if values.iter().any(|v| !v.is_finite()) {
-            return Ok(());
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            let what = if k < n * n {
+                format!("the mass matrix entry M[{}][{}]", k / n, k % n)
+            } else {
+                format!("the equation of `{}`", self.name_of(self.coords[k - n * n]))
+            };
+            return Err(MechError::new(self.name_loc, MechErrorKind::NotFiniteAtDesign { what, value: values[k] }));
         }
         let m = |i: usize, j: usize| values[i * n + j];
         let scale = (0..n).map(|i| m(i, i).abs()).fold(0.0, f64::max);

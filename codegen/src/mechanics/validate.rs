@@ -5,7 +5,7 @@ use std::collections::HashMap;
 
 use super::error::{Errors, MechError, MechErrorKind};
 use super::{Domain, Mechanism, Output, Param, ParamRange};
-use crate::expr::{ExprId, Pool, SymbolId, SymbolKind};
+use crate::expr::{ExprId, ParseErrorKind, Pool, SymbolId, SymbolKind};
 use crate::front::ast::{Declaration, Energy, Name, OptionDecl, RangeDecl, Source};
 use crate::loc::Loc;
 
@@ -86,6 +86,10 @@ impl Builder {
     fn expr(&mut self, e: &Source) -> Option<ExprId> {
         if let Some(loc) = e.bracket {
             self.errors.at(loc, MechErrorKind::Brackets);
+            return None;
+        }
+        if let Some(loc) = e.too_deep {
+            self.errors.at(loc, MechErrorKind::Parse(ParseErrorKind::TooDeep));
             return None;
         }
         let scope = &mut self.scope;
