@@ -27,8 +27,8 @@ const D: [f64; 7] = [
     69997945.0 / 29380423.0,
 ];
 
-/// Consecutive non-finite trial steps after which the error is reported instead of shrinking the step
-/// again; each one divides the step by 4.
+/// Consecutive failed trial steps (non-finite, or a stage the system reports as failed) after which the
+/// error is reported instead of shrinking the step again; each one divides the step by 4.
 const MAX_RETRIES: u32 = 24;
 
 /// Options of [`Dopri5`]. The defaults are those of Hairer's DOPRI5 code.
@@ -112,9 +112,12 @@ impl Dopri5Options {
 /// `h_new = h * safety * err^-(1/5 - 0.75 beta) * err_prev^beta`), and the fourth-order continuous
 /// extension for [`interpolate`](Integrator::interpolate).
 ///
-/// A trial step that produces a non-finite stage, state or error estimate is rejected and retried with
-/// a quarter of the step; after 24 consecutive such failures [`IntegrateError::NonFinite`] is returned.
-/// A failure reported by the system is returned at once, with the state at the last accepted step.
+/// A trial step that produces a non-finite stage, state or error estimate, or whose stage the system
+/// reports as failed (a pose not found, a state outside the model's domain), is rejected and retried
+/// with a quarter of the step: the stages only probe the trajectory. After 24 consecutive such
+/// failures, or when the step would fall below the resolution of time, the system's failure (or
+/// [`IntegrateError::NonFinite`]) is returned with the time of the failing trial; the state stays at
+/// the last accepted step. A failure of the system at an accepted state is returned at once.
 #[derive(Clone, Debug)]
 pub struct Dopri5<S: Scalar, B> {
     options: Dopri5Options,
@@ -271,6 +274,8 @@ where
         };
         let mut h_try = h_planned.min(o.h_max);
         let mut retries = 0;
+        // Why the last trial failed, when a stage's model evaluation did: reported if the retries end.
+        let mut trial_failure = None;
         let expo = 0.2 - 0.75 * o.beta;
         loop {
             // Land on the stop when the step would reach it or overshoot it by less than 1%.
@@ -302,15 +307,22 @@ where
                     if tmp.iter().all(|v| v.all_finite()) { err } else { f64::NAN }
                 }
                 Err(IntegrateError::NonFinite { .. }) => f64::NAN,
+                // A trial stage whose model evaluation failed (a pose not found, a state outside the
+                // domain, a singular mass matrix) is a step too long, like a non-finite one: the
+                // accepted states are the trajectory, the stages only probe it.
+                Err(e @ IntegrateError::ModelFailure { .. }) => {
+                    trial_failure = Some(e);
+                    f64::NAN
+                }
                 Err(e) => return Err(e),
             };
             if !err.is_finite() {
                 retries += 1;
                 self.stats.rejected += 1;
                 self.last_rejected = true;
-                if retries > MAX_RETRIES {
+                if retries > MAX_RETRIES || 0.25 * h <= t.abs() * f64::EPSILON * 10.0 {
                     self.h = Some(h_try);
-                    return Err(IntegrateError::NonFinite { t: t_new });
+                    return Err(trial_failure.unwrap_or(IntegrateError::NonFinite { t: t_new }));
                 }
                 h_try = 0.25 * h;
                 continue;
@@ -462,7 +474,9 @@ fn initial_step<S: Scalar, F: OdeSystem<S> + ?Sized>(
     stats.rhs_evals += 1;
     let status = system.rhs(t + h, tmp, f1);
     if !status.is_ok() {
-        return Err(IntegrateError::ModelFailure { t: t + h, status });
+        // The probe left the model's domain: keep the cautious first estimate (the steps shrink
+        // further where their stages fail).
+        return Ok(h);
     }
     for i in 0..n {
         tmp[i] = f1[i] - f0[i];
@@ -667,6 +681,30 @@ mod tests {
             dx[0] = 1.0;
             if x[0] > 0.5 { Status::SINGULAR } else { Status::OK }
         }
+    }
+
+    /// `x' = -x`, but the model fails where `x < 0`: only a trial step far too long gets there.
+    struct FailsBelowZero;
+    impl OdeSystem<f64> for FailsBelowZero {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) -> Status {
+            dx[0] = -x[0];
+            if x[0] < 0.0 { Status::OUT_OF_DOMAIN } else { Status::OK }
+        }
+    }
+
+    #[test]
+    fn dopri5_rejects_trial_steps_whose_stages_fail_and_goes_on_smaller() {
+        // A first step of 10 s overshoots below zero in its stages; the step is retried smaller and
+        // the run follows exp(-t) as if nothing had happened.
+        let options = Dopri5Options { h_init: Some(10.0), ..Dopri5Options::with_tolerances(1e-10, 1e-12) };
+        let mut dp = Dopri5::new(1, options).unwrap();
+        dp.reset(&FailsBelowZero, 0.0, &[1.0]).unwrap();
+        dp.advance_to(&FailsBelowZero, 5.0, &[]).unwrap();
+        assert!((dp.state()[0] - (-5.0f64).exp()).abs() < 1e-10, "{}", dp.state()[0]);
+        assert!(dp.stats().rejected > 0, "the failing trials were rejected: {:?}", dp.stats());
     }
 
     #[test]
