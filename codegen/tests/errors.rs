@@ -213,3 +213,21 @@ fn huge_constants_are_named_by_their_magnitude() {
     assert_eq!(mechgen_codegen::short_rational(&r), "of order 1e600");
     assert_eq!(mechgen_codegen::short_rational(&mechgen_codegen::ratio(-3, 7)), "-3/7");
 }
+
+#[test]
+fn declarations_past_the_coordinate_limit_are_refused_at_the_first_extra_coordinate() {
+    let decl = |n: usize| {
+        let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
+        let kinetic: Vec<String> = names.iter().map(|x| format!("1/2*m*{x}_dot^2")).collect();
+        format!(
+            "model big;\ncoordinates {};\nparameter m: \"kg\" = 1;\nkinetic = {};\n",
+            names.join(", "),
+            kinetic.join(" + ")
+        )
+    };
+    let limit = mechgen_codegen::MAX_COORDINATES;
+    assert!(mechgen_codegen::compile_file(&decl(limit), "at.mech").is_ok());
+    let errors = mechgen_codegen::compile_file(&decl(limit + 1), "past.mech").map(|_| ()).unwrap_err();
+    assert_eq!(errors[0].message, format!("{} generalized coordinates: at most {limit} are supported", limit + 1));
+    assert_eq!(errors[0].line, 2);
+}

@@ -123,6 +123,9 @@ pub enum MechErrorKind {
     /// No `model NAME;`.
     #[error("missing `model NAME;`: every mechanism needs a name")]
     MissingName,
+    /// More coordinates than a declaration may have.
+    #[error("{0} generalized coordinates: at most {max} are supported", max = super::validate::MAX_COORDINATES)]
+    TooManyCoordinates(usize),
     /// No coordinates.
     #[error("declare at least one generalized coordinate (`coordinates q1, q2;`)")]
     NoCoordinates,

@@ -19,7 +19,7 @@ mod validate;
 pub use certify::{Certificate, LINE_SAMPLES, MAX_STEPS, StartKind, TOLERANCE};
 pub use error::{MechError, MechErrorKind};
 pub use pose::WARM_ITERATIONS;
-pub use validate::validate;
+pub use validate::{MAX_COORDINATES, validate};
 
 use crate::expr::{AlgebraError, ExprId, Pool, SymbolId, SymbolKind};
 use crate::loc::Loc;

@@ -9,6 +9,10 @@ use crate::expr::{ExprId, ParseErrorKind, Pool, SymbolId, SymbolKind};
 use crate::front::ast::{Declaration, Energy, Name, OptionDecl, RangeDecl, Source};
 use crate::loc::Loc;
 
+/// The most generalized coordinates a declaration may have: derivation time grows steeply with them
+/// (about 0.3 s at 50, several seconds past 100), so the limit bounds the work a declaration can ask for.
+pub const MAX_COORDINATES: usize = 64;
+
 /// π to 50 decimal places, the value of the built-in constant `pi`.
 const PI_DIGITS: &str = "3.14159265358979323846264338327950288419716939937511";
 
@@ -148,6 +152,9 @@ fn variables(b: &mut Builder, decl: &Declaration, model: &Name) -> Variables {
     }
     if decl.coordinates.is_empty() {
         b.errors.at(model.loc, MechErrorKind::NoCoordinates);
+    }
+    if let Some(extra) = decl.coordinates.get(MAX_COORDINATES) {
+        b.errors.at(extra.loc, MechErrorKind::TooManyCoordinates(decl.coordinates.len()));
     }
     for u in &decl.inputs {
         let Some(s) = b.declare(u, SymbolKind::Input) else { continue };
