@@ -641,13 +641,13 @@ fn eval_reports_states_outside_the_domain_in_a_status_column_and_exits_1() {
 fn generate_refuses_a_domain_the_mechanism_cannot_reach() {
     let dir = tempdir();
     let d = dir.path();
-    let decl = "model bead;\ncoordinates x in -1.2..1.2;\nparameter m: \"kg\" = 1;\ndependent y = 1;\nconstraint x^2 + y^2 = 1;\nkinetic = 1/2*m*(x_dot^2 + y_dot^2);\n";
+    let decl = "model bead;\ncoordinates x in -1.2..1.2;\nparameter m: \"kg\" = 1;\nconstant r: \"m\" = 1;\ndependent y = r;\nconstraint x^2 + y^2 = r^2;\nkinetic = 1/2*m*(x_dot^2 + y_dot^2);\n";
     std::fs::write(d.join("bead.mech"), decl).unwrap();
     let err = fails(
         d,
         2,
         &["generate", "bead.mech", "-o", "bead.rs"],
-        "bead.mech:5:1: the pose is not certified",
+        "bead.mech:6:1: the pose is not certified",
         &["bead.mech"],
     );
     assert!(err.contains("at x = 1.00") && err.contains("narrow the domain"), "{err}");

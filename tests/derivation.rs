@@ -13,10 +13,13 @@ mechgen::mechanism! {
     parameter m: "kg" = 1.5;
     parameter k: "N/m" = 400;
     parameter c: "N*s/m" = 3;
+    /// The hardening spring of the last mass and the coupling force, numerically 400 and 0.1.
+    constant k3: "N/m^3" = 400;
+    constant kf: "N/m" = 0.1;
     kinetic = 1/2*m*(x1_dot^2 + (x2_dot + 1/2*x1_dot)^2 + (x3_dot + 1/2*x2_dot)^2 + (x4_dot + 1/2*x3_dot)^2);
-    potential = 1/2*k*((x1 - base)^2 + (x2 - x1)^2 + (x3 - x2)^2 + (x4 - x3)^2) + 1/4*k*x4^4;
+    potential = 1/2*k*((x1 - base)^2 + (x2 - x1)^2 + (x3 - x2)^2 + (x4 - x3)^2) + 1/4*k3*x4^4;
     dissipation = 1/2*c*(x1_dot^2 + x2_dot^2 + x3_dot^2 + x4_dot^2);
-    force x2 = 0.1*x3;
+    force x2 = kf*x3;
     output stretch = x2 - x1;
 }
 
@@ -95,13 +98,14 @@ fn fused_step_rk4_equals_the_runtime_rk4_driver() {
 }
 
 mechgen::mechanism! {
-    /// A bead on a unit circle driven along x: the pose y(x) is singular (a toggle) at x = 1, outside
-    /// the declared range.
+    /// A bead on a circle of radius 1 m driven along x: the pose y(x) is singular (a toggle) at x = 1,
+    /// outside the declared range.
     model toggle;
     coordinates x in -0.9..0.9;
     parameter m: "kg" = 1.0;
-    dependent y = 1;
-    constraint x^2 + y^2 = 1;
+    constant r: "m" = 1;
+    dependent y = r;
+    constraint x^2 + y^2 = r^2;
     kinetic = 1/2*m*(x_dot^2 + y_dot^2);
     potential = 0;
     output height = y;

@@ -39,7 +39,8 @@ pub use lower::{
     RESID, Ssa, Value, lower,
 };
 pub use mechanics::{
-    Certificate, Derivation, Domain, LINE_SAMPLES, MAX_COORDINATES, MAX_STEPS, MechError, MechErrorKind, Mechanism,
-    Output, Param, ParamRange, Pose, StartKind, TOLERANCE, WARM_ITERATIONS,
+    Certificate, Derivation, Dim, Dimensions, Domain, LINE_SAMPLES, MAX_COORDINATES, MAX_STEPS, MechError,
+    MechErrorKind, Mechanism, Output, Param, ParamRange, Pose, StartKind, TOLERANCE, UnitError, WARM_ITERATIONS,
+    parse_unit,
 };
 pub use pipeline::{FileError, MAX_DECLARATION_BYTES, compile, compile_file, expand, generate_file};

@@ -3,7 +3,7 @@
 //! derivation, lowering) carry locations in their errors without knowing anything about syntax.
 
 /// A location in the user's declaration: an index into the front end's span table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub struct Loc(pub u32);
 
 impl Loc {

@@ -37,8 +37,12 @@ pub mod mcpherson_exact {
     pub const RHS_TRIG: usize = 0usize;
     /// Names of the generalized coordinates.
     pub const COORDINATE_NAMES: [&str; 2] = ["zs", "zu"];
+    /// Units of the generalized coordinates (declared or inferred; empty where undetermined).
+    pub const COORDINATE_UNITS: [&str; 2] = ["m", "m"];
     /// Names of the inputs.
     pub const INPUT_NAMES: [&str; 1] = ["zr"];
+    /// Units of the inputs (declared or inferred; empty where undetermined).
+    pub const INPUT_UNITS: [&str; 1] = ["m"];
     /// Names of the outputs.
     pub const OUTPUT_NAMES: [&str; 13] = [
         "yc",
@@ -55,7 +59,7 @@ pub mod mcpherson_exact {
         "kinetic_energy",
         "potential_energy",
     ];
-    /// Units of the outputs as declared (empty where none was declared).
+    /// Units of the outputs (declared or inferred; empty where undetermined).
     pub const OUTPUT_UNITS: [&str; 13] = [
         "m",
         "rad",
@@ -188,7 +192,9 @@ pub mod mcpherson_exact {
     pub const INFO: ::mechgen_runtime::ModelInfo = ::mechgen_runtime::ModelInfo {
         name: NAME,
         coordinates: &COORDINATE_NAMES,
+        coordinate_units: &COORDINATE_UNITS,
         inputs: &INPUT_NAMES,
+        input_units: &INPUT_UNITS,
         outputs: &OUTPUT_NAMES,
         output_units: &OUTPUT_UNITS,
         parameters: &PARAMETERS,

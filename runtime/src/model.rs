@@ -102,11 +102,15 @@ pub struct ModelInfo {
     pub name: &'static str,
     /// Generalized coordinates, in state order. Velocities are `<name>_dot`, accelerations `<name>_ddot`.
     pub coordinates: &'static [&'static str],
+    /// The unit of each coordinate (`"m"`, `"1"` for an angle in radians; empty when undetermined).
+    pub coordinate_units: &'static [&'static str],
     /// Time-varying inputs (their first derivatives are `<name>_dot`).
     pub inputs: &'static [&'static str],
+    /// The unit of each input (empty when undetermined).
+    pub input_units: &'static [&'static str],
     /// Named outputs, in the order `Model::outputs` writes them.
     pub outputs: &'static [&'static str],
-    /// The unit of each output as declared (`"m"`, `"rad"`; empty when none was declared).
+    /// The unit of each output, declared or inferred (`"m"`, `"rad"`; empty when undetermined).
     pub output_units: &'static [&'static str],
     /// Runtime parameters, in the order of `Model::param`/`Model::set_param` indices.
     pub parameters: &'static [ParamInfo],
@@ -121,7 +125,7 @@ impl ModelInfo {
     pub fn output_index(&self, name: &str) -> Option<usize> {
         self.outputs.iter().position(|o| o == &name)
     }
-    /// The declared unit of an output (empty when none was declared or the output is unknown).
+    /// The unit of an output (empty when undetermined or the output is unknown).
     pub fn output_unit(&self, name: &str) -> &'static str {
         self.output_index(name).and_then(|i| self.output_units.get(i)).copied().unwrap_or("")
     }

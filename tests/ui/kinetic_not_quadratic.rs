@@ -3,7 +3,8 @@ mechgen::mechanism! {
     coordinates x;
     parameter m: "kg" = 1.0;
     parameter k: "N/m" = 100;
-    kinetic = 1/2*m*x_dot^3;
+    constant c: "s/m" = 1;
+    kinetic = 1/2*m*c*x_dot^3;
     potential = 1/2*k*x^2;
 }
 

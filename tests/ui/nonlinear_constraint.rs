@@ -3,8 +3,9 @@ mechgen::mechanism! {
     coordinates x;
     parameter m: "kg" = 1.0;
     parameter k: "N/m" = 100;
+    constant a: "m" = 1;
     dependent y;
-    constraint y*y = x;
+    constraint y*y = a*x;
     kinetic = 1/2*m*(x_dot^2 + y_dot^2);
 }
 

@@ -160,7 +160,14 @@ fn header(cx: &Ctx<'_>, rhs_ops: &crate::lower::OpCount) -> Result<TokenStream, 
     let coord_names: Vec<String> = m.coords.iter().map(|&x| pool.symbol(x).name.clone()).collect();
     let input_names: Vec<String> = m.inputs.iter().map(|&x| pool.symbol(x).name.clone()).collect();
     let output_names: Vec<String> = c.derivation.outputs.iter().map(|(o, _)| o.clone()).collect();
-    let output_units: Vec<String> = m.outputs.iter().map(|o| o.unit.clone()).collect();
+    // Units as declared, else as inferred from the dimensions (empty where they stay undetermined).
+    let dims = &c.derivation.dimensions;
+    let shown = |declared: &str, inferred: Option<crate::mechanics::Dim>| {
+        if declared.is_empty() { inferred.map_or_else(String::new, |d| d.to_string()) } else { declared.to_string() }
+    };
+    let output_units: Vec<String> = m.outputs.iter().zip(&dims.outputs).map(|(o, &d)| shown(&o.unit, d)).collect();
+    let coordinate_units: Vec<String> = dims.coordinates.iter().map(|&d| shown("", d)).collect();
+    let input_units: Vec<String> = dims.inputs.iter().map(|&d| shown("", d)).collect();
     let dep_names: Vec<String> = c.derivation.dependents.iter().map(|&(d, _)| pool.symbol(d).name.clone()).collect();
     let defaults: Vec<Literal> = m.params.iter().map(|p| f64_literal(p.default)).collect::<Result<_, _>>()?;
     let bound = |v: f64| -> Result<TokenStream, EmitError> {
@@ -213,11 +220,15 @@ fn header(cx: &Ctx<'_>, rhs_ops: &crate::lower::OpCount) -> Result<TokenStream, 
         pub const RHS_TRIG: usize = #trigs;
         /// Names of the generalized coordinates.
         pub const COORDINATE_NAMES: [&str; #n_l] = [#(#coord_names),*];
+        /// Units of the generalized coordinates (declared or inferred; empty where undetermined).
+        pub const COORDINATE_UNITS: [&str; #n_l] = [#(#coordinate_units),*];
         /// Names of the inputs.
         pub const INPUT_NAMES: [&str; #nu_l] = [#(#input_names),*];
+        /// Units of the inputs (declared or inferred; empty where undetermined).
+        pub const INPUT_UNITS: [&str; #nu_l] = [#(#input_units),*];
         /// Names of the outputs.
         pub const OUTPUT_NAMES: [&str; #nout_l] = [#(#output_names),*];
-        /// Units of the outputs as declared (empty where none was declared).
+        /// Units of the outputs (declared or inferred; empty where undetermined).
         pub const OUTPUT_UNITS: [&str; #nout_l] = [#(#output_units),*];
         /// Names of the dependent coordinates.
         pub const DEPENDENT_NAMES: [&str; #ndep_l] = [#(#dep_names),*];
@@ -227,7 +238,9 @@ fn header(cx: &Ctx<'_>, rhs_ops: &crate::lower::OpCount) -> Result<TokenStream, 
         pub const INFO: #rt::ModelInfo = #rt::ModelInfo {
             name: NAME,
             coordinates: &COORDINATE_NAMES,
+            coordinate_units: &COORDINATE_UNITS,
             inputs: &INPUT_NAMES,
+            input_units: &INPUT_UNITS,
             outputs: &OUTPUT_NAMES,
             output_units: &OUTPUT_UNITS,
             parameters: &PARAMETERS,

@@ -53,13 +53,22 @@ impl Source {
     }
 }
 
+/// A declared unit (`"N*s/m"`) and where it was written.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UnitDecl {
+    /// The unit as written.
+    pub text: String,
+    /// Where.
+    pub loc: Loc,
+}
+
 /// A parameter: a runtime value with a default, a unit and a description.
 #[derive(Clone, Debug)]
 pub struct ParamDecl {
     /// Name.
     pub name: Name,
     /// Unit as written (`"N/m"`).
-    pub unit: String,
+    pub unit: Option<UnitDecl>,
     /// Default value (a constant expression).
     pub default: Source,
     /// Its declared range, `in (lo, hi)` (open) or `in [lo, hi]` (closed).
@@ -86,8 +95,8 @@ pub struct RangeDecl {
 pub struct NamedExpr {
     /// Name.
     pub name: Name,
-    /// Unit as written (`output l: "m" = ...`; empty when none is given).
-    pub unit: String,
+    /// Unit as written (`output l: "m" = ...`), if given.
+    pub unit: Option<UnitDecl>,
     /// Definition.
     pub expr: Source,
     /// The doc comment.
@@ -148,14 +157,20 @@ pub struct Declaration {
     pub doc: String,
     /// Generalized coordinates.
     pub coordinates: Vec<Name>,
+    /// Their declared units (`coordinates zs: "m";`), in the same order.
+    pub coordinate_units: Vec<Option<UnitDecl>>,
     /// Time-varying inputs.
     pub inputs: Vec<Name>,
+    /// Their declared units, in the same order.
+    pub input_units: Vec<Option<UnitDecl>>,
     /// Parameters, in declaration order.
     pub params: Vec<ParamDecl>,
     /// Constants, in declaration order.
     pub constants: Vec<NamedExpr>,
     /// Dependent coordinates.
     pub dependents: Vec<Name>,
+    /// Their declared units, in the same order.
+    pub dependent_units: Vec<Option<UnitDecl>>,
     /// Their values at the design point (`dependent YC = YC0;`), needed for nonlinear constraints.
     pub design: Vec<Option<Source>>,
     /// Constraints defining the dependent coordinates.
@@ -189,10 +204,13 @@ impl Declaration {
     /// energy.
     pub fn merge(&mut self, g: Declaration) -> Result<(), &'static str> {
         self.coordinates.extend(g.coordinates);
+        self.coordinate_units.extend(g.coordinate_units);
         self.inputs.extend(g.inputs);
+        self.input_units.extend(g.input_units);
         self.params.extend(g.params);
         self.constants.extend(g.constants);
         self.dependents.extend(g.dependents);
+        self.dependent_units.extend(g.dependent_units);
         self.design.extend(g.design);
         self.dependents_loc = self.dependents_loc.or(g.dependents_loc);
         self.constraints.extend(g.constraints);

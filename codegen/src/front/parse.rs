@@ -22,12 +22,13 @@
 //! ```
 
 use proc_macro2::{Delimiter, Span, TokenStream, TokenTree};
+use syn::ext::IdentExt as _;
 use syn::parse::{ParseStream, Parser as _};
 use syn::{Ident, LitStr, Token};
 
 use super::Spans;
 use super::ast::{
-    Constraint, Declaration, DomainDecl, Energy, Name, NamedExpr, OptionDecl, ParamDecl, RangeDecl, Source,
+    Constraint, Declaration, DomainDecl, Energy, Name, NamedExpr, OptionDecl, ParamDecl, RangeDecl, Source, UnitDecl,
 };
 use crate::expr::MAX_DEPTH;
 use crate::loc::Loc;
@@ -97,10 +98,38 @@ fn tokens_until(input: ParseStream, stops: Stops) -> syn::Result<Vec<TokenTree>>
             || (stops.keyword_in && input.peek(Token![in]))
     };
     while !at_end(input) {
+        // A statement keyword right after an operand starts the next statement: the `;` is missing.
+        let next_is_statement =
+            || input.fork().call(Ident::parse_any).is_ok_and(|i: Ident| STATEMENTS.contains(&i.to_string().as_str()));
+        if let Some(last) = tokens.last().filter(|t| !matches!(t, TokenTree::Punct(_)))
+            && next_is_statement()
+        {
+            return Err(syn::Error::new(last.span(), "expected `;` after the expression"));
+        }
         tokens.push(input.parse::<TokenTree>()?);
     }
     Ok(tokens)
 }
+
+/// The words that begin a statement.
+const STATEMENTS: [&str; 16] = [
+    "model",
+    "coordinates",
+    "inputs",
+    "parameter",
+    "constant",
+    "dependent",
+    "constraint",
+    "let",
+    "kinetic",
+    "potential",
+    "dissipation",
+    "force",
+    "option",
+    "output",
+    "geometry",
+    "domain",
+];
 
 impl Statements<'_> {
     fn name(&mut self, ident: &Ident) -> Name {
@@ -110,6 +139,16 @@ impl Statements<'_> {
     fn ident(&mut self, input: ParseStream) -> syn::Result<Name> {
         let ident: Ident = input.parse()?;
         Ok(self.name(&ident))
+    }
+
+    /// `: "unit"`, if present.
+    fn unit(&mut self, input: ParseStream) -> syn::Result<Option<UnitDecl>> {
+        if !input.peek(Token![:]) {
+            return Ok(None);
+        }
+        input.parse::<Token![:]>()?;
+        let lit: LitStr = input.parse()?;
+        Ok(Some(UnitDecl { text: lit.value(), loc: self.spans.at(lit.span()) }))
     }
 
     fn ident_list(&mut self, input: ParseStream) -> syn::Result<Vec<Name>> {
@@ -188,6 +227,8 @@ impl Statements<'_> {
         loop {
             let ident = input.call(syn::ext::IdentExt::parse_any)?;
             let name = self.name(&ident);
+            let unit = self.unit(input)?;
+            d.coordinate_units.push(unit);
             if input.peek(Token![in]) {
                 let expr = self.source(&[TokenTree::Ident(ident.clone())]);
                 let range = self.range(input, expr, name.loc)?;
@@ -317,17 +358,20 @@ impl Statements<'_> {
             self.domain(input, d, k.span)?;
         } else if la.peek(kw::inputs) {
             input.parse::<kw::inputs>()?;
-            let names = self.ident_list(input)?;
-            d.inputs.extend(names);
+            loop {
+                let name = self.ident(input)?;
+                let unit = self.unit(input)?;
+                d.inputs.push(name);
+                d.input_units.push(unit);
+                if !input.peek(Token![,]) {
+                    break;
+                }
+                input.parse::<Token![,]>()?;
+            }
         } else if la.peek(kw::parameter) {
             let k: kw::parameter = input.parse()?;
             let name = self.ident(input)?;
-            let unit = if input.peek(Token![:]) {
-                input.parse::<Token![:]>()?;
-                input.parse::<LitStr>()?.value()
-            } else {
-                String::new()
-            };
+            let unit = self.unit(input)?;
             input.parse::<Token![=]>()?;
             let tokens = tokens_until(input, Stops { keyword_in: true, ..Stops::default() })?;
             if tokens.is_empty() {
@@ -338,7 +382,7 @@ impl Statements<'_> {
             d.params.push(ParamDecl { name, unit, default, range, doc });
         } else if la.peek(kw::constant) {
             let k: kw::constant = input.parse()?;
-            let named = self.named(input, k.span, doc)?;
+            let named = self.named_with_unit(input, k.span, doc)?;
             d.constants.push(named);
         } else if la.peek(kw::dependent) {
             let k: kw::dependent = input.parse()?;
@@ -351,7 +395,7 @@ impl Statements<'_> {
             d.constraints.push(Constraint { lhs, rhs, loc: self.spans.at(k.span) });
         } else if la.peek(Token![let]) {
             let k: Token![let] = input.parse()?;
-            let named = self.named(input, k.span, doc)?;
+            let named = self.named_with_unit(input, k.span, doc)?;
             d.lets.push(named);
         } else if la.peek(kw::kinetic) || la.peek(kw::potential) || la.peek(kw::dissipation) {
             self.energy(input, d)?;
@@ -380,18 +424,13 @@ impl Statements<'_> {
         let name = self.ident(input)?;
         input.parse::<Token![=]>()?;
         let expr = self.expr(input, false, at)?;
-        Ok(NamedExpr { name, unit: String::new(), expr, doc })
+        Ok(NamedExpr { name, unit: None, expr, doc })
     }
 
     /// `NAME [: "unit"] = expression` after a keyword at `at`.
     fn named_with_unit(&mut self, input: ParseStream, at: Span, doc: String) -> syn::Result<NamedExpr> {
         let name = self.ident(input)?;
-        let unit = if input.peek(Token![:]) {
-            input.parse::<Token![:]>()?;
-            input.parse::<LitStr>()?.value()
-        } else {
-            String::new()
-        };
+        let unit = self.unit(input)?;
         input.parse::<Token![=]>()?;
         let expr = self.expr(input, false, at)?;
         Ok(NamedExpr { name, unit, expr, doc })
@@ -404,6 +443,8 @@ impl Statements<'_> {
         loop {
             let name = input.call(syn::ext::IdentExt::parse_any)?;
             d.dependents.push(self.name(&name));
+            let unit = self.unit(input)?;
+            d.dependent_units.push(unit);
             if input.peek(Token![=]) {
                 input.parse::<Token![=]>()?;
                 let value = self.design_value(input, at)?;

@@ -18,6 +18,19 @@ impl Compiled {
         let _ = writeln!(s, "coordinates: {}", names(&m.coords));
         let _ = writeln!(s, "inputs: {}", names(&m.inputs));
         let _ = writeln!(s, "parameters: {}", m.params.iter().map(|x| x.name.clone()).collect::<Vec<_>>().join(", "));
+        let dims = &self.derivation.dimensions;
+        let unit_list = |names: &[SymbolId], units: &[Option<crate::mechanics::Dim>]| -> String {
+            names
+                .iter()
+                .zip(units)
+                .map(|(&x, d)| format!("{} {}", p.symbol(x).name, d.map_or_else(|| "?".to_string(), |d| d.to_string())))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(s, "units (declared or inferred): {}", unit_list(&m.coords, &dims.coordinates));
+        if !m.inputs.is_empty() {
+            let _ = writeln!(s, "input units: {}", unit_list(&m.inputs, &dims.inputs));
+        }
         if !self.derivation.dependents.is_empty() {
             let _ = writeln!(s, "\ndependent coordinates (constraints solved exactly):");
             for &(d, e) in &self.derivation.dependents {

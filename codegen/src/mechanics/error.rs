@@ -44,6 +44,14 @@ pub enum MechErrorKind {
     /// A name that is not declared.
     #[error("undeclared symbol `{0}`")]
     Undeclared(String),
+    /// A name in an expression that is not declared, with the likely intended one.
+    #[error("undeclared symbol `{name}`{}", suggestion.as_ref().map_or_else(String::new, |s| format!(" (did you mean `{s}`?)")))]
+    UndeclaredSymbol {
+        /// The name written.
+        name: String,
+        /// A declared name within a small edit distance, if exactly one is.
+        suggestion: Option<String>,
+    },
     /// A bracket or brace group in an expression.
     #[error("{}", crate::front::BRACKETS)]
     Brackets,
@@ -53,6 +61,12 @@ pub enum MechErrorKind {
     /// An algebraic failure (division by an exact zero, a constant that is not finite, ...).
     #[error("{0}")]
     Algebra(#[from] AlgebraError),
+    /// A unit string that is not a unit.
+    #[error("{0}")]
+    Unit(#[from] super::units::UnitError),
+    /// Quantities of different dimensions where one is needed; the message names both.
+    #[error("{0}")]
+    Dimension(String),
     /// A declaration of `pi`.
     #[error("`pi` is the built-in constant π and cannot be redeclared")]
     PiRedeclared,

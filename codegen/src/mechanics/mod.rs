@@ -10,15 +10,19 @@ mod choose;
 mod closed;
 mod combination;
 mod constraints;
+mod dimensions;
 mod error;
 mod lagrange;
 mod newton;
 mod pose;
+mod units;
 mod validate;
 
 pub use certify::{Certificate, LINE_SAMPLES, MAX_STEPS, StartKind, TOLERANCE};
+pub use dimensions::Dimensions;
 pub use error::{MechError, MechErrorKind};
 pub use pose::WARM_ITERATIONS;
+pub use units::{Dim, UnitError, parse_unit};
 pub use validate::{MAX_COORDINATES, validate};
 
 use crate::expr::{AlgebraError, ExprId, Pool, SymbolId, SymbolKind};
@@ -83,6 +87,8 @@ pub struct Output {
     pub name: String,
     /// Unit as declared (empty when none).
     pub unit: String,
+    /// Its dimension and where it was declared, when a unit was declared.
+    pub dim: Option<(Dim, Loc)>,
     /// Expression.
     pub expr: ExprId,
     /// Description.
@@ -177,6 +183,40 @@ pub struct Mechanism {
     pub outputs: Vec<Output>,
     /// Declared ranges of coordinates and combinations: the domain the solver is certified for.
     pub domains: Vec<Domain>,
+    /// Units declared for symbols.
+    pub units: Vec<DeclaredUnit>,
+    /// Where the statements are, for errors found after validation.
+    pub places: Places,
+}
+
+/// A unit declared for a symbol (a coordinate, input, parameter, constant, dependent or `let`).
+#[derive(Clone, Debug)]
+pub struct DeclaredUnit {
+    /// The symbol.
+    pub symbol: SymbolId,
+    /// Its dimension.
+    pub dim: Dim,
+    /// The unit as written.
+    pub text: String,
+    /// Where it was written.
+    pub loc: Loc,
+}
+
+/// Where the statements of a mechanism are.
+#[derive(Clone, Debug, Default)]
+pub struct Places {
+    /// The potential energy.
+    pub potential: Loc,
+    /// The dissipation function.
+    pub dissipation: Loc,
+    /// The force on each coordinate (the model's name where none is declared).
+    pub forces: Vec<Loc>,
+    /// Each `let` and its definition.
+    pub lets: Vec<(SymbolId, Loc)>,
+    /// Each constant with its definition as written (the pool keeps it folded to a number).
+    pub constants: Vec<(SymbolId, ExprId, Loc)>,
+    /// Each dependent's design value.
+    pub design: Vec<Loc>,
 }
 
 /// The equations of motion.
@@ -198,6 +238,8 @@ pub struct Derivation {
     pub pose: Option<Pose>,
     /// Outputs after the options were applied.
     pub outputs: Vec<(String, ExprId)>,
+    /// The dimensions of the coordinates, inputs and outputs, declared or inferred.
+    pub dimensions: Dimensions,
 }
 
 /// The emitted pose solve of nonlinear constraints: unrolled Newton steps from a start computed at
@@ -255,8 +297,9 @@ impl Mechanism {
         self.pool.small_angle(folded, &angles).map_err(at(loc))
     }
 
-    /// Derives the equations of motion.
+    /// Derives the equations of motion (after checking the dimensions of every statement).
     pub fn derive(&mut self) -> Result<Derivation, MechError> {
+        let dimensions = self.check_dimensions()?;
         let loc = self.name_loc;
         // Intermediates: fold constants and apply the options, in declaration order.
         let lets: Vec<(SymbolId, ExprId)> = self
@@ -299,6 +342,7 @@ impl Mechanism {
             shared_denominator: solved.shared_denominator,
             pose: solved.pose,
             outputs,
+            dimensions,
         })
     }
 

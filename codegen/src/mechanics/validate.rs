@@ -4,9 +4,10 @@
 use std::collections::HashMap;
 
 use super::error::{Errors, MechError, MechErrorKind};
-use super::{Domain, Mechanism, Output, Param, ParamRange};
+use super::units::parse_unit;
+use super::{DeclaredUnit, Domain, Mechanism, Output, Param, ParamRange, Places};
 use crate::expr::{ExprId, ParseErrorKind, Pool, SymbolId, SymbolKind};
-use crate::front::ast::{Declaration, Energy, Name, OptionDecl, RangeDecl, Source};
+use crate::front::ast::{Declaration, Energy, Name, OptionDecl, RangeDecl, Source, UnitDecl};
 use crate::loc::Loc;
 
 /// The most generalized coordinates a declaration may have: derivation time grows steeply with them
@@ -30,6 +31,8 @@ struct Builder {
     scope: Scope,
     errors: Errors,
     declared: HashMap<String, Loc>,
+    units: Vec<DeclaredUnit>,
+    places: Places,
 }
 
 impl Builder {
@@ -118,15 +121,65 @@ impl Builder {
         match result {
             Ok(id) => Some(id),
             Err(err) => {
-                self.errors.at(e.loc_at(err.span.start), MechErrorKind::Parse(err.kind));
+                let kind = match err.kind {
+                    ParseErrorKind::UnknownSymbol(name) => {
+                        let suggestion = closest(&name, self.scope.names.keys().map(String::as_str).chain(["pi", "t"]));
+                        MechErrorKind::UndeclaredSymbol { name, suggestion }
+                    }
+                    kind => MechErrorKind::Parse(kind),
+                };
+                self.errors.at(e.loc_at(err.span.start), kind);
                 None
             }
+        }
+    }
+
+    /// Records the declared unit of `symbol`, refusing a malformed one.
+    fn unit(&mut self, unit: &Option<UnitDecl>, symbol: SymbolId) {
+        let Some(u) = unit else { return };
+        match parse_unit(&u.text) {
+            Ok(dim) => self.units.push(DeclaredUnit { symbol, dim, text: u.text.clone(), loc: u.loc }),
+            Err(e) => self.errors.at(u.loc, MechErrorKind::Unit(e)),
         }
     }
 
     fn energy(&mut self, e: &Option<Energy>) -> Option<(ExprId, Loc)> {
         e.as_ref().and_then(|e| self.expr(&e.expr).map(|x| (x, e.keyword)))
     }
+}
+
+/// The name closest to `name` by edit distance, if one is close enough to be a likely misspelling (at
+/// most a third of its letters changed, at least one) and no other is as close.
+fn closest<'a>(name: &str, names: impl Iterator<Item = &'a str>) -> Option<String> {
+    let limit = (name.chars().count() / 3).max(1);
+    let mut best: Option<(usize, &str, bool)> = None;
+    for candidate in names.filter(|c| !c.starts_with("__")) {
+        let d = edit_distance(name, candidate);
+        if d > limit {
+            continue;
+        }
+        best = match best {
+            Some(b) if d > b.0 => Some(b),
+            Some((bd, bc, _)) if d == bd && bc != candidate => Some((bd, bc.min(candidate), true)),
+            _ => Some((d, candidate, false)),
+        };
+    }
+    best.filter(|b| !b.2).map(|b| b.1.to_string())
+}
+
+/// The Levenshtein distance between two names.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut row = vec![i + 1];
+        for (j, &cb) in b.iter().enumerate() {
+            let cost = usize::from(ca != cb);
+            row.push((prev[j] + cost).min(prev[j + 1] + 1).min(row[j] + 1));
+        }
+        prev = row;
+    }
+    prev[b.len()]
 }
 
 /// The symbols of the coordinates (with their implied velocities and accelerations) and inputs.
@@ -140,8 +193,9 @@ struct Variables {
 
 fn variables(b: &mut Builder, decl: &Declaration, model: &Name) -> Variables {
     let mut v = Variables { coords: vec![], vels: vec![], accs: vec![], inputs: vec![], input_rates: vec![] };
-    for c in &decl.coordinates {
+    for (c, unit) in decl.coordinates.iter().zip(&decl.coordinate_units) {
         let Some(q) = b.declare(c, SymbolKind::Coordinate) else { continue };
+        b.unit(unit, q);
         let vel = b.declare_implied(&format!("{c}_dot"), c.loc, SymbolKind::Velocity);
         let acc = b.declare_implied(&format!("{c}_ddot"), c.loc, SymbolKind::Acceleration);
         if let (Some(vel), Some(acc)) = (vel, acc) {
@@ -156,8 +210,9 @@ fn variables(b: &mut Builder, decl: &Declaration, model: &Name) -> Variables {
     if let Some(extra) = decl.coordinates.get(MAX_COORDINATES) {
         b.errors.at(extra.loc, MechErrorKind::TooManyCoordinates(decl.coordinates.len()));
     }
-    for u in &decl.inputs {
+    for (u, unit) in decl.inputs.iter().zip(&decl.input_units) {
         let Some(s) = b.declare(u, SymbolKind::Input) else { continue };
+        b.unit(unit, s);
         if let Some(r) = b.declare_implied(&format!("{u}_dot"), u.loc, SymbolKind::InputDerivative) {
             v.inputs.push(s);
             v.input_rates.push(r);
@@ -171,11 +226,12 @@ fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
     for p in &decl.params {
         let default = b.expr(&p.default);
         let Some(s) = b.declare(&p.name, SymbolKind::Parameter) else { continue };
+        b.unit(&p.unit, s);
         let Some(default) = default else { continue };
         let value = b.pool.fold_constants(default).ok().and_then(|v| b.pool.eval_exact_f64(v));
         let range = match &p.range {
             Some(r) => param_range(b, r),
-            None => Some(default_range(&p.unit)),
+            None => Some(default_range(p.unit.as_ref().map_or("", |u| u.text.as_str()))),
         };
         let Some(range) = range else { continue };
         match value {
@@ -186,7 +242,7 @@ fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
             Some(v) if v.is_finite() => params.push(Param {
                 symbol: s,
                 name: p.name.text.clone(),
-                unit: p.unit.clone(),
+                unit: p.unit.as_ref().map_or_else(String::new, |u| u.text.clone()),
                 doc: p.doc.clone(),
                 default: v,
                 range,
@@ -204,6 +260,8 @@ fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
         match b.pool.declare_constant(&c.name.text, value) {
             Ok(id) => {
                 b.scope.names.insert(c.name.text.clone(), id);
+                b.unit(&c.unit, id);
+                b.places.constants.push((id, value, c.expr.loc));
             }
             Err(e) => b.errors.at(c.expr.loc, e),
         }
@@ -221,10 +279,12 @@ struct Geometry {
 
 fn geometry(b: &mut Builder, decl: &Declaration, model: &Name) -> Geometry {
     let mut g = Geometry { dependents: vec![], design: vec![], lets: vec![], constraints: vec![] };
-    for (d, value) in decl.dependents.iter().zip(&decl.design) {
+    for ((d, value), unit) in decl.dependents.iter().zip(&decl.design).zip(&decl.dependent_units) {
         let v = value.as_ref().and_then(|v| b.expr(v));
         if let Some(s) = b.declare(d, SymbolKind::Intermediate) {
             b.scope.rate_bases.insert(d.text.clone(), s);
+            b.unit(unit, s);
+            b.places.design.push(value.as_ref().map_or(d.loc, |v| v.loc));
             g.dependents.push(s);
             g.design.push(v);
         }
@@ -234,8 +294,10 @@ fn geometry(b: &mut Builder, decl: &Declaration, model: &Name) -> Geometry {
         let def = b.expr(&l.expr);
         let Some(s) = b.declare(&l.name, SymbolKind::Intermediate) else { continue };
         b.scope.rate_bases.insert(l.name.text.clone(), s);
+        b.unit(&l.unit, s);
         if let Some(def) = def {
             g.lets.push((s, def));
+            b.places.lets.push((s, l.expr.loc));
         }
     }
     for c in &decl.constraints {
@@ -257,10 +319,14 @@ fn geometry(b: &mut Builder, decl: &Declaration, model: &Name) -> Geometry {
 
 fn forces(b: &mut Builder, decl: &Declaration, n: usize) -> Vec<Option<ExprId>> {
     let mut forces = vec![None; n];
+    b.places.forces = vec![Loc::WHOLE; n];
     for f in &decl.forces {
         let e = b.expr(&f.expr);
         match decl.coordinates.iter().position(|c| c.text == f.name.text) {
-            Some(i) if i < forces.len() => forces[i] = e,
+            Some(i) if i < forces.len() => {
+                forces[i] = e;
+                b.places.forces[i] = f.expr.loc;
+            }
             _ => b.errors.at(f.name.loc, MechErrorKind::NotACoordinate(f.name.text.clone())),
         }
     }
@@ -377,9 +443,18 @@ fn outputs(b: &mut Builder, decl: &Declaration) -> Vec<Output> {
             continue;
         }
         if let Some(e) = e {
+            let unit = match o.unit.as_ref().map(|u| (u, parse_unit(&u.text))) {
+                Some((u, Ok(dim))) => Some((dim, u.loc)),
+                Some((u, Err(e))) => {
+                    b.errors.at(u.loc, MechErrorKind::Unit(e));
+                    None
+                }
+                None => None,
+            };
             outputs.push(Output {
                 name: o.name.text.clone(),
-                unit: o.unit.clone(),
+                unit: o.unit.as_ref().map_or_else(String::new, |u| u.text.clone()),
+                dim: unit,
                 expr: e,
                 doc: o.doc.clone(),
                 loc: o.name.loc,
@@ -396,6 +471,8 @@ pub fn validate(decl: &Declaration) -> Result<Mechanism, Vec<MechError>> {
         scope: Scope { names: HashMap::new(), rate_bases: HashMap::new(), pending_rates: Vec::new() },
         errors: Errors::default(),
         declared: HashMap::new(),
+        units: Vec::new(),
+        places: Places::default(),
     };
     let Some(name) = decl.name.clone() else {
         return Err(vec![MechError::new(Loc::WHOLE, MechErrorKind::MissingName)]);
@@ -411,6 +488,8 @@ pub fn validate(decl: &Declaration) -> Result<Mechanism, Vec<MechError>> {
     let kinetic = b.energy(&decl.kinetic);
     let potential = b.energy(&decl.potential);
     let dissipation = b.energy(&decl.dissipation);
+    b.places.potential = potential.map_or(name.loc, |p| p.1);
+    b.places.dissipation = dissipation.map_or(name.loc, |d| d.1);
     if decl.kinetic.is_none() {
         b.errors.at(name.loc, MechErrorKind::MissingKinetic);
     }
@@ -455,6 +534,8 @@ pub fn validate(decl: &Declaration) -> Result<Mechanism, Vec<MechError>> {
         small_angle,
         outputs,
         domains,
+        units: b.units,
+        places: b.places,
         pool: b.pool,
     })
 }

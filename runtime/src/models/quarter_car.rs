@@ -45,7 +45,9 @@ const QUARTER_CAR_PARAMS: [ParamInfo; 6] = [
 pub const QUARTER_CAR_INFO: ModelInfo = ModelInfo {
     name: "quarter-car-linear",
     coordinates: &["zs", "zu"],
+    coordinate_units: &["m", "m"],
     inputs: &["zr"],
+    input_units: &["m"],
     outputs: &["suspension_deflection", "tyre_deflection", "tyre_force"],
     output_units: &["m", "m", "N"],
     parameters: &QUARTER_CAR_PARAMS,
