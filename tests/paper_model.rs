@@ -263,7 +263,7 @@ fn inline_macro_is_the_checked_in_declaration() {
         assert_eq!(paper::outputs(&a, 0.0, &q, &qd, &u, &ud), mcpherson_paper::outputs(&b, 0.0, &q, &qd, &u, &ud));
     }
     let lanes = paper::Params::<wide::f64x4>::default();
-    let q = [wide::f64x4::new([0.01, -0.02, 0.0, 0.05]), wide::f64x4::new([0.03, 0.0, -0.04, 0.02])];
+    let q = [wide::f64x4::from([0.01, -0.02, 0.0, 0.05]), wide::f64x4::from([0.03, 0.0, -0.04, 0.02])];
     let zero = [wide::f64x4::splat(0.0); 2];
     let (qdd4, _) =
         paper::rhs(&lanes, wide::f64x4::splat(0.0), &q, &zero, &[wide::f64x4::splat(0.0)], &[wide::f64x4::splat(0.0)]);

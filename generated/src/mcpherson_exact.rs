@@ -202,23 +202,23 @@ pub mod mcpherson_exact {
     /// One parameter set (one per lane for SIMD scalars). `Default` is the declared defaults.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params<S = f64> {
-        /// Sprung mass (quarter of the chassis). [kg] (default 439.4).
+        /// Sprung mass (quarter of the chassis), in `kg` (default 439.4).
         ms: S,
-        /// Unsprung mass (wheel assembly). [kg] (default 42.3).
+        /// Unsprung mass (wheel assembly), in `kg` (default 42.3).
         mu: S,
-        /// Strut spring stiffness. [N/m] (default 38404).
+        /// Strut spring stiffness, in `N/m` (default 38404).
         ks: S,
-        /// Strut damping. [N*s/m] (default 3593.4).
+        /// Strut damping, in `N*s/m` (default 3593.4).
         bs: S,
-        /// Tyre vertical stiffness. [N/m] (default 310000).
+        /// Tyre vertical stiffness, in `N/m` (default 310000).
         kt: S,
-        /// Tyre lateral stiffness. [N/m] (default 190000).
+        /// Tyre lateral stiffness, in `N/m` (default 190000).
         ktl: S,
-        /// Tyre vertical damping. [N*s/m] (default 3100).
+        /// Tyre vertical damping, in `N*s/m` (default 3100).
         bt: S,
-        /// Wheel radius. [m] (default 0.3).
+        /// Wheel radius, in `m` (default 0.3).
         R: S,
-        /// Wheel-assembly moment of inertia about the wheel centre. [kg*m^2] (default 1).
+        /// Wheel-assembly moment of inertia about the wheel centre, in `kg*m^2` (default 1).
         IC: S,
         /// Parameter groupings, computed once per parameter set by `update`: ms, mu, ks, kt, ktl, bt, R, IC, k8, k9, k10, k11, k12, k13, k14, k15, k16, k17, k18, k19.
         groupings: [S; 20],
@@ -274,7 +274,7 @@ pub mod mcpherson_exact {
         pub fn groupings(&self) -> &[S; 20] {
             &self.groupings
         }
-        /// Sprung mass (quarter of the chassis). [kg] (default 439.4).
+        /// Sprung mass (quarter of the chassis), in `kg` (default 439.4).
         pub fn ms(&self) -> S {
             self.ms
         }
@@ -288,7 +288,7 @@ pub mod mcpherson_exact {
             self.set_ms(value);
             self
         }
-        /// Unsprung mass (wheel assembly). [kg] (default 42.3).
+        /// Unsprung mass (wheel assembly), in `kg` (default 42.3).
         pub fn mu(&self) -> S {
             self.mu
         }
@@ -302,7 +302,7 @@ pub mod mcpherson_exact {
             self.set_mu(value);
             self
         }
-        /// Strut spring stiffness. [N/m] (default 38404).
+        /// Strut spring stiffness, in `N/m` (default 38404).
         pub fn ks(&self) -> S {
             self.ks
         }
@@ -316,7 +316,7 @@ pub mod mcpherson_exact {
             self.set_ks(value);
             self
         }
-        /// Strut damping. [N*s/m] (default 3593.4).
+        /// Strut damping, in `N*s/m` (default 3593.4).
         pub fn bs(&self) -> S {
             self.bs
         }
@@ -330,7 +330,7 @@ pub mod mcpherson_exact {
             self.set_bs(value);
             self
         }
-        /// Tyre vertical stiffness. [N/m] (default 310000).
+        /// Tyre vertical stiffness, in `N/m` (default 310000).
         pub fn kt(&self) -> S {
             self.kt
         }
@@ -344,7 +344,7 @@ pub mod mcpherson_exact {
             self.set_kt(value);
             self
         }
-        /// Tyre lateral stiffness. [N/m] (default 190000).
+        /// Tyre lateral stiffness, in `N/m` (default 190000).
         pub fn ktl(&self) -> S {
             self.ktl
         }
@@ -358,7 +358,7 @@ pub mod mcpherson_exact {
             self.set_ktl(value);
             self
         }
-        /// Tyre vertical damping. [N*s/m] (default 3100).
+        /// Tyre vertical damping, in `N*s/m` (default 3100).
         pub fn bt(&self) -> S {
             self.bt
         }
@@ -372,7 +372,7 @@ pub mod mcpherson_exact {
             self.set_bt(value);
             self
         }
-        /// Wheel radius. [m] (default 0.3).
+        /// Wheel radius, in `m` (default 0.3).
         pub fn R(&self) -> S {
             self.R
         }
@@ -386,7 +386,7 @@ pub mod mcpherson_exact {
             self.set_R(value);
             self
         }
-        /// Wheel-assembly moment of inertia about the wheel centre. [kg*m^2] (default 1).
+        /// Wheel-assembly moment of inertia about the wheel centre, in `kg*m^2` (default 1).
         pub fn IC(&self) -> S {
             self.IC
         }

@@ -184,23 +184,23 @@ pub mod mcpherson_paper {
     /// One parameter set (one per lane for SIMD scalars). `Default` is the declared defaults.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params<S = f64> {
-        /// Sprung mass (quarter of the chassis). [kg] (default 439.4).
+        /// Sprung mass (quarter of the chassis), in `kg` (default 439.4).
         ms: S,
-        /// Unsprung mass (wheel assembly). [kg] (default 42.3).
+        /// Unsprung mass (wheel assembly), in `kg` (default 42.3).
         mu: S,
-        /// Strut spring stiffness. [N/m] (default 38404).
+        /// Strut spring stiffness, in `N/m` (default 38404).
         ks: S,
-        /// Strut damping. [N*s/m] (default 3593.4).
+        /// Strut damping, in `N*s/m` (default 3593.4).
         bs: S,
-        /// Tyre vertical stiffness. [N/m] (default 310000).
+        /// Tyre vertical stiffness, in `N/m` (default 310000).
         kt: S,
-        /// Tyre lateral stiffness. [N/m] (default 190000).
+        /// Tyre lateral stiffness, in `N/m` (default 190000).
         ktl: S,
-        /// Tyre vertical damping. [N*s/m] (default 3100).
+        /// Tyre vertical damping, in `N*s/m` (default 3100).
         bt: S,
-        /// Wheel radius. [m] (default 0.3).
+        /// Wheel radius, in `m` (default 0.3).
         R: S,
-        /// Wheel-assembly moment of inertia about the wheel centre. [kg*m^2] (default 1).
+        /// Wheel-assembly moment of inertia about the wheel centre, in `kg*m^2` (default 1).
         IC: S,
         /// Parameter groupings, computed once per parameter set by `update`: kt, bt, k2, k3, k4, k5, k6, M_zu_zu, M_zs_zs, M_zs_zu, det_M, Minv_zs_zs, Minv_zs_zu, Minv_zu_zu.
         groupings: [S; 14],
@@ -256,7 +256,7 @@ pub mod mcpherson_paper {
         pub fn groupings(&self) -> &[S; 14] {
             &self.groupings
         }
-        /// Sprung mass (quarter of the chassis). [kg] (default 439.4).
+        /// Sprung mass (quarter of the chassis), in `kg` (default 439.4).
         pub fn ms(&self) -> S {
             self.ms
         }
@@ -270,7 +270,7 @@ pub mod mcpherson_paper {
             self.set_ms(value);
             self
         }
-        /// Unsprung mass (wheel assembly). [kg] (default 42.3).
+        /// Unsprung mass (wheel assembly), in `kg` (default 42.3).
         pub fn mu(&self) -> S {
             self.mu
         }
@@ -284,7 +284,7 @@ pub mod mcpherson_paper {
             self.set_mu(value);
             self
         }
-        /// Strut spring stiffness. [N/m] (default 38404).
+        /// Strut spring stiffness, in `N/m` (default 38404).
         pub fn ks(&self) -> S {
             self.ks
         }
@@ -298,7 +298,7 @@ pub mod mcpherson_paper {
             self.set_ks(value);
             self
         }
-        /// Strut damping. [N*s/m] (default 3593.4).
+        /// Strut damping, in `N*s/m` (default 3593.4).
         pub fn bs(&self) -> S {
             self.bs
         }
@@ -312,7 +312,7 @@ pub mod mcpherson_paper {
             self.set_bs(value);
             self
         }
-        /// Tyre vertical stiffness. [N/m] (default 310000).
+        /// Tyre vertical stiffness, in `N/m` (default 310000).
         pub fn kt(&self) -> S {
             self.kt
         }
@@ -326,7 +326,7 @@ pub mod mcpherson_paper {
             self.set_kt(value);
             self
         }
-        /// Tyre lateral stiffness. [N/m] (default 190000).
+        /// Tyre lateral stiffness, in `N/m` (default 190000).
         pub fn ktl(&self) -> S {
             self.ktl
         }
@@ -340,7 +340,7 @@ pub mod mcpherson_paper {
             self.set_ktl(value);
             self
         }
-        /// Tyre vertical damping. [N*s/m] (default 3100).
+        /// Tyre vertical damping, in `N*s/m` (default 3100).
         pub fn bt(&self) -> S {
             self.bt
         }
@@ -354,7 +354,7 @@ pub mod mcpherson_paper {
             self.set_bt(value);
             self
         }
-        /// Wheel radius. [m] (default 0.3).
+        /// Wheel radius, in `m` (default 0.3).
         pub fn R(&self) -> S {
             self.R
         }
@@ -368,7 +368,7 @@ pub mod mcpherson_paper {
             self.set_R(value);
             self
         }
-        /// Wheel-assembly moment of inertia about the wheel centre. [kg*m^2] (default 1).
+        /// Wheel-assembly moment of inertia about the wheel centre, in `kg*m^2` (default 1).
         pub fn IC(&self) -> S {
             self.IC
         }

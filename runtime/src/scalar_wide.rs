@@ -17,7 +17,7 @@ macro_rules! lanewise {
         for (o, &$x) in out.iter_mut().zip(a.iter()) {
             *o = $body;
         }
-        Self::new(out)
+        Self::from(out)
     }};
 }
 
@@ -36,7 +36,7 @@ macro_rules! impl_scalar_wide {
                 for (lane, &v) in lanes.iter_mut().zip(values) {
                     *lane = v;
                 }
-                Self::new(lanes)
+                Self::from(lanes)
             }
             /// Lane `index`; an index past the last lane gives NaN rather than a panic.
             #[inline(always)]
@@ -67,7 +67,7 @@ macro_rules! impl_scalar_wide {
                 for i in 0..$n {
                     (s[i], c[i]) = libm::sincos(a[i]);
                 }
-                (Self::new(s), Self::new(c))
+                (Self::from(s), Self::from(c))
             }
             #[inline(always)]
             fn tan(self) -> Self {
@@ -81,7 +81,7 @@ macro_rules! impl_scalar_wide {
                 for i in 0..$n {
                     out[i] = libm::atan2(y[i], x[i]);
                 }
-                Self::new(out)
+                Self::from(out)
             }
             #[inline(always)]
             fn exp(self) -> Self {
@@ -281,21 +281,21 @@ mod tests {
 
     #[test]
     fn f64x4_matches_f64_in_every_lane() {
-        check_all(|a: &[f64]| f64x4::new([a[0], a[1], a[2], a[3]]));
+        check_all(|a: &[f64]| f64x4::from([a[0], a[1], a[2], a[3]]));
     }
 
     #[test]
     fn f64x8_matches_f64_in_every_lane() {
-        check_all(|a: &[f64]| f64x8::new([a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]]));
+        check_all(|a: &[f64]| f64x8::from([a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]]));
     }
 
     #[test]
     fn status_helpers_see_a_single_bad_lane() {
         use crate::model::Status;
-        let x = f64x4::new([1.0, 2.0, f64::NAN, 4.0]);
+        let x = f64x4::from([1.0, 2.0, f64::NAN, 4.0]);
         assert_eq!(Status::finite(&[x]), Status::NON_FINITE);
         assert_eq!(Status::finite(&[f64x4::splat(3.0)]), Status::OK);
-        let pivot = f64x4::new([1.0, -1.0, 1e-14, 2.0]);
+        let pivot = f64x4::from([1.0, -1.0, 1e-14, 2.0]);
         assert_eq!(Status::pivot(pivot, 1e-12), Status::SINGULAR);
         assert_eq!(Status::pivot(f64x4::splat(0.5), 1e-12), Status::OK);
     }

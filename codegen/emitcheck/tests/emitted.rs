@@ -51,7 +51,7 @@ fn simd_lanes_match_f64() {
         let pts: Vec<[f64; 3]> =
             (0..4).map(|_| [points.uniform(-1.5, 1.5), points.uniform(-1.5, 1.5), points.uniform(-1.5, 1.5)]).collect();
         let lanes: [wide::f64x4; 3] =
-            core::array::from_fn(|i| wide::f64x4::new([pts[0][i], pts[1][i], pts[2][i], pts[3][i]]));
+            core::array::from_fn(|i| wide::f64x4::from([pts[0][i], pts[1][i], pts[2][i], pts[3][i]]));
         let got = simd(&lanes);
         for (lane, pt) in pts.iter().enumerate() {
             let want = scalar(pt);

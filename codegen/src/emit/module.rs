@@ -262,13 +262,9 @@ fn params(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         .params
         .iter()
         .map(|p| {
-            let unit = if p.unit.is_empty() { String::new() } else { format!(" [{}]", p.unit) };
-            format!(
-                " {}{} (default {}).",
-                if p.doc.is_empty() { p.name.as_str() } else { p.doc.as_str() },
-                unit,
-                p.default
-            )
+            let doc = if p.doc.is_empty() { p.name.as_str() } else { p.doc.trim_end_matches('.') };
+            let unit = if p.unit.is_empty() { String::new() } else { format!(", in `{}`", p.unit) };
+            format!(" {doc}{unit} (default {}).", p.default)
         })
         .collect();
     let gbindings: Vec<TokenStream> = pnames.iter().map(|p| quote!(self.#p)).collect();

@@ -27,7 +27,6 @@ impl Dim {
     /// Power (W = J/s).
     pub const POWER: Dim = Dim([4, 2, -6, 0, 0, 0, 0]);
 
-
     /// The dimension to the power `p/q` (`None` when an exponent would not be a multiple of 1/2).
     pub fn pow(self, p: i64, q: i64) -> Option<Dim> {
         let mut out = [0; 7];

@@ -124,7 +124,7 @@ fn dopri5_integrates_across_a_jump_exactly_when_told_where_it_is() {
 fn dopri5_works_lane_wise_on_simd_scalars() {
     use wide::f64x4;
     let omegas = [0.5, 1.0, 2.0, 4.0];
-    let osc = HarmonicOscillator { omega: f64x4::new(omegas) };
+    let osc = HarmonicOscillator { omega: f64x4::from(omegas) };
     let mut dp = Dopri5::new(2, Dopri5Options::with_tolerances(1e-9, 1e-12)).unwrap();
     dp.reset(&osc, 0.0, &[f64x4::splat(1.0), f64x4::splat(0.0)]).unwrap();
     dp.advance_to(&osc, 4.0, &[]).unwrap();

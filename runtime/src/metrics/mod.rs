@@ -49,7 +49,7 @@ mod tests {
         let mut weighted = WeightedRms::<f64x4>::new(1e-3).unwrap();
         let mut outputs = Vec::new();
         for n in 0..steps {
-            let x = f64x4::new(core::array::from_fn(|lane| lane_input(n, lane)));
+            let x = f64x4::from(core::array::from_fn(|lane| lane_input(n, lane)));
             rms.push(x);
             max.push(x);
             outputs.push(weighted.push(x));

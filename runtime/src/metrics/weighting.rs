@@ -405,7 +405,7 @@ mod tests {
         let mut singles = [WkFilter::<f64>::new(0.5e-3).unwrap(); 8];
         for n in 0..2000 {
             let xs: [f64; 8] = core::array::from_fn(|lane| libm::cos(0.01 * (lane + 1) as f64 * n as f64));
-            let y = filter.push(f64x8::new(xs)).to_array();
+            let y = filter.push(f64x8::from(xs)).to_array();
             for lane in 0..8 {
                 assert_eq!(y[lane].to_bits(), singles[lane].push(xs[lane]).to_bits());
             }

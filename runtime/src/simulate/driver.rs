@@ -400,7 +400,7 @@ mod tests {
     fn simd_lanes_are_the_scalar_runs_bit_for_bit_with_fixed_steps() {
         use wide::f64x4;
         let ks = [20000.0, 30000.0, 38404.0, 50000.0];
-        let car4 = QuarterCar::<f64x4> { ks: f64x4::new(ks), ..QuarterCar::default() };
+        let car4 = QuarterCar::<f64x4> { ks: f64x4::from(ks), ..QuarterCar::default() };
         let road = [paper()];
         let opts = SimOptions {
             t0: 14.9,
