@@ -39,9 +39,16 @@ pub struct CsvRoad {
 }
 
 impl CsvRoad {
+    /// Most bytes [`from_path`](Self::from_path) reads (64 MiB, some three million points).
+    pub const MAX_BYTES: u64 = 64 << 20;
+
     /// Reads a file whose first two columns are the abscissa and the height (m). A first line that is
     /// not numeric is taken as a header; lines starting with `#` are comments; further columns are
     /// ignored.
+    ///
+    /// The file is a regular file or a pipe of at most [`MAX_BYTES`](Self::MAX_BYTES): a device
+    /// (`/dev/zero` never ends), a directory or a socket is refused, and a pipe that goes on is cut
+    /// off at the limit with an error.
     pub fn from_path(
         path: impl AsRef<Path>,
         abscissa: Abscissa,
@@ -49,12 +56,28 @@ impl CsvRoad {
     ) -> Result<Self, CsvError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let file = std::fs::File::open(path).map_err(|e| CsvError::Io {
-            path: name.clone(),
-            kind: e.kind(),
-            message: e.to_string(),
-        })?;
-        Self::from_reader(file, &name, abscissa, interpolation)
+        let io_error = |kind: std::io::ErrorKind, message: String| CsvError::Io { path: name.clone(), kind, message };
+        let meta = std::fs::metadata(path).map_err(|e| io_error(e.kind(), e.to_string()))?;
+        let file_type = meta.file_type();
+        if !(file_type.is_file() || is_fifo(&file_type)) {
+            return Err(io_error(std::io::ErrorKind::InvalidInput, "not a regular file or a pipe".into()));
+        }
+        let too_large = || {
+            io_error(
+                std::io::ErrorKind::FileTooLarge,
+                format!("larger than the limit of {} MiB", Self::MAX_BYTES >> 20),
+            )
+        };
+        if file_type.is_file() && meta.len() > Self::MAX_BYTES {
+            return Err(too_large());
+        }
+        let file = std::fs::File::open(path).map_err(|e| io_error(e.kind(), e.to_string()))?;
+        let mut limited = Limited { inner: file, left: Self::MAX_BYTES, over: false };
+        let road = Self::from_reader(&mut limited, &name, abscissa, interpolation);
+        if limited.over {
+            return Err(too_large());
+        }
+        road
     }
 
     /// Reads CSV text from `reader`; `name` is used in error messages.
@@ -150,6 +173,42 @@ impl CsvRoad {
     pub fn heights(&self) -> &[f64] {
         &self.z
     }
+}
+
+/// A reader that ends with an error after `left` bytes, so that a profile past the limit fails rather
+/// than being read in part.
+struct Limited<R> {
+    inner: R,
+    left: u64,
+    over: bool,
+}
+
+impl<R: Read> Read for Limited<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.left == 0 {
+            // One more byte tells a file of exactly the limit from a longer one.
+            let mut probe = [0u8; 1];
+            if self.inner.read(&mut probe)? == 0 {
+                return Ok(0);
+            }
+            self.over = true;
+            return Err(std::io::Error::new(std::io::ErrorKind::FileTooLarge, "the road profile is too large"));
+        }
+        let n = buf.len().min(usize::try_from(self.left).unwrap_or(usize::MAX));
+        let read = self.inner.read(&mut buf[..n])?;
+        self.left -= read as u64;
+        Ok(read)
+    }
+}
+
+#[cfg(unix)]
+fn is_fifo(t: &std::fs::FileType) -> bool {
+    std::os::unix::fs::FileTypeExt::is_fifo(t)
+}
+
+#[cfg(not(unix))]
+fn is_fifo(_: &std::fs::FileType) -> bool {
+    false
 }
 
 /// Second derivatives of the natural cubic spline through the points (Thomas algorithm on the
