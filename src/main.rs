@@ -10,6 +10,7 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     quiet_panics();
+    cli::interrupt::install();
     let parsed = cli::Cli::try_parse();
     let args = match parsed {
         Ok(args) => args,
@@ -28,6 +29,13 @@ fn main() -> ExitCode {
 fn usage_error(e: &clap::Error) -> ExitCode {
     use clap::error::ErrorKind;
     match e.kind() {
+        // Bare `mechgen` is most likely a slip: one line says where the list is, not seventeen.
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand | ErrorKind::MissingSubcommand
+            if std::env::args_os().len() <= 1 =>
+        {
+            eprintln!("error: no subcommand given; run `mechgen --help` for the list");
+            ExitCode::from(2)
+        }
         ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
             let _ = e.print();
             ExitCode::from(if e.use_stderr() { 2 } else { 0 })

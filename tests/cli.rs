@@ -330,7 +330,7 @@ fn bad_models_parameters_and_options_are_one_line_errors_with_status_2() {
         (&sim(&["--dt", "0.001", "--rtol", "1e-6"]), "cannot be used with"),
         (&sim(&["--t0", "1"]), "--t-end must be finite and after --t0 = 1, got 0.2"),
         (&sim(&["--output-interval", "0"]), "--output-interval must be positive and finite"),
-        (&sim(&["--output-interval", "1e-12"]), "gives more than 5e7 recorded points"),
+        (&sim(&["--output-interval", "1e-12"]), "recorded points, more than the limit of 1e7"),
         (&sim(&["--integrator", "rk5"]), "invalid value 'rk5' for '--integrator <METHOD>'"),
         (&sim(&["--dt", "fast"]), "invalid value 'fast' for '--dt <S>'"),
         (&sim(&["--t_end", "1"]), "unexpected argument '--t_end' found"),

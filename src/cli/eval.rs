@@ -5,9 +5,11 @@ use std::io::Write as _;
 use std::path::PathBuf;
 
 use super::CliError;
+use super::files;
 use super::format::exact;
 use super::generate::{mech_error, read_mech};
-use super::output::Output;
+use super::limits::MAX_STATES_BYTES;
+use super::output::{self, Output, Outputs};
 use mechgen::codegen::{ACC, DEP, OUT};
 use mechgen::runtime::Status;
 
@@ -18,11 +20,11 @@ pub struct Args {
     /// A shipped model (see `mechgen models`).
     #[arg(long)]
     pub model: Option<String>,
-    /// A declaration, evaluated through the interpreter without compiling it.
+    /// A declaration, evaluated through the interpreter without compiling it (at most 1 MiB).
     #[arg(long)]
     pub mech: Option<PathBuf>,
     /// CSV whose header names the coordinates, their velocities and the inputs with their derivatives,
-    /// in any order (`zs,zu,zs_dot,zu_dot,zr,zr_dot`).
+    /// in any order (`zs,zu,zs_dot,zu_dot,zr,zr_dot`); a regular file or a pipe of at most 16 MiB.
     #[arg(long)]
     pub states: PathBuf,
     /// Parameter overrides, `name=value`.
@@ -57,8 +59,7 @@ fn parse_param(text: &str) -> Result<(String, f64), CliError> {
 
 /// Reads the states: one row per state, the columns found by name.
 fn read_states(path: &std::path::Path, cols: &Columns) -> Result<(Vec<String>, Vec<Vec<f64>>), CliError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))?;
+    let text = files::read_input(path, MAX_STATES_BYTES, "states files")?;
     let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
     let header: Vec<String> = reader
         .headers()
@@ -113,6 +114,12 @@ fn read_states(path: &std::path::Path, cols: &Columns) -> Result<(Vec<String>, V
 
 /// Runs `mechgen eval`.
 pub fn run(args: &Args) -> Result<(), CliError> {
+    let mut outputs = Outputs::new();
+    outputs.input(format!("--states {}", args.states.display()), &args.states);
+    if let Some(mech) = &args.mech {
+        outputs.input(format!("--mech {}", mech.display()), mech);
+    }
+    let out = args.output.as_deref().map(|p| outputs.create("-o", p)).transpose()?;
     let overrides: Vec<(String, f64)> = args.params.iter().map(|p| parse_param(p)).collect::<Result<_, _>>()?;
     let (cols, eval): (Columns, Evaluator) = match (&args.model, &args.mech) {
         (Some(name), _) => {
@@ -223,7 +230,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             failed.push((i, status));
         }
     }
-    write_text(args, &text)?;
+    write_text(out, &text)?;
     match failed.first() {
         None => Ok(()),
         Some(&(first, status)) => Err(CliError::Numerical(format!(
@@ -257,17 +264,13 @@ fn status_cell(status: Status) -> &'static str {
     }
 }
 
-/// Writes the result whole (to the file, or to standard output).
-fn write_text(args: &Args, text: &str) -> Result<(), CliError> {
-    match &args.output {
-        Some(path) => {
-            let mut out = Output::create(path)?;
+/// Writes the result whole (to the output file, or to standard output).
+fn write_text(out: Option<Output>, text: &str) -> Result<(), CliError> {
+    match out {
+        Some(mut out) => {
             out.write_with(|f| f.write_all(text.as_bytes()))?;
-            out.commit()
+            output::commit_all([out])
         }
-        None => std::io::stdout()
-            .lock()
-            .write_all(text.as_bytes())
-            .map_err(|e| CliError::input(format!("cannot write to standard output: {e}"))),
+        None => super::print_all(text),
     }
 }

@@ -20,7 +20,7 @@ use mechgen_runtime::{Method, SimOptions};
 
 use super::CliError;
 use super::format::Table;
-use super::output::{self, Output};
+use super::output::{self, CreatedDir, Output, Outputs};
 use plotters::style::RGBColor;
 
 use super::plot::{self, Figure, PALETTE, Panel, Series};
@@ -42,7 +42,9 @@ const SWEEP: (f64, f64, usize) = (-0.1, 0.1, 201);
 /// Arguments of `mechgen figures`.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Writes figN.png, figN.svg and figN.csv for N = 6..9 into DIR (created if missing). \
-                        A figure that no registered model can draw is skipped with a note.")]
+                        A figure that no registered model can draw is skipped with a note. The files are \
+                        written once every figure is drawn, all of them or none; SIGINT and SIGTERM remove \
+                        them, and DIR if it was created (exit status 130 and 143).")]
 pub struct Args {
     /// Directory for the figures.
     #[arg(short, long, value_name = "DIR")]
@@ -55,15 +57,33 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     if dir.exists() && !dir.is_dir() {
         return Err(CliError::Input(format!("cannot write figures to {}: it is not a directory", dir.display())));
     }
-    std::fs::create_dir_all(dir).map_err(|e| output::write_error(dir, &e))?;
-    for line in draw_all(&registry::models(), dir)? {
+    // A directory created here is removed again if the figures are not written.
+    let created = CreatedDir::create(dir)?;
+    let report = draw_all(&registry::models(), dir)?;
+    created.keep();
+    for line in report {
         super::say(&line);
     }
     Ok(())
 }
 
-/// Draws every figure that some of `models` can, into `dir`; returns one report line per figure.
+/// Draws every figure that some of `models` can, into `dir`, all or none; returns one report line per
+/// figure.
 pub fn draw_all(models: &[ModelEntry], dir: &Path) -> Result<Vec<String>, CliError> {
+    let mut files = Files::default();
+    let report = draw_into(models, dir, &mut files)?;
+    output::commit_all(files.pending)?;
+    Ok(report)
+}
+
+/// The files of the figures drawn so far, not yet committed.
+#[derive(Default)]
+struct Files {
+    outputs: Outputs,
+    pending: Vec<Output>,
+}
+
+fn draw_into(models: &[ModelEntry], dir: &Path, files: &mut Files) -> Result<Vec<String>, CliError> {
     let models = paper_order(models);
     let names = |ms: &[ModelEntry]| ms.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ");
     let registered = names(&models);
@@ -82,14 +102,14 @@ pub fn draw_all(models: &[ModelEntry], dir: &Path) -> Result<Vec<String>, CliErr
             "fig6",
             "sprung mass displacement on the paper road",
             &dynamic,
-            save(dir, "fig6", &figure, &table)?,
+            save(dir, "fig6", &figure, &table, files)?,
         ));
         let (figure, table) = fig7(&dynamic, &runs);
         report.push(written(
             "fig7",
             "sprung mass acceleration at the bump",
             &dynamic,
-            save(dir, "fig7", &figure, &table)?,
+            save(dir, "fig7", &figure, &table, files)?,
         ));
     }
 
@@ -116,7 +136,7 @@ pub fn draw_all(models: &[ModelEntry], dir: &Path) -> Result<Vec<String>, CliErr
             fig,
             &format!("wheel vertical motion against {what}"),
             &able,
-            save(dir, fig, &figure, &table)?,
+            save(dir, fig, &figure, &table, files)?,
         ));
     }
     Ok(report)
@@ -299,14 +319,15 @@ fn kinematic_figure(output: &str, models: &[ModelEntry], sweeps: &[Table]) -> (F
     (figure(&format!("{title} (kinematic sweep, Zs = 0)"), panels), table)
 }
 
-/// Writes `stem.png`, `stem.svg` and `stem.csv` into `dir`, all or none.
-fn save(dir: &Path, stem: &str, figure: &Figure, table: &Table) -> Result<Vec<PathBuf>, CliError> {
+/// Writes `stem.png`, `stem.svg` and `stem.csv` into temporary files in `dir`, committed with the
+/// other figures.
+fn save(dir: &Path, stem: &str, figure: &Figure, table: &Table, files: &mut Files) -> Result<Vec<PathBuf>, CliError> {
     let paths: Vec<PathBuf> = ["png", "svg", "csv"].iter().map(|e| dir.join(format!("{stem}.{e}"))).collect();
-    let mut outs = paths.iter().map(|p| Output::create(p)).collect::<Result<Vec<_>, _>>()?;
+    let mut outs = paths.iter().map(|p| files.outputs.create("", p)).collect::<Result<Vec<_>, _>>()?;
     plot::save(figure, &mut outs[0])?;
     plot::save(figure, &mut outs[1])?;
     outs[2].write_with(|f| table.write_csv(f))?;
-    output::commit_all(outs)?;
+    files.pending.extend(outs);
     Ok(paths)
 }
 

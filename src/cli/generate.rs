@@ -4,21 +4,24 @@ use std::io::Write as _;
 use std::path::PathBuf;
 
 use super::CliError;
-use super::output::Output;
+use super::files;
+use super::limits::MAX_MECH_BYTES;
+use super::output::{self, Outputs};
 
 /// Arguments of `mechgen generate`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The declaration.
+    /// The declaration: a regular file or a pipe of at most 1 MiB of UTF-8 text.
     pub file: PathBuf,
     /// Where to write the Rust source (standard output when absent).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
 }
 
-/// Reads a `.mech` file; a missing or unreadable file is bad input.
+/// Reads a `.mech` file (at most [`MAX_MECH_BYTES`]); a missing, unreadable or oversized file is bad
+/// input.
 pub fn read_mech(path: &std::path::Path) -> Result<String, CliError> {
-    std::fs::read_to_string(path).map_err(|e| CliError::input(format!("cannot read {}: {e}", path.display())))
+    files::read_input(path, MAX_MECH_BYTES, ".mech files")
 }
 
 /// The one-line form of the first declaration error (all of them are on stderr's single line).
@@ -30,6 +33,9 @@ pub fn mech_error(errors: Vec<mechgen::codegen::FileError>) -> CliError {
 
 /// Runs `mechgen generate`.
 pub fn run(args: &Args) -> Result<(), CliError> {
+    let mut outputs = Outputs::new();
+    outputs.input(args.file.display().to_string(), &args.file);
+    let out = args.output.as_deref().map(|p| outputs.create("-o", p)).transpose()?;
     let text = read_mech(&args.file)?;
     let origin = args.file.display().to_string();
     let command = match &args.output {
@@ -37,17 +43,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         None => format!("mechgen generate {origin}"),
     };
     let code = mechgen::codegen::generate_file(&text, &origin, &command).map_err(mech_error)?;
-    match &args.output {
-        Some(path) => {
-            let mut out = Output::create(path)?;
+    match out {
+        Some(mut out) => {
             out.write_with(|f| f.write_all(code.as_bytes()))?;
-            out.commit()
+            output::commit_all([out])
         }
-        None => {
-            let mut stdout = std::io::stdout().lock();
-            stdout
-                .write_all(code.as_bytes())
-                .map_err(|e| CliError::input(format!("cannot write to standard output: {e}")))
-        }
+        None => super::print_all(&code),
     }
 }

@@ -9,12 +9,15 @@ pub mod bench;
 pub mod eval;
 pub mod figures;
 pub mod generate;
+pub mod interrupt;
 pub mod models;
 pub mod montecarlo;
 pub mod simulate;
 pub mod sweep;
 
+mod files;
 mod format;
+mod limits;
 mod output;
 mod plot;
 mod progress;
@@ -107,6 +110,19 @@ pub fn say(line: &str) {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "{line}").and_then(|()| out.flush());
+}
+
+/// Writes a result to standard output whole; a reader that stops early (`| head`) is not an error,
+/// any other failure (`> /dev/full`) is.
+pub fn print_all(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CliError::Input(format!("cannot write to standard output: {}", files::describe(&e))))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Joins the lines of a message (some library errors span several) so the report stays one line.

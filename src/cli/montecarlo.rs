@@ -21,7 +21,8 @@ use serde::Serialize;
 
 use super::CliError;
 use super::format::{exact, short};
-use super::output::{self, Output};
+use super::limits;
+use super::output::{self, Outputs};
 use super::plot::{self, Figure, PALETTE, Panel, Series};
 use super::progress::Progress;
 
@@ -54,7 +55,13 @@ Metrics (--metrics, default: all the model supports), over the steps after --war
   camber_rms             RMS of beta less its start value (rad)
 Every run starts at rest at zero; --warmup 2 leaves the start-up out of the metrics.
 
-Exit status 1 when some samples failed (numerically, or a parameter draw outside its range); the outputs are still written and list them.";
+Limits: at most 1000000 samples, 10000000 steps per sample (--t-end / --dt) and 1e10 sample-steps per
+study (samples x steps); --threads beyond the cores of the machine is capped to them (with a note);
+at most 64 MiB read from a csv: road file.
+
+Exit status 1 when some samples failed (numerically, or a parameter draw outside its range); the outputs
+are still written and list them. The outputs are written whole when the study is complete, all of them
+or none; SIGINT and SIGTERM remove them (exit status 130 and 143).";
 
 /// Arguments of `mechgen montecarlo`.
 #[derive(Debug, clap::Args)]
@@ -63,7 +70,7 @@ pub struct Args {
     /// Model to study (see `mechgen models`).
     #[arg(long, value_name = "NAME")]
     pub model: String,
-    /// Number of samples.
+    /// Number of samples (at most 1000000).
     #[arg(long, value_name = "N")]
     pub samples: usize,
     /// Study seed: the same seed gives the same samples, bit for bit, on any threads and lanes.
@@ -93,7 +100,7 @@ pub struct Args {
     /// Comma-separated metrics [default: all the model supports].
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     pub metrics: Vec<String>,
-    /// Threads (0: one per core).
+    /// Threads (0: one per core; more than the cores are capped to them).
     #[arg(long, value_name = "T", default_value_t = 0)]
     pub threads: usize,
     /// Lanes per SIMD vector: 1, 4 or 8 (the results are the same; only the speed differs).
@@ -119,21 +126,24 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let values: Vec<f64> =
         info.parameters.iter().map(|p| model.param(p.name).map_err(CliError::input)).collect::<Result<_, _>>()?;
     let variations = parse_variations(&entry, &args.vary, &args.params)?;
+    if args.samples == 0 {
+        return Err(CliError::Input("--samples must be at least 1".into()));
+    }
+    // The size of the study before the road, whose synthesis grows with the run's length.
+    limits::check_study(args.samples, args.t_end, args.dt)?;
     let (roads, speed) = study_roads(&args.road, args.speed, args.t_end, args.seed)?;
     let metrics = parse_metrics(&entry, &args.metrics)?;
     if ![1, 4, 8].contains(&args.lanes) {
         return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {}", args.lanes)));
     }
-    if args.samples == 0 {
-        return Err(CliError::Input("--samples must be at least 1".into()));
-    }
+    let (threads, threads_note) = limits::threads(args.threads);
     let options = BatchOptions {
         samples: args.samples,
         t_end: args.t_end,
         dt: args.dt,
         metrics_from: args.warmup,
         metrics,
-        threads: args.threads,
+        threads,
         ..BatchOptions::default()
     };
 
@@ -141,9 +151,11 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     if let Some(p) = &args.plot {
         plot::PlotFormat::of(p)?;
     }
-    let mut summary_out = Output::create(&args.output)?;
-    let mut csv_out = args.csv.as_deref().map(Output::create).transpose()?;
-    let mut plot_out = args.plot.as_deref().map(Output::create).transpose()?;
+    let mut outputs = Outputs::new();
+    super::simulate::road_inputs(&mut outputs, &args.road);
+    let mut summary_out = outputs.create("-o", &args.output)?;
+    let mut csv_out = args.csv.as_deref().map(|p| outputs.create("--csv", p)).transpose()?;
+    let mut plot_out = args.plot.as_deref().map(|p| outputs.create("--plot", p)).transpose()?;
 
     let seed = args.seed;
     let vary = |sample: usize, v: &mut [f64]| Variation::apply(&variations, seed, sample, v);
@@ -163,6 +175,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     })?;
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
+    if let Some(note) = threads_note {
+        eprintln!("{note}");
+    }
 
     let summary = summarize(args, &entry, &values, speed, &out, wall);
     let text = serde_json::to_string_pretty(&summary).map_err(CliError::input)?;

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::ValueEnum;
@@ -14,7 +14,8 @@ use mechgen_runtime::{Method, ModelInfo, SimError, SimOptions, Trajectory};
 
 use super::CliError;
 use super::format::{Table, short, tidy};
-use super::output::Output;
+use super::limits;
+use super::output::{self, Outputs};
 use super::plot::{self, Figure, GREY, PALETTE, Panel, Series};
 use super::progress::Progress;
 use super::summary::{self, MethodSummary, Summary};
@@ -51,7 +52,12 @@ Road specs (--road SPEC; join terms with +, e.g. paper+iso8608:B,speed=15):
   csv:FILE[,speed=V][,interp=linear|cubic]  time (or distance with speed) and height columns
 
 CSV columns: t, the coordinates, their _dot and _ddot, the inputs, then the model outputs (SI units).
-The state starts at rest at zero.";
+The state starts at rest at zero.
+
+Limits: at most 10000000 steps per run (rk4 and euler are checked before the run, dopri5 stops there),
+at most 1e7 recorded points, and at most 64 MiB read from a csv: road file (a regular file or a pipe).
+Outputs are written whole when the run is complete, all of them or none; SIGINT and SIGTERM remove
+them (exit status 130 and 143).";
 
 /// Arguments of `mechgen simulate`.
 #[derive(Debug, clap::Args)]
@@ -113,16 +119,24 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         }
     });
     check_times(args.t0, t_end, args.output_interval)?;
+    limits::check_records(t_end - args.t0, args.output_interval)?;
+    if let Method::Rk4 { dt } | Method::Euler { dt } = method {
+        limits::check_steps(&format!("--t-end {} - --t0 {}", short(t_end), short(args.t0)), t_end - args.t0, dt)?;
+    }
     let options =
-        SimOptions { t0: args.t0, t_end, method, output_interval: args.output_interval, ..SimOptions::default() };
+        SimOptions { t0: args.t0, t_end, method, output_interval: args.output_interval, max_steps: limits::MAX_STEPS };
 
     // Open every output before the run so that a bad path fails in a moment, not after the run.
     if let Some(p) = &args.plot {
         plot::PlotFormat::of(p)?;
     }
-    let mut csv = Output::create(&args.output)?;
-    let mut plot_out = args.plot.as_deref().map(Output::create).transpose()?;
-    let mut summary_out = args.summary.as_deref().map(Output::create).transpose()?;
+    let mut outputs = Outputs::new();
+    for spec in &args.roads {
+        road_inputs(&mut outputs, spec);
+    }
+    let mut csv = outputs.create("-o", &args.output)?;
+    let mut plot_out = args.plot.as_deref().map(|p| outputs.create("--plot", p)).transpose()?;
+    let mut summary_out = args.summary.as_deref().map(|p| outputs.create("--summary", p)).transpose()?;
 
     let started = Instant::now();
     let trajectory = run_model(model.as_ref(), &roads, &options)?;
@@ -141,8 +155,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     }
     let mut written = vec![csv.path().display().to_string()];
     written.extend(plot_out.iter().chain(&summary_out).map(|o| o.path().display().to_string()));
-    csv.commit()?;
-    super::output::commit_all(plot_out.into_iter().chain(summary_out))?;
+    output::commit_all(std::iter::once(csv).chain(plot_out).chain(summary_out))?;
     let stats = trajectory.stats;
     super::say(&format!(
         "{}: {} to {} s, {} steps, {} evaluations in {:.3} s; wrote {}",
@@ -172,6 +185,21 @@ pub fn apply_params(model: &mut dyn DynModel, params: &[String]) -> Result<(), C
         model.set_param(name, v).map_err(CliError::input)?;
     }
     Ok(())
+}
+
+/// Records the files of the `csv:` terms of a road spec as inputs (the terms as the road parser reads
+/// them: split at `+`, the path up to the first `,`).
+pub fn road_inputs(outputs: &mut Outputs, spec: &str) {
+    for term in spec.split('+').map(str::trim) {
+        if let Some((kind, rest)) = term.split_once(':')
+            && kind.trim().eq_ignore_ascii_case("csv")
+        {
+            let path = rest.split(',').next().unwrap_or("").trim();
+            if !path.is_empty() {
+                outputs.input(format!("--road csv:{path}"), Path::new(path));
+            }
+        }
+    }
 }
 
 /// True when a road spec has the paper's scenario as one of its terms.

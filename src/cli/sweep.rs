@@ -8,12 +8,15 @@ use mechgen::registry::{self, DynModel};
 
 use super::CliError;
 use super::format::{Table, short, tidy};
-use super::output::{self, Output};
+use super::limits::MAX_SWEEP_POINTS;
+use super::output::{self, Outputs};
 use super::plot::{self, Figure, PALETTE, Panel, Series};
 use super::simulate::{apply_params, describe};
 
 /// Arguments of `mechgen sweep`.
 #[derive(Debug, clap::Args)]
+#[command(after_help = "Limits: at most 1000000 points (--n). The outputs are written whole once the sweep \
+                        is complete, both or neither; SIGINT and SIGTERM remove them (exit status 130 and 143).")]
 pub struct Args {
     /// Model to sweep (see `mechgen models`).
     #[arg(long, value_name = "NAME")]
@@ -21,7 +24,7 @@ pub struct Args {
     /// Wheel travel range LO:HI (m).
     #[arg(long, value_name = "LO:HI", default_value = "-0.1:0.1", allow_hyphen_values = true)]
     pub zu: String,
-    /// Number of points (at least 3), LO and HI included.
+    /// Number of points (at least 3, at most 1000000), LO and HI included.
     #[arg(long, value_name = "N", default_value_t = 201)]
     pub n: usize,
     /// Set a model parameter (repeatable), e.g. --param ks=30000.
@@ -43,11 +46,18 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     if args.n < 3 {
         return Err(CliError::Input(format!("--n must be at least 3, got {}", args.n)));
     }
+    if args.n > MAX_SWEEP_POINTS {
+        return Err(CliError::Input(format!(
+            "--n {} is more than the limit of {MAX_SWEEP_POINTS} points per sweep",
+            args.n
+        )));
+    }
     if let Some(p) = &args.plot {
         plot::PlotFormat::of(p)?;
     }
-    let mut csv = Output::create(&args.output)?;
-    let mut plot_out = args.plot.as_deref().map(Output::create).transpose()?;
+    let mut outputs = Outputs::new();
+    let mut csv = outputs.create("-o", &args.output)?;
+    let mut plot_out = args.plot.as_deref().map(|p| outputs.create("--plot", p)).transpose()?;
     let table = kinematic_sweep(model.as_ref(), lo, hi, args.n)?;
     csv.write_with(|f| table.write_csv(f))?;
     if let Some(out) = &mut plot_out {
@@ -55,8 +65,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     }
     let mut written = vec![csv.path().display().to_string()];
     written.extend(plot_out.iter().map(|o| o.path().display().to_string()));
-    csv.commit()?;
-    output::commit_all(plot_out)?;
+    output::commit_all(std::iter::once(csv).chain(plot_out))?;
     super::say(&format!(
         "{}: {} points, zu from {} to {} m; wrote {}",
         model.info().name,
