@@ -10,8 +10,9 @@ pub const MAX_SAMPLES: usize = 1_000_000;
 /// Most steps of one run: a fixed-step `simulate` and every sample of a `montecarlo` study. It is the
 /// step budget `simulate` gives DOPRI5 too, whose steps cannot be counted in advance.
 pub const MAX_STEPS: u64 = 10_000_000;
-/// Most sample-steps (samples x steps per sample) of one study.
-pub const MAX_SAMPLE_STEPS: f64 = 1e10;
+/// Most work of one study: samples x (steps per sample + the grid points of each sample's own road),
+/// since synthesising a road costs about as much per grid point as a step of the model.
+pub const MAX_WORK: f64 = 1e10;
 /// Most points of a kinematic sweep.
 pub const MAX_SWEEP_POINTS: usize = 1_000_000;
 /// Most recorded points of one `simulate` run (each row of the CSV; about 100 bytes of memory each).
@@ -27,6 +28,11 @@ fn steps(duration: f64, dt: f64) -> Option<f64> {
     (duration.is_finite() && duration > 0.0 && dt.is_finite() && dt > 0.0).then(|| (duration / dt - 1e-9).ceil())
 }
 
+/// A whole count in full (`10000001`, not `1e7`), or in short notation when it is too large to read.
+fn count(n: f64) -> String {
+    if n.is_finite() && n < 1e15 { format!("{n:.0}") } else { short(n) }
+}
+
 /// Checks the steps of a fixed-step run of `duration` seconds at `dt`; `what` names the window
 /// (`--t-end 1e4 - --t0 0`).
 pub fn check_steps(what: &str, duration: f64, dt: f64) -> Result<(), CliError> {
@@ -34,26 +40,36 @@ pub fn check_steps(what: &str, duration: f64, dt: f64) -> Result<(), CliError> {
         Some(n) if n > MAX_STEPS as f64 => Err(CliError::Input(format!(
             "{what} at --dt {} is {} steps, more than the limit of {MAX_STEPS} steps per run",
             short(dt),
-            short(n)
+            count(n)
         ))),
         _ => Ok(()),
     }
 }
 
-/// Checks the size of a study: the samples, and the sample-steps of `samples` runs of `t_end` at `dt`.
+/// Checks the size of a study before anything is built: the samples, the steps per sample and the
+/// sample-steps of `samples` runs of `t_end` at `dt`.
 pub fn check_study(samples: usize, t_end: f64, dt: f64) -> Result<(), CliError> {
     if samples > MAX_SAMPLES {
         return Err(CliError::Input(format!("--samples {samples} is more than the limit of {MAX_SAMPLES} samples")));
     }
     check_steps(&format!("--t-end {}", short(t_end)), t_end, dt)?;
-    let Some(n) = steps(t_end, dt) else { return Ok(()) };
-    let work = samples as f64 * n.max(1.0);
-    if work > MAX_SAMPLE_STEPS {
+    check_work(samples, t_end, dt, 0)
+}
+
+/// Checks the work of a study whose samples each synthesise a road of `grid` points.
+pub fn check_work(samples: usize, t_end: f64, dt: f64, grid: usize) -> Result<(), CliError> {
+    let n = steps(t_end, dt).unwrap_or(1.0).max(1.0);
+    let work = samples as f64 * (n + grid as f64);
+    if work > MAX_WORK {
+        let per_sample = if grid > 0 {
+            format!("({} steps + {grid} road grid points)", count(n))
+        } else {
+            format!("{} steps", count(n))
+        };
         return Err(CliError::Input(format!(
-            "--samples {samples} x {} steps is {} sample-steps, more than the limit of {} per study",
-            short(n),
+            "--samples {samples} x {per_sample} is {} units of work, more than the limit of {} per study",
             short(work),
-            short(MAX_SAMPLE_STEPS)
+            short(MAX_WORK)
         )));
     }
     Ok(())
@@ -67,7 +83,7 @@ pub fn check_records(duration: f64, interval: f64) -> Result<(), CliError> {
             "--output-interval {} over {} s gives {} recorded points, more than the limit of {}",
             short(interval),
             short(duration),
-            short(records),
+            count(records),
             short(MAX_RECORDS)
         )));
     }

@@ -55,9 +55,10 @@ Metrics (--metrics, default: all the model supports), over the steps after --war
   camber_rms             RMS of beta less its start value (rad)
 Every run starts at rest at zero; --warmup 2 leaves the start-up out of the metrics.
 
-Limits: at most 1000000 samples, 10000000 steps per sample (--t-end / --dt) and 1e10 sample-steps per
-study (samples x steps); --threads beyond the cores of the machine is capped to them (with a note);
-at most 64 MiB read from a csv: road file.
+Limits: at most 1000000 samples, 10000000 steps per sample (--t-end / --dt) and 1e10 units of work
+per study: samples x (steps + the grid points of each sample's ISO 8608 road, 8192 for 200 m of
+class C), since synthesising a road costs about as much per grid point as a step; --threads beyond the
+cores of the machine is capped to them (with a note); at most 64 MiB read from a csv: road file.
 
 Exit status 1 when some samples failed (numerically, or a parameter draw outside its range); the outputs
 are still written and list them. The outputs are written whole when the study is complete, all of them
@@ -131,7 +132,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     }
     // The size of the study before the road, whose synthesis grows with the run's length.
     limits::check_study(args.samples, args.t_end, args.dt)?;
-    let (roads, speed) = study_roads(&args.road, args.speed, args.t_end, args.seed)?;
+    let RoadSetup { roads, speed, grid } = study_roads(&args.road, args.speed, args.t_end, args.seed)?;
+    limits::check_work(args.samples, args.t_end, args.dt, grid)?;
     let metrics = parse_metrics(&entry, &args.metrics)?;
     if ![1, 4, 8].contains(&args.lanes) {
         return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {}", args.lanes)));
@@ -268,8 +270,17 @@ fn parse_distribution(text: &str) -> Result<Distribution, String> {
     Ok(d)
 }
 
-/// The roads of the study, and the ISO 8608 speed when the road is random.
-fn study_roads(spec: &str, speed: Option<f64>, t_end: f64, seed: u64) -> Result<(StudyRoads, Option<f64>), CliError> {
+/// The roads of a study.
+struct RoadSetup {
+    roads: StudyRoads,
+    /// The ISO 8608 speed when the road is random.
+    speed: Option<f64>,
+    /// Grid points synthesised for every sample's own road (0 when all share one).
+    grid: usize,
+}
+
+/// The roads of the study.
+fn study_roads(spec: &str, speed: Option<f64>, t_end: f64, seed: u64) -> Result<RoadSetup, CliError> {
     let bad = |why: String| CliError::Input(format!("--road `{spec}`: {why}"));
     let (kind, rest) = spec.split_once(':').unwrap_or((spec, ""));
     let kind = kind.trim().to_ascii_lowercase();
@@ -315,14 +326,15 @@ fn study_roads(spec: &str, speed: Option<f64>, t_end: f64, seed: u64) -> Result<
         options.length = length.unwrap_or(run_length.max(MIN_ROAD_LENGTH));
         // Check the options once here; the batch would report them as the road of sample 0.
         let roads = Iso8608Roads { options, seed };
-        mechgen_runtime::road::Iso8608::new(roads.options_of(0, 0)).map_err(|e| bad(e.to_string()))?;
-        return Ok((StudyRoads::Iso8608(roads), Some(options.speed)));
+        let first = mechgen_runtime::road::Iso8608::new(roads.options_of(0, 0)).map_err(|e| bad(e.to_string()))?;
+        let study = StudyRoads::Iso8608(roads);
+        return Ok(RoadSetup { roads: study, speed: Some(options.speed), grid: first.grid_heights().len() });
     }
     if speed.is_some() {
         return Err(bad("--speed applies to iso8608 roads only (give other roads their speed in the spec)".into()));
     }
     let road = road::parse(spec).map_err(|e| bad(e.to_string()))?;
-    Ok((StudyRoads::Same(SameRoad(road)), None))
+    Ok(RoadSetup { roads: StudyRoads::Same(SameRoad(road)), speed: None, grid: 0 })
 }
 
 /// The metrics asked for (all the model supports when none are named).
