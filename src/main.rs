@@ -19,7 +19,7 @@ fn main() -> ExitCode {
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", cli::printable(&e.to_string()));
             ExitCode::from(e.exit_code())
         }
     }
@@ -45,7 +45,7 @@ fn usage_error(e: &clap::Error) -> ExitCode {
                 ["models", "simulate", "sweep", "figures", "eval", "generate", "montecarlo", "bench"]
                     .contains(&a.as_str())
             });
-            eprintln!("error: {}", cli::clap_error_line(e, subcommand.as_deref()));
+            eprintln!("error: {}", cli::printable(&cli::clap_error_line(e, subcommand.as_deref())));
             ExitCode::from(2)
         }
     }

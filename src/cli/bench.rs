@@ -26,12 +26,9 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<(), CliError> {
     let entry = registry::entry(&args.model).map_err(CliError::input)?;
     let report = entry.bench(&BenchOptions { quick: args.quick }).map_err(CliError::input)?;
-    if args.json {
-        super::say(&json(&report));
-    } else {
-        super::say(&table(entry.name(), &report));
-    }
-    Ok(())
+    let text = if args.json { json(&report) } else { table(entry.name(), &report) };
+    // The figures are the result: a failed write is an error (unlike `say`'s report lines).
+    super::print_all(&format!("{text}\n"))
 }
 
 /// The four figures as one JSON object.

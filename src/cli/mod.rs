@@ -125,6 +125,12 @@ pub fn print_all(text: &str) -> Result<(), CliError> {
     }
 }
 
+/// A message safe to print on a terminal: control characters that came from a file or an argument
+/// (a NUL, an escape sequence that would recolour the terminal) are shown escaped (`\u{1b}`).
+pub fn printable(message: &str) -> String {
+    message.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
+}
+
 /// Joins the lines of a message (some library errors span several) so the report stays one line.
 fn one_line(message: &str) -> String {
     let parts: Vec<&str> = message.lines().map(str::trim).filter(|l| !l.is_empty()).collect();

@@ -1,8 +1,6 @@
 //! `mechgen models`: one line per registered model (name, coordinates, inputs, number of outputs,
 //! description), and with `--params` its parameters with units and defaults.
 
-use std::io::{self, Write};
-
 use mechgen::registry;
 
 use super::CliError;
@@ -18,13 +16,8 @@ pub struct Args {
 
 /// Runs `mechgen models`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let text = listing(args.params);
-    let mut out = io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        // A closed pipe (`mechgen models | head -1`) is not an error of ours.
-        Err(e) if e.kind() != io::ErrorKind::BrokenPipe => Err(CliError::input(format!("cannot write: {e}"))),
-        _ => Ok(()),
-    }
+    // A closed pipe (`mechgen models | head -1`) is not an error of ours; a full disk is.
+    super::print_all(&listing(args.params))
 }
 
 /// The text `mechgen models` prints.
