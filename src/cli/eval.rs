@@ -74,6 +74,10 @@ fn read_states(path: &std::path::Path, cols: &Columns) -> Result<(Vec<String>, V
     needed.extend(cols.inputs.iter().map(|u| format!("{u}_dot")));
     let mut index = Vec::with_capacity(needed.len());
     for n in &needed {
+        // Two columns of one name would leave which one is meant to chance.
+        if header.iter().filter(|h| *h == n).count() > 1 {
+            return Err(CliError::input(format!("{}: column `{n}` appears more than once", path.display())));
+        }
         match header.iter().position(|h| h == n) {
             Some(i) => index.push(i),
             None => {

@@ -121,6 +121,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     check_times(args.t0, t_end, args.output_interval)?;
     limits::check_records(t_end - args.t0, args.output_interval)?;
     if let Method::Rk4 { dt } | Method::Euler { dt } = method {
+        // A step far longer than the run would round to no step at all and record only the start.
+        if dt > t_end - args.t0 {
+            return Err(CliError::Input(format!(
+                "--dt {} is longer than the run ({} s from --t0 to --t-end)",
+                short(dt),
+                short(t_end - args.t0)
+            )));
+        }
         limits::check_steps(&format!("--t-end {} - --t0 {}", short(t_end), short(args.t0)), t_end - args.t0, dt)?;
     }
     let options =
