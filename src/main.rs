@@ -41,7 +41,8 @@ fn usage_error(e: &clap::Error) -> ExitCode {
             ExitCode::from(if e.use_stderr() { 2 } else { 0 })
         }
         _ => {
-            let subcommand = std::env::args().nth(1).filter(|a| {
+            // `args_os`: `args` panics on an argument that is not UTF-8.
+            let subcommand = std::env::args_os().nth(1).and_then(|a| a.into_string().ok()).filter(|a| {
                 ["models", "simulate", "sweep", "figures", "eval", "generate", "montecarlo", "bench"]
                     .contains(&a.as_str())
             });
