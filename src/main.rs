@@ -10,6 +10,7 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     quiet_panics();
+    cli::interrupt::install();
     let parsed = cli::Cli::try_parse();
     let args = match parsed {
         Ok(args) => args,
@@ -18,7 +19,7 @@ fn main() -> ExitCode {
     match cli::run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", cli::printable(&e.to_string()));
             ExitCode::from(e.exit_code())
         }
     }
@@ -28,16 +29,24 @@ fn main() -> ExitCode {
 fn usage_error(e: &clap::Error) -> ExitCode {
     use clap::error::ErrorKind;
     match e.kind() {
+        // Bare `mechgen` is most likely a slip: one line says where the list is, not seventeen.
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand | ErrorKind::MissingSubcommand
+            if std::env::args_os().len() <= 1 =>
+        {
+            eprintln!("error: no subcommand given; run `mechgen --help` for the list");
+            ExitCode::from(2)
+        }
         ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
             let _ = e.print();
             ExitCode::from(if e.use_stderr() { 2 } else { 0 })
         }
         _ => {
-            let subcommand = std::env::args().nth(1).filter(|a| {
+            // `args_os`: `args` panics on an argument that is not UTF-8.
+            let subcommand = std::env::args_os().nth(1).and_then(|a| a.into_string().ok()).filter(|a| {
                 ["models", "simulate", "sweep", "figures", "eval", "generate", "montecarlo", "bench"]
                     .contains(&a.as_str())
             });
-            eprintln!("error: {}", cli::clap_error_line(e, subcommand.as_deref()));
+            eprintln!("error: {}", cli::printable(&cli::clap_error_line(e, subcommand.as_deref())));
             ExitCode::from(2)
         }
     }
