@@ -86,6 +86,38 @@ fn fixtures() -> Vec<(&'static str, Vec<u8>)> {
         ("nul.mech", b"\0\0\0".to_vec()),
         ("latin1.mech", b"model caf\xe9;\n".to_vec()),
         ("comment.mech", text("// only a comment\n")),
+        ("deep.mech", oscillator(&format!("{}x{}", "(".repeat(30_000), ")".repeat(30_000)))),
+        ("signs.mech", oscillator(&format!("{}x", "-".repeat(30_000)))),
+        ("powers.mech", oscillator(&format!("x{}", "^2".repeat(30_000)))),
+        ("tower.mech", oscillator("x^2^2^2^2^2^2^2")),
+        ("huge_const.mech", oscillator("1e4000*1e4000*1e4000*x^2")),
+        ("root_neg.mech", oscillator("sqrt(-1)*x^2")),
+        (
+            "nan_design.mech",
+            text(
+                "model o;\ncoordinates x;\nparameter m: \"kg\" = 1;\nparameter k: \"N/m\" = 1;\nconstant L: \"m\" = 5;\nkinetic = 1/2*m*x_dot^2;\npotential = 1/2*k*L^(3/2)*sqrt(x - L);\n",
+            ),
+        ),
+        ("many.mech", many_coordinates(65)),
+        (
+            "bad_unit.mech",
+            text(
+                "model o;\ncoordinates x;\nparameter m: \"kg\" = 1;\nparameter k: \"N per meter\" = 1;\nkinetic = 1/2*m*x_dot^2;\npotential = 1/2*k*x^2;\n",
+            ),
+        ),
+        (
+            "no_domain.mech",
+            text(
+                "model b;\ncoordinates x;\nparameter m: \"kg\" = 1;\nconstant r: \"m\" = 1;\ndependent y = r;\nconstraint x^2 + y^2 = r^2;\nkinetic = 1/2*m*(x_dot^2 + y_dot^2);\n",
+            ),
+        ),
+        (
+            "far_domain.mech",
+            text(
+                "model b;\ncoordinates x in -5..5;\nparameter m: \"kg\" = 1;\nconstant r: \"m\" = 1;\ndependent y = r;\nconstraint x^2 + y^2 = r^2;\nkinetic = 1/2*m*(x_dot^2 + y_dot^2);\n",
+            ),
+        ),
+        ("negative_t.mech", text("model o;\ncoordinates x;\nparameter m: \"kg\" = 1;\nkinetic = -1/2*m*x_dot^2;\n")),
         ("states.csv", states("0,0.01,0,0,0,0")),
         ("s_bom.csv", [&b"\xef\xbb\xbf"[..], &states("0,0,0,0,0,0")].concat()),
         (
@@ -123,6 +155,26 @@ fn fixtures() -> Vec<(&'static str, Vec<u8>)> {
         ("r_one_col.csv", text("0\n1\n")),
         ("r_wide.csv", wide_road),
     ]
+}
+
+/// A one-coordinate oscillator whose potential energy is `k` times `potential`.
+fn oscillator(potential: &str) -> Vec<u8> {
+    format!(
+        "model o;\ncoordinates x;\nparameter m: \"kg\" = 1;\nparameter k: \"N/m\" = 100;\nkinetic = 1/2*m*x_dot^2;\npotential = 1/2*k*{potential};\n"
+    )
+    .into_bytes()
+}
+
+/// A declaration of `n` free masses.
+fn many_coordinates(n: usize) -> Vec<u8> {
+    let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
+    let kinetic: Vec<String> = names.iter().map(|x| format!("1/2*m*{x}_dot^2")).collect();
+    format!(
+        "model many;\ncoordinates {};\nparameter m: \"kg\" = 1;\nkinetic = {};\n",
+        names.join(", "),
+        kinetic.join(" + ")
+    )
+    .into_bytes()
 }
 
 /// Runs the cases in a fresh directory holding the fixtures, and returns what went wrong.
@@ -570,6 +622,19 @@ fn generate_survives_malformed_declarations_and_paths() {
         fail(&["generate", "comment.mech"], 2, "missing `model NAME;`"),
         fail(&["generate", "nul.mech"], 2, "nul.mech:1:1"),
         fail(&["generate", "latin1.mech"], 2, "cannot read latin1.mech: it is not UTF-8 text (byte 9)"),
+        fail(&["generate", "deep.mech"], 2, "brackets are nested more than 1024 levels deep"),
+        fail(&["generate", "signs.mech"], 2, "the expression is nested more than 256 levels deep"),
+        fail(&["generate", "powers.mech"], 2, "the expression is nested more than 256 levels deep"),
+        fail(&["generate", "tower.mech"], 2, "exponent must be an exact number"),
+        fail(&["generate", "huge_const.mech"], 2, "not finite"),
+        fail(&["generate", "root_neg.mech"], 2, "square root (or other even root) of a negative number"),
+        fail(&["generate", "nan_design.mech"], 2, "not finite at the design state"),
+        fail(&["generate", "many.mech"], 2, "65 generalized coordinates: at most 64 are supported"),
+        fail(&["generate", "bad_unit.mech"], 2, "unknown unit `per`"),
+        fail(&["generate", "no_domain.mech"], 2, "certified over a declared domain: bound `x`"),
+        fail(&["generate", "far_domain.mech"], 2, "the pose is not certified over the declared domain"),
+        fail(&["generate", "negative_t.mech"], 2, "the kinetic energy is not positive definite"),
+        fail(&["eval", "--mech", "deep.mech", "--states", "states.csv"], 2, "nested more than"),
         fail(&["generate", ""], 2, "a value is required"),
         fail(&["generate", "dir"], 2, "cannot read dir: it is a directory"),
         fail(&["generate", "/dev/null"], 2, "it is a character device"),
