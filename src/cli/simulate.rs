@@ -28,6 +28,8 @@ pub const DEFAULT_DURATION: f64 = 10.0;
 pub const DEFAULT_DT: f64 = 1e-3;
 /// Default relative tolerance of Dormand–Prince.
 pub const DEFAULT_RTOL: f64 = 1e-8;
+/// The smallest relative tolerance dopri5 is given: a few units of double precision's resolution.
+pub const MIN_RTOL: f64 = 1e-14;
 
 /// Integration methods.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -78,7 +80,7 @@ pub struct Args {
     /// Fixed step (s) for rk4 or euler [default: 0.001; implies rk4].
     #[arg(long, value_name = "S", allow_negative_numbers = true, conflicts_with_all = ["rtol", "atol"])]
     pub dt: Option<f64>,
-    /// Relative tolerance of dopri5 [default: 1e-8].
+    /// Relative tolerance of dopri5, at least 1e-14 [default: 1e-8].
     #[arg(long, value_name = "R", allow_negative_numbers = true)]
     pub rtol: Option<f64>,
     /// Absolute tolerance of dopri5 [default: rtol / 1000].
@@ -258,6 +260,11 @@ fn method(args: &Args) -> Result<(Method, MethodSummary), CliError> {
                 return Err(CliError::Input("--dt applies to rk4 and euler; dopri5 takes --rtol".into()));
             }
             let rtol = positive("rtol", args.rtol.unwrap_or(DEFAULT_RTOL))?;
+            if rtol < MIN_RTOL {
+                return Err(CliError::Input(format!(
+                    "--rtol {rtol:e} is below {MIN_RTOL:e}: double precision cannot resolve a tighter relative error"
+                )));
+            }
             let atol = args.atol.unwrap_or(rtol / 1000.0);
             if !(atol >= 0.0 && atol.is_finite()) {
                 return Err(CliError::Input(format!("--atol must be finite and not negative, got {atol}")));
