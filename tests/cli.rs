@@ -75,8 +75,8 @@ fn tempdir() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
 }
 
-const QUARTER_CAR_HEADER: &str =
-    "t,zs,zu,zs_dot,zu_dot,zs_ddot,zu_ddot,zr,suspension_deflection,tyre_deflection,tyre_force";
+const QUARTER_CAR_HEADER: &str = "t [s],zs [m],zu [m],zs_dot [m/s],zu_dot [m/s],zs_ddot [m/s^2],zu_ddot [m/s^2],\
+                                  zr [m],suspension_deflection [m],tyre_deflection [m],tyre_force [N],zr_dot [m/s]";
 
 #[test]
 fn models_lists_the_quarter_car_on_one_line() {
@@ -119,18 +119,18 @@ fn simulate_on_the_paper_road_writes_csv_plot_and_summary() {
     let (header, rows) = read_csv(&d.join("run.csv"));
     // The paper road's default end is 50 s; the grid keeps round times.
     assert_eq!(rows.len(), 5001);
-    let t = column(&header, &rows, "t");
+    let t = column(&header, &rows, "t [s]");
     assert_eq!((t[0], t[1], t[1500], t[5000]), (0.0, 0.01, 15.0, 50.0));
-    let zs = column(&header, &rows, "zs");
-    let zr = column(&header, &rows, "zr");
+    let zs = column(&header, &rows, "zs [m]");
+    let zr = column(&header, &rows, "zr [m]");
     // At rest before the bump, on the 50 mm step in between, back near 0 after the step down.
     assert!(zs[..1500].iter().all(|v| *v == 0.0));
     assert_eq!(zr[2500], 0.05);
     assert!((zs[3400] - 0.05).abs() < 1e-6, "{}", zs[3400]);
     assert!(zs[5000].abs() < 1e-6 && zr[5000] == 0.0, "{}", zs[5000]);
     // The suspension deflection output is zs - zu in every row.
-    let zu = column(&header, &rows, "zu");
-    let defl = column(&header, &rows, "suspension_deflection");
+    let zu = column(&header, &rows, "zu [m]");
+    let defl = column(&header, &rows, "suspension_deflection [m]");
     assert!((0..rows.len()).all(|i| (defl[i] - (zs[i] - zu[i])).abs() < 1e-15));
     assert_png(&d.join("run.png"));
 
@@ -149,7 +149,7 @@ fn simulate_on_the_paper_road_writes_csv_plot_and_summary() {
     assert!(settle > 0.2 && settle < 5.0, "{settle}");
     let overshoot = s["overshoot"].as_f64().unwrap();
     assert!((overshoot - (s["final"].as_f64().unwrap() - csv_min)).abs() < 1e-15, "{overshoot}");
-    let zs_ddot = column(&header, &rows, "zs_ddot");
+    let zs_ddot = column(&header, &rows, "zs_ddot [m/s^2]");
     let peak = zs_ddot.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert_eq!(s["peak_abs_acceleration"].as_f64(), Some(peak));
     let rms_zr = (zr.iter().map(|v| v * v).sum::<f64>() / zr.len() as f64).sqrt();
@@ -175,7 +175,7 @@ fn fixed_step_runs_take_parameters_and_plot_svg() {
     assert_eq!(header.join(","), QUARTER_CAR_HEADER);
     assert_eq!(rk4.len(), 301);
     assert_svg(&d.join("rk4.svg"));
-    let zs = |rows: &[Vec<f64>]| column(&header, rows, "zs");
+    let zs = |rows: &[Vec<f64>]| column(&header, rows, "zs [m]");
     let worst = |a: &[f64], b: &[f64]| a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
     assert!(worst(&zs(&rk4), &zs(&dopri)) < 1e-7, "rk4 vs dopri5: {}", worst(&zs(&rk4), &zs(&dopri)));
     assert!(worst(&zs(&euler), &zs(&dopri)) < 1e-4, "euler vs dopri5: {}", worst(&zs(&euler), &zs(&dopri)));
@@ -193,11 +193,11 @@ fn sweep_writes_every_output_against_wheel_travel() {
     let d = dir.path();
     ok(d, &["sweep", "--model", "quarter-car-linear", "-o", "sweep.csv", "--plot", "sweep.png"]);
     let (header, rows) = read_csv(&d.join("sweep.csv"));
-    assert_eq!(header.join(","), "zu,suspension_deflection,tyre_deflection,tyre_force");
+    assert_eq!(header.join(","), "zu [m],suspension_deflection [m],tyre_deflection [m],tyre_force [N]");
     assert_eq!(rows.len(), 201);
-    let zu = column(&header, &rows, "zu");
+    let zu = column(&header, &rows, "zu [m]");
     assert_eq!((zu[0], zu[100], zu[150], zu[200]), (-0.1, 0.0, 0.05, 0.1));
-    let defl = column(&header, &rows, "suspension_deflection");
+    let defl = column(&header, &rows, "suspension_deflection [m]");
     assert!((0..201).all(|i| defl[i] == -zu[i]), "zs = 0 throughout");
     assert_png(&d.join("sweep.png"));
     ok(d, &["sweep", "--model", "quarter-car-linear", "--zu", "-0.05:0.05", "--n", "11", "-o", "small.csv"]);
@@ -232,15 +232,17 @@ fn figures_draws_what_the_registered_models_allow_and_notes_the_rest() {
         assert!(say.contains(&format!("{stem}: ")), "{say}");
     }
     let (header, rows) = read_csv(&out.join("fig6.csv"));
-    assert_eq!(&header[..2], ["t", "zr"]);
-    assert!(header.contains(&"zs:quarter-car-linear".to_string()), "{header:?}");
+    assert_eq!(&header[..2], ["t [s]", "zr [m]"]);
+    assert!(header.contains(&"zs:quarter-car-linear [m]".to_string()), "{header:?}");
     assert_eq!(header.len(), 2 + models.len(), "every model has zs: {header:?}");
     assert_eq!(rows.len(), 5001);
     let (header, rows) = read_csv(&out.join("fig7.csv"));
-    let j = header.iter().position(|h| h == "zs_ddot_mm_s2:quarter-car-linear").expect("quarter car in fig7");
+    let j = header.iter().position(|h| h == "zs_ddot:quarter-car-linear [mm/s^2]").expect("quarter car in fig7");
     let peak = rows.iter().map(|r| r[j]).fold(f64::MIN, f64::max);
     assert!(peak > 10_000.0 && peak < 30_000.0, "peak sprung-mass acceleration {peak} mm/s^2");
-    for (stem, output, column) in [("fig8", "beta", "camber_deg"), ("fig9", "ytl", "track_width_variation_m")] {
+    for (stem, output, column, unit) in
+        [("fig8", "beta", "camber", "deg"), ("fig9", "ytl", "track_width_variation", "m")]
+    {
         let able: Vec<&str> =
             models.iter().filter(|(_, outs)| outs.iter().any(|o| o == output)).map(|(n, _)| n.as_str()).collect();
         if able.is_empty() {
@@ -251,9 +253,9 @@ fn figures_draws_what_the_registered_models_allow_and_notes_the_rest() {
         assert_png(&out.join(format!("{stem}.png")));
         assert_svg(&out.join(format!("{stem}.svg")));
         let (header, rows) = read_csv(&out.join(format!("{stem}.csv")));
-        assert_eq!(header[0], "zu");
+        assert_eq!(header[0], "zu [m]");
         for name in &able {
-            assert!(header.contains(&format!("{column}:{name}")), "{stem}: {header:?}");
+            assert!(header.contains(&format!("{column}:{name} [{unit}]")), "{stem}: {header:?}");
         }
         assert_eq!(rows.len(), 201);
     }
@@ -266,12 +268,16 @@ fn the_paper_model_has_the_mcpherson_columns_and_its_kinematics() {
     let args = ["simulate", "--model", "mcpherson-paper", "--t0", "14.9", "--t-end", "15.5", "-o", "p.csv"];
     ok(d, &[&args[..], &["--plot", "p.png"]].concat());
     let (header, rows) = read_csv(&d.join("p.csv"));
-    assert_eq!(header.join(","), "t,zs,zu,zs_dot,zu_dot,zs_ddot,zu_ddot,zr,yc,beta,theta,l,ytl");
+    assert_eq!(
+        header.join(","),
+        "t [s],zs [m],zu [m],zs_dot [m/s],zu_dot [m/s],zs_ddot [m/s^2],zu_ddot [m/s^2],zr [m],\
+         yc [m],beta [rad],theta [rad],l [m],ytl [m],zr_dot [m/s]"
+    );
     assert_eq!(rows[0][8], 0.4279, "yc at rest is YC0");
     assert_png(&d.join("p.png"));
     ok(d, &["sweep", "--model", "mcpherson-paper", "--n", "21", "-o", "s.csv"]);
     let (header, rows) = read_csv(&d.join("s.csv"));
-    assert_eq!(header.join(","), "zu,yc,beta,theta,l,ytl,motion_ratio");
+    assert_eq!(header.join(","), "zu [m],yc [m],beta [rad],theta [rad],l [m],ytl [m],motion_ratio [1]");
     // The paper's strut length depends on zs only (docs/mcpherson.md#why-the-printed-model-is-degenerate): no motion ratio.
     assert!(rows.iter().all(|r| r[6].abs() < 1e-12), "{rows:?}");
     // Camber rate 1/e = -5.590 rad/m.
@@ -377,7 +383,7 @@ fn bad_road_specs_and_road_files_are_one_line_errors_with_status_2() {
     std::fs::write(d.join("good.csv"), "t,z\n0,0\n0.1,0.01\n10,0.01\n").unwrap();
     ok(d, &sim(&["--road", "csv:good.csv"]));
     let (header, rows) = read_csv(&d.join("out.csv"));
-    assert_eq!(column(&header, &rows, "zr")[100], 0.01);
+    assert_eq!(column(&header, &rows, "zr [m]")[100], 0.01);
 }
 
 #[test]
@@ -446,7 +452,10 @@ fn eval_prints_accelerations_and_outputs_at_given_states() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("zs,zu,zs_dot,zu_dot,zr,zr_dot,zs_ddot,zu_ddot,suspension_deflection,tyre_deflection,tyre_force,status")
+        Some(
+            "zs [m],zu [m],zs_dot [m/s],zu_dot [m/s],zr [m],zr_dot [m/s],zs_ddot [m/s^2],zu_ddot [m/s^2],\
+             suspension_deflection [m],tyre_deflection [m],tyre_force [N],status"
+        )
     );
     assert_eq!(lines.next(), Some("0,0,0,0,0,0,0,0,0,0,0,ok"));
     // zs'' = -ks zs / ms; zu'' = (ks zs + kt zr) / mu; the tyre pushes with kt zr.
@@ -461,6 +470,34 @@ fn eval_prints_accelerations_and_outputs_at_given_states() {
     fails(d, 2, &["eval", "--model", "nope", "--states", "states.csv"], "unknown model `nope`", &keep);
     fails(d, 2, &["eval", "--model", "quarter-car-linear", "--states", "none.csv"], "cannot read none.csv", &keep);
     fails(d, 2, &["eval", "--model", "quarter-car-linear", "--states", "short.csv"], "missing column `zs_dot`", &keep);
+    // Headers may carry units, which must be the model's.
+    std::fs::write(d.join("units.csv"), "zs [m],zu [m],zs_dot [m/s],zu_dot,zr [m],zr_dot [m/s]\n0,0,0,0,0.01,0\n")
+        .unwrap();
+    let text = ok(d, &["eval", "--model", "quarter-car-linear", "--states", "units.csv"]);
+    assert!(text.starts_with("zs [m],zu [m],zs_dot [m/s],zu_dot [m/s],zr [m],zr_dot [m/s],zs_ddot [m/s^2]"), "{text}");
+    std::fs::write(d.join("mm.csv"), "zs [mm],zu,zs_dot,zu_dot,zr,zr_dot\n0,0,0,0,0,0\n").unwrap();
+    let keep = ["states.csv", "out.csv", "short.csv", "units.csv", "mm.csv"];
+    let args = ["eval", "--model", "quarter-car-linear", "--states", "mm.csv"];
+    fails(d, 2, &args, "column `zs [mm]` is in the wrong unit: the model takes zs in m", &keep);
+}
+
+#[test]
+fn eval_reads_back_what_simulate_writes() {
+    let dir = tempdir();
+    let d = dir.path();
+    let args = ["simulate", "--model", "quarter-car-linear", "--road", "sine:amp=0.01,freq=2", "--t-end", "0.5"];
+    ok(d, &[&args[..], &["--output-interval", "0.1", "-o", "run.csv"]].concat());
+    let (header, rows) = read_csv(&d.join("run.csv"));
+    ok(d, &["eval", "--model", "quarter-car-linear", "--states", "run.csv", "-o", "eval.csv"]);
+    let text = std::fs::read_to_string(d.join("eval.csv")).unwrap();
+    assert_eq!(text.lines().count(), rows.len() + 1);
+    let eval_header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let acc = eval_header.iter().position(|h| *h == "zs_ddot [m/s^2]").expect("zs_ddot in eval");
+    let sim = column(&header, &rows, "zs_ddot [m/s^2]");
+    for (line, want) in text.lines().skip(1).zip(sim) {
+        let got: f64 = line.split(',').nth(acc).unwrap().parse().unwrap();
+        assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{got} vs {want}");
+    }
 }
 
 #[test]
@@ -526,9 +563,9 @@ fn montecarlo_writes_the_summary_the_samples_and_the_histograms() {
         assert!(stat("p95") <= stat("max") && stat("min") > 0.0 && stat("std") > 0.0, "{m}");
     }
     let (header, rows) = read_text_csv(&d.join("mc.csv"));
-    let mut expected = vec!["sample", "ks", "ms"];
-    expected.extend(metrics);
-    expected.extend(["status", "t_fail"]);
+    let mut expected = vec!["sample", "ks [N/m]", "ms [kg]"];
+    expected.extend(["body_accel_rms [m/s^2]", "body_accel_wk_rms [m/s^2]", "tyre_load_rms [N]"]);
+    expected.extend(["suspension_travel_max [m]", "camber_rms [rad]", "status", "t_fail [s]"]);
     assert_eq!(header, expected);
     assert_eq!(rows.len(), 16);
     let number = |r: &Vec<String>, j: usize| r[j].parse::<f64>().unwrap();

@@ -57,7 +57,7 @@ fn a_fifo_is_written_in_place_when_read_and_refused_when_not() {
     std::thread::sleep(Duration::from_millis(200));
     ok(d, &sim("pipe", &[]));
     let text = String::from_utf8(reader.wait_with_output().expect("cat ends").stdout).expect("text");
-    assert!(text.starts_with("t,zs,zu,") && text.lines().count() == 202, "{}", text.lines().count());
+    assert!(text.starts_with("t [s],zs [m],zu [m],") && text.lines().count() == 202, "{}", text.lines().count());
     assert_eq!(files(d), ["pipe"]);
 }
 
@@ -139,7 +139,7 @@ fn a_symbolic_link_is_followed_and_kept_and_a_dangling_one_refused() {
     ok(d, &sim("run.csv", &[]));
     assert!(std::fs::symlink_metadata(d.join("run.csv")).expect("the link").file_type().is_symlink());
     let text = std::fs::read_to_string(d.join("real/run.csv")).expect("the target");
-    assert!(text.starts_with("t,zs,zu,"), "the target was replaced: {text:.40}");
+    assert!(text.starts_with("t [s],zs [m],zu [m],"), "the target was replaced: {text:.40}");
     assert_eq!(files(&d.join("real")), ["run.csv"], "the temporary file went beside the target");
     std::os::unix::fs::symlink("nowhere.csv", d.join("dangling.csv")).expect("symlink");
     fails(
@@ -300,7 +300,7 @@ fn parallel_runs_writing_one_file_leave_one_whole_file() {
     }
     assert_eq!(files(d), ["same.csv"]);
     let text = std::fs::read_to_string(d.join("same.csv")).expect("written");
-    assert!(text.starts_with("t,zs,zu,") && text.lines().count() == 202 && text.ends_with('\n'));
+    assert!(text.starts_with("t [s],zs [m],zu [m],") && text.lines().count() == 202 && text.ends_with('\n'));
 }
 
 #[test]

@@ -76,8 +76,16 @@ fn eval_of_the_shipped_model_and_of_its_declaration_agree_with_the_reference() {
     for (line, want) in lines.zip(&expected) {
         let numbers = line.strip_suffix(",ok").expect("every reference state is ok");
         let v: Vec<f64> = numbers.split(',').map(|x| x.parse().unwrap()).collect();
-        for (name, k) in [("zs_ddot", 6), ("zu_ddot", 7), ("yc", 8), ("beta", 9), ("theta", 10), ("l", 11), ("ytl", 12)]
-        {
+        let columns = [
+            ("zs_ddot [m/s^2]", 6),
+            ("zu_ddot [m/s^2]", 7),
+            ("yc [m]", 8),
+            ("beta [rad]", 9),
+            ("theta [rad]", 10),
+            ("l [m]", 11),
+            ("ytl [m]", 12),
+        ];
+        for (name, k) in columns {
             let (a, b) = (v[col(name)], want[k]);
             assert!((a - b).abs() <= 1e-9 * b.abs() || (a - b).abs() <= 1e-12, "{name}: {a} vs {b}");
         }

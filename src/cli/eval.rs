@@ -10,6 +10,7 @@ use super::format::exact;
 use super::generate::{mech_error, read_mech};
 use super::limits::MAX_STATES_BYTES;
 use super::output::{self, Output, Outputs};
+use super::units::{self, per_second};
 use mechgen::codegen::{ACC, DEP, OUT};
 use mechgen::runtime::Status;
 
@@ -24,7 +25,8 @@ pub struct Args {
     #[arg(long)]
     pub mech: Option<PathBuf>,
     /// CSV whose header names the coordinates, their velocities and the inputs with their derivatives,
-    /// in any order (`zs,zu,zs_dot,zu_dot,zr,zr_dot`); a regular file or a pipe of at most 16 MiB.
+    /// in any order (`zs,zu,zs_dot,zu_dot,zr,zr_dot`, or with units as `simulate` writes them:
+    /// `zs [m],zs_dot [m/s]`); a regular file or a pipe of at most 16 MiB.
     #[arg(long)]
     pub states: PathBuf,
     /// Parameter overrides, `name=value`.
@@ -39,11 +41,31 @@ pub struct Args {
 /// the functions that computed them.
 type Evaluator = Box<dyn Fn(&[f64]) -> (Vec<f64>, Status)>;
 
-/// What one evaluation needs to know about a model.
+/// A column: its name and its unit (empty when unknown).
+type Column = (String, String);
+
+/// What one evaluation needs to know about a model: its columns.
 struct Columns {
-    coords: Vec<String>,
-    inputs: Vec<String>,
-    results: Vec<String>,
+    coords: Vec<Column>,
+    inputs: Vec<Column>,
+    results: Vec<Column>,
+}
+
+impl Columns {
+    /// The columns a states file must have, with their units: coordinates, their velocities, inputs
+    /// and their derivatives.
+    fn needed(&self) -> Vec<Column> {
+        let mut needed = self.coords.clone();
+        needed.extend(self.coords.iter().map(|(c, u)| (format!("{c}_dot"), per_second(u, 1))));
+        needed.extend(self.inputs.iter().cloned());
+        needed.extend(self.inputs.iter().map(|(i, u)| (format!("{i}_dot"), per_second(u, 1))));
+        needed
+    }
+}
+
+/// Names with units, the units of the same length or shorter (missing ones unknown).
+fn with_units(names: &[&str], units: &[&str]) -> Vec<Column> {
+    names.iter().enumerate().map(|(j, n)| (n.to_string(), units.get(j).copied().unwrap_or("").to_string())).collect()
 }
 
 fn parse_param(text: &str) -> Result<(String, f64), CliError> {
@@ -57,34 +79,46 @@ fn parse_param(text: &str) -> Result<(String, f64), CliError> {
     Ok((name.trim().to_string(), v))
 }
 
-/// Reads the states: one row per state, the columns found by name.
-fn read_states(path: &std::path::Path, cols: &Columns) -> Result<(Vec<String>, Vec<Vec<f64>>), CliError> {
+/// Reads the states: one row per state, the columns found by name. A header cell is `name` or
+/// `name [unit]`; a unit given must be the model's.
+fn read_states(path: &std::path::Path, cols: &Columns) -> Result<(Vec<Column>, Vec<Vec<f64>>), CliError> {
     let text = files::read_input(path, MAX_STATES_BYTES, "states files")?;
     let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
-    let header: Vec<String> = reader
+    let header: Vec<(String, Option<String>)> = reader
         .headers()
         .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?
         .iter()
-        .map(str::to_string)
+        .map(|cell| {
+            let (name, unit) = units::split_header(cell);
+            (name.to_string(), unit.map(str::to_string))
+        })
         .collect();
-    let mut needed: Vec<String> = Vec::new();
-    needed.extend(cols.coords.iter().cloned());
-    needed.extend(cols.coords.iter().map(|c| format!("{c}_dot")));
-    needed.extend(cols.inputs.iter().cloned());
-    needed.extend(cols.inputs.iter().map(|u| format!("{u}_dot")));
+    let needed = cols.needed();
     let mut index = Vec::with_capacity(needed.len());
-    for n in &needed {
+    for (n, unit) in &needed {
         // Two columns of one name would leave which one is meant to chance.
-        if header.iter().filter(|h| *h == n).count() > 1 {
+        if header.iter().filter(|h| h.0 == *n).count() > 1 {
             return Err(CliError::input(format!("{}: column `{n}` appears more than once", path.display())));
         }
-        match header.iter().position(|h| h == n) {
-            Some(i) => index.push(i),
+        match header.iter().position(|h| h.0 == *n) {
+            Some(i) => {
+                if let Some(given) = &header[i].1
+                    && !unit.is_empty()
+                    && given != unit
+                {
+                    return Err(CliError::input(format!(
+                        "{}: column `{n} [{given}]` is in the wrong unit: the model takes {n} in {unit}",
+                        path.display()
+                    )));
+                }
+                index.push(i);
+            }
             None => {
+                let names: Vec<&str> = needed.iter().map(|(n, _)| n.as_str()).collect();
                 return Err(CliError::input(format!(
                     "{}: missing column `{n}` (needed: {})",
                     path.display(),
-                    needed.join(",")
+                    names.join(",")
                 )));
             }
         }
@@ -93,7 +127,7 @@ fn read_states(path: &std::path::Path, cols: &Columns) -> Result<(Vec<String>, V
     for (line, rec) in reader.records().enumerate() {
         let rec = rec.map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
         let mut row = Vec::with_capacity(index.len());
-        for (&i, name) in index.iter().zip(&needed) {
+        for (&i, (name, _)) in index.iter().zip(&needed) {
             let cell = rec.get(i).unwrap_or("");
             let v: f64 = cell.parse().map_err(|_| {
                 CliError::input(format!(
@@ -139,14 +173,13 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             let nd = deps.len();
             // A dependent with an output of the same name is the output's column.
             let shown: Vec<usize> = (0..nd).filter(|&i| !info.outputs.contains(&deps[i])).collect();
-            let mut results: Vec<String> = info.coordinates.iter().map(|c| format!("{c}_ddot")).collect();
-            results.extend(shown.iter().map(|&i| deps[i].to_string()));
-            results.extend(info.outputs.iter().map(|o| o.to_string()));
-            let cols = Columns {
-                coords: info.coordinates.iter().map(|s| s.to_string()).collect(),
-                inputs: info.inputs.iter().map(|s| s.to_string()).collect(),
-                results,
-            };
+            let coords = with_units(info.coordinates, info.coordinate_units);
+            let mut results: Vec<Column> =
+                coords.iter().map(|(c, u)| (format!("{c}_ddot"), per_second(u, 2))).collect();
+            // The runtime gives no units for dependents.
+            results.extend(shown.iter().map(|&i| (deps[i].to_string(), String::new())));
+            results.extend(with_units(info.outputs, info.output_units));
+            let cols = Columns { coords, inputs: with_units(info.inputs, info.input_units), results };
             let f = move |s: &[f64]| -> (Vec<f64>, Status) {
                 let (q, rest) = s.split_at(n);
                 let (qd, rest) = rest.split_at(n);
@@ -180,15 +213,34 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 params[i] = *v;
             }
             let name = |s| mech.pool.symbol(s).name.clone();
-            let coords: Vec<String> = mech.coords.iter().map(|&s| name(s)).collect();
-            let inputs: Vec<String> = mech.inputs.iter().map(|&s| name(s)).collect();
-            let mut results: Vec<String> = coords.iter().map(|c| format!("{c}_ddot")).collect();
-            let outputs: Vec<String> = compiled.derivation.outputs.iter().map(|(o, _)| o.clone()).collect();
-            let shown: Vec<String> =
-                compiled.derivation.dependents.iter().map(|&(d, _)| name(d)).filter(|d| !outputs.contains(d)).collect();
-            results.extend(shown.iter().cloned());
+            // Units as the emitted solver's `ModelInfo` has them: declared, else inferred.
+            let dims = &compiled.derivation.dimensions;
+            let inferred = |d: &Option<mechgen::codegen::Dim>| d.map_or_else(String::new, |d| d.to_string());
+            let coords: Vec<Column> =
+                mech.coords.iter().zip(&dims.coordinates).map(|(&s, d)| (name(s), inferred(d))).collect();
+            let inputs: Vec<Column> =
+                mech.inputs.iter().zip(&dims.inputs).map(|(&s, d)| (name(s), inferred(d))).collect();
+            let mut results: Vec<Column> =
+                coords.iter().map(|(c, u)| (format!("{c}_ddot"), per_second(u, 2))).collect();
+            let outputs: Vec<Column> = compiled
+                .derivation
+                .outputs
+                .iter()
+                .zip(mech.outputs.iter().zip(&dims.outputs))
+                .map(|((o, _), (decl, d))| {
+                    (o.clone(), if decl.unit.is_empty() { inferred(d) } else { decl.unit.clone() })
+                })
+                .collect();
+            let shown: Vec<String> = compiled
+                .derivation
+                .dependents
+                .iter()
+                .map(|&(d, _)| name(d))
+                .filter(|d| !outputs.iter().any(|(o, _)| o == d))
+                .collect();
+            results.extend(shown.iter().map(|d| (d.clone(), String::new())));
             results.extend(outputs.iter().cloned());
-            let mut keys: Vec<String> = coords.iter().map(|c| format!("acc:{c}")).collect();
+            let mut keys: Vec<String> = coords.iter().map(|(c, _)| format!("acc:{c}")).collect();
             keys.extend(shown.iter().map(|d| format!("dep:{d}")));
             keys.extend(compiled.derivation.outputs.iter().map(|(o, _)| format!("out:{o}")));
             let (n, m) = (coords.len(), inputs.len());
@@ -220,7 +272,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     };
     let (names, rows) = read_states(&args.states, &cols)?;
     let mut text = String::new();
-    text.push_str(&names.iter().chain(cols.results.iter()).cloned().collect::<Vec<_>>().join(","));
+    let header: Vec<String> = names.iter().chain(&cols.results).map(|(n, u)| units::header(n, u)).collect();
+    text.push_str(&header.join(","));
     text.push_str(",status\n");
     let mut failed: Vec<(usize, Status)> = Vec::new();
     for (i, row) in rows.iter().enumerate() {

@@ -258,10 +258,10 @@ fn fig6(models: &[ModelEntry], runs: &[Table]) -> (Figure, Table) {
     let road = Series::line("road Zr, eq. (41)", t.clone(), zr.clone(), plot::GREY).dashed().width(1);
     let panels = side_by_side(models, &curves, &base, |p| p.series.push(road.clone()));
     let mut table = Table::default();
-    table.push("t", t);
-    table.push("zr", zr);
-    for (m, (_, zs)) in models.iter().zip(curves) {
-        table.push(format!("zs:{}", m.name()), zs);
+    table.push("t", runs[0].unit("t"), t);
+    table.push("zr", runs[0].unit("zr"), zr);
+    for ((m, r), (_, zs)) in models.iter().zip(runs).zip(curves) {
+        table.push(format!("zs:{}", m.name()), r.unit("zs"), zs);
     }
     (figure("Fig. 6: Zs response to the paper road (50 mm up at 15 s, down at 35 s)", panels), table)
 }
@@ -282,26 +282,28 @@ fn fig7(models: &[ModelEntry], runs: &[Table]) -> (Figure, Table) {
     base.x_range = Some(FIG7_WINDOW);
     let panels = side_by_side(models, &curves, &base, |_| {});
     let mut table = Table::default();
-    table.push("t", t);
+    table.push("t", runs[0].unit("t"), t);
     for (m, (_, a)) in models.iter().zip(curves) {
-        table.push(format!("zs_ddot_mm_s2:{}", m.name()), a);
+        table.push(format!("zs_ddot:{}", m.name()), "mm/s^2", a);
     }
     (figure("Fig. 7: sprung mass acceleration at the 50 mm step up (t = 15 s)", panels), table)
 }
 
 fn kinematic_figure(output: &str, models: &[ModelEntry], sweeps: &[Table]) -> (Figure, Table) {
-    let (scale, x_label, column_name, title) = if output == "beta" {
+    let (scale, x_label, column_name, unit, title) = if output == "beta" {
         (
             180.0 / std::f64::consts::PI,
             "Camber angle (degree)",
-            "camber_deg",
+            "camber",
+            "deg",
             "Fig. 8: wheel vertical motion vs camber angle",
         )
     } else {
         (
             1.0,
             "Track width variation (m)",
-            "track_width_variation_m",
+            "track_width_variation",
+            "m",
             "Fig. 9: wheel vertical motion vs track width variation",
         )
     };
@@ -312,9 +314,9 @@ fn kinematic_figure(output: &str, models: &[ModelEntry], sweeps: &[Table]) -> (F
     base.y_range = Some(plot::padded((SWEEP.0, SWEEP.1), 0.05));
     let panels = side_by_side(models, &curves, &base, |_| {});
     let mut table = Table::default();
-    table.push("zu", zu);
+    table.push("zu", sweeps[0].unit("zu"), zu);
     for (m, (x, _)) in models.iter().zip(curves) {
-        table.push(format!("{column_name}:{}", m.name()), x);
+        table.push(format!("{column_name}:{}", m.name()), unit, x);
     }
     (figure(&format!("{title} (kinematic sweep, Zs = 0)"), panels), table)
 }
@@ -396,7 +398,7 @@ mod tests {
         assert!(report[0].contains("(mcpherson-paper, mcpherson-exact, quarter-car-linear)"), "{}", report[0]);
         assert!(report[2].contains("(mcpherson-paper, mcpherson-exact)"), "{}", report[2]);
         let csv = std::fs::read_to_string(dir.join("fig8.csv")).unwrap();
-        assert_eq!(csv.lines().next().unwrap(), "zu,camber_deg:mcpherson-paper,camber_deg:mcpherson-exact");
+        assert_eq!(csv.lines().next().unwrap(), "zu [m],camber:mcpherson-paper [deg],camber:mcpherson-exact [deg]");
         assert_eq!(csv.lines().count(), 202);
         for stem in ["fig6", "fig7", "fig8", "fig9"] {
             let png = std::fs::read(dir.join(format!("{stem}.png"))).unwrap();

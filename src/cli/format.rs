@@ -2,6 +2,8 @@
 
 use std::io::{self, Write};
 
+use super::units;
+
 /// Shortest decimal that reads back to the same `f64`, in plain notation for moderate magnitudes and
 /// scientific notation otherwise (so 1e-20 does not become twenty zeros).
 pub fn exact(v: f64) -> String {
@@ -44,26 +46,35 @@ pub fn short(v: f64) -> String {
     }
 }
 
-/// Named columns of equal length, written as CSV with a header line.
+/// Named columns of equal length with their units, written as CSV with a header line of
+/// `name [unit]` cells.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Table {
     /// Column names.
     pub names: Vec<String>,
+    /// The unit of each column (empty when unknown).
+    pub units: Vec<String>,
     /// Column values, `columns[j][i]` is row `i` of column `j`.
     pub columns: Vec<Vec<f64>>,
 }
 
 impl Table {
-    /// Appends a column.
-    pub fn push(&mut self, name: impl Into<String>, values: Vec<f64>) {
+    /// Appends a column of values in `unit` (empty when unknown).
+    pub fn push(&mut self, name: impl Into<String>, unit: impl Into<String>, values: Vec<f64>) {
         debug_assert!(self.columns.first().is_none_or(|c| c.len() == values.len()));
         self.names.push(name.into());
+        self.units.push(unit.into());
         self.columns.push(values);
     }
 
     /// The column called `name`.
     pub fn get(&self, name: &str) -> Option<&[f64]> {
         self.names.iter().position(|n| n == name).map(|j| &self.columns[j][..])
+    }
+
+    /// The unit of the column called `name` (empty when unknown or there is no such column).
+    pub fn unit(&self, name: &str) -> &str {
+        self.names.iter().position(|n| n == name).map_or("", |j| &self.units[j])
     }
 
     /// Number of rows.
@@ -74,7 +85,8 @@ impl Table {
     /// Writes the table as CSV (header, then one line per row, [`exact`] numbers).
     pub fn write_csv(&self, w: impl Write) -> io::Result<()> {
         let mut w = io::BufWriter::new(w);
-        writeln!(w, "{}", self.names.join(","))?;
+        let header: Vec<String> = self.names.iter().zip(&self.units).map(|(n, u)| units::header(n, u)).collect();
+        writeln!(w, "{}", header.join(","))?;
         let mut line = String::new();
         for i in 0..self.rows() {
             line.clear();
@@ -117,12 +129,14 @@ mod tests {
     #[test]
     fn tables_are_csv_with_a_header() {
         let mut t = Table::default();
-        t.push("t", vec![0.0, 0.5]);
-        t.push("zs", vec![1e-20, -0.25]);
+        t.push("t", "s", vec![0.0, 0.5]);
+        t.push("zs", "m", vec![1e-20, -0.25]);
+        t.push("n", "", vec![1.0, 2.0]);
         let mut out = Vec::new();
         t.write_csv(&mut out).unwrap();
-        assert_eq!(String::from_utf8(out).unwrap(), "t,zs\n0,1e-20\n0.5,-0.25\n");
+        assert_eq!(String::from_utf8(out).unwrap(), "t [s],zs [m],n\n0,1e-20,1\n0.5,-0.25,2\n");
         assert_eq!(t.get("zs"), Some(&[1e-20, -0.25][..]));
+        assert_eq!((t.unit("zs"), t.unit("n"), t.unit("x")), ("m", "", ""));
         assert_eq!(t.rows(), 2);
     }
 }

@@ -22,6 +22,7 @@ mod output;
 mod plot;
 mod progress;
 mod summary;
+mod units;
 
 /// Turns declared mechanisms into fast solvers, and runs the shipped ones.
 #[derive(Debug, Parser)]

@@ -25,6 +25,7 @@ use super::limits;
 use super::output::{self, Outputs};
 use super::plot::{self, Figure, PALETTE, Panel, Series};
 use super::progress::Progress;
+use super::units;
 
 /// Default lanes per SIMD vector (the fastest in `mechgen bench` on the shipped models here).
 pub const DEFAULT_LANES: usize = 4;
@@ -486,19 +487,23 @@ fn failure_name(f: &mechgen::runtime::batch::SampleFailure) -> &'static str {
     if f.parameter.is_some() { "parameter outside its range" } else { f.status.name() }
 }
 
-/// One row per sample: index, the varied parameters, the metrics, the status and the failure time.
+/// One row per sample: index, the varied parameters, the metrics, the status and the failure time,
+/// headed `name [unit]` where the unit is known.
 fn per_sample_csv(entry: &ModelEntry, base: &[f64], variations: &[Variation], seed: u64, out: &BatchOutput) -> String {
     let info = entry.info;
     let mut text = String::from("sample");
     for v in variations {
+        let p = &info.parameters[v.param];
         text.push(',');
-        text.push_str(info.parameters[v.param].name);
+        text.push_str(&units::header(p.name, p.unit));
     }
     for m in out.metrics.iter() {
         text.push(',');
-        text.push_str(m.name());
+        text.push_str(&units::header(m.name(), m.unit()));
     }
-    text.push_str(",status,t_fail\n");
+    text.push_str(",status,");
+    text.push_str(&units::header("t_fail", "s"));
+    text.push('\n');
     let mut values = base.to_vec();
     for (i, result) in out.samples.iter().enumerate() {
         values.copy_from_slice(base);

@@ -19,6 +19,7 @@ use super::output::{self, Outputs};
 use super::plot::{self, Figure, GREY, PALETTE, Panel, Series};
 use super::progress::Progress;
 use super::summary::{self, MethodSummary, Summary};
+use super::units::per_second;
 
 /// Default end time (s) on the paper's road, which ends its second step at 35.01 s.
 pub const PAPER_T_END: f64 = 50.0;
@@ -53,8 +54,10 @@ Road specs (--road SPEC; join terms with +, e.g. paper+iso8608:B,speed=15):
   iso8608:C,speed=V[,seed=,length=]         ISO 8608 random profile of class A-H at V m/s
   csv:FILE[,speed=V][,interp=linear|cubic]  time (or distance with speed) and height columns
 
-CSV columns: t, the coordinates, their _dot and _ddot, the inputs, then the model outputs (SI units).
-The state starts at rest at zero.
+CSV columns: t, the coordinates, their _dot and _ddot, the inputs, the model outputs, then the inputs'
+_dot, each headed `name [unit]` with the model's units (zs [m], zs_dot [m/s], zs_ddot [m/s^2],
+beta [rad]); `mechgen eval --states` reads the file back. The plot shows lengths in mm and angles in
+degrees, as its axes say. The state starts at rest at zero.
 
 Limits: at most 10000000 steps per run (rk4 and euler are checked before the run, dopri5 stops there),
 at most 1e7 recorded points, and at most 64 MiB read from a csv: road file (a regular file or a pipe).
@@ -346,7 +349,8 @@ fn state_names(info: &ModelInfo) -> Vec<String> {
     names
 }
 
-/// The run as CSV columns: `t`, coordinates, `_dot`, `_ddot`, inputs, outputs.
+/// The run as CSV columns: `t`, coordinates, `_dot`, `_ddot`, inputs, outputs, the inputs' `_dot`, each
+/// with the unit the model gives it (rates in the unit per `s` and `s^2`).
 ///
 /// Times are printed rounded to far below the output spacing so that the grid reads `0.3`, not
 /// `0.30000000000000004`.
@@ -356,24 +360,37 @@ pub fn trajectory_table(tr: &Trajectory<f64>, output_interval: f64) -> Table {
     let m = info.inputs.len();
     let k = info.outputs.len();
     let mut table = Table::default();
-    table.push("t", tr.t.iter().map(|&t| tidy(t, output_interval)).collect());
+    table.push("t", "s", tr.t.iter().map(|&t| tidy(t, output_interval)).collect());
     let column = |f: &dyn Fn(usize) -> f64| (0..tr.len()).map(f).collect::<Vec<f64>>();
     for j in 0..n {
-        table.push(info.coordinates[j], column(&|i| tr.state(i).map_or(f64::NAN, |x| x[j])));
+        let u = unit(info.coordinate_units, j);
+        table.push(info.coordinates[j], u, column(&|i| tr.state(i).map_or(f64::NAN, |x| x[j])));
     }
     for j in 0..n {
-        table.push(format!("{}_dot", info.coordinates[j]), column(&|i| tr.state(i).map_or(f64::NAN, |x| x[n + j])));
+        let (name, u) = (format!("{}_dot", info.coordinates[j]), per_second(unit(info.coordinate_units, j), 1));
+        table.push(name, u, column(&|i| tr.state(i).map_or(f64::NAN, |x| x[n + j])));
     }
     for j in 0..n {
-        table.push(format!("{}_ddot", info.coordinates[j]), column(&|i| tr.acceleration(i).map_or(f64::NAN, |a| a[j])));
+        let (name, u) = (format!("{}_ddot", info.coordinates[j]), per_second(unit(info.coordinate_units, j), 2));
+        table.push(name, u, column(&|i| tr.acceleration(i).map_or(f64::NAN, |a| a[j])));
     }
     for j in 0..m {
-        table.push(info.inputs[j], column(&|i| tr.input(i).map_or(f64::NAN, |u| u[j])));
+        table.push(info.inputs[j], unit(info.input_units, j), column(&|i| tr.input(i).map_or(f64::NAN, |u| u[j])));
     }
     for j in 0..k {
-        table.push(info.outputs[j], column(&|i| tr.output(i).map_or(f64::NAN, |o| o[j])));
+        table.push(info.outputs[j], unit(info.output_units, j), column(&|i| tr.output(i).map_or(f64::NAN, |o| o[j])));
+    }
+    // Last, so that the columns before keep their places: with them the file is a states file for `eval`.
+    for j in 0..m {
+        let (name, u) = (format!("{}_dot", info.inputs[j]), per_second(unit(info.input_units, j), 1));
+        table.push(name, u, column(&|i| tr.input(i).map_or(f64::NAN, |u| u[m + j])));
     }
     table
+}
+
+/// The `j`-th of a model's units (empty when the model lists fewer).
+fn unit(units: &[&'static str], j: usize) -> &'static str {
+    units.get(j).copied().unwrap_or("")
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -12,6 +12,7 @@ use super::limits::MAX_SWEEP_POINTS;
 use super::output::{self, Outputs};
 use super::plot::{self, Figure, PALETTE, Panel, Series};
 use super::simulate::{apply_params, describe};
+use super::units::ratio;
 
 /// Arguments of `mechgen sweep`.
 #[derive(Debug, clap::Args)]
@@ -30,7 +31,7 @@ pub struct Args {
     /// Set a model parameter (repeatable), e.g. --param ks=30000.
     #[arg(long = "param", short = 'p', value_name = "NAME=VALUE", allow_hyphen_values = true)]
     pub params: Vec<String>,
-    /// Where to write the sweep (CSV: zu, then every output, then motion_ratio by differences of `l` unless the model declares it).
+    /// Where to write the sweep (CSV: zu, then every output, then motion_ratio by differences of `l` unless the model declares it; headers `name [unit]`).
     #[arg(short, long, value_name = "OUT.csv")]
     pub output: PathBuf,
     /// Also plot every column against the wheel travel (.png or .svg).
@@ -119,14 +120,15 @@ pub fn kinematic_sweep(model: &dyn DynModel, lo: f64, hi: f64, n: usize) -> Resu
         }
     }
     let mut table = Table::default();
-    table.push("zu", zu.clone());
-    for (name, c) in info.outputs.iter().zip(columns) {
-        table.push(*name, c);
+    let zu_unit = info.coordinate_units.get(iu).copied().unwrap_or("");
+    table.push("zu", zu_unit, zu.clone());
+    for (j, (name, c)) in info.outputs.iter().zip(columns).enumerate() {
+        table.push(*name, info.output_units.get(j).copied().unwrap_or(""), c);
     }
     // A model that declares its own (exact) motion ratio keeps it; otherwise central differences of l.
     if let (Some(l), None) = (table.get("l"), table.get("motion_ratio")) {
-        let ratio = derivative(&zu, l);
-        table.push("motion_ratio", ratio);
+        let (values, unit) = (derivative(&zu, l), ratio(table.unit("l"), zu_unit));
+        table.push("motion_ratio", unit, values);
     }
     Ok(table)
 }
