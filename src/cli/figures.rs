@@ -245,7 +245,7 @@ fn figure(title: &str, panels: Vec<Panel>) -> Figure {
         2 => (760, 560),
         _ => (640, 500),
     };
-    Figure { title: title.to_string(), columns: panels.len().clamp(1, 3), panel_size, panels }
+    Figure::new(title, panels.len().clamp(1, 3), panel_size, panels)
 }
 
 fn fig6(models: &[ModelEntry], runs: &[Table]) -> (Figure, Table) {

@@ -46,6 +46,13 @@ pub fn short(v: f64) -> String {
     }
 }
 
+/// `v` rounded to `digits` significant digits and printed as [`short`] does (`-612.9` for
+/// -612.8713 and 4 digits), for labels.
+pub fn rounded(v: f64, digits: usize) -> String {
+    let r: f64 = format!("{v:.*e}", digits.saturating_sub(1)).parse().unwrap_or(v);
+    short(r)
+}
+
 /// Named columns of equal length with their units, written as CSV with a header line of
 /// `name [unit]` cells.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -124,6 +131,9 @@ mod tests {
         assert_eq!(short(-2.5e-9), "-2.5e-9");
         assert_eq!(short(1.5e200), "1.5e200");
         assert_eq!(short(35.01), "35.01");
+        assert_eq!(rounded(-612.8713734501415, 4), "-612.9");
+        assert_eq!(rounded(158.14339124341413, 4), "158.1");
+        assert_eq!(rounded(0.004508919, 3), "0.00451");
     }
 
     #[test]

@@ -20,7 +20,7 @@ use plotters::style::RGBColor;
 use serde::Serialize;
 
 use super::CliError;
-use super::format::{exact, short};
+use super::format::{exact, rounded, short};
 use super::limits;
 use super::output::{self, Outputs};
 use super::plot::{self, Figure, PALETTE, Panel, Series};
@@ -530,48 +530,76 @@ fn per_sample_csv(entry: &ModelEntry, base: &[f64], variations: &[Variation], se
     text
 }
 
-/// A histogram of every metric: the outline of the bars, and the median dashed.
+/// A histogram of every metric (angles in degrees): the outline of the bars, and the median dashed. A
+/// far tail ([`plot::robust_range`]) is left off the bins and counted in the panel's title; a metric
+/// that is the same for every sample, or that no sample has, is left out and noted under the title.
 fn histograms(args: &Args, out: &BatchOutput) -> Figure {
-    let panels: Vec<Panel> = out
-        .metrics
-        .iter()
-        .enumerate()
-        .map(|(k, m)| {
-            let values = out.values(m);
-            let mut panel = Panel::new(format!("{} ({})", m.description(), m.unit()), "samples");
-            panel.title = Some(m.name().to_string());
-            let Some(stats) = out.stats(m) else { return panel };
-            let bins = ((values.len() as f64).sqrt().round() as usize).clamp(5, 60);
-            let (lo, hi) = plot::padded((stats.min, stats.max), 0.02);
-            let width = (hi - lo) / bins as f64;
-            let mut counts = vec![0usize; bins];
-            for v in &values {
-                counts[(((v - lo) / width) as usize).min(bins - 1)] += 1;
-            }
-            let (mut x, mut y) = (vec![lo], vec![0.0]);
-            for (j, &c) in counts.iter().enumerate() {
-                let left = lo + j as f64 * width;
-                x.extend([left, left + width]);
-                y.extend([c as f64, c as f64]);
-            }
-            x.push(hi);
-            y.push(0.0);
-            let top = counts.iter().copied().max().unwrap_or(1) as f64;
-            panel.x_range = Some((lo, hi));
-            panel.y_range = Some((0.0, 1.08 * top));
-            panel.series.push(Series::line(format!("{} samples", values.len()), x, y, PALETTE[k % PALETTE.len()]));
-            panel.series.push(
-                Series::line(format!("median {}", short(stats.p50)), vec![stats.p50; 2], vec![0.0, top], MEDIAN)
-                    .dashed()
-                    .width(1),
-            );
-            panel
-        })
-        .collect();
-    Figure {
-        title: format!("{}: {} samples, road {}, seed {}", args.model, args.samples, args.road, args.seed),
-        columns: if panels.len() > 4 { 3 } else { 2 },
-        panel_size: (560, 380),
-        panels,
+    let mut panels = Vec::new();
+    let mut notes = Vec::new();
+    for (k, m) in out.metrics.iter().enumerate() {
+        let (factor, unit) = units::plotted(m.unit());
+        let raw = out.values(m);
+        let values: Vec<f64> = raw.iter().map(|v| v * factor).collect();
+        let (Some((min, max)), Some(stats)) = (plot::finite_range(values.iter().copied()), out.stats(m)) else {
+            notes.push(format!("{}: no sample finished", m.name()));
+            continue;
+        };
+        let pretty = units::pretty(unit);
+        if let Some(v) = plot::constant_value(&raw) {
+            notes.push(format!("{} = {} {pretty} in every sample", m.name(), rounded(v * factor, 4)));
+            continue;
+        }
+        let mut panel = Panel::new(units::axis(m.description(), unit), "Count [samples per bin]".to_string());
+        let (lo, hi) = plot::padded(plot::robust_range(&values).unwrap_or((min, max)), 0.02);
+        let inside: Vec<f64> = values.iter().copied().filter(|v| (lo..=hi).contains(v)).collect();
+        let beyond = values.len() - inside.len();
+        panel.title = Some(if beyond == 0 {
+            m.name().to_string()
+        } else {
+            let span = if min < lo && max > hi {
+                format!("{} to {}", rounded(min, 3), rounded(max, 3))
+            } else if max > hi {
+                format!("up to {}", rounded(max, 3))
+            } else {
+                format!("down to {}", rounded(min, 3))
+            };
+            format!("{} ({beyond} beyond the axis, {span} {pretty})", m.name())
+        });
+        let bins = ((inside.len() as f64).sqrt().round() as usize).clamp(5, 60);
+        let width = (hi - lo) / bins as f64;
+        let mut counts = vec![0usize; bins];
+        for v in &inside {
+            counts[(((v - lo) / width) as usize).min(bins - 1)] += 1;
+        }
+        let (mut x, mut y) = (vec![lo], vec![0.0]);
+        for (j, &c) in counts.iter().enumerate() {
+            let left = lo + j as f64 * width;
+            x.extend([left, left + width]);
+            y.extend([c as f64, c as f64]);
+        }
+        x.push(hi);
+        y.push(0.0);
+        let top = counts.iter().copied().max().unwrap_or(1) as f64;
+        let median = stats.p50 * factor;
+        panel.x_range = Some((lo, hi));
+        panel.y_range = Some((0.0, 1.08 * top));
+        panel.series.push(Series::line(format!("{} samples", values.len()), x, y, PALETTE[k % PALETTE.len()]));
+        panel.series.push(
+            Series::line(format!("median {} {pretty}", rounded(median, 4)), vec![median; 2], vec![0.0, top], MEDIAN)
+                .dashed()
+                .width(1),
+        );
+        panels.push(panel);
     }
+    let columns = match panels.len() {
+        0..=3 => panels.len(),
+        4 => 2,
+        _ => 3,
+    };
+    let title = format!("{}: {} samples, road {}, seed {}", args.model, args.samples, args.road, args.seed);
+    let mut figure = Figure::new(title, columns, (560, 380), panels);
+    let shown = out.metrics.iter().map(|m| (m.unit(), units::plotted(m.unit()).1));
+    figure.notes.extend(units::conversion_note(shown, "the summary and the CSV"));
+    figure.notes.extend(notes);
+    figure
 }

@@ -1,5 +1,10 @@
-//! Plots as data: a [`Figure`] is a title and a grid of [`Panel`]s of line [`Series`], drawn by one
-//! function for PNG (plotters' bitmap backend) and SVG.
+//! Plots as data: a [`Figure`] is a title, notes and a grid of [`Panel`]s of line [`Series`], drawn by
+//! one function for PNG (plotters' bitmap backend) and SVG.
+//!
+//! The grid has no empty cells: a last row with fewer panels spreads them over the whole width. A
+//! panel whose data has a far tail (an output that goes to infinity inside the range) can take a robust
+//! vertical range ([`Panel::clip_far_tails`]); the points beyond it are drawn as triangles on the edge
+//! they leave by, and the line is broken where it jumps from one edge to the other.
 //!
 //! Text goes through plotters' pure-Rust `ab_glyph` path, which has no system font: DejaVu Sans is
 //! compiled into the binary (`assets/fonts`, Bitstream Vera licence) and registered on first use.
@@ -17,7 +22,9 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{FontStyle, register_font};
 
 use super::CliError;
+use super::format::rounded;
 use super::output::Output;
+use super::units;
 
 const FONT: &str = "sans-serif";
 static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -61,6 +68,17 @@ impl PlotFormat {
     }
 }
 
+/// How a series is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mark {
+    /// A polyline through the points, broken at non-finite values.
+    Line,
+    /// Points above the vertical range: triangles on the top edge at their abscissae.
+    Above,
+    /// Points below the vertical range: triangles on the bottom edge at their abscissae.
+    Below,
+}
+
 /// One line of a panel.
 #[derive(Clone, Debug)]
 pub struct Series {
@@ -78,12 +96,14 @@ pub struct Series {
     pub width: u32,
     /// Dashed instead of solid.
     pub dashed: bool,
+    /// Line or off-scale markers.
+    pub mark: Mark,
 }
 
 impl Series {
     /// A solid line of width 2.
     pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, color: RGBColor) -> Self {
-        Self { label: Some(label.into()), x, y, color, opacity: 1.0, width: 2, dashed: false }
+        Self { label: Some(label.into()), x, y, color, opacity: 1.0, width: 2, dashed: false, mark: Mark::Line }
     }
 
     /// The same line, dashed.
@@ -154,11 +174,118 @@ impl Panel {
         }
     }
 
-    /// The smallest and largest finite ordinate (or abscissa with `x`) of all series.
+    /// The smallest and largest finite ordinate (or abscissa with `x`) of all lines.
     pub fn data_range(&self, x: bool) -> Option<(f64, f64)> {
-        let values = self.series.iter().flat_map(|s| if x { &s.x } else { &s.y }).copied();
-        finite_range(values)
+        let lines = self.series.iter().filter(|s| s.mark == Mark::Line);
+        finite_range(lines.flat_map(|s| if x { &s.x } else { &s.y }).copied())
     }
+
+    /// The vertical range drawn: the one set, or the data's with a margin.
+    fn y_range_or_fit(&self) -> (f64, f64) {
+        self.y_range.unwrap_or_else(|| self.data_range(false).map_or((-1.0, 1.0), |r| padded(r, 0.06)))
+    }
+
+    /// Gives the panel a robust vertical range when its lines have a far tail ([`robust_range`]): the
+    /// points beyond it become triangles on the edge they leave by (in the colour of their line, with one
+    /// legend entry saying how many and how far, in `unit`), and each line is broken between two
+    /// consecutive points off scale, so that a jump through infinity is not drawn across the panel.
+    /// Returns the number of points off scale; 0 leaves the panel as it was.
+    pub fn clip_far_tails(&mut self, unit: &str) -> usize {
+        let values: Vec<f64> =
+            self.series.iter().filter(|s| s.mark == Mark::Line).flat_map(|s| s.y.iter().copied()).collect();
+        let Some(range) = robust_range(&values) else { return 0 };
+        let (lo, hi) = padded(range, 0.06);
+        let off = |v: f64| v.is_finite() && !(lo..=hi).contains(&v);
+        let mut markers = Vec::new();
+        let (mut count, mut min, mut max) = (0, f64::INFINITY, f64::NEG_INFINITY);
+        for s in self.series.iter_mut().filter(|s| s.mark == Mark::Line) {
+            let (mut x, mut y) = (Vec::with_capacity(s.x.len()), Vec::with_capacity(s.y.len()));
+            let (mut above, mut below) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
+            for (i, (&a, &b)) in s.x.iter().zip(&s.y).enumerate() {
+                if i > 0 && off(b) && off(s.y[i - 1]) {
+                    x.push(f64::NAN);
+                    y.push(f64::NAN);
+                }
+                x.push(a);
+                y.push(b);
+                if off(b) {
+                    let side = if b > hi { &mut above } else { &mut below };
+                    side.0.push(a);
+                    side.1.push(b);
+                    (count, min, max) = (count + 1, min.min(b), max.max(b));
+                }
+            }
+            (s.x, s.y) = (x, y);
+            for (mark, (x, y)) in [(Mark::Above, above), (Mark::Below, below)] {
+                if !x.is_empty() {
+                    let (color, opacity) = (s.color, s.opacity);
+                    markers.push(Series { label: None, x, y, color, opacity, width: 1, dashed: false, mark });
+                }
+            }
+        }
+        if let Some(first) = markers.first_mut() {
+            let unit = units::pretty(unit);
+            let span = if min == max {
+                format!("{} {unit}", rounded(min, 4))
+            } else {
+                format!("{} to {} {unit}", rounded(min, 4), rounded(max, 4))
+            };
+            first.label = Some(format!("{count} points off scale ({})", span.trim_end()));
+        }
+        self.y_range = Some((lo, hi));
+        self.series.extend(markers);
+        count
+    }
+}
+
+/// Quantiles that bound the bulk of a panel's values, how far beyond the bulk (in bulk widths) a tail
+/// must reach for the axis to stop following it, and how much of such a tail is still shown.
+const BULK: (f64, f64) = (0.05, 0.95);
+const FAR_TAIL: f64 = 1.5;
+const SHOWN_TAIL: f64 = 0.5;
+
+/// A vertical range for `values` that leaves out a far tail, or `None` when every value fits: with
+/// `[a, b]` the 5 % and 95 % quantiles of the finite values, a side whose extreme lies more than 1.5
+/// times `b - a` beyond the bulk is cut at half that width beyond it. Smooth curves over a range keep
+/// their whole range (their extremes lie within the bulk's width of it); an output that goes to
+/// infinity inside the range is cut. Fewer than 20 values are never cut.
+pub fn robust_range(values: &[f64]) -> Option<(f64, f64)> {
+    let mut v: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+    if v.len() < 20 {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let quantile = |p: f64| {
+        let at = p * (v.len() - 1) as f64;
+        let (i, f) = (at.floor() as usize, at.fract());
+        v[i] + f * (v[(i + 1).min(v.len() - 1)] - v[i])
+    };
+    let (a, b) = (quantile(BULK.0), quantile(BULK.1));
+    // Finite values make a finite width.
+    let width = b - a;
+    if width <= 0.0 {
+        return None;
+    }
+    let (min, max) = (v[0], v[v.len() - 1]);
+    let lo = if a - min > FAR_TAIL * width { a - SHOWN_TAIL * width } else { min };
+    let hi = if max - b > FAR_TAIL * width { b + SHOWN_TAIL * width } else { max };
+    (lo > min || hi < max).then_some((lo, hi))
+}
+
+/// The value of `values` when they are all one value up to rounding and solver noise (their spread is
+/// below 1e-9 of their magnitude, or of 1 when they are smaller: give them in SI units, where 1e-9 m or
+/// 1e-9 rad is nothing to plot), else `None`. Non-finite values are not constant.
+pub fn constant_value(values: &[f64]) -> Option<f64> {
+    const SPREAD: f64 = 1e-9;
+    let (lo, hi) = finite_range(values.iter().copied())?;
+    if values.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let scale = lo.abs().max(hi.abs()).max(1.0);
+    (hi - lo <= SPREAD * scale).then(|| {
+        let mid = 0.5 * (lo + hi);
+        if mid.abs() <= SPREAD * scale { 0.0 } else { mid }
+    })
 }
 
 /// A titled grid of panels.
@@ -166,7 +293,10 @@ impl Panel {
 pub struct Figure {
     /// Title above the grid.
     pub title: String,
-    /// Grid columns (rows follow from the number of panels).
+    /// Lines of smaller text under the title (what the panels leave out, such as constant values).
+    pub notes: Vec<String>,
+    /// Grid columns (rows follow from the number of panels; a last row with fewer panels spreads them
+    /// over the whole width).
     pub columns: usize,
     /// Size of one panel (px).
     pub panel_size: (u32, u32),
@@ -175,14 +305,28 @@ pub struct Figure {
 }
 
 impl Figure {
+    /// A figure without notes.
+    pub fn new(title: impl Into<String>, columns: usize, panel_size: (u32, u32), panels: Vec<Panel>) -> Self {
+        Self { title: title.into(), notes: Vec::new(), columns, panel_size, panels }
+    }
+
+    fn columns(&self) -> usize {
+        self.columns.clamp(1, self.panels.len().max(1))
+    }
+
+    fn header_height(&self) -> u32 {
+        TITLE_HEIGHT + NOTE_HEIGHT * self.notes.len() as u32 + if self.notes.is_empty() { 0 } else { 6 }
+    }
+
     fn size(&self) -> (u32, u32) {
-        let cols = self.columns.max(1);
-        let rows = self.panels.len().div_ceil(cols).max(1);
-        (self.panel_size.0 * cols as u32, self.panel_size.1 * rows as u32 + TITLE_HEIGHT)
+        let cols = self.columns();
+        let rows = self.panels.len().div_ceil(cols);
+        (self.panel_size.0 * cols as u32, self.panel_size.1 * rows as u32 + self.header_height())
     }
 }
 
 const TITLE_HEIGHT: u32 = 44;
+const NOTE_HEIGHT: u32 = 24;
 const X_LABELS: usize = 9;
 const Y_LABELS: usize = 8;
 
@@ -256,28 +400,48 @@ fn draw_line<'a, 'c, DB: DrawingBackend + 'a>(
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, figure: &Figure, bitmap: bool) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let (width, _) = root.dim_in_pixel();
-    let (title, body) = root.split_vertically(TITLE_HEIGHT);
-    title.draw_text(
+    let (header, body) = root.split_vertically(figure.header_height());
+    let centred = Pos::new(HPos::Center, VPos::Center);
+    header.draw_text(
         &figure.title,
-        &TextStyle::from((FONT, 24).into_font()).color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center)),
+        &TextStyle::from((FONT, 24).into_font()).color(&BLACK).pos(centred),
         (width as i32 / 2, TITLE_HEIGHT as i32 / 2 + 2),
     )?;
-    let cols = figure.columns.max(1);
-    let rows = figure.panels.len().div_ceil(cols).max(1);
-    for (area, panel) in body.split_evenly((rows, cols)).iter().zip(&figure.panels) {
-        draw_panel(area, panel, bitmap)?;
+    for (i, note) in figure.notes.iter().enumerate() {
+        let y = TITLE_HEIGHT + NOTE_HEIGHT * i as u32 + NOTE_HEIGHT / 2;
+        header.draw_text(
+            note,
+            &TextStyle::from((FONT, 16).into_font()).color(&BLACK.mix(0.75)).pos(centred),
+            (width as i32 / 2, y as i32),
+        )?;
+    }
+    let cols = figure.columns();
+    let rows = figure.panels.len().div_ceil(cols);
+    // One width of the tick-label area for all panels, so that stacked panels line up.
+    let y_area = figure.panels.iter().map(|p| y_label_width(p.y_range_or_fit())).max().unwrap_or(40);
+    if rows > 0 {
+        for (row, area) in figure.panels.chunks(cols).zip(body.split_evenly((rows, 1))) {
+            for (cell, panel) in area.split_evenly((1, row.len())).iter().zip(row) {
+                draw_panel(cell, panel, bitmap, y_area)?;
+            }
+        }
     }
     root.present()
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel, bitmap: bool) -> DrawResult<DB> {
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    bitmap: bool,
+    y_area: u32,
+) -> DrawResult<DB> {
     let x_range = panel.x_range.or_else(|| panel.data_range(true)).map_or((0.0, 1.0), |r| padded(r, 0.0));
-    let y_range = panel.y_range.unwrap_or_else(|| panel.data_range(false).map_or((-1.0, 1.0), |r| padded(r, 0.06)));
+    let y_range = panel.y_range_or_fit();
     let x_fmt = tick_formatter(x_range, X_LABELS);
     let y_fmt = tick_formatter(y_range, Y_LABELS);
     let mut builder = ChartBuilder::on(area);
     builder.margin_top(6).margin_bottom(8).margin_left(10).margin_right(24);
-    builder.x_label_area_size(54).y_label_area_size(y_label_width(y_range, &y_fmt));
+    builder.x_label_area_size(54).y_label_area_size(y_area);
     if let Some(title) = &panel.title {
         builder.caption(title, (FONT, 19));
     }
@@ -302,8 +466,14 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel, 
         ((x_range.1 - x_range.0) / f64::from(width_px.max(1)), (y_range.1 - y_range.0) / f64::from(height_px.max(1)));
     for s in &panel.series {
         let style = ShapeStyle { color: s.color.mix(s.opacity), filled: false, stroke_width: s.width };
+        if s.mark != Mark::Line {
+            draw_markers(&mut chart, s, style, x_range, y_range)?;
+            labelled |= s.label.is_some();
+            continue;
+        }
         // plotters does not clip to the plotting area, so lines that leave a fixed range are cut here.
-        let pieces = clip(&thin(&s.x, &s.y, MAX_DRAWN_POINTS), x_range, y_range);
+        let pieces: Vec<Vec<(f64, f64)>> =
+            finite_runs(&s.x, &s.y).iter().flat_map(|run| clip(run, x_range, y_range)).collect();
         // Wide bitmap lines become polygons in plotters, and at a sharp spike (up and straight back
         // down) their inner join lands far outside the chart. Bitmaps get stacked 1 px lines instead;
         // SVG strokes its lines natively.
@@ -358,6 +528,64 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel, 
     Ok(())
 }
 
+/// Triangles on the top (or bottom) edge at the abscissae of the points above (or below) the range.
+fn draw_markers<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    s: &Series,
+    style: ShapeStyle,
+    x_range: (f64, f64),
+    y_range: (f64, f64),
+) -> DrawResult<DB> {
+    let above = s.mark == Mark::Above;
+    let edge = if above { y_range.1 } else { y_range.0 };
+    let xs: Vec<f64> = s.x.iter().copied().filter(|x| (x_range.0..=x_range.1).contains(x)).collect();
+    let stride = xs.len().div_ceil(MAX_MARKERS).max(1);
+    let fill = ShapeStyle { filled: true, ..style };
+    let drawn = chart.draw_series(
+        xs.iter().step_by(stride).map(|&x| EmptyElement::at((x, edge)) + Polygon::new(triangle(above, 0), fill)),
+    )?;
+    if let Some(label) = &s.label {
+        drawn.label(label.as_str()).legend(move |p| {
+            EmptyElement::at(p) + Polygon::new(triangle(true, 6), fill) + Polygon::new(triangle(false, 20), fill)
+        });
+    }
+    Ok(())
+}
+
+/// Most off-scale markers drawn per series; more are thinned evenly.
+const MAX_MARKERS: usize = 400;
+
+/// A triangle pointing up (or down) with its tip at the origin shifted `dx` px right, for the top (or
+/// bottom) edge: its body lies inside the plotting area.
+fn triangle(up: bool, dx: i32) -> Vec<(i32, i32)> {
+    let s = if up { 1 } else { -1 };
+    vec![(dx, -4 * s), (dx - 5, 5 * s), (dx + 5, 5 * s)]
+}
+
+/// The stretches of `(x, y)` between non-finite values, each thinned to its share of
+/// [`MAX_DRAWN_POINTS`].
+fn finite_runs(x: &[f64], y: &[f64]) -> Vec<Vec<(f64, f64)>> {
+    let finite = |i: usize| x[i].is_finite() && y[i].is_finite();
+    let n = x.len().min(y.len());
+    let mut runs = Vec::new();
+    let mut start = 0;
+    while start < n {
+        while start < n && !finite(start) {
+            start += 1;
+        }
+        let mut end = start;
+        while end < n && finite(end) {
+            end += 1;
+        }
+        if end > start {
+            let share = (MAX_DRAWN_POINTS * (end - start)).div_ceil(n).max(8);
+            runs.push(thin(&x[start..end], &y[start..end], share));
+        }
+        start = end;
+    }
+    runs
+}
+
 /// The corner of the plotted ranges that the fewest points fall in (the legend box covers about 40 % of
 /// the width and 30 % of the height there).
 fn emptiest_corner(panel: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> Legend {
@@ -368,11 +596,17 @@ fn emptiest_corner(panel: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) ->
         (Legend::LowerRight, x1 - 0.4 * w, x1, y0, y0 + 0.3 * h),
         (Legend::LowerLeft, x0, x0 + 0.4 * w, y0, y0 + 0.3 * h),
     ];
+    // Off-scale markers sit on the edges.
+    let at = |s: &Series, y: f64| match s.mark {
+        Mark::Line => y,
+        Mark::Above => y1,
+        Mark::Below => y0,
+    };
     let count = |&(_, a, b, c, d): &(Legend, f64, f64, f64, f64)| {
         panel
             .series
             .iter()
-            .flat_map(|s| thin(&s.x, &s.y, MAX_DRAWN_POINTS))
+            .flat_map(|s| thin(&s.x, &s.y, MAX_DRAWN_POINTS).into_iter().map(move |(x, y)| (x, at(s, y))))
             .filter(|&(x, y)| x >= a && x <= b && y >= c && y <= d)
             .count()
     };
@@ -381,12 +615,20 @@ fn emptiest_corner(panel: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) ->
     corners[best].0
 }
 
-/// Tick labels with as many decimals as the tick spacing needs, and no `-0`.
+/// Tick labels with as many decimals as the tick spacing needs, and no `-0`; in scientific notation
+/// (`-8.0e-10`) when that would take more than 6 decimals or the values reach 1e7.
 fn tick_formatter(range: (f64, f64), labels: usize) -> impl Fn(&f64) -> String {
     let step = tick_step(range, labels);
     let decimals = if step > 0.0 && step.is_finite() { (-step.log10() - 1e-9).ceil().clamp(0.0, 12.0) } else { 3.0 };
+    let largest = range.0.abs().max(range.1.abs());
+    let scientific = step.is_finite() && (decimals > 6.0 || largest >= 1e7);
+    // Mantissa digits: as many as the spacing needs below the largest value's power of ten.
+    let digits = if scientific { (largest.log10().floor() - step.log10().floor()).clamp(0.0, 6.0) as usize } else { 0 };
     let decimals = decimals as usize;
     move |v: &f64| {
+        if scientific {
+            return if v.abs() < 0.5 * step { "0".to_string() } else { format!("{v:.digits$e}") };
+        }
         let s = format!("{v:.decimals$}");
         if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s }
     }
@@ -426,7 +668,9 @@ fn tick_step((lo, hi): (f64, f64), max_points: usize) -> f64 {
     scale
 }
 
-fn y_label_width(range: (f64, f64), fmt: &impl Fn(&f64) -> String) -> u32 {
+/// The width of the area for the vertical axis's description and tick labels over `range`.
+fn y_label_width(range: (f64, f64)) -> u32 {
+    let fmt = tick_formatter(range, Y_LABELS);
     let longest = [range.0, range.1, 0.5 * (range.0 + range.1)].iter().map(|v| fmt(v).len()).max().unwrap_or(4);
     40 + 9 * longest as u32
 }
@@ -584,6 +828,67 @@ mod tests {
     }
 
     #[test]
+    fn a_far_tail_is_cut_and_smooth_curves_keep_their_range() {
+        let x: Vec<f64> = (0..=200).map(|i| -0.1 + i as f64 * 1e-3).collect();
+        let parabola: Vec<f64> = x.iter().map(|x| 2e5 * x * x).collect();
+        assert_eq!(robust_range(&parabola), None);
+        let line: Vec<f64> = x.iter().map(|x| 3.0 * x).collect();
+        assert_eq!(robust_range(&line), None);
+        // A pole at x = 0.095: -1/(0.095 - x), minus infinity from the left, plus from the right.
+        let pole: Vec<f64> = x.iter().map(|x| -1.0 / (0.0955 - x)).collect();
+        let (lo, hi) = robust_range(&pole).expect("the pole is cut");
+        assert!(lo > -200.0 && hi < 100.0 && lo < -10.0, "({lo}, {hi})");
+        assert_eq!(robust_range(&pole[..19]), None, "too few values to judge");
+    }
+
+    #[test]
+    fn off_scale_points_become_markers_and_break_the_line() {
+        let x: Vec<f64> = (0..=200).map(|i| -0.1 + i as f64 * 1e-3).collect();
+        let pole: Vec<f64> = x.iter().map(|x| -1.0 / (0.0955 - x)).collect();
+        let mut p = Panel::new("x [m]", "y [m]");
+        p.series.push(Series::line("y", x.clone(), pole.clone(), GREY));
+        let off = p.clip_far_tails("m");
+        let (lo, hi) = p.y_range.expect("a range is set");
+        assert_eq!(off, pole.iter().filter(|v| !(lo..=hi).contains(*v)).count());
+        assert!(off > 0 && off < 20, "{off}");
+        let marks: Vec<Mark> = p.series.iter().map(|s| s.mark).collect();
+        assert_eq!(marks, [Mark::Line, Mark::Above, Mark::Below]);
+        let label = p.series[1].label.as_deref().unwrap();
+        assert!(label.starts_with(&format!("{off} points off scale (")) && label.ends_with(" m)"), "{label}");
+        // The line breaks (a NaN) between consecutive off-scale points, and keeps every point.
+        let line = &p.series[0];
+        assert!(line.y.iter().any(|v| v.is_nan()));
+        assert_eq!(line.y.iter().filter(|v| v.is_finite()).count(), pole.len());
+        // A panel without a far tail is left alone.
+        let mut q = Panel::new("x", "y");
+        q.series.push(Series::line("y", x.clone(), x.clone(), GREY));
+        assert_eq!(q.clip_far_tails("m"), 0);
+        assert_eq!((q.y_range, q.series.len()), (None, 1));
+    }
+
+    #[test]
+    fn constants_are_found_up_to_noise() {
+        assert_eq!(constant_value(&[0.0; 5]), Some(0.0));
+        assert_eq!(constant_value(&[1e-20, -3e-19, 0.0]), Some(0.0));
+        assert_eq!(constant_value(&[30361.5, 30361.5 + 1e-8]), Some(30361.5 + 5e-9));
+        assert_eq!(constant_value(&[0.0, 1e-6]), None);
+        assert_eq!(constant_value(&[1.0, f64::NAN]), None);
+        assert_eq!(constant_value(&[]), None);
+    }
+
+    #[test]
+    fn the_last_row_of_a_grid_has_no_empty_cells() {
+        let panels = vec![Panel::new("x", "y"); 5];
+        let figure = Figure::new("five", 3, (100, 50), panels);
+        assert_eq!(figure.size(), (300, 100 + TITLE_HEIGHT));
+        let figure = Figure::new("two", 3, (100, 50), vec![Panel::new("x", "y"); 2]);
+        assert_eq!(figure.size(), (200, 50 + TITLE_HEIGHT), "two panels make two columns, not three");
+        let mut figure = Figure::new("none", 2, (100, 50), Vec::new());
+        figure.notes.push("nothing to draw".to_string());
+        assert_eq!(figure.size(), (100, TITLE_HEIGHT + NOTE_HEIGHT + 6));
+    }
+
+    #[test]
     fn ticks_have_the_decimals_the_spacing_needs() {
         assert_eq!(tick_step((-0.03, 0.07), 8), 0.02);
         assert_eq!(tick_step((0.394, 0.433), 8), 0.005);
@@ -593,6 +898,10 @@ mod tests {
         assert_eq!(tick_formatter((-1.7, 4.2), 9)(&-1.0), "-1");
         assert_eq!(tick_formatter((14.8, 17.0), 9)(&15.5), "15.5");
         assert_eq!(tick_formatter((-1.0, 1.0), 8)(&-0.0001), "0.0");
+        assert_eq!(tick_formatter((-8e-10, 4e-10), 8)(&-6e-10), "-6e-10");
+        assert_eq!(tick_formatter((0.0, 1.05e-8), 8)(&1.5e-9), "1.5e-9");
+        assert_eq!(tick_formatter((-8e-10, 4e-10), 8)(&1e-25), "0");
+        assert_eq!(tick_formatter((0.0, 3e7), 8)(&2e7), "2.0e7");
         assert_eq!(padded((0.0, 0.0), 0.05), (-1.0, 1.0));
         assert_eq!(padded((0.0, 10.0), 0.1), (-1.0, 11.0));
     }

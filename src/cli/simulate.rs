@@ -13,13 +13,13 @@ use mechgen_runtime::road::{self, BoxedRoad, Road};
 use mechgen_runtime::{Method, ModelInfo, SimError, SimOptions, Trajectory};
 
 use super::CliError;
-use super::format::{Table, short, tidy};
+use super::format::{Table, rounded, short, tidy};
 use super::limits;
 use super::output::{self, Outputs};
 use super::plot::{self, Figure, GREY, PALETTE, Panel, Series};
 use super::progress::Progress;
 use super::summary::{self, MethodSummary, Summary};
-use super::units::per_second;
+use super::units::{self, per_second};
 
 /// Default end time (s) on the paper's road, which ends its second step at 35.01 s.
 pub const PAPER_T_END: f64 = 50.0;
@@ -462,6 +462,13 @@ pub fn describe(name: &str) -> Option<&'static str> {
         "tyre_deflection" => "zu - zr",
         "tyre_force" => "vertical tyre force on the wheel",
         "motion_ratio" => "dl/dzu",
+        "yc_shift" => "wheel-centre shift from design",
+        "strut_length" => "strut length |M - T|",
+        "wheel_rate" => "wheel rate of the strut spring",
+        "ic_y" => "instant centre, lateral",
+        "ic_z" => "instant centre, vertical",
+        "kinetic_energy" => "kinetic energy T",
+        "potential_energy" => "potential energy V",
         _ => return None,
     })
 }
@@ -473,41 +480,92 @@ fn legend_label(name: &str) -> String {
     }
 }
 
-/// Time histories: displacements with the road, the acceleration of the first coordinate, and the
-/// camber angle when the model has one.
+/// Time histories: displacements with the road (one panel per unit, lengths in mm), the acceleration
+/// of the first coordinate, and the camber angle when the model has one (in degrees). A panel whose
+/// every curve is constant is left out and its values are noted under the title.
 fn run_figure(info: &ModelInfo, table: &Table, title: &str) -> Figure {
     let t = table.get("t").unwrap_or(&[]).to_vec();
-    let mm = |name: &str| table.get(name).unwrap_or(&[]).iter().map(|v| v * 1e3).collect::<Vec<f64>>();
-    let mut panels = Vec::new();
+    let time = units::axis("Time", table.unit("t"));
+    // Lengths in millimetres, angles in degrees, anything else as it is.
+    let shown = |name: &str| -> (f64, String) {
+        match table.unit(name) {
+            "m" => (1e3, "mm".to_string()),
+            u => {
+                let (f, u) = units::plotted(u);
+                (f, u.to_string())
+            }
+        }
+    };
+    let scaled = |name: &str, factor: f64| table.get(name).unwrap_or(&[]).iter().map(|v| v * factor).collect();
+    // Each panel with the unit it is plotted in and the names of its curves.
+    let mut panels: Vec<(Panel, String, Vec<String>)> = Vec::new();
 
-    let mut displacement = Panel::new("Time (s)", "Displacement (mm)");
-    for (j, q) in info.coordinates.iter().enumerate() {
-        displacement.series.push(Series::line(legend_label(q), t.clone(), mm(q), PALETTE[j % PALETTE.len()]));
+    // The coordinates and inputs grouped by the unit they are plotted in, in order of appearance.
+    let mut groups: Vec<(String, Vec<(&str, bool)>)> = Vec::new();
+    let inputs = info.inputs.iter().map(|u| (*u, true));
+    for (name, is_input) in info.coordinates.iter().map(|q| (*q, false)).chain(inputs) {
+        let unit = shown(name).1;
+        match groups.iter_mut().find(|(u, _)| *u == unit) {
+            Some((_, members)) => members.push((name, is_input)),
+            None => groups.push((unit, vec![(name, is_input)])),
+        }
     }
-    for u in info.inputs {
-        displacement.series.push(Series::line(legend_label(u), t.clone(), mm(u), GREY).dashed().width(2));
+    for (unit, members) in groups {
+        let what = if unit == "mm" { "Displacement" } else { "Coordinate" };
+        let mut panel = Panel::new(time.clone(), units::axis(what, &unit));
+        for (j, &(name, is_input)) in members.iter().enumerate() {
+            let y = scaled(name, shown(name).0);
+            let line = if is_input {
+                Series::line(legend_label(name), t.clone(), y, GREY).dashed().width(2)
+            } else {
+                Series::line(legend_label(name), t.clone(), y, PALETTE[j % PALETTE.len()])
+            };
+            panel.series.push(line);
+        }
+        panels.push((panel, unit, members.iter().map(|m| m.0.to_string()).collect()));
     }
-    panels.push(displacement);
 
     let lead = if info.coordinates.contains(&"zs") { "zs" } else { info.coordinates.first().copied().unwrap_or("") };
-    if let Some(a) = table.get(&format!("{lead}_ddot")) {
-        let mut acc = Panel::new("Time (s)", "Acceleration (m/s²)");
+    let acceleration = format!("{lead}_ddot");
+    if table.get(&acceleration).is_some() {
+        let (factor, unit) = shown(&acceleration);
+        let mut acc = Panel::new(time.clone(), units::axis(&format!("Acceleration {acceleration}"), &unit));
         let label = match describe(lead) {
-            Some(d) => format!("{lead}_ddot: {d}"),
-            None => format!("{lead}_ddot"),
+            Some(d) => format!("{acceleration}: {d}"),
+            None => acceleration.clone(),
         };
-        acc.series.push(Series::line(label, t.clone(), a.to_vec(), PALETTE[0]));
-        panels.push(acc);
+        acc.series.push(Series::line(label, t.clone(), scaled(&acceleration, factor), PALETTE[0]));
+        panels.push((acc, unit, vec![acceleration]));
     }
-    if let Some(beta) = table.get("beta") {
-        let mut camber = Panel::new("Time (s)", "Camber angle (deg)");
-        camber.series.push(Series::line(
-            "beta: camber angle",
-            t.clone(),
-            beta.iter().map(|b| b.to_degrees()).collect(),
-            PALETTE[4],
-        ));
-        panels.push(camber);
+    if table.get("beta").is_some() {
+        let (factor, unit) = shown("beta");
+        let mut camber = Panel::new(time, units::axis("Camber angle beta", &unit));
+        camber.series.push(Series::line("beta: camber angle", t.clone(), scaled("beta", factor), PALETTE[4]));
+        panels.push((camber, unit, vec!["beta".to_string()]));
     }
-    Figure { title: title.to_string(), columns: 1, panel_size: (1200, 360), panels }
+
+    let shown_units: Vec<(String, String)> =
+        panels.iter().flat_map(|(_, _, names)| names.iter().map(|n| (table.unit(n).to_string(), shown(n).1))).collect();
+    let conversion = units::conversion_note(shown_units.iter().map(|(a, b)| (a.as_str(), b.as_str())), "the CSV");
+
+    // A panel of constant curves says nothing a note cannot.
+    let mut constants = Vec::new();
+    let mut kept = Vec::new();
+    for (panel, unit, names) in panels {
+        // Judged in the CSV's units, shown in the plot's.
+        let values: Option<Vec<f64>> =
+            names.iter().map(|n| plot::constant_value(table.get(n).unwrap_or(&[])).map(|v| v * shown(n).0)).collect();
+        match values {
+            Some(values) => constants.extend(names.iter().zip(values).map(|(name, v)| {
+                format!("{name} = {} {}", rounded(v, 4), units::pretty(&unit)).trim_end().to_string()
+            })),
+            None => kept.push(panel),
+        }
+    }
+    let mut figure = Figure::new(title, 1, (1200, 360), kept);
+    figure.notes.extend(conversion);
+    if !constants.is_empty() {
+        figure.notes.push(format!("constant throughout, not drawn: {}", constants.join(", ")));
+    }
+    figure
 }

@@ -7,12 +7,12 @@ use std::path::PathBuf;
 use mechgen::registry::{self, DynModel};
 
 use super::CliError;
-use super::format::{Table, short, tidy};
+use super::format::{Table, rounded, short, tidy};
 use super::limits::MAX_SWEEP_POINTS;
 use super::output::{self, Outputs};
 use super::plot::{self, Figure, PALETTE, Panel, Series};
 use super::simulate::{apply_params, describe};
-use super::units::ratio;
+use super::units::{self, ratio};
 
 /// Arguments of `mechgen sweep`.
 #[derive(Debug, clap::Args)]
@@ -154,45 +154,52 @@ pub fn derivative(x: &[f64], y: &[f64]) -> Vec<f64> {
     d
 }
 
-/// The unit of a known output, and the factor and unit it is plotted in.
-pub fn output_unit(name: &str) -> (&'static str, f64, &'static str) {
-    match name {
-        "beta" | "theta" => ("rad", 180.0 / std::f64::consts::PI, "deg"),
-        "yc" | "l" | "ytl" | "suspension_deflection" | "tyre_deflection" | "zu" | "zs" => ("m", 1.0, "m"),
-        "tyre_force" => ("N", 1.0, "N"),
-        "motion_ratio" => ("m/m", 1.0, "m/m"),
-        _ => ("", 1.0, ""),
-    }
-}
-
+/// One panel per column against the wheel travel, angles in degrees. Constant columns are left out and
+/// their values noted under the title; a column that goes to infinity inside the range gets a robust
+/// vertical range with its off-scale points marked.
 fn sweep_figure(model: &str, table: &Table) -> Figure {
     let zu = table.get("zu").unwrap_or(&[]).to_vec();
+    let x_label = units::axis("Wheel travel zu", table.unit("zu"));
     let mut panels = Vec::new();
+    let mut constants = Vec::new();
     for (j, (name, values)) in table.names.iter().zip(&table.columns).enumerate().skip(1) {
-        let (_, factor, unit) = output_unit(name);
-        let y_label = if unit.is_empty() { name.clone() } else { format!("{name} ({unit})") };
-        let mut panel = Panel::new("Wheel travel zu (m)", y_label);
-        let mut title = match describe(name) {
+        let (factor, unit) = units::plotted(&table.units[j]);
+        if let Some(v) = plot::constant_value(values) {
+            let unit = if unit == "1" { String::new() } else { units::pretty(unit) };
+            constants.push(format!("{name} = {} {unit}", rounded(v * factor, 4)).trim_end().to_string());
+            continue;
+        }
+        let y: Vec<f64> = values.iter().map(|v| v * factor).collect();
+        let mut panel = Panel::new(x_label.clone(), units::axis(name, unit));
+        panel.title = Some(match describe(name) {
             Some(d) => format!("{name}: {d}"),
             None => name.clone(),
-        };
-        if let Some(first) = values.first().filter(|f| values.iter().all(|v| v == *f)) {
-            title.push_str(&format!(" (constant {})", short(first * factor)));
-        }
-        panel.title = Some(title);
-        let y: Vec<f64> = values.iter().map(|v| v * factor).collect();
-        let mut s = Series::line(name.clone(), zu.clone(), y, PALETTE[(j - 1) % PALETTE.len()]);
+        });
+        let mut s = Series::line(name.clone(), zu.clone(), y, PALETTE[panels.len() % PALETTE.len()]);
         s.label = None;
         panel.series.push(s);
+        if panel.clip_far_tails(unit) > 0 {
+            panel.title = panel.title.map(|t| format!("{t} (axis clipped)"));
+        }
         panels.push(panel);
     }
-    let columns = if panels.len() <= 4 { 2 } else { 3 };
-    Figure {
-        title: format!("{model}: kinematic sweep (zs = 0, velocities and road at zero)"),
+    let columns = match panels.len() {
+        0..=3 => panels.len(),
+        4 => 2,
+        _ => 3,
+    };
+    let mut figure = Figure::new(
+        format!("{model}: kinematic sweep (zs = 0, velocities and road at zero)"),
         columns,
-        panel_size: (560, 380),
+        (560, 380),
         panels,
+    );
+    let shown = table.units.iter().map(|u| (u.as_str(), units::plotted(u).1));
+    figure.notes.extend(units::conversion_note(shown, "the CSV"));
+    if !constants.is_empty() {
+        figure.notes.push(format!("constant over the sweep, not drawn: {}", constants.join(", ")));
     }
+    figure
 }
 
 #[cfg(test)]
@@ -210,6 +217,32 @@ mod tests {
         assert!(parse_range("0.1:-0.1").is_err());
         assert!(parse_range("0.1").is_err());
         assert!(parse_range("nan:1").is_err());
+    }
+
+    #[test]
+    fn the_sweep_figure_leaves_out_constants_and_clips_the_instant_centre() {
+        let exact = registry::find("mcpherson-exact").unwrap();
+        let table = kinematic_sweep(exact.as_ref(), -0.1, 0.1, 201).unwrap();
+        let figure = sweep_figure("mcpherson-exact", &table);
+        let title = |p: &Panel| p.title.clone().unwrap_or_default();
+        assert!(!figure.panels.iter().any(|p| title(p).starts_with("kinetic_energy")));
+        assert_eq!(
+            figure.notes,
+            ["plotted in deg; the CSV has rad", "constant over the sweep, not drawn: kinetic_energy = 0 J"]
+        );
+        assert_eq!(figure.panels.len(), table.names.len() - 2, "every column but zu and the constant one");
+        assert!(figure.panels.iter().all(|p| p.y_label.ends_with(']')), "every vertical axis has a unit");
+        for name in ["ic_y", "ic_z"] {
+            let p = figure.panels.iter().find(|p| title(p).starts_with(name)).unwrap();
+            assert!(title(p).ends_with("(axis clipped)"), "{}", title(p));
+            let (lo, hi) = p.y_range.unwrap();
+            let column = table.get(name).unwrap();
+            let inside = column.iter().filter(|v| (lo..=hi).contains(*v)).count();
+            assert!(hi - lo < 50.0 && inside > 180, "{name}: ({lo}, {hi}), {inside} of 201 inside");
+        }
+        let beta = figure.panels.iter().find(|p| title(p).starts_with("beta")).unwrap();
+        assert_eq!(beta.y_label, "beta [deg]");
+        assert!(beta.y_range.is_none(), "a smooth curve keeps its whole range");
     }
 
     #[test]

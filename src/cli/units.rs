@@ -1,5 +1,6 @@
-//! Units in CSV headers. A CSV column is headed `name [unit]` (`zs [m]`, `zs_dot [m/s]`, `beta [rad]`,
-//! `motion_ratio [1]`), or `name` alone when its unit is not known; the readers accept both.
+//! Units in CSV headers and on plot axes. A CSV column is headed `name [unit]` (`zs [m]`,
+//! `zs_dot [m/s]`, `beta [rad]`, `motion_ratio [1]`), or `name` alone when its unit is not known; the
+//! readers accept both. Plots show angles in degrees and say so on the axis.
 
 /// The header of a column: `name [unit]`, or `name` when the unit is empty.
 pub fn header(name: &str, unit: &str) -> String {
@@ -41,6 +42,45 @@ pub fn ratio(num: &str, den: &str) -> String {
     }
 }
 
+/// The factor and unit a quantity in `unit` is plotted in: radians as degrees, everything else as it is.
+pub fn plotted(unit: &str) -> (f64, &str) {
+    if unit == "rad" { (180.0 / std::f64::consts::PI, "deg") } else { (1.0, unit) }
+}
+
+/// A unit as plots print it: `m/s²`, `kg·m²`.
+pub fn pretty(unit: &str) -> String {
+    unit.replace("^2", "²").replace("^3", "³").replace('*', "·")
+}
+
+/// An axis label: `what [unit]`, with the unit pretty-printed, or `what` alone when the unit is unknown.
+pub fn axis(what: &str, unit: &str) -> String {
+    if unit.is_empty() { what.to_string() } else { format!("{what} [{}]", pretty(unit)) }
+}
+
+/// A note for a figure that shows some quantities in other units than `source` has them (each pair
+/// is a unit there and the unit plotted): `plotted in mm and deg; the CSV has m and rad`. `None` when
+/// nothing is converted.
+pub fn conversion_note<'a>(pairs: impl IntoIterator<Item = (&'a str, &'a str)>, source: &str) -> Option<String> {
+    let mut converted: Vec<(&str, &str)> = Vec::new();
+    for (from, to) in pairs {
+        if from != to && !from.is_empty() && !converted.contains(&(from, to)) {
+            converted.push((from, to));
+        }
+    }
+    let list = |units: Vec<&str>| {
+        let units: Vec<String> = units.into_iter().map(pretty).collect();
+        match units.split_last() {
+            Some((last, [])) => last.clone(),
+            Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+            None => String::new(),
+        }
+    };
+    (!converted.is_empty()).then(|| {
+        let (from, to): (Vec<&str>, Vec<&str>) = converted.into_iter().unzip();
+        format!("plotted in {}; {source} has {}", list(to), list(from))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,5 +105,17 @@ mod tests {
         assert_eq!(ratio("m", "m"), "1");
         assert_eq!(ratio("N", "m"), "N/m");
         assert_eq!(ratio("m", ""), "");
+        assert_eq!(plotted("rad").1, "deg");
+        assert_eq!(plotted("m"), (1.0, "m"));
+        assert_eq!(axis("Acceleration", "m/s^2"), "Acceleration [m/s²]");
+        assert_eq!(axis("ic_y", ""), "ic_y");
+    }
+
+    #[test]
+    fn conversions_are_noted_once_each() {
+        let pairs = [("m", "mm"), ("rad", "deg"), ("m", "mm"), ("m/s^2", "m/s^2"), ("", "")];
+        assert_eq!(conversion_note(pairs, "the CSV").unwrap(), "plotted in mm and deg; the CSV has m and rad");
+        assert_eq!(conversion_note([("rad", "deg")], "the CSV").unwrap(), "plotted in deg; the CSV has rad");
+        assert_eq!(conversion_note([("m", "m")], "the CSV"), None);
     }
 }
