@@ -11,6 +11,12 @@
 //!
 //! Track width variation is read as the lateral shift of the tyre contact point, the `ytl` output
 //! (eq. (23): YC - R beta - YC0 in the paper model; docs/mcpherson.md#strut-and-tyre-deflections for the exact one).
+//!
+//! When the models' curves span comparable ranges, every panel shares one scale and shows the other
+//! models faintly behind its own. When they do not (the paper model's camber spans ten times the exact
+//! model's), a first panel shows every model on one scale and each other model's panel is zoomed in to
+//! the models comparable to it, which it shows behind its own. The CSV columns are headed `name:model [unit]` in the units the
+//! figure shows.
 
 use std::path::{Path, PathBuf};
 
@@ -26,6 +32,7 @@ use plotters::style::RGBColor;
 use super::plot::{self, Figure, PALETTE, Panel, Series};
 use super::simulate::{parse_roads, run_model, trajectory_table};
 use super::sweep::kinematic_sweep;
+use super::units;
 
 /// The models the paper's figures compare, drawn first and in this order when registered.
 pub const PAPER_MODELS: [&str; 2] = ["mcpherson-paper", "mcpherson-exact"];
@@ -175,11 +182,14 @@ fn column<'a>(table: &'a Table, name: &str) -> &'a [f64] {
     table.get(name).unwrap_or(&[])
 }
 
-/// Panels whose data spans differ by more than this factor get their own axis ranges; otherwise all
-/// panels share them, so that the models compare at a glance.
+/// Curves whose data spans differ by more than this factor are not drawn on one scale: the narrower
+/// would be a near-flat line.
 const SHARED_RANGE_RATIO: f64 = 3.0;
 
-/// One panel per model: its curve in colour, the others faint behind it (cut at the axes).
+/// One panel per model: its curve in colour, the others faint behind it (cut at the axes). On an axis
+/// where the models' spans differ by more than [`SHARED_RANGE_RATIO`], a first panel shows every model
+/// on one scale, and each model's panel is zoomed in to the range of the models comparable to it, which
+/// alone it shows behind its own (a model that sets the common scale needs no panel of its own).
 fn side_by_side(
     models: &[ModelEntry],
     curves: &[(Vec<f64>, Vec<f64>)],
@@ -195,36 +205,57 @@ fn side_by_side(
             p
         })
         .collect();
-    let range = |p: &Panel, x: bool, fixed: Option<(f64, f64)>, pad: f64| {
-        fixed.or_else(|| p.data_range(x).map(|r| plot::padded(r, pad)))
+    let width = |i: usize, x: bool| own[i].data_range(x).map_or(0.0, |(lo, hi)| hi - lo);
+    let comparable = |i: usize, j: usize, x: bool| {
+        let (a, b) = (width(i, x), width(j, x));
+        a > 0.0 && b > 0.0 && a.max(b) <= SHARED_RANGE_RATIO * a.min(b)
     };
-    let shared = |x: bool| {
-        let widths: Vec<f64> = own.iter().filter_map(|p| p.data_range(x)).map(|(lo, hi)| hi - lo).collect();
-        let (lo, hi) = plot::finite_range(widths).unwrap_or((1.0, 1.0));
-        lo > 0.0 && hi <= SHARED_RANGE_RATIO * lo
-    };
+    let fixed = |x: bool| if x { base.x_range } else { base.y_range };
+    let shared = |x: bool| fixed(x).is_some() || (0..own.len()).all(|i| (0..own.len()).all(|j| comparable(i, j, x)));
     let (share_x, share_y) = (shared(true), shared(false));
-    let mut all = base.clone();
-    all.series = own.iter().flat_map(|p| p.series.clone()).collect();
-    models
-        .iter()
-        .enumerate()
-        .map(|(i, m)| {
-            let mut p = base.clone();
-            p.title = Some(m.name().to_string());
-            p.x_range = range(if share_x { &all } else { &own[i] }, true, base.x_range, 0.04);
-            p.y_range = range(if share_y { &all } else { &own[i] }, false, base.y_range, 0.06);
-            extra(&mut p);
-            for (j, (other, (x, y))) in models.iter().zip(curves).enumerate() {
-                if j != i {
-                    p.series.push(Series::line(other.name(), x.clone(), y.clone(), color_of(other.name())).faint());
-                }
-            }
-            let (x, y) = &curves[i];
+    // The range on one axis of the panels of `members`, padded, unless the base panel fixes it.
+    let range = |members: &[usize], x: bool| {
+        let pad = if x { 0.04 } else { 0.06 };
+        let spans = members.iter().filter_map(|&i| own[i].data_range(x));
+        let lo = spans.clone().map(|r| r.0).reduce(f64::min);
+        let hi = spans.map(|r| r.1).reduce(f64::max);
+        fixed(x).or_else(|| lo.zip(hi).map(|r| plot::padded(r, pad)))
+    };
+    let everyone: Vec<usize> = (0..own.len()).collect();
+    let one_scale = (range(&everyone, true), range(&everyone, false));
+    let mut panels = Vec::new();
+    if !(share_x && share_y) {
+        let mut p = base.clone();
+        p.title = Some("all models, one scale".to_string());
+        (p.x_range, p.y_range) = one_scale;
+        extra(&mut p);
+        for (m, (x, y)) in models.iter().zip(curves) {
             p.series.push(Series::line(m.name(), x.clone(), y.clone(), color_of(m.name())));
-            p
-        })
-        .collect()
+        }
+        panels.push(p);
+    }
+    for (i, m) in models.iter().enumerate() {
+        let near: Vec<usize> = everyone
+            .iter()
+            .copied()
+            .filter(|&j| (share_x || comparable(i, j, true)) && (share_y || comparable(i, j, false)))
+            .collect();
+        let mut p = base.clone();
+        (p.x_range, p.y_range) = (range(&near, true), range(&near, false));
+        if !(share_x && share_y) && (p.x_range, p.y_range) == one_scale {
+            continue;
+        }
+        p.title = Some(if share_x && share_y { m.name().to_string() } else { format!("{}, zoomed in", m.name()) });
+        extra(&mut p);
+        for &j in near.iter().filter(|&&j| j != i) {
+            let (other, (x, y)) = (&models[j], &curves[j]);
+            p.series.push(Series::line(other.name(), x.clone(), y.clone(), color_of(other.name())).faint());
+        }
+        let (x, y) = &curves[i];
+        p.series.push(Series::line(m.name(), x.clone(), y.clone(), color_of(m.name())));
+        panels.push(p);
+    }
+    panels
 }
 
 /// A model's colour, the same in every figure: fixed for the shipped models, derived from the name
@@ -245,7 +276,12 @@ fn figure(title: &str, panels: Vec<Panel>) -> Figure {
         2 => (760, 560),
         _ => (640, 500),
     };
-    Figure::new(title, panels.len().clamp(1, 3), panel_size, panels)
+    // Four panels make a square rather than a row of three and one below.
+    let columns = match panels.len() {
+        4 => 2,
+        n => n.clamp(1, 3),
+    };
+    Figure::new(title, columns, panel_size, panels)
 }
 
 fn fig6(models: &[ModelEntry], runs: &[Table]) -> (Figure, Table) {
@@ -253,17 +289,23 @@ fn fig6(models: &[ModelEntry], runs: &[Table]) -> (Figure, Table) {
     let t = pick(column(&runs[0], "t"));
     let zr = pick(column(&runs[0], "zr"));
     let curves: Vec<(Vec<f64>, Vec<f64>)> = runs.iter().map(|r| (t.clone(), pick(column(r, "zs")))).collect();
-    let mut base = Panel::new("Time (s)", "Sprung mass displacement (m)");
+    let (t_unit, zs_unit) = (runs[0].unit("t"), runs[0].unit("zs"));
+    let mut base = Panel::new(units::axis("Time", t_unit), units::axis("Sprung mass displacement Zs", zs_unit));
     base.x_range = Some((0.0, T_END));
     let road = Series::line("road Zr, eq. (41)", t.clone(), zr.clone(), plot::GREY).dashed().width(1);
     let panels = side_by_side(models, &curves, &base, |p| p.series.push(road.clone()));
     let mut table = Table::default();
-    table.push("t", runs[0].unit("t"), t);
+    table.push("t", t_unit, t);
     table.push("zr", runs[0].unit("zr"), zr);
     for ((m, r), (_, zs)) in models.iter().zip(runs).zip(curves) {
         table.push(format!("zs:{}", m.name()), r.unit("zs"), zs);
     }
     (figure("Fig. 6: Zs response to the paper road (50 mm up at 15 s, down at 35 s)", panels), table)
+}
+
+/// The factor and unit an acceleration is shown in: mm/s² as in the paper when it is in m/s².
+fn millimetres(unit: &str) -> (f64, String) {
+    if unit == "m/s^2" { (1e3, "mm/s^2".to_string()) } else { (1.0, unit.to_string()) }
 }
 
 fn fig7(models: &[ModelEntry], runs: &[Table]) -> (Figure, Table) {
@@ -274,48 +316,44 @@ fn fig7(models: &[ModelEntry], runs: &[Table]) -> (Figure, Table) {
     let curves: Vec<(Vec<f64>, Vec<f64>)> = runs
         .iter()
         .map(|r| {
-            let a = column(r, "zs_ddot");
-            (t.clone(), window.iter().map(|&i| a.get(i).map_or(f64::NAN, |v| v * 1e3)).collect())
+            let (a, factor) = (column(r, "zs_ddot"), millimetres(r.unit("zs_ddot")).0);
+            (t.clone(), window.iter().map(|&i| a.get(i).map_or(f64::NAN, |v| v * factor)).collect())
         })
         .collect();
-    let mut base = Panel::new("Time (s)", "Sprung mass acceleration (mm/s²)");
+    let t_unit = runs[0].unit("t");
+    let shown = millimetres(runs[0].unit("zs_ddot")).1;
+    let mut base = Panel::new(units::axis("Time", t_unit), units::axis("Sprung mass acceleration", &shown));
     base.x_range = Some(FIG7_WINDOW);
     let panels = side_by_side(models, &curves, &base, |_| {});
     let mut table = Table::default();
-    table.push("t", runs[0].unit("t"), t);
-    for (m, (_, a)) in models.iter().zip(curves) {
-        table.push(format!("zs_ddot:{}", m.name()), "mm/s^2", a);
+    table.push("t", t_unit, t);
+    for ((m, r), (_, a)) in models.iter().zip(runs).zip(curves) {
+        table.push(format!("zs_ddot:{}", m.name()), millimetres(r.unit("zs_ddot")).1, a);
     }
     (figure("Fig. 7: sprung mass acceleration at the 50 mm step up (t = 15 s)", panels), table)
 }
 
 fn kinematic_figure(output: &str, models: &[ModelEntry], sweeps: &[Table]) -> (Figure, Table) {
-    let (scale, x_label, column_name, unit, title) = if output == "beta" {
-        (
-            180.0 / std::f64::consts::PI,
-            "Camber angle (degree)",
-            "camber",
-            "deg",
-            "Fig. 8: wheel vertical motion vs camber angle",
-        )
+    let (what, column_name, title) = if output == "beta" {
+        ("Camber angle", "camber", "Fig. 8: wheel vertical motion vs camber angle")
     } else {
-        (
-            1.0,
-            "Track width variation (m)",
-            "track_width_variation",
-            "m",
-            "Fig. 9: wheel vertical motion vs track width variation",
-        )
+        ("Track width variation", "track_width_variation", "Fig. 9: wheel vertical motion vs track width variation")
     };
+    // Each model's output in the unit plots show it in (camber in degrees).
+    let shown: Vec<(f64, &str)> = sweeps.iter().map(|s| units::plotted(s.unit(output))).collect();
     let zu = column(&sweeps[0], "zu").to_vec();
-    let curves: Vec<(Vec<f64>, Vec<f64>)> =
-        sweeps.iter().map(|s| (column(s, output).iter().map(|v| v * scale).collect(), zu.clone())).collect();
-    let mut base = Panel::new(x_label, "Wheel vertical motion (m)");
+    let zu_unit = sweeps[0].unit("zu");
+    let curves: Vec<(Vec<f64>, Vec<f64>)> = sweeps
+        .iter()
+        .zip(&shown)
+        .map(|(s, &(factor, _))| (column(s, output).iter().map(|v| v * factor).collect(), zu.clone()))
+        .collect();
+    let mut base = Panel::new(units::axis(what, shown[0].1), units::axis("Wheel vertical motion Zu", zu_unit));
     base.y_range = Some(plot::padded((SWEEP.0, SWEEP.1), 0.05));
     let panels = side_by_side(models, &curves, &base, |_| {});
     let mut table = Table::default();
-    table.push("zu", sweeps[0].unit("zu"), zu);
-    for (m, (x, _)) in models.iter().zip(curves) {
+    table.push("zu", zu_unit, zu);
+    for ((m, (x, _)), &(_, unit)) in models.iter().zip(curves).zip(&shown) {
         table.push(format!("{column_name}:{}", m.name()), unit, x);
     }
     (figure(&format!("{title} (kinematic sweep, Zs = 0)"), panels), table)
@@ -404,6 +442,35 @@ mod tests {
             let png = std::fs::read(dir.join(format!("{stem}.png"))).unwrap();
             assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
         }
+    }
+
+    #[test]
+    fn models_of_far_wider_span_get_one_common_panel_and_the_others_are_zoomed_in() {
+        let models = [
+            register::<MockMcPherson<0>>("wide"),
+            register::<MockMcPherson<1>>("narrow"),
+            register::<QuarterCar<f64>>("narrower"),
+        ];
+        let y: Vec<f64> = (0..=10).map(|i| i as f64).collect();
+        let curve =
+            |from: f64, to: f64| (y.iter().map(|v| from + (to - from) * v / 10.0).collect::<Vec<f64>>(), y.clone());
+        // The wide model sets the common scale, so it needs no panel of its own.
+        let curves = [curve(-1.0, 60.0), curve(0.0, 6.0), curve(5.0, 0.0)];
+        let panels = side_by_side(&models, &curves, &Panel::new("x", "y"), |_| {});
+        let titles: Vec<&str> = panels.iter().map(|p| p.title.as_deref().unwrap()).collect();
+        assert_eq!(titles, ["all models, one scale", "mcpherson-exact, zoomed in", "quarter-car-linear, zoomed in"]);
+        assert_eq!(panels[0].series.len(), 3);
+        // The two narrow models share one range that holds them both, and each shows the other behind.
+        let (lo, hi) = panels[1].x_range.unwrap();
+        assert_eq!(panels[1].x_range, panels[2].x_range);
+        assert!(lo < 0.0 && hi > 6.0 && hi - lo < 7.0, "({lo}, {hi})");
+        assert_eq!(panels[1].series.len(), 2);
+        assert!((lo, hi) != panels[0].x_range.unwrap());
+        // Comparable spans: one panel per model on one scale.
+        let curves = [curve(0.0, 6.0), curve(0.0, 5.0), curve(0.0, -4.0)];
+        let panels = side_by_side(&models, &curves, &Panel::new("x", "y"), |_| {});
+        assert_eq!(panels.len(), 3);
+        assert!(panels.iter().all(|p| p.x_range == panels[0].x_range && p.series.len() == 3));
     }
 
     #[test]
