@@ -1,17 +1,6 @@
-//! Plots as data: a [`Figure`] is a title, notes and a grid of [`Panel`]s of line [`Series`], drawn by
-//! one function for PNG (plotters' bitmap backend) and SVG.
-//!
-//! The grid has no empty cells: a last row with fewer panels spreads them over the whole width. A
-//! panel whose data has a far tail (an output that goes to infinity inside the range) can take a robust
-//! vertical range ([`Panel::clip_far_tails`]); the points beyond it are drawn as triangles on the edge
-//! they leave by, and the line is broken where it jumps from one edge to the other.
-//!
-//! Text goes through plotters' pure-Rust `ab_glyph` path, which has no system font: DejaVu Sans is
-//! compiled into the binary (`assets/fonts`, Bitstream Vera licence) and registered on first use.
-
-use std::io::Write;
-use std::path::Path;
-use std::sync::Once;
+//! Drawing a [`Figure`] with plotters: the grid, each panel's mesh, lines (cut at the plotting area,
+//! thinned, broken at non-finite values), off-scale markers, legends in the emptiest corner, and tick
+//! labels with the decimals their spacing needs.
 
 use plotters::chart::SeriesAnno;
 use plotters::coord::Shift;
@@ -19,297 +8,18 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use plotters::style::{FontStyle, register_font};
 
-use super::CliError;
-use super::format::rounded;
-use super::output::Output;
-use super::units;
-
-const FONT: &str = "sans-serif";
-static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+use super::{FONT, Figure, Legend, Mark, Panel, Series, padded};
 
 /// Most points drawn per series; longer series are thinned keeping each bucket's extremes.
 const MAX_DRAWN_POINTS: usize = 4000;
 
-/// Line colours (the Tableau 10 palette, which stays distinct for colour-blind readers).
-pub const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-];
-
-/// A neutral colour for reference curves (road input, other models).
-pub const GREY: RGBColor = RGBColor(150, 150, 150);
-
-/// The file formats a plot can be written in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PlotFormat {
-    /// Portable Network Graphics, drawn by plotters' bitmap backend.
-    Png,
-    /// Scalable Vector Graphics.
-    Svg,
-}
-
-impl PlotFormat {
-    /// The format named by `path`'s extension.
-    pub fn of(path: &Path) -> Result<Self, CliError> {
-        let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
-        match ext.as_deref() {
-            Some("png") => Ok(Self::Png),
-            Some("svg") => Ok(Self::Svg),
-            _ => Err(CliError::Input(format!("cannot plot to {}: use a .png or .svg file name", path.display()))),
-        }
-    }
-}
-
-/// How a series is drawn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Mark {
-    /// A polyline through the points, broken at non-finite values.
-    Line,
-    /// Points above the vertical range: triangles on the top edge at their abscissae.
-    Above,
-    /// Points below the vertical range: triangles on the bottom edge at their abscissae.
-    Below,
-}
-
-/// One line of a panel.
-#[derive(Clone, Debug)]
-pub struct Series {
-    /// Legend entry (`None`: not in the legend).
-    pub label: Option<String>,
-    /// Abscissae.
-    pub x: Vec<f64>,
-    /// Ordinates.
-    pub y: Vec<f64>,
-    /// Line colour.
-    pub color: RGBColor,
-    /// Opacity, 1 for opaque.
-    pub opacity: f64,
-    /// Line width (px).
-    pub width: u32,
-    /// Dashed instead of solid.
-    pub dashed: bool,
-    /// Line or off-scale markers.
-    pub mark: Mark,
-}
-
-impl Series {
-    /// A solid line of width 2.
-    pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, color: RGBColor) -> Self {
-        Self { label: Some(label.into()), x, y, color, opacity: 1.0, width: 2, dashed: false, mark: Mark::Line }
-    }
-
-    /// The same line, dashed.
-    pub fn dashed(mut self) -> Self {
-        self.dashed = true;
-        self
-    }
-
-    /// The same line, faint (for reference curves behind the main ones).
-    pub fn faint(mut self) -> Self {
-        self.opacity = 0.45;
-        self.width = 1;
-        self
-    }
-
-    /// The same line with another width.
-    pub fn width(mut self, width: u32) -> Self {
-        self.width = width;
-        self
-    }
-}
-
-/// Where a panel's legend goes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Legend {
-    /// The corner with the fewest data points under it (top right on a tie).
-    Auto,
-    /// Top right corner.
-    UpperRight,
-    /// Top left corner.
-    UpperLeft,
-    /// Bottom right corner.
-    LowerRight,
-    /// Bottom left corner.
-    LowerLeft,
-}
-
-/// One chart of a figure.
-#[derive(Clone, Debug)]
-pub struct Panel {
-    /// Caption above the chart.
-    pub title: Option<String>,
-    /// Horizontal axis description, with unit.
-    pub x_label: String,
-    /// Vertical axis description, with unit.
-    pub y_label: String,
-    /// Horizontal range; `None` fits the data.
-    pub x_range: Option<(f64, f64)>,
-    /// Vertical range; `None` fits the data with a margin.
-    pub y_range: Option<(f64, f64)>,
-    /// The lines, drawn in order (later ones on top).
-    pub series: Vec<Series>,
-    /// Legend position.
-    pub legend: Legend,
-}
-
-impl Panel {
-    /// An empty panel with axis labels.
-    pub fn new(x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
-        Self {
-            title: None,
-            x_label: x_label.into(),
-            y_label: y_label.into(),
-            x_range: None,
-            y_range: None,
-            series: Vec::new(),
-            legend: Legend::Auto,
-        }
-    }
-
-    /// The smallest and largest finite ordinate (or abscissa with `x`) of all lines.
-    pub fn data_range(&self, x: bool) -> Option<(f64, f64)> {
-        let lines = self.series.iter().filter(|s| s.mark == Mark::Line);
-        finite_range(lines.flat_map(|s| if x { &s.x } else { &s.y }).copied())
-    }
-
-    /// The vertical range drawn: the one set, or the data's with a margin.
-    fn y_range_or_fit(&self) -> (f64, f64) {
-        self.y_range.unwrap_or_else(|| self.data_range(false).map_or((-1.0, 1.0), |r| padded(r, 0.06)))
-    }
-
-    /// Gives the panel a robust vertical range when its lines have a far tail ([`robust_range`]): the
-    /// points beyond it become triangles on the edge they leave by (in the colour of their line, with one
-    /// legend entry saying how many and how far, in `unit`), and each line is broken between two
-    /// consecutive points off scale, so that a jump through infinity is not drawn across the panel.
-    /// Returns the number of points off scale; 0 leaves the panel as it was.
-    pub fn clip_far_tails(&mut self, unit: &str) -> usize {
-        let values: Vec<f64> =
-            self.series.iter().filter(|s| s.mark == Mark::Line).flat_map(|s| s.y.iter().copied()).collect();
-        let Some(range) = robust_range(&values) else { return 0 };
-        let (lo, hi) = padded(range, 0.06);
-        let off = |v: f64| v.is_finite() && !(lo..=hi).contains(&v);
-        let mut markers = Vec::new();
-        let (mut count, mut min, mut max) = (0, f64::INFINITY, f64::NEG_INFINITY);
-        for s in self.series.iter_mut().filter(|s| s.mark == Mark::Line) {
-            let (mut x, mut y) = (Vec::with_capacity(s.x.len()), Vec::with_capacity(s.y.len()));
-            let (mut above, mut below) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
-            for (i, (&a, &b)) in s.x.iter().zip(&s.y).enumerate() {
-                if i > 0 && off(b) && off(s.y[i - 1]) {
-                    x.push(f64::NAN);
-                    y.push(f64::NAN);
-                }
-                x.push(a);
-                y.push(b);
-                if off(b) {
-                    let side = if b > hi { &mut above } else { &mut below };
-                    side.0.push(a);
-                    side.1.push(b);
-                    (count, min, max) = (count + 1, min.min(b), max.max(b));
-                }
-            }
-            (s.x, s.y) = (x, y);
-            for (mark, (x, y)) in [(Mark::Above, above), (Mark::Below, below)] {
-                if !x.is_empty() {
-                    let (color, opacity) = (s.color, s.opacity);
-                    markers.push(Series { label: None, x, y, color, opacity, width: 1, dashed: false, mark });
-                }
-            }
-        }
-        if let Some(first) = markers.first_mut() {
-            let unit = units::pretty(unit);
-            let span = if min == max {
-                format!("{} {unit}", rounded(min, 4))
-            } else {
-                format!("{} to {} {unit}", rounded(min, 4), rounded(max, 4))
-            };
-            first.label = Some(format!("{count} points off scale ({})", span.trim_end()));
-        }
-        self.y_range = Some((lo, hi));
-        self.series.extend(markers);
-        count
-    }
-}
-
-/// Quantiles that bound the bulk of a panel's values, how far beyond the bulk (in bulk widths) a tail
-/// must reach for the axis to stop following it, and how much of such a tail is still shown.
-const BULK: (f64, f64) = (0.05, 0.95);
-const FAR_TAIL: f64 = 1.5;
-const SHOWN_TAIL: f64 = 0.5;
-
-/// A vertical range for `values` that leaves out a far tail, or `None` when every value fits: with
-/// `[a, b]` the 5 % and 95 % quantiles of the finite values, a side whose extreme lies more than 1.5
-/// times `b - a` beyond the bulk is cut at half that width beyond it. Smooth curves over a range keep
-/// their whole range (their extremes lie within the bulk's width of it); an output that goes to
-/// infinity inside the range is cut. Fewer than 20 values are never cut.
-pub fn robust_range(values: &[f64]) -> Option<(f64, f64)> {
-    let mut v: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
-    if v.len() < 20 {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let quantile = |p: f64| {
-        let at = p * (v.len() - 1) as f64;
-        let (i, f) = (at.floor() as usize, at.fract());
-        v[i] + f * (v[(i + 1).min(v.len() - 1)] - v[i])
-    };
-    let (a, b) = (quantile(BULK.0), quantile(BULK.1));
-    // Finite values make a finite width.
-    let width = b - a;
-    if width <= 0.0 {
-        return None;
-    }
-    let (min, max) = (v[0], v[v.len() - 1]);
-    let lo = if a - min > FAR_TAIL * width { a - SHOWN_TAIL * width } else { min };
-    let hi = if max - b > FAR_TAIL * width { b + SHOWN_TAIL * width } else { max };
-    (lo > min || hi < max).then_some((lo, hi))
-}
-
-/// The value of `values` when they are all one value up to rounding and solver noise (their spread is
-/// below 1e-9 of their magnitude, or of 1 when they are smaller: give them in SI units, where 1e-9 m or
-/// 1e-9 rad is nothing to plot), else `None`. Non-finite values are not constant.
-pub fn constant_value(values: &[f64]) -> Option<f64> {
-    const SPREAD: f64 = 1e-9;
-    let (lo, hi) = finite_range(values.iter().copied())?;
-    if values.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    let scale = lo.abs().max(hi.abs()).max(1.0);
-    (hi - lo <= SPREAD * scale).then(|| {
-        let mid = 0.5 * (lo + hi);
-        if mid.abs() <= SPREAD * scale { 0.0 } else { mid }
-    })
-}
-
-/// A titled grid of panels.
-#[derive(Clone, Debug)]
-pub struct Figure {
-    /// Title above the grid.
-    pub title: String,
-    /// Lines of smaller text under the title (what the panels leave out, such as constant values).
-    pub notes: Vec<String>,
-    /// Grid columns (rows follow from the number of panels; a last row with fewer panels spreads them
-    /// over the whole width).
-    pub columns: usize,
-    /// Size of one panel (px).
-    pub panel_size: (u32, u32),
-    /// The panels, row by row.
-    pub panels: Vec<Panel>,
-}
+const TITLE_HEIGHT: u32 = 44;
+const NOTE_HEIGHT: u32 = 24;
+const X_LABELS: usize = 9;
+const Y_LABELS: usize = 8;
 
 impl Figure {
-    /// A figure without notes.
-    pub fn new(title: impl Into<String>, columns: usize, panel_size: (u32, u32), panels: Vec<Panel>) -> Self {
-        Self { title: title.into(), notes: Vec::new(), columns, panel_size, panels }
-    }
-
     fn columns(&self) -> usize {
         self.columns.clamp(1, self.panels.len().max(1))
     }
@@ -318,67 +28,11 @@ impl Figure {
         TITLE_HEIGHT + NOTE_HEIGHT * self.notes.len() as u32 + if self.notes.is_empty() { 0 } else { 6 }
     }
 
-    fn size(&self) -> (u32, u32) {
+    pub(super) fn size(&self) -> (u32, u32) {
         let cols = self.columns();
         let rows = self.panels.len().div_ceil(cols);
         (self.panel_size.0 * cols as u32, self.panel_size.1 * rows as u32 + self.header_height())
     }
-}
-
-const TITLE_HEIGHT: u32 = 44;
-const NOTE_HEIGHT: u32 = 24;
-const X_LABELS: usize = 9;
-const Y_LABELS: usize = 8;
-
-/// The smallest and largest finite value.
-pub fn finite_range(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
-    values.into_iter().filter(|v| v.is_finite()).fold(None, |r, v| match r {
-        None => Some((v, v)),
-        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
-    })
-}
-
-/// `range` widened by `fraction` of its width on each side, and made non-empty.
-pub fn padded((lo, hi): (f64, f64), fraction: f64) -> (f64, f64) {
-    let width = hi - lo;
-    if width > 1e-12 * lo.abs().max(hi.abs()) && width > 0.0 {
-        (lo - fraction * width, hi + fraction * width)
-    } else {
-        let half = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
-        (lo - half, hi + half)
-    }
-}
-
-/// Writes `figure` to `out` in the format of its extension.
-pub fn save(figure: &Figure, out: &mut Output) -> Result<(), CliError> {
-    register_fonts();
-    let format = PlotFormat::of(out.path())?;
-    let size = figure.size();
-    let fail = |e: String| CliError::Input(format!("cannot draw {}: {e}", out.path().display()));
-    match format {
-        PlotFormat::Png => {
-            let root = BitMapBackend::new(out.temp_path(), size).into_drawing_area();
-            draw(&root, figure, true).map_err(|e| fail(e.to_string()))?;
-        }
-        PlotFormat::Svg => {
-            let mut text = String::new();
-            {
-                let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
-                draw(&root, figure, false).map_err(|e| fail(e.to_string()))?;
-            }
-            out.write_with(|f| f.write_all(text.as_bytes()))?;
-        }
-    }
-    Ok(())
-}
-
-fn register_fonts() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        // The font is compiled in and known to parse (a test checks it), so failure cannot happen at
-        // run time; if it ever did, plotters would report the missing font as a drawing error.
-        let _ = register_font(FONT, FontStyle::Normal, DEJAVU_SANS);
-    });
 }
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
@@ -397,7 +51,7 @@ fn draw_line<'a, 'c, DB: DrawingBackend + 'a>(
     }
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, figure: &Figure, bitmap: bool) -> DrawResult<DB> {
+pub(super) fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, figure: &Figure, bitmap: bool) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let (width, _) = root.dim_in_pixel();
     let (header, body) = root.split_vertically(figure.header_height());
@@ -782,15 +436,7 @@ pub fn thin(x: &[f64], y: &[f64], max: usize) -> Vec<(f64, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_font_parses() {
-        assert!(ab_glyph_parses(DEJAVU_SANS));
-    }
-
-    fn ab_glyph_parses(bytes: &'static [u8]) -> bool {
-        register_font("mechgen-test", FontStyle::Normal, bytes).is_ok()
-    }
+    use crate::cli::plot::GREY;
 
     #[test]
     fn thinning_keeps_the_extremes_and_the_ends() {
@@ -828,55 +474,6 @@ mod tests {
     }
 
     #[test]
-    fn a_far_tail_is_cut_and_smooth_curves_keep_their_range() {
-        let x: Vec<f64> = (0..=200).map(|i| -0.1 + i as f64 * 1e-3).collect();
-        let parabola: Vec<f64> = x.iter().map(|x| 2e5 * x * x).collect();
-        assert_eq!(robust_range(&parabola), None);
-        let line: Vec<f64> = x.iter().map(|x| 3.0 * x).collect();
-        assert_eq!(robust_range(&line), None);
-        // A pole at x = 0.095: -1/(0.095 - x), minus infinity from the left, plus from the right.
-        let pole: Vec<f64> = x.iter().map(|x| -1.0 / (0.0955 - x)).collect();
-        let (lo, hi) = robust_range(&pole).expect("the pole is cut");
-        assert!(lo > -200.0 && hi < 100.0 && lo < -10.0, "({lo}, {hi})");
-        assert_eq!(robust_range(&pole[..19]), None, "too few values to judge");
-    }
-
-    #[test]
-    fn off_scale_points_become_markers_and_break_the_line() {
-        let x: Vec<f64> = (0..=200).map(|i| -0.1 + i as f64 * 1e-3).collect();
-        let pole: Vec<f64> = x.iter().map(|x| -1.0 / (0.0955 - x)).collect();
-        let mut p = Panel::new("x [m]", "y [m]");
-        p.series.push(Series::line("y", x.clone(), pole.clone(), GREY));
-        let off = p.clip_far_tails("m");
-        let (lo, hi) = p.y_range.expect("a range is set");
-        assert_eq!(off, pole.iter().filter(|v| !(lo..=hi).contains(*v)).count());
-        assert!(off > 0 && off < 20, "{off}");
-        let marks: Vec<Mark> = p.series.iter().map(|s| s.mark).collect();
-        assert_eq!(marks, [Mark::Line, Mark::Above, Mark::Below]);
-        let label = p.series[1].label.as_deref().unwrap();
-        assert!(label.starts_with(&format!("{off} points off scale (")) && label.ends_with(" m)"), "{label}");
-        // The line breaks (a NaN) between consecutive off-scale points, and keeps every point.
-        let line = &p.series[0];
-        assert!(line.y.iter().any(|v| v.is_nan()));
-        assert_eq!(line.y.iter().filter(|v| v.is_finite()).count(), pole.len());
-        // A panel without a far tail is left alone.
-        let mut q = Panel::new("x", "y");
-        q.series.push(Series::line("y", x.clone(), x.clone(), GREY));
-        assert_eq!(q.clip_far_tails("m"), 0);
-        assert_eq!((q.y_range, q.series.len()), (None, 1));
-    }
-
-    #[test]
-    fn constants_are_found_up_to_noise() {
-        assert_eq!(constant_value(&[0.0; 5]), Some(0.0));
-        assert_eq!(constant_value(&[1e-20, -3e-19, 0.0]), Some(0.0));
-        assert_eq!(constant_value(&[30361.5, 30361.5 + 1e-8]), Some(30361.5 + 5e-9));
-        assert_eq!(constant_value(&[0.0, 1e-6]), None);
-        assert_eq!(constant_value(&[1.0, f64::NAN]), None);
-        assert_eq!(constant_value(&[]), None);
-    }
-
-    #[test]
     fn the_last_row_of_a_grid_has_no_empty_cells() {
         let panels = vec![Panel::new("x", "y"); 5];
         let figure = Figure::new("five", 3, (100, 50), panels);
@@ -902,7 +499,5 @@ mod tests {
         assert_eq!(tick_formatter((0.0, 1.05e-8), 8)(&1.5e-9), "1.5e-9");
         assert_eq!(tick_formatter((-8e-10, 4e-10), 8)(&1e-25), "0");
         assert_eq!(tick_formatter((0.0, 3e7), 8)(&2e7), "2.0e7");
-        assert_eq!(padded((0.0, 0.0), 0.05), (-1.0, 1.0));
-        assert_eq!(padded((0.0, 10.0), 0.1), (-1.0, 11.0));
     }
 }
