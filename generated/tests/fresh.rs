@@ -17,7 +17,7 @@ fn root() -> PathBuf {
 
 /// The command that regenerates one file, as the banner names it.
 pub fn command(mech: &str, out: &str) -> String {
-    format!("mechgen generate {mech} -o {out}")
+    format!("mechgen generate {mech} -o {out} --runtime-path mechgen_runtime")
 }
 
 #[test]
@@ -25,7 +25,7 @@ fn generated_is_fresh() {
     let update = std::env::var_os("UPDATE_GENERATED").is_some();
     for &(mech, out) in MODELS {
         let text = std::fs::read_to_string(root().join(mech)).expect("declaration");
-        let code = match mechgen_codegen::generate_file(&text, mech, &command(mech, out)) {
+        let code = match mechgen_codegen::generate_file(&text, mech, &command(mech, out), "mechgen_runtime") {
             Ok(code) => code,
             Err(errors) => panic!("{mech} does not compile: {errors:?}"),
         };
@@ -36,7 +36,7 @@ fn generated_is_fresh() {
         } else {
             assert!(
                 committed == code,
-                "{out} is stale: run `cargo run -- generate {mech} -o {out}` (or UPDATE_GENERATED=1 cargo test -p mechgen-generated)"
+                "{out} is stale: run `cargo run -- generate {mech} -o {out} --runtime-path mechgen_runtime` (or UPDATE_GENERATED=1 cargo test -p mechgen-generated)"
             );
         }
     }

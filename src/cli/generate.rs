@@ -16,7 +16,15 @@ pub struct Args {
     /// Where to write the Rust source (standard output when absent).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// The path at which the emitted code reaches the runtime: `mechgen::runtime` (the default) for a
+    /// crate that depends on `mechgen`, `mechgen_runtime` for one that depends on `mechgen-runtime`
+    /// alone (a `no_std` or embedded build).
+    #[arg(long, value_name = "PATH", default_value = DEFAULT_RUNTIME)]
+    pub runtime_path: String,
 }
+
+/// Where emitted code finds the runtime unless told otherwise.
+pub const DEFAULT_RUNTIME: &str = "mechgen::runtime";
 
 /// Reads a `.mech` file (at most [`MAX_MECH_BYTES`]); a missing, unreadable or oversized file is bad
 /// input.
@@ -38,11 +46,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let out = args.output.as_deref().map(|p| outputs.create("-o", p)).transpose()?;
     let text = read_mech(&args.file)?;
     let origin = args.file.display().to_string();
-    let command = match &args.output {
+    let mut command = match &args.output {
         Some(out) => format!("mechgen generate {origin} -o {}", out.display()),
         None => format!("mechgen generate {origin}"),
     };
-    let code = mechgen::codegen::generate_file(&text, &origin, &command).map_err(mech_error)?;
+    if args.runtime_path != DEFAULT_RUNTIME {
+        command.push_str(&format!(" --runtime-path {}", args.runtime_path));
+    }
+    let code = mechgen::codegen::generate_file(&text, &origin, &command, &args.runtime_path).map_err(mech_error)?;
     match out {
         Some(mut out) => {
             out.write_with(|f| f.write_all(code.as_bytes()))?;
