@@ -35,7 +35,7 @@ use core::fmt;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use mechgen_generated::{mcpherson_exact, mcpherson_paper, mcpherson_variant};
+use mechgen_generated::{double_wishbone, mcpherson_exact, mcpherson_paper, mcpherson_variant};
 use mechgen_runtime::batch::{
     self, BatchError, BatchOptions, BatchOutput, Iso8608Roads, MetricSet, SameRoad, StudyRoads,
 };
@@ -59,6 +59,9 @@ const MODELS: &[ModelEntry] = &[
     ),
     register_family::<mcpherson_paper::Params<f64>>(
         "McPherson quarter car as printed (Hurel et al. 2012), its 0/0 at zs = 0 cancelled exactly",
+    ),
+    register_family::<double_wishbone::Params<f64>>(
+        "planar double wishbone (short-long arm) by hardpoints, exact kinematics (docs/double-wishbone.md)",
     ),
     register_family::<QuarterCar<f64>>("linear 2-DOF quarter car (Table II masses, springs and damper; no geometry)"),
 ];
@@ -363,6 +366,7 @@ macro_rules! family {
 family!(mcpherson_exact::Params);
 family!(mcpherson_variant::Params);
 family!(mcpherson_paper::Params);
+family!(double_wishbone::Params);
 family!(QuarterCar);
 
 /// Why a study or a benchmark through the registry did not run.
@@ -670,7 +674,7 @@ mod tests {
         let e = find("mcpherson").unwrap_err();
         assert_eq!(
             e.to_string(),
-            "unknown model `mcpherson` (known models: mcpherson-exact, mcpherson-variant, mcpherson-paper, quarter-car-linear)"
+            "unknown model `mcpherson` (known models: mcpherson-exact, mcpherson-variant, mcpherson-paper, double-wishbone, quarter-car-linear)"
         );
     }
 

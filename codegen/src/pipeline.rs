@@ -4,7 +4,10 @@
 //! points; this module is the only one that sees every stage, and it maps the later stages' errors back
 //! to the user's tokens.
 
+use std::cell::RefCell;
 use std::fmt;
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use proc_macro2::TokenStream;
@@ -17,7 +20,11 @@ use crate::mechanics::{self, MechError};
 
 /// The errors of the later stages as one spanned `syn::Error`.
 fn spanned(spans: &Spans, errors: Vec<MechError>) -> syn::Error {
-    let mut it = errors.into_iter().map(|e| syn::Error::new(spans.span(e.loc), e.kind));
+    let message = |e: &MechError| match spans.note(e.loc) {
+        Some(note) => format!("{} ({note})", e.kind),
+        None => e.kind.to_string(),
+    };
+    let mut it = errors.into_iter().map(|e| syn::Error::new(spans.span(e.loc), message(&e)));
     let mut first = it.next().unwrap_or_else(|| syn::Error::new(spans.span(crate::loc::Loc::WHOLE), "unknown error"));
     for e in it {
         first.combine(e);
@@ -34,16 +41,61 @@ fn compile_parsed(parsed: &front::Parsed) -> syn::Result<Compiled> {
     Compiled::new(mech, derivation).map_err(|e| syn::Error::new(span, e))
 }
 
-/// Parses, validates, derives and lowers a declaration.
+/// The directory `use "path";` statements of a macro are relative to: the crate's manifest directory
+/// (where Cargo runs the compiler), else the working directory.
+fn crate_dir() -> PathBuf {
+    std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(|| PathBuf::from("."), PathBuf::from)
+}
+
+/// Reads a template file named by `use`, relative to `base`: a regular file of at most
+/// [`MAX_DECLARATION_BYTES`] of UTF-8 text. Returns the path read and the text.
+fn read_used(base: &Path, path: &str) -> Result<(PathBuf, String), String> {
+    let full = base.join(path);
+    let describe = |e: std::io::Error| match e.kind() {
+        std::io::ErrorKind::NotFound => format!("no such file (looked for {})", full.display()),
+        std::io::ErrorKind::PermissionDenied => "permission denied".to_string(),
+        std::io::ErrorKind::InvalidData => "the file is not UTF-8 text".to_string(),
+        _ => e.to_string(),
+    };
+    let meta = std::fs::metadata(&full).map_err(describe)?;
+    if !meta.is_file() {
+        return Err(format!("{} is not a regular file", full.display()));
+    }
+    let limit = MAX_DECLARATION_BYTES as u64;
+    if meta.len() > limit {
+        return Err(format!("the file is {} bytes; at most {MAX_DECLARATION_BYTES} are read", meta.len()));
+    }
+    let mut text = String::new();
+    std::fs::File::open(&full).map_err(describe)?.take(limit + 1).read_to_string(&mut text).map_err(describe)?;
+    if text.len() as u64 > limit {
+        return Err(format!("the file grew beyond {MAX_DECLARATION_BYTES} bytes while read"));
+    }
+    Ok((full, text))
+}
+
+/// Parses tokens, reading used files relative to `base`; also returns the paths read.
+fn parse_at(tokens: TokenStream, base: &Path) -> (syn::Result<front::Parsed>, Vec<PathBuf>) {
+    let used = RefCell::new(Vec::new());
+    let load = |path: &str| {
+        let (full, text) = read_used(base, path)?;
+        used.borrow_mut().push(full);
+        Ok(text)
+    };
+    let parsed = front::parse(tokens, &load);
+    (parsed, used.into_inner())
+}
+
+/// Parses, validates, derives and lowers a declaration; `use "path";` is relative to the crate's
+/// manifest directory.
 pub fn compile(tokens: TokenStream) -> syn::Result<Compiled> {
-    compile_parsed(&front::parse(tokens)?)
+    compile_parsed(&parse_at(tokens, &crate_dir()).0?)
 }
 
 /// The expansion of `mechanism! { ... }`: the solver module, or the errors as `compile_error!`s
 /// pointing at the user's tokens. The runtime is reached through the facade (`::mechgen::runtime`).
 pub fn expand(tokens: TokenStream) -> TokenStream {
     let opts = EmitOptions { runtime: quote!(::mechgen::runtime), ..EmitOptions::default() };
-    let parsed = front::parse(tokens);
+    let (parsed, used) = parse_at(tokens, &crate_dir());
     let name =
         parsed.as_ref().ok().and_then(|p| p.declaration.name.as_ref().map(|n| (n.text.clone(), p.spans.span(n.loc))));
     let result = parsed.and_then(|p| {
@@ -52,7 +104,11 @@ pub fn expand(tokens: TokenStream) -> TokenStream {
         emit_module(&c, &opts).map_err(|e| syn::Error::new(span, e))
     });
     match result {
-        Ok(ts) => ts,
+        // The used files are included (as unused bytes) so that Cargo rebuilds when one changes.
+        Ok(ts) => {
+            let paths = used.iter().filter_map(|p| std::fs::canonicalize(p).ok()).map(|p| p.display().to_string());
+            quote!(#ts #(const _: &[u8] = include_bytes!(#paths);)*)
+        }
         Err(e) => {
             // One real error, not a cascade: the module still exists (empty) beside the error.
             let err = e.into_compile_error();
@@ -193,7 +249,9 @@ pub fn compile_file(text: &str, origin: &str) -> Result<Compiled, Vec<FileError>
             message: e.to_string(),
         }]
     })?;
-    compile(tokens).map_err(|e| file_errors(origin, e))
+    let base = Path::new(origin).parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let base = if base.as_os_str().is_empty() { PathBuf::from(".") } else { base };
+    parse_at(tokens, &base).0.and_then(|p| compile_parsed(&p)).map_err(|e| file_errors(origin, e))
 }
 
 /// The Rust source of the solver declared in a `.mech` file, pretty-printed with a banner naming the

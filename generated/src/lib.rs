@@ -20,3 +20,9 @@ pub use mcpherson_exact_impl::mcpherson_exact;
 mod mcpherson_variant_impl;
 
 pub use mcpherson_variant_impl::mcpherson_variant;
+
+#[rustfmt::skip]
+#[path = "double_wishbone.rs"]
+mod double_wishbone_impl;
+
+pub use double_wishbone_impl::double_wishbone;

@@ -9,6 +9,7 @@ const MODELS: &[(&str, &str)] = &[
     ("generated/models/mcpherson_paper.mech", "generated/src/mcpherson_paper.rs"),
     ("generated/models/mcpherson_exact.mech", "generated/src/mcpherson_exact.rs"),
     ("generated/models/mcpherson_variant.mech", "generated/src/mcpherson_variant.rs"),
+    ("generated/models/double_wishbone.mech", "generated/src/double_wishbone.rs"),
 ];
 
 fn root() -> PathBuf {

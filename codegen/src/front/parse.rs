@@ -26,14 +26,16 @@ use syn::ext::IdentExt as _;
 use syn::parse::{ParseStream, Parser as _};
 use syn::{Ident, LitStr, Token};
 
-use super::Spans;
 use super::ast::{
     Constraint, Declaration, DomainDecl, Energy, Name, NamedExpr, OptionDecl, ParamDecl, RangeDecl, Source, UnitDecl,
 };
+use super::instances::Instance;
+use super::templates::Template;
+use super::{Loader, Spans};
 use crate::expr::MAX_DEPTH;
 use crate::loc::Loc;
 
-mod kw {
+pub(super) mod kw {
     syn::custom_keyword!(model);
     syn::custom_keyword!(coordinates);
     syn::custom_keyword!(inputs);
@@ -49,20 +51,32 @@ mod kw {
     syn::custom_keyword!(output);
     syn::custom_keyword!(geometry);
     syn::custom_keyword!(domain);
+    syn::custom_keyword!(template);
+    syn::custom_keyword!(needs);
 }
 
-/// Parses a whole declaration, recording the span of every name and expression token in `spans`.
-pub fn declaration(tokens: TokenStream, spans: &mut Spans) -> syn::Result<Declaration> {
-    (|input: ParseStream| Statements { spans: &mut *spans }.parse(input)).parse2(tokens)
+/// Parses a whole declaration, recording the span of every name and expression token in `spans`;
+/// `load` reads the files of its `use` statements.
+pub fn declaration(tokens: TokenStream, spans: &mut Spans, load: &Loader<'_>) -> syn::Result<Declaration> {
+    let parser = |input: ParseStream| {
+        Statements { spans: &mut *spans, load, templates: Vec::new(), instances: Vec::new(), uses: Vec::new() }
+            .parse(input)
+    };
+    parser.parse2(tokens)
 }
 
-/// The statement parser: the span table it fills.
-struct Statements<'s> {
-    spans: &'s mut Spans,
+/// The statement parser: the span table it fills, the reader of used files, and the templates and
+/// instances met so far.
+pub(super) struct Statements<'s> {
+    pub(super) spans: &'s mut Spans,
+    pub(super) load: &'s Loader<'s>,
+    pub(super) templates: Vec<Template>,
+    pub(super) instances: Vec<Instance>,
+    pub(super) uses: Vec<(String, Span)>,
 }
 
 /// Doc comments (`/// ...`, which arrive as `#[doc = "..."]`) before a statement.
-fn docs(input: ParseStream) -> syn::Result<String> {
+pub(super) fn docs(input: ParseStream) -> syn::Result<String> {
     let mut lines = Vec::new();
     for attr in input.call(syn::Attribute::parse_outer)? {
         match &attr.meta {
@@ -151,7 +165,7 @@ impl Statements<'_> {
         Ok(Some(UnitDecl { text: lit.value(), loc: self.spans.at(lit.span()) }))
     }
 
-    fn ident_list(&mut self, input: ParseStream) -> syn::Result<Vec<Name>> {
+    pub(super) fn ident_list(&mut self, input: ParseStream) -> syn::Result<Vec<Name>> {
         let first = input.call(syn::ext::IdentExt::parse_any)?;
         let mut out = vec![self.name(&first)];
         while input.peek(Token![,]) {
@@ -172,7 +186,7 @@ impl Statements<'_> {
     }
 
     /// A design value up to the next top-level `,` or `;`.
-    fn design_value(&mut self, input: ParseStream, at: Span) -> syn::Result<Source> {
+    pub(super) fn design_value(&mut self, input: ParseStream, at: Span) -> syn::Result<Source> {
         let tokens = tokens_until(input, Stops { comma: true, ..Stops::default() })?;
         if tokens.is_empty() {
             return Err(syn::Error::new(at, "expected a design value"));
@@ -314,22 +328,17 @@ impl Statements<'_> {
         let mut d = Declaration::default();
         while !input.is_empty() {
             let doc = docs(input)?;
+            if input.peek(kw::template) {
+                self.template(input)?;
+                if input.peek(Token![;]) {
+                    input.parse::<Token![;]>()?;
+                }
+                continue;
+            }
             self.statement(input, &mut d, doc)?;
             input.parse::<Token![;]>()?;
         }
-        if let Some(loc) = d.geometry {
-            let missing: Vec<&str> = super::geometry::MCPHERSON_PARAMS
-                .iter()
-                .copied()
-                .filter(|p| !d.params.iter().any(|x| x.name == **p))
-                .collect();
-            if !missing.is_empty() {
-                return Err(syn::Error::new(
-                    self.spans.span(loc),
-                    format!("geometry mcpherson needs the parameters {}", missing.join(", ")),
-                ));
-            }
-        }
+        self.instantiate(&mut d)?;
         // A geometry's own range applies unless the declaration states its domain.
         if d.domains.is_empty() {
             d.domains = std::mem::take(&mut d.geometry_domains);
@@ -338,7 +347,7 @@ impl Statements<'_> {
     }
 
     /// One statement, without its `;`.
-    fn statement(&mut self, input: ParseStream, d: &mut Declaration, doc: String) -> syn::Result<()> {
+    pub(super) fn statement(&mut self, input: ParseStream, d: &mut Declaration, doc: String) -> syn::Result<()> {
         let la = input.lookahead1();
         if la.peek(kw::model) {
             let k: kw::model = input.parse()?;
@@ -408,7 +417,11 @@ impl Statements<'_> {
             self.option(input, d)?;
         } else if la.peek(kw::geometry) {
             let k: kw::geometry = input.parse()?;
-            self.geometry(input, d, k.span)?;
+            self.geometry(input, k.span)?;
+        } else if la.peek(Token![use]) {
+            input.parse::<Token![use]>()?;
+            let path: LitStr = input.parse()?;
+            self.uses.push((path.value(), path.span()));
         } else if la.peek(kw::output) {
             let k: kw::output = input.parse()?;
             let named = self.named_with_unit(input, k.span, doc)?;
@@ -497,56 +510,8 @@ impl Statements<'_> {
         Ok(())
     }
 
-    /// `geometry mcpherson(Q = (y, z), ...)`: the hardpoints, expanded by the geometry's template.
-    fn geometry(&mut self, input: ParseStream, d: &mut Declaration, at: Span) -> syn::Result<()> {
-        let kind: Ident = input.parse()?;
-        if kind != "mcpherson" {
-            return Err(syn::Error::new(kind.span(), format!("unknown geometry `{kind}` (known: mcpherson)")));
-        }
-        let content;
-        syn::parenthesized!(content in input);
-        let mut points: Vec<(String, (String, String))> = Vec::new();
-        while !content.is_empty() {
-            let name: Ident = content.parse()?;
-            content.parse::<Token![=]>()?;
-            let pair;
-            syn::parenthesized!(pair in content);
-            let y = self.design_value(&pair, name.span())?;
-            pair.parse::<Token![,]>()?;
-            let z = self.design_value(&pair, name.span())?;
-            if points.iter().any(|p| name == p.0) {
-                return Err(syn::Error::new(name.span(), format!("hardpoint `{name}` given twice")));
-            }
-            points.push((name.to_string(), (self.scalar_text(&y)?, self.scalar_text(&z)?)));
-            if !content.is_empty() {
-                content.parse::<Token![,]>()?;
-            }
-        }
-        let mut ordered = Vec::with_capacity(5);
-        for want in super::geometry::MCPHERSON_POINTS {
-            match points.iter().find(|p| p.0 == want) {
-                Some(p) => ordered.push(p.1.clone()),
-                None => {
-                    return Err(syn::Error::new(
-                        at,
-                        format!("geometry mcpherson needs hardpoint `{want}` (Q, P, C, T, M)"),
-                    ));
-                }
-            }
-        }
-        if let Some(extra) = points.iter().find(|p| !super::geometry::MCPHERSON_POINTS.contains(&p.0.as_str())) {
-            return Err(syn::Error::new(at, format!("unknown hardpoint `{}` (Q, P, C, T, M)", extra.0)));
-        }
-        let arr: [(String, String); 5] = ordered.try_into().map_err(|_| syn::Error::new(at, "five hardpoints"))?;
-        let tokens = super::geometry::mcpherson(&arr, at)?;
-        let generated = declaration(tokens, self.spans)?;
-        d.merge(generated).map_err(|e| syn::Error::new(at, e))?;
-        d.geometry = Some(self.spans.at(at));
-        Ok(())
-    }
-
     /// The text of a scalar expression (a hardpoint coordinate), refusing brackets.
-    fn scalar_text(&self, s: &Source) -> syn::Result<String> {
+    pub(super) fn scalar_text(&self, s: &Source) -> syn::Result<String> {
         match s.bracket {
             Some(loc) => Err(syn::Error::new(self.spans.span(loc), BRACKETS)),
             None => Ok(s.text.clone()),
