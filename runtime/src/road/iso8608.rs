@@ -216,7 +216,7 @@ impl Iso8608 {
         // grid is a power of two, so the period wraps with a mask. Distances beyond 2^63 cells saturate.
         let pos = x / self.dx;
         let cell = pos as i64;
-        let cell = cell - i64::from(pos < cell as f64);
+        let cell = cell.saturating_sub(i64::from(pos < cell as f64));
         let s = (pos - cell as f64).clamp(0.0, 1.0);
         let j = (cell as u64 as usize) & (grid - 1);
         let j1 = (j + 1) & (grid - 1);
@@ -395,5 +395,16 @@ mod tests {
         o.n_min = 0.011;
         o.n_max = 0.5;
         assert_eq!(Iso8608::new(o).unwrap_err().parameter, "length", "no line between 0.011 and 0.5 for 1 m");
+    }
+
+    #[test]
+    fn distances_beyond_the_cells_saturate() {
+        // Found by the road_spec fuzz target (`iso8608:C,speed=20,seed=1` at t = -1e300): the
+        // truncation saturates at i64::MIN and the correction for negative distances overflowed.
+        let road = class_c();
+        for x in [-1e300, -9.3e18 * road.spacing(), 9.3e18 * road.spacing(), 1e300] {
+            let (z, dz) = road.at_distance(x);
+            assert!(z.is_finite() && dz.is_finite(), "at x = {x}: {z}, {dz}");
+        }
     }
 }
