@@ -33,12 +33,22 @@ pub(super) fn positive(road: &'static str, parameter: &'static str, value: f64) 
     }
 }
 
+/// `text` with its control characters escaped (`\n`, `\u{0}`): the messages below quote what the user
+/// gave, and must stay one line whatever it holds.
+#[cfg(feature = "std")]
+fn one_line(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(char::is_control) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    text.chars().map(|c| if c.is_control() { c.escape_debug().to_string() } else { c.to_string() }).collect()
+}
+
 /// Why a CSV road profile could not be loaded.
 #[cfg(feature = "std")]
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CsvError {
     /// The file could not be opened or read.
-    #[error("cannot read road profile {path}: {message}")]
+    #[error("cannot read road profile {}: {}", one_line(.path), one_line(.message))]
     Io {
         /// The file.
         path: String,
@@ -48,7 +58,7 @@ pub enum CsvError {
         message: String,
     },
     /// A record is not two numbers.
-    #[error("road profile {path}, line {line}: {message}")]
+    #[error("road profile {}, line {line}: {}", one_line(.path), one_line(.message))]
     Parse {
         /// The file.
         path: String,
@@ -58,7 +68,7 @@ pub enum CsvError {
         message: String,
     },
     /// Fewer than two points.
-    #[error("road profile {path}: at least 2 points are needed, found {found}")]
+    #[error("road profile {}: at least 2 points are needed, found {found}", one_line(.path))]
     TooFewPoints {
         /// The file.
         path: String,
@@ -66,7 +76,7 @@ pub enum CsvError {
         found: usize,
     },
     /// The abscissa does not increase strictly.
-    #[error("road profile {path}, line {line}: abscissa {value} is not after the previous one, {previous}")]
+    #[error("road profile {}, line {line}: abscissa {value} is not after the previous one, {previous}", one_line(.path))]
     NotIncreasing {
         /// The file.
         path: String,
@@ -87,7 +97,7 @@ pub enum RoadError {
     #[error("empty road spec")]
     Empty,
     /// The kind before `:` is not known.
-    #[error("unknown road kind `{kind}` (known: {known})")]
+    #[error("unknown road kind `{}` (known: {known})", one_line(.kind))]
     UnknownKind {
         /// What was given.
         kind: String,
@@ -103,7 +113,7 @@ pub enum RoadError {
         name: &'static str,
     },
     /// A parameter that this kind does not take.
-    #[error("{kind}: unknown parameter `{name}` (expected {expected})")]
+    #[error("{kind}: unknown parameter `{}` (expected {expected})", one_line(.name))]
     UnknownParameter {
         /// Road kind.
         kind: &'static str,
@@ -113,7 +123,7 @@ pub enum RoadError {
         expected: &'static str,
     },
     /// A parameter given twice.
-    #[error("{kind}: parameter `{name}` given twice")]
+    #[error("{kind}: parameter `{}` given twice", one_line(.name))]
     DuplicateParameter {
         /// Road kind.
         kind: &'static str,
@@ -121,7 +131,7 @@ pub enum RoadError {
         name: String,
     },
     /// An argument that is not `name=value`.
-    #[error("{kind}: malformed argument `{argument}` (expected name=value)")]
+    #[error("{kind}: malformed argument `{}` (expected name=value)", one_line(.argument))]
     Malformed {
         /// Road kind.
         kind: &'static str,
@@ -129,7 +139,7 @@ pub enum RoadError {
         argument: String,
     },
     /// A value that does not parse as a number.
-    #[error("{kind}: `{name}={value}` is not a number")]
+    #[error("{kind}: `{}={}` is not a number", one_line(.name), one_line(.value))]
     BadNumber {
         /// Road kind.
         kind: &'static str,
@@ -139,7 +149,7 @@ pub enum RoadError {
         value: String,
     },
     /// A value outside a fixed set of words (an ISO class, an interpolation).
-    #[error("{kind}: `{value}` is not a valid {what} (expected {expected})")]
+    #[error("{kind}: `{}` is not a valid {what} (expected {expected})", one_line(.value))]
     BadChoice {
         /// Road kind.
         kind: &'static str,
@@ -166,5 +176,19 @@ mod tests {
     fn invalid_road_message_is_one_line() {
         let e = InvalidRoad { road: "step", parameter: "t1", value: 1.0, requirement: "must exceed t0 = 2" };
         assert_eq!(e.to_string(), "invalid step road: t1 = 1 must exceed t0 = 2");
+    }
+
+    #[cfg(feature = "std")]
+    #[test]
+    fn quoted_input_is_escaped_to_one_line() {
+        // Found by the road_spec fuzz target: `b\n\0\0\0c,h=1` gave a two-line "unknown road kind".
+        let e = RoadError::UnknownKind { kind: "b\n\0c".into(), known: "paper" };
+        assert_eq!(e.to_string(), "unknown road kind `b\\n\\0c` (known: paper)");
+        let e = RoadError::BadNumber { kind: "step", name: "t0".into(), value: "1\r\n2".into() };
+        assert_eq!(e.to_string(), "step: `t0=1\\r\\n2` is not a number");
+        let e = CsvError::Parse { path: "a\nb.csv".into(), line: 2, message: "height `1\n2` is not a finite number".into() };
+        assert_eq!(e.to_string(), "road profile a\\nb.csv, line 2: height `1\\n2` is not a finite number");
+        let e = RoadError::Malformed { kind: "sine", argument: "C:\\road é".into() };
+        assert_eq!(e.to_string(), "sine: malformed argument `C:\\road é` (expected name=value)", "only control characters");
     }
 }
