@@ -164,6 +164,14 @@ impl Iso8608 {
                 (k, amplitude, TAU * u)
             })
             .collect();
+        if lines.iter().any(|&(_, amplitude, _)| !amplitude.is_finite()) {
+            return Err(InvalidRoad {
+                road: "iso8608",
+                parameter: "waviness",
+                value: o.waviness,
+                requirement: "makes the spectral density infinite at the bottom of the band",
+            });
+        }
         // One planner per thread: it keeps its plans, so a Monte-Carlo study of thousands of roads of one
         // length plans its transform once per worker instead of once per road.
         let ifft = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(grid));
@@ -395,6 +403,14 @@ mod tests {
         o.n_min = 0.011;
         o.n_max = 0.5;
         assert_eq!(Iso8608::new(o).unwrap_err().parameter, "length", "no line between 0.011 and 0.5 for 1 m");
+        // Found by the road_spec fuzz target (`iso:class=A,speed=0.5,nmax=1,w=4.4e31`): Gd(n) overflowed at
+        // the lowest line and the road was NaN everywhere. w = 400 is enough from n_min = 0.011.
+        o.length = 200.0;
+        o.n_max = 2.83;
+        o.waviness = 400.0;
+        assert_eq!(Iso8608::new(o).unwrap_err().parameter, "waviness");
+        o.waviness = 4.4e31;
+        assert_eq!(Iso8608::new(o).unwrap_err().parameter, "waviness");
     }
 
     #[test]
