@@ -2,14 +2,17 @@
 //! target (`fuzz/corpus/<target>/`, which holds the seeds and every crash the campaigns found), then
 //! random mutations of them. The bodies are the libFuzzer targets' own (`fuzz/src/lib.rs`, included
 //! here as a module), so a regression that the corpus or a nearby input reaches fails here too, without
-//! a nightly toolchain; `cargo +nightly fuzz run TARGET` explores much further (see `fuzz/README.md`).
+//! a nightly toolchain. With `MECHGEN_FUZZ_SECONDS=30` (as `.ci/run` sets) each target's mutations run
+//! for that long; `cargo +nightly fuzz run TARGET` explores much further (see `fuzz/README.md`).
 
 #[path = "../fuzz/src/lib.rs"]
 mod bodies;
 
 use std::path::Path;
+use std::time::Instant;
 
 use proptest::prelude::*;
+use proptest::test_runner::{TestError, TestRunner};
 
 /// The corpus of a target, sorted by file name, as (name, bytes).
 fn corpus(target: &str) -> Vec<(String, Vec<u8>)> {
@@ -149,33 +152,58 @@ fn mutated(target: &str, tokens: &'static [&'static str], edits: usize) -> impl 
         .prop_map(move |(k, e)| mutate(&files[k].1, &e, tokens, &files))
 }
 
-proptest! {
-    // A declaration that still compiles costs tens of milliseconds (a certified pose more), so fewer cases.
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
-
-    #[test]
-    fn declaration_mutations(input in mutated("declaration", DECLARATION_TOKENS, 6)) {
-        bodies::declaration(&input);
+/// Runs `body` on `cases` inputs drawn from `strategy` or, when `MECHGEN_FUZZ_SECONDS` is set (as
+/// `.ci/run` does), on batches of them until that many seconds have passed. A failing input is shrunk
+/// and printed, to be added to the target's corpus once fixed.
+fn run(target: &str, strategy: impl Strategy<Value = Vec<u8>>, cases: u32, body: fn(&[u8])) {
+    let seconds = std::env::var("MECHGEN_FUZZ_SECONDS").ok().map(|s| {
+        s.parse::<f64>().unwrap_or_else(|_| panic!("MECHGEN_FUZZ_SECONDS={s} is not a number of seconds"))
+    });
+    let start = Instant::now();
+    let mut inputs = 0u64;
+    loop {
+        let config = ProptestConfig { cases, failure_persistence: None, ..ProptestConfig::default() };
+        let mut runner = TestRunner::new(config);
+        match runner.run(&strategy, |input| {
+            body(&input);
+            Ok(())
+        }) {
+            Ok(()) => inputs += u64::from(cases),
+            Err(TestError::Fail(reason, input)) => panic!(
+                "the {target} target fails on {:?} ({reason}); once fixed, add the input to fuzz/corpus/{target}/",
+                String::from_utf8_lossy(&input)
+            ),
+            Err(e) => panic!("the {target} target: {e}"),
+        }
+        if seconds.is_none_or(|s| start.elapsed().as_secs_f64() >= s) {
+            break;
+        }
     }
+    eprintln!("{target}: {inputs} inputs in {:.1} s", start.elapsed().as_secs_f64());
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 1024, ..ProptestConfig::default() })]
+// A declaration that still compiles costs tens of milliseconds (a certified pose more), so fewer cases.
+#[test]
+fn declaration_mutations() {
+    run("declaration", mutated("declaration", DECLARATION_TOKENS, 6), 96, bodies::declaration);
+}
 
-    #[test]
-    fn road_spec_mutations(input in mutated("road_spec", ROAD_TOKENS, 8)) {
-        bodies::road_spec(&input);
-    }
+#[test]
+fn road_spec_mutations() {
+    run("road_spec", mutated("road_spec", ROAD_TOKENS, 8), 1024, bodies::road_spec);
+}
 
-    #[test]
-    fn csv_profile_mutations(input in mutated("csv_profile", CSV_TOKENS, 8)) {
-        bodies::csv_profile(&input);
-    }
+#[test]
+fn csv_profile_mutations() {
+    run("csv_profile", mutated("csv_profile", CSV_TOKENS, 8), 1024, bodies::csv_profile);
+}
 
-    #[test]
-    fn random_bytes(input in prop::collection::vec(any::<u8>(), 0..256)) {
-        bodies::road_spec(&input);
-        bodies::csv_profile(&input);
-        bodies::declaration(&input);
+#[test]
+fn random_bytes() {
+    fn all(input: &[u8]) {
+        bodies::road_spec(input);
+        bodies::csv_profile(input);
+        bodies::declaration(input);
     }
+    run("any", prop::collection::vec(any::<u8>(), 0..256), 1024, all);
 }
