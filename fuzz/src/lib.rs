@@ -32,7 +32,7 @@ pub fn road_spec(data: &[u8]) {
         return;
     }
     match road::parse(spec) {
-        Ok(road) => exercise(&*road),
+        Ok(road) => exercise(&*road, moderate(spec)),
         Err(e) => one_line(&e.to_string()),
     }
 }
@@ -56,22 +56,30 @@ pub fn csv_profile(data: &[u8]) {
                 let n = t.len() - 1;
                 assert_eq!(road.eval(t[0] - 1.0), (z[0], 0.0), "held before the first point");
                 assert_eq!(road.eval(t[n] + 1.0), (z[n], 0.0), "held after the last point");
-                exercise(&road);
+                exercise(&road, t.iter().chain(z).all(|v| v.abs() <= 1e100));
             }
             Err(e) => one_line(&e.to_string()),
         }
     }
 }
 
-/// Heights at a spread of times and the first breakpoints, which must come strictly after their queries
-/// (the drivers step from one to the next).
-fn exercise(road: &dyn Road) {
-    for t in [-1e300, -1.0, 0.0, 1e-9, 0.5, 1.0, 15.005, 35.0, 1e3, 1e300] {
+/// Whether every number in a spec is at most 1e100 in magnitude. Beyond, a height, a slope or the
+/// distance `speed * t` may overflow to infinity and a sum of such to NaN: arithmetic, not a defect.
+fn moderate(spec: &str) -> bool {
+    spec.split([',', ':', '=', '+']).filter_map(|w| w.trim().parse::<f64>().ok()).all(|v| v.abs() <= 1e100)
+}
+
+/// Heights at a spread of times, which are not NaN for a road of `moderate` numbers at moderate
+/// times, and the first breakpoints, which must come strictly after their queries (the drivers step
+/// from one to the next).
+fn exercise(road: &dyn Road, moderate: bool) {
+    for t in [-1e3, -1.0, 0.0, 1e-9, 0.5, 1.0, 15.005, 35.0, 1e3] {
         let (z, dz) = road.eval(t);
-        assert!(!z.is_nan() && !dz.is_nan(), "at t = {t}: height {z}, slope {dz}");
+        assert!(!moderate || (!z.is_nan() && !dz.is_nan()), "at t = {t}: height {z}, slope {dz}");
     }
-    let _ = road.eval(f64::INFINITY);
-    let _ = road.eval(f64::NAN);
+    for t in [-1e300, 1e300, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+        let _ = road.eval(t);
+    }
     let mut after = -1.0;
     for _ in 0..64 {
         let Some(b) = road.next_breakpoint(after) else { break };
