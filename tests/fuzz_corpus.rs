@@ -106,6 +106,7 @@ fn mutate(input: &[u8], edits: &[Mutation], tokens: &[&str], others: &[(String, 
     v
 }
 
+#[rustfmt::skip]
 const DECLARATION_TOKENS: &[&str] = &[
     "model m;", "coordinates ", "inputs ", "parameter ", "constant ", "dependent ", "constraint ",
     "kinetic = ", "potential = ", "dissipation = ", "force ", "option ", "output ", "domain ", "let ", " in ",
@@ -113,12 +114,14 @@ const DECLARATION_TOKENS: &[&str] = &[
     "0.4279", "\"kg\"", ";", "(", ")",
 ];
 
+#[rustfmt::skip]
 const ROAD_TOKENS: &[&str] = &[
     "paper", "flat", "const:h=", "step:", "step5:", "pulse:", "square:", "sine:", "bump:", "pothole:", "iso8608:",
     "t0=", "t1=", "h=", "h0=", "h1=", "amp=", "period=", "delay=", "duty=", "freq=", "phase=", "length=",
     "depth=", "speed=", "seed=", "nmin=", "nmax=", "w=", "C,", "+", ",", "1e308", "-0", "nan", "inf", "5e-324",
 ];
 
+#[rustfmt::skip]
 const CSV_TOKENS: &[&str] = &["\n", "\r\n", ",", "#", "\"", "t,z\n", "1e308", "-1e308", "5e-324", "nan", "inf", "0.5"];
 
 /// Runs `body` on every corpus input, naming the one that fails.
@@ -156,9 +159,9 @@ fn mutated(target: &str, tokens: &'static [&'static str], edits: usize) -> impl 
 /// `.ci/run` does), on batches of them until that many seconds have passed. A failing input is shrunk
 /// and printed, to be added to the target's corpus once fixed.
 fn run(target: &str, strategy: impl Strategy<Value = Vec<u8>>, cases: u32, body: fn(&[u8])) {
-    let seconds = std::env::var("MECHGEN_FUZZ_SECONDS").ok().map(|s| {
-        s.parse::<f64>().unwrap_or_else(|_| panic!("MECHGEN_FUZZ_SECONDS={s} is not a number of seconds"))
-    });
+    let seconds = std::env::var("MECHGEN_FUZZ_SECONDS")
+        .ok()
+        .map(|s| s.parse::<f64>().unwrap_or_else(|_| panic!("MECHGEN_FUZZ_SECONDS={s} is not a number of seconds")));
     let start = Instant::now();
     let mut inputs = 0u64;
     loop {

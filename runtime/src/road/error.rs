@@ -186,9 +186,17 @@ mod tests {
         assert_eq!(e.to_string(), "unknown road kind `b\\n\\0c` (known: paper)");
         let e = RoadError::BadNumber { kind: "step", name: "t0".into(), value: "1\r\n2".into() };
         assert_eq!(e.to_string(), "step: `t0=1\\r\\n2` is not a number");
-        let e = CsvError::Parse { path: "a\nb.csv".into(), line: 2, message: "height `1\n2` is not a finite number".into() };
+        let e = CsvError::Parse {
+            path: "a\nb.csv".into(),
+            line: 2,
+            message: "height `1\n2` is not a finite number".into(),
+        };
         assert_eq!(e.to_string(), "road profile a\\nb.csv, line 2: height `1\\n2` is not a finite number");
         let e = RoadError::Malformed { kind: "sine", argument: "C:\\road é".into() };
-        assert_eq!(e.to_string(), "sine: malformed argument `C:\\road é` (expected name=value)", "only control characters");
+        assert_eq!(
+            e.to_string(),
+            "sine: malformed argument `C:\\road é` (expected name=value)",
+            "only control characters"
+        );
     }
 }
