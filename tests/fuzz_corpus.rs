@@ -58,12 +58,12 @@ fn byte() -> impl Strategy<Value = u8> {
 fn mutation() -> impl Strategy<Value = Mutation> {
     let at = any::<usize>();
     prop_oneof![
-        (at.clone(), byte()).prop_map(|(i, b)| Mutation::Set(i, b)),
-        (at.clone(), byte()).prop_map(|(i, b)| Mutation::Insert(i, b)),
-        (at.clone(), 1..16usize).prop_map(|(i, n)| Mutation::Remove(i, n)),
-        (at.clone(), at.clone(), 1..32usize).prop_map(|(i, j, n)| Mutation::Duplicate(i, j, n)),
-        (at.clone(), any::<usize>()).prop_map(|(i, k)| Mutation::Token(i, k)),
-        (at.clone(), any::<usize>(), at, 1..64usize).prop_map(|(i, k, j, n)| Mutation::Splice(i, k, j, n)),
+        (at, byte()).prop_map(|(i, b)| Mutation::Set(i, b)),
+        (at, byte()).prop_map(|(i, b)| Mutation::Insert(i, b)),
+        (at, 1..16usize).prop_map(|(i, n)| Mutation::Remove(i, n)),
+        (at, at, 1..32usize).prop_map(|(i, j, n)| Mutation::Duplicate(i, j, n)),
+        (at, any::<usize>()).prop_map(|(i, k)| Mutation::Token(i, k)),
+        (at, any::<usize>(), at, 1..64usize).prop_map(|(i, k, j, n)| Mutation::Splice(i, k, j, n)),
     ]
 }
 
