@@ -83,6 +83,12 @@ pub trait DynModel {
     /// The dependent coordinates at a state (see [`Model::dependents`]).
     fn dependents(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Status;
 
+    /// The exact Jacobian of the accelerations, row-major (see [`Model::jacobian`]).
+    fn jacobian(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], jac: &mut [f64]) -> Status;
+
+    /// True when the model has an exact Jacobian (see [`Model::has_jacobian`]).
+    fn has_jacobian(&self) -> bool;
+
     /// The value of the parameter called `name`.
     fn param(&self, name: &str) -> Result<f64, UnknownParameter>;
 
@@ -126,6 +132,14 @@ impl<M: Model<f64> + Clone + Default + 'static> DynModel for M {
 
     fn dependents(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Status {
         <M as Model<f64>>::dependents(self, t, q, qd, u, ud, out)
+    }
+
+    fn jacobian(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], jac: &mut [f64]) -> Status {
+        <M as Model<f64>>::jacobian(self, t, q, qd, u, ud, jac)
+    }
+
+    fn has_jacobian(&self) -> bool {
+        <M as Model<f64>>::has_jacobian(self)
     }
 
     fn param(&self, name: &str) -> Result<f64, UnknownParameter> {

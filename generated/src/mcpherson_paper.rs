@@ -527,6 +527,131 @@ pub mod mcpherson_paper {
             .union(::mechgen_runtime::Status::finite(&qdd));
         (qdd, status)
     }
+    /// The exact Jacobians of the accelerations at one state, derived symbolically when the
+    /// solver was generated (through the constraints' implicit partials, not by finite
+    /// differences). Row `i` of each block is `q̈_i`; columns follow `COORDINATE_NAMES` (for
+    /// `dq`, `dqd`) or `INPUT_NAMES` (for `du`, `dud`).
+    #[derive(Clone, Copy, Debug, PartialEq, Default)]
+    pub struct Jacobians<S = f64> {
+        /// `∂q̈/∂q`.
+        pub dq: [[S; 2]; 2],
+        /// `∂q̈/∂q̇`.
+        pub dqd: [[S; 2]; 2],
+        /// `∂q̈/∂u`.
+        pub du: [[S; 1]; 2],
+        /// `∂q̈/∂u̇`.
+        pub dud: [[S; 1]; 2],
+    }
+    /// The exact Jacobians of `rhs` at a state, with the status of `rhs` there (`SINGULAR`,
+    /// `NON_FINITE`, `OUT_OF_DOMAIN`).
+    #[inline]
+    pub fn jacobians<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> (Jacobians<S>, ::mechgen_runtime::Status) {
+        let zs: S = q[0];
+        let zs_dot: S = qd[0];
+        let ms: S = p.ms;
+        let mu: S = p.mu;
+        let ks: S = p.ks;
+        let bs: S = p.bs;
+        let kt: S = p.kt;
+        let ktl: S = p.ktl;
+        let bt: S = p.bt;
+        let R: S = p.R;
+        let IC: S = p.IC;
+        let t13: S = <S as ::mechgen_runtime::Scalar>::splat(1.1498636144578314f64) * zs;
+        let B: S = <S as ::mechgen_runtime::Scalar>::splat(0.3449893f64) + t13;
+        let t16: S = ::mechgen_runtime::Scalar::sqrt(B);
+        let l: S = t16 - <S as ::mechgen_runtime::Scalar>::splat(0.5873578977080328f64);
+        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(5.589714924538849f64) * R;
+        let t22: S = t20
+            - <S as ::mechgen_runtime::Scalar>::splat(0.5567356064840693f64);
+        let t23: S = ::mechgen_runtime::Scalar::recip(B);
+        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(1.3099545355271844f64) * mu;
+        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(31.244912937612344f64) * IC;
+        let M_zu_zu: S = t28 + t26;
+        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.059622264157029724f64)
+            * mu;
+        let M_zs_zs: S = ms + t30;
+        let M_zs_zu: S = <S as ::mechgen_runtime::Scalar>::splat(0.1359418669647848f64)
+            * mu;
+        let t34: S = M_zs_zu * M_zs_zu;
+        let t35: S = M_zs_zs * M_zu_zu;
+        let det_M: S = t35 - t34;
+        let t37: S = ::mechgen_runtime::Scalar::recip(det_M);
+        let t38: S = M_zu_zu * t37;
+        let Minv_zs_zs: S = -t38;
+        let Minv_zs_zu: S = M_zs_zu * t37;
+        let t41: S = B * t16;
+        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(0.33054658296350703f64)
+            * t23;
+        let t43: S = t42 * ks;
+        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.059622264157029724f64)
+            * ktl;
+        let t45: S = B * B;
+        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.3800834886331036f64) * bs;
+        let t48: S = t47 * zs_dot;
+        let t49: S = t48 / t45;
+        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(0.33054658296350703f64)
+            * ks;
+        let t51: S = t50 * l;
+        let t52: S = t51 / t41;
+        let t53: S = t43 + t44;
+        let t54: S = t49 + t52;
+        let t55: S = t53 - t54;
+        let t56: S = Minv_zs_zs * t55;
+        let t57: S = ktl * t22;
+        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(0.24417670682730924f64)
+            * Minv_zs_zu;
+        let t60: S = t59 * t57;
+        let t61: S = t56 - t60;
+        let t62: S = t22 * t22;
+        let t63: S = ktl * t62;
+        let t64: S = kt + t63;
+        let t65: S = Minv_zs_zu * t64;
+        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(-0.24417670682730924f64)
+            * t38;
+        let t68: S = t67 * t57;
+        let t69: S = t65 - t68;
+        let t70: S = Minv_zs_zs * bs;
+        let t71: S = t42 * t70;
+        let t72: S = Minv_zs_zu * bt;
+        let t73: S = Minv_zs_zu * kt;
+        let t74: S = -t73;
+        let t75: S = -t72;
+        let t76: S = M_zs_zs * t37;
+        let Minv_zu_zu: S = -t76;
+        let t78: S = Minv_zs_zu * t55;
+        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(-0.24417670682730924f64)
+            * t76;
+        let t81: S = t80 * t57;
+        let t82: S = t78 - t81;
+        let t83: S = Minv_zu_zu * t64;
+        let t84: S = t83 - t60;
+        let t85: S = Minv_zs_zu * bs;
+        let t86: S = t42 * t85;
+        let t87: S = Minv_zu_zu * bt;
+        let t88: S = Minv_zu_zu * kt;
+        let t89: S = -t88;
+        let t90: S = -t87;
+        let values = [t61, t69, t71, t72, t74, t75, t82, t84, t86, t87, t89, t90];
+        let status = ::mechgen_runtime::Status::positive(&[det_M])
+            .union(::mechgen_runtime::Status::finite(&values));
+        (
+            Jacobians {
+                dq: [[values[0], values[1]], [values[6], values[7]]],
+                dqd: [[values[2], values[3]], [values[8], values[9]]],
+                du: [[values[4]], [values[10]]],
+                dud: [[values[5]], [values[11]]],
+            },
+            status,
+        )
+    }
     /// The mass matrix `M(q)`.
     #[inline]
     pub fn mass_matrix<S: ::mechgen_runtime::Scalar>(
@@ -813,6 +938,38 @@ pub mod mcpherson_paper {
             let (d, status) = dependents(self, t, q, qd, u, ud);
             *out = d;
             status
+        }
+        /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        fn jacobian(
+            &self,
+            t: S,
+            q: &[S],
+            qd: &[S],
+            u: &[S],
+            ud: &[S],
+            jac: &mut [S],
+        ) -> ::mechgen_runtime::Status {
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(jac)) = (
+                q.first_chunk::<2>(),
+                qd.first_chunk::<2>(),
+                u.first_chunk::<1>(),
+                ud.first_chunk::<1>(),
+                jac.first_chunk_mut::<12>(),
+            ) else {
+                return ::mechgen_runtime::Status::NON_FINITE;
+            };
+            let (j, status) = jacobians(self, t, q, qd, u, ud);
+            for i in 0..2 {
+                let row = &mut jac[i * 6..(i + 1) * 6];
+                row[..2].copy_from_slice(&j.dq[i]);
+                row[2..2 * 2].copy_from_slice(&j.dqd[i]);
+                row[2 * 2..2 * 2 + 1].copy_from_slice(&j.du[i]);
+                row[2 * 2 + 1..].copy_from_slice(&j.dud[i]);
+            }
+            status
+        }
+        fn has_jacobian(&self) -> bool {
+            true
         }
         fn param(&self, index: usize) -> S {
             match index {

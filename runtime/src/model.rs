@@ -301,6 +301,22 @@ pub trait Model<S: Scalar = f64> {
         rk4_by_stages(self, t, dt, q, qd, u, ud, Some(a0))
     }
 
+    /// The exact Jacobian of the accelerations at a state, row-major: row `i` is `q̈_i`, the columns
+    /// are the coordinates, the velocities, the inputs and the input rates (`jac.len()` at least
+    /// `n * (2n + 2m)` for `n` coordinates and `m` inputs), with the status of
+    /// [`Model::accelerations`] at the state. Emitted solvers derive it symbolically when they are
+    /// generated; the default, for hand-written models without one, writes nothing and reports
+    /// `NON_FINITE` (see [`Model::has_jacobian`]).
+    fn jacobian(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], jac: &mut [S]) -> Status {
+        let _ = (t, q, qd, u, ud, jac);
+        Status::NON_FINITE
+    }
+
+    /// True when [`Model::jacobian`] is implemented.
+    fn has_jacobian(&self) -> bool {
+        false
+    }
+
     /// Value of parameter `index` (order of `INFO.parameters`).
     fn param(&self, index: usize) -> S;
 

@@ -237,6 +237,54 @@ pub mod oscillator {
             .union(::mechgen::runtime::Status::finite(&qdd));
         (qdd, status)
     }
+    /// The exact Jacobians of the accelerations at one state, derived symbolically when the
+    /// solver was generated (through the constraints' implicit partials, not by finite
+    /// differences). Row `i` of each block is `q̈_i`; columns follow `COORDINATE_NAMES` (for
+    /// `dq`, `dqd`) or `INPUT_NAMES` (for `du`, `dud`).
+    #[derive(Clone, Copy, Debug, PartialEq, Default)]
+    pub struct Jacobians<S = f64> {
+        /// `∂q̈/∂q`.
+        pub dq: [[S; 1]; 1],
+        /// `∂q̈/∂q̇`.
+        pub dqd: [[S; 1]; 1],
+        /// `∂q̈/∂u`.
+        pub du: [[S; 1]; 1],
+        /// `∂q̈/∂u̇`.
+        pub dud: [[S; 1]; 1],
+    }
+    /// The exact Jacobians of `rhs` at a state, with the status of `rhs` there (`SINGULAR`,
+    /// `NON_FINITE`, `OUT_OF_DOMAIN`).
+    #[inline]
+    pub fn jacobians<S: ::mechgen::runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 1],
+        qd: &[S; 1],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> (Jacobians<S>, ::mechgen::runtime::Status) {
+        let mass: S = p.mass;
+        let k: S = p.k;
+        let c: S = p.c;
+        let t3: S = ::mechgen::runtime::Scalar::recip(mass);
+        let Minv_x_x: S = -t3;
+        let t5: S = Minv_x_x * k;
+        let t6: S = Minv_x_x * c;
+        let t7: S = -t5;
+        let t8: S = -t6;
+        let values = [t5, t6, t7, t8];
+        let status = ::mechgen::runtime::Status::positive(&[mass])
+            .union(::mechgen::runtime::Status::finite(&values));
+        (
+            Jacobians {
+                dq: [[values[0]]],
+                dqd: [[values[1]]],
+                du: [[values[2]]],
+                dud: [[values[3]]],
+            },
+            status,
+        )
+    }
     /// The mass matrix `M(q)`.
     #[inline]
     pub fn mass_matrix<S: ::mechgen::runtime::Scalar>(
@@ -465,6 +513,38 @@ pub mod oscillator {
             let (d, status) = dependents(self, t, q, qd, u, ud);
             *out = d;
             status
+        }
+        /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        fn jacobian(
+            &self,
+            t: S,
+            q: &[S],
+            qd: &[S],
+            u: &[S],
+            ud: &[S],
+            jac: &mut [S],
+        ) -> ::mechgen::runtime::Status {
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(jac)) = (
+                q.first_chunk::<1>(),
+                qd.first_chunk::<1>(),
+                u.first_chunk::<1>(),
+                ud.first_chunk::<1>(),
+                jac.first_chunk_mut::<4>(),
+            ) else {
+                return ::mechgen::runtime::Status::NON_FINITE;
+            };
+            let (j, status) = jacobians(self, t, q, qd, u, ud);
+            for i in 0..1 {
+                let row = &mut jac[i * 4..(i + 1) * 4];
+                row[..1].copy_from_slice(&j.dq[i]);
+                row[1..2 * 1].copy_from_slice(&j.dqd[i]);
+                row[2 * 1..2 * 1 + 1].copy_from_slice(&j.du[i]);
+                row[2 * 1 + 1..].copy_from_slice(&j.dud[i]);
+            }
+            status
+        }
+        fn has_jacobian(&self) -> bool {
+            true
         }
         fn param(&self, index: usize) -> S {
             match index {

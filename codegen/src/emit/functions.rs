@@ -1,6 +1,6 @@
 //! The solver functions of an emitted module: `rhs` (with the pose solve of nonlinear constraints:
 //! `solve_pose`, `solve_pose_from`, `rhs_at_pose`, `rhs_warm`), `mass_matrix`, `outputs` (and
-//! `outputs_at_pose`), `dependents`, and the fused RK4 steps.
+//! `outputs_at_pose`), `dependents`, `jacobians` ([`super::linear`]) and the fused RK4 steps.
 
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -8,7 +8,7 @@ use quote::quote;
 use super::EmitError;
 use super::module::{Ctx, lit};
 use super::statements::{emit_statements, f64_literal};
-use crate::lower::{ACC, Compiled, DEP, DOMAIN, Inst, MASS, NZPIVOT, OUT, PIVOT, RESID, Ssa};
+use crate::lower::{ACC, Compiled, DEP, DOMAIN, Inst, JAC, MASS, NZPIVOT, OUT, PIVOT, RESID, Ssa};
 
 /// The list of `rhs`: accelerations, pivots, pose checks and the domain.
 pub(super) fn rhs_list(c: &Compiled) -> Ssa {
@@ -84,8 +84,11 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
     let deps = c.function(&[DEP, NZPIVOT, RESID, DOMAIN]);
     let dep_core = checked_values(cx, &deps, DEP)?;
     let steps = step_functions(cx);
+    let jacobians = super::linear::jacobian_function(cx, &prelude)?;
     Ok(quote! {
         #rhs_fns
+
+        #jacobians
 
         /// The mass matrix `M(q)`.
         #[inline]
@@ -112,7 +115,7 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
 
 /// The body of `rhs` (or `rhs_at_pose`): the list, the accelerations and the status.
 fn rhs_core(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, EmitError> {
-    let (body, values, status) = checked(cx, rhs, ACC)?;
+    let (body, values, status) = checked(cx, rhs, &cx.bindings, ACC)?;
     Ok(quote! {
         #body
         let qdd = [#(#values),*];
@@ -123,7 +126,7 @@ fn rhs_core(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, EmitError> {
 
 /// The body of `outputs` or `dependents` (values with `prefix`): the values and their status.
 fn checked_values(cx: &Ctx<'_>, list: &Ssa, prefix: &str) -> Result<TokenStream, EmitError> {
-    let (body, values, status) = checked(cx, list, prefix)?;
+    let (body, values, status) = checked(cx, list, &cx.bindings, prefix)?;
     Ok(quote! {
         #body
         let values = [#(#values),*];
@@ -133,12 +136,17 @@ fn checked_values(cx: &Ctx<'_>, list: &Ssa, prefix: &str) -> Result<TokenStream,
 }
 
 /// The statements of a list whose outputs are values (names starting with `prefix`) and checks, the
-/// values, and the status expression: mass-matrix pivots positive, pose pivots and residuals within
+/// values, and the status expression: mass-matrix pivots positive (for `rhs` and the Jacobians), pose pivots and residuals within
 /// their tolerances, the state inside the declared domain, the values finite. The values must be bound
 /// to `qdd` (for `rhs`) or `values` before the status expression.
-fn checked(cx: &Ctx<'_>, list: &Ssa, prefix: &str) -> Result<(TokenStream, Vec<TokenStream>, TokenStream), EmitError> {
+pub(super) fn checked(
+    cx: &Ctx<'_>,
+    list: &Ssa,
+    bindings: &[TokenStream],
+    prefix: &str,
+) -> Result<(TokenStream, Vec<TokenStream>, TokenStream), EmitError> {
     let rt = cx.rt;
-    let (body, outs) = emit_statements(list, &cx.bindings, cx.opts)?;
+    let (body, outs) = emit_statements(list, bindings, cx.opts)?;
     let no_checks = Vec::new();
     let (nonzero, residual) = match &cx.c.derivation.pose {
         Some(p) => (&p.nonzero_pivots, &p.residual_checks),
@@ -166,7 +174,7 @@ fn checked(cx: &Ctx<'_>, list: &Ssa, prefix: &str) -> Result<(TokenStream, Vec<T
         }
     }
     let bound = if prefix == ACC { quote!(qdd) } else { quote!(values) };
-    let status = if prefix == ACC {
+    let status = if prefix == ACC || prefix == JAC {
         quote!(#rt::Status::positive(&[#(#pivot_outs),*]) #(#checks)* .union(#rt::Status::finite(&#bound)))
     } else {
         quote!(#rt::Status::finite(&#bound) #(#checks)*)

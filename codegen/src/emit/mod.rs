@@ -3,6 +3,7 @@
 //! and the whole solver module of a compiled mechanism.
 
 mod functions;
+mod linear;
 mod model_impl;
 mod module;
 mod statements;

@@ -19,6 +19,7 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
     let indices: Vec<Literal> = (0..pnames.len()).map(lit).collect();
     let acc_idx: Vec<Literal> = (0..cx.lay.n).map(lit).collect();
     let in_idx: Vec<Literal> = (0..cx.lay.m).map(lit).collect();
+    let jacobian_impl = jacobian_impl(cx);
     let acc_out_impl = match &cx.c.pose {
         None => quote!(),
         Some(_) => quote! {
@@ -133,6 +134,8 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
             status
         }
 
+        #jacobian_impl
+
         fn param(&self, index: usize) -> #s {
             match index {
                 #(#indices => self.#pnames,)*
@@ -147,4 +150,39 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
             }
         }
     })
+}
+
+/// `Model::jacobian` through the emitted `jacobians`, row-major.
+fn jacobian_impl(cx: &Ctx<'_>) -> TokenStream {
+    let (rt, s) = (cx.rt, cx.s);
+    let (n_l, nu_l) = (&cx.n_l, &cx.nu_l);
+    let cols = 2 * cx.lay.n + 2 * cx.lay.m;
+    let (cols_l, njac_l) = (lit(cols), lit(cols * cx.lay.n));
+    quote! {
+        /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        fn jacobian(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], jac: &mut [#s]) -> #rt::Status {
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(jac)) = (
+                q.first_chunk::<#n_l>(),
+                qd.first_chunk::<#n_l>(),
+                u.first_chunk::<#nu_l>(),
+                ud.first_chunk::<#nu_l>(),
+                jac.first_chunk_mut::<#njac_l>(),
+            ) else {
+                return #rt::Status::NON_FINITE;
+            };
+            let (j, status) = jacobians(self, t, q, qd, u, ud);
+            for i in 0..#n_l {
+                let row = &mut jac[i * #cols_l..(i + 1) * #cols_l];
+                row[..#n_l].copy_from_slice(&j.dq[i]);
+                row[#n_l..2 * #n_l].copy_from_slice(&j.dqd[i]);
+                row[2 * #n_l..2 * #n_l + #nu_l].copy_from_slice(&j.du[i]);
+                row[2 * #n_l + #nu_l..].copy_from_slice(&j.dud[i]);
+            }
+            status
+        }
+
+        fn has_jacobian(&self) -> bool {
+            true
+        }
+    }
 }

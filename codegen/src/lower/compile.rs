@@ -18,6 +18,8 @@ pub const NZPIVOT: &str = "nzpivot:";
 pub const RESID: &str = "resid:";
 /// Mass-matrix outputs `mass:i:j` (upper triangle).
 pub const MASS: &str = "mass:";
+/// Jacobian outputs `jac:i:j`: `∂q̈_i` by variable `j` (coordinates, velocities, inputs, input rates).
+pub const JAC: &str = "jac:";
 /// Declared outputs.
 pub const OUT: &str = "out:";
 /// Dependent coordinates.
@@ -39,9 +41,17 @@ pub struct Compiled {
     /// Everything else: inputs are `t`, `q`, `q̇`, `u`, `u̇`, the pose (dependents of nonlinear
     /// constraints, if any), then the groupings.
     pub main: Ssa,
+    /// The Jacobians (`jac:i:j`) with the checks of `rhs`: inputs are `t`, `q`, `q̇`, `u`, `u̇`, the pose
+    /// (as for [`Compiled::main`]), then the parameters.
+    pub linear: Ssa,
     /// For nonlinear constraints, the pose solve from the Taylor start (inputs `q`, then the parameters)
     /// and from a warm start (inputs `q`, the start, then the parameters).
     pub pose: Option<(Ssa, Ssa)>,
+}
+
+/// True for the outputs `rhs` checks: pivots, pose pivots and residuals, the domain.
+fn is_check(name: &str) -> bool {
+    [PIVOT, NZPIVOT, RESID, DOMAIN].iter().any(|p| name.starts_with(p))
 }
 
 /// What a function reports besides its numbers (the interpreter's side of the emitted status).
@@ -158,24 +168,40 @@ impl Compiled {
         for (k, d) in m.domains.iter().enumerate() {
             outputs.push((format!("{DOMAIN}{k}"), d.expr));
         }
+        // The same bindings and names for both lists.
+        let prepare = |lw: &mut Lowerer<'_>| {
+            for &(sym, node) in pose_trig {
+                lw.bind(node, sym);
+            }
+            if nonlinear {
+                // The solved pose is an input: its Newton expression is not recomputed here.
+                for &(sym, e) in &derivation.dependents {
+                    lw.bind(e, sym);
+                }
+            }
+            for (i, row) in derivation.mass.iter().enumerate() {
+                for (j, &e) in row.iter().enumerate().skip(i) {
+                    lw.name(e, &format!("M_{}_{}", names[i], names[j]));
+                }
+            }
+        };
         let mut lw = Lowerer::new(pool, &inputs);
         lw.invariant_inputs(n_state);
-        for &(sym, node) in pose_trig {
-            lw.bind(node, sym);
-        }
-        if nonlinear {
-            // The solved pose is an input: its Newton expression is not recomputed here.
-            for &(sym, e) in &derivation.dependents {
-                lw.bind(e, sym);
-            }
-        }
-        for (i, row) in derivation.mass.iter().enumerate() {
-            for (j, &e) in row.iter().enumerate().skip(i) {
-                lw.name(e, &format!("M_{}_{}", names[i], names[j]));
-            }
-        }
+        prepare(&mut lw);
         let combined = lw.lower(&outputs)?;
         let (groupings, main) = split_invariant(&combined, n_state);
+        // The Jacobians in a list of their own, so they do not change how the hot path is lowered; with
+        // the parameters as inputs (no groupings: they are evaluated at linearisation points).
+        let mut linear_outputs: Vec<(String, ExprId)> = Vec::new();
+        for (i, row) in derivation.jacobian.iter().enumerate() {
+            for (j, &e) in row.iter().enumerate() {
+                linear_outputs.push((format!("{JAC}{i}:{j}"), e));
+            }
+        }
+        linear_outputs.extend(outputs.iter().filter(|(name, _)| is_check(name)).cloned());
+        let mut lw = Lowerer::new(pool, &inputs);
+        prepare(&mut lw);
+        let linear = lw.lower(&linear_outputs)?;
         let pose = match &derivation.pose {
             Some(solve) => {
                 let (starts, warm) = (&solve.starts, &solve.warm);
@@ -202,7 +228,7 @@ impl Compiled {
             }
             None => None,
         };
-        Ok(Compiled { mechanism, derivation, groupings, main, pose })
+        Ok(Compiled { mechanism, derivation, groupings, main, pose, linear })
     }
 
     /// The input layout of [`Compiled::main`].
@@ -256,6 +282,39 @@ impl Compiled {
         c
     }
 
+    /// Evaluates the Jacobians and the checks of `rhs` at a state: the outputs of [`Compiled::linear`] by
+    /// name (`jac:i:j` for `∂q̈_i/∂x_j`, the columns the coordinates, velocities, inputs, input rates).
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_linear(
+        &self,
+        params: &[f64],
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &[f64],
+        ud: &[f64],
+    ) -> Vec<(String, f64)> {
+        let mut x = self.state_inputs(params, t, q, qd, u, ud);
+        x.extend_from_slice(params);
+        let vals = self.linear.eval(&x);
+        self.linear.outputs.iter().map(|(n, _)| n.clone()).zip(vals).collect()
+    }
+
+    /// The inputs of the main list before the groupings: the state and the pose.
+    fn state_inputs(&self, params: &[f64], t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64]) -> Vec<f64> {
+        let mut x = vec![t];
+        x.extend_from_slice(q);
+        x.extend_from_slice(qd);
+        x.extend_from_slice(u);
+        x.extend_from_slice(ud);
+        if let Some((cold, _)) = &self.pose {
+            let mut pin = q.to_vec();
+            pin.extend_from_slice(params);
+            x.extend(cold.eval(&pin));
+        }
+        x
+    }
+
     /// Evaluates everything at a state: the outputs of [`Compiled::main`] by name.
     ///
     /// `params` are the parameter values in declaration order and `groupings` their groupings
@@ -271,16 +330,7 @@ impl Compiled {
         u: &[f64],
         ud: &[f64],
     ) -> Vec<(String, f64)> {
-        let mut x = vec![t];
-        x.extend_from_slice(q);
-        x.extend_from_slice(qd);
-        x.extend_from_slice(u);
-        x.extend_from_slice(ud);
-        if let Some((cold, _)) = &self.pose {
-            let mut pin = q.to_vec();
-            pin.extend_from_slice(params);
-            x.extend(cold.eval(&pin));
-        }
+        let mut x = self.state_inputs(params, t, q, qd, u, ud);
         x.extend_from_slice(groupings);
         let vals = self.main.eval(&x);
         self.main.outputs.iter().map(|(n, _)| n.clone()).zip(vals).collect()

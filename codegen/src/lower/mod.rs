@@ -9,6 +9,6 @@ mod split;
 mod ssa;
 mod summary;
 
-pub use compile::{ACC, CHECKS, Checks, Compiled, DEP, DOMAIN, Layout, MASS, NZPIVOT, OUT, PIVOT, RESID};
+pub use compile::{ACC, CHECKS, Checks, Compiled, DEP, DOMAIN, JAC, Layout, MASS, NZPIVOT, OUT, PIVOT, RESID};
 pub use lowerer::{Lowerer, lower};
 pub use ssa::{Inst, LowerError, OpCount, Ssa, Value};

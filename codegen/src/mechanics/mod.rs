@@ -12,6 +12,7 @@ mod combination;
 mod constraints;
 mod dimensions;
 mod error;
+mod jacobian;
 mod lagrange;
 mod newton;
 mod pose;
@@ -228,6 +229,9 @@ pub struct Derivation {
     pub bias: Vec<ExprId>,
     /// The accelerations `q̈ = −M⁻¹ h`, in terms of the named entries `M_i_j` and `h_i`.
     pub accelerations: Vec<ExprId>,
+    /// The exact Jacobian of the accelerations: row `i` holds `∂q̈_i` by the coordinates, the
+    /// velocities, the inputs and the input rates, in that order (`2n + 2m` columns).
+    pub jacobian: Vec<Vec<ExprId>>,
     /// Pivots that must stay positive (the determinant for `n ≤ 3`, the LDLᵀ pivots otherwise).
     pub pivots: Vec<ExprId>,
     /// The solved dependent coordinates.
@@ -329,6 +333,7 @@ impl Mechanism {
             self.pool.declare_intermediate(&name, d).map_err(at(loc))?;
         }
         let motion = self.equations_of_motion(&rates)?;
+        let jacobian = self.jacobian(&motion.accelerations)?;
         let mut outputs = Vec::new();
         for o in self.outputs.clone() {
             outputs.push((o.name.clone(), self.simplify(o.expr, o.loc)?));
@@ -337,6 +342,7 @@ impl Mechanism {
             mass: motion.mass,
             bias: motion.bias,
             accelerations: motion.accelerations,
+            jacobian,
             pivots: motion.pivots,
             dependents: solved.dependents,
             shared_denominator: solved.shared_denominator,

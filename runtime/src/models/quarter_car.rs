@@ -84,6 +84,40 @@ impl<S: Scalar> Model<S> for QuarterCar<S> {
         Status::finite(&[*defl, *tyre_defl, *force])
     }
 
+    /// Columns `zs, zu, zs', zu', zr, zr'`.
+    fn jacobian(&self, _t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], jac: &mut [S]) -> Status {
+        let (Some(_), Some(_), Some(_), Some(_), Some(jac)) = (
+            q.first_chunk::<2>(),
+            qd.first_chunk::<2>(),
+            u.first_chunk::<1>(),
+            ud.first_chunk::<1>(),
+            jac.first_chunk_mut::<12>(),
+        ) else {
+            return Status::NON_FINITE;
+        };
+        let zero = S::splat(0.0);
+        let (ms, mu) = (self.ms, self.mu);
+        *jac = [
+            -self.ks / ms,
+            self.ks / ms,
+            -self.cs / ms,
+            self.cs / ms,
+            zero,
+            zero,
+            self.ks / mu,
+            -(self.ks + self.kt) / mu,
+            self.cs / mu,
+            -(self.cs + self.ct) / mu,
+            self.kt / mu,
+            self.ct / mu,
+        ];
+        Status::finite(jac)
+    }
+
+    fn has_jacobian(&self) -> bool {
+        true
+    }
+
     fn param(&self, index: usize) -> S {
         match index {
             0 => self.ms,
