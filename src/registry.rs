@@ -35,7 +35,7 @@ use core::fmt;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use mechgen_generated::{mcpherson_exact, mcpherson_paper, mcpherson_variant};
+use mechgen_generated::{double_wishbone, mcpherson_exact, mcpherson_paper, mcpherson_variant};
 use mechgen_runtime::batch::{
     self, BatchError, BatchOptions, BatchOutput, Iso8608Roads, MetricSet, SameRoad, StudyRoads,
 };
@@ -60,6 +60,9 @@ const MODELS: &[ModelEntry] = &[
     register_family::<mcpherson_paper::Params<f64>>(
         "McPherson quarter car as printed (Hurel et al. 2012), its 0/0 at zs = 0 cancelled exactly",
     ),
+    register_family::<double_wishbone::Params<f64>>(
+        "planar double wishbone (short-long arm) by hardpoints, exact kinematics (docs/double-wishbone.md)",
+    ),
     register_family::<QuarterCar<f64>>("linear 2-DOF quarter car (Table II masses, springs and damper; no geometry)"),
 ];
 
@@ -79,6 +82,12 @@ pub trait DynModel {
 
     /// The dependent coordinates at a state (see [`Model::dependents`]).
     fn dependents(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Status;
+
+    /// The exact Jacobian of the accelerations, row-major (see [`Model::jacobian`]).
+    fn jacobian(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], jac: &mut [f64]) -> Status;
+
+    /// True when the model has an exact Jacobian (see [`Model::has_jacobian`]).
+    fn has_jacobian(&self) -> bool;
 
     /// The value of the parameter called `name`.
     fn param(&self, name: &str) -> Result<f64, UnknownParameter>;
@@ -123,6 +132,14 @@ impl<M: Model<f64> + Clone + Default + 'static> DynModel for M {
 
     fn dependents(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], out: &mut [f64]) -> Status {
         <M as Model<f64>>::dependents(self, t, q, qd, u, ud, out)
+    }
+
+    fn jacobian(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], jac: &mut [f64]) -> Status {
+        <M as Model<f64>>::jacobian(self, t, q, qd, u, ud, jac)
+    }
+
+    fn has_jacobian(&self) -> bool {
+        <M as Model<f64>>::has_jacobian(self)
     }
 
     fn param(&self, name: &str) -> Result<f64, UnknownParameter> {
@@ -363,6 +380,7 @@ macro_rules! family {
 family!(mcpherson_exact::Params);
 family!(mcpherson_variant::Params);
 family!(mcpherson_paper::Params);
+family!(double_wishbone::Params);
 family!(QuarterCar);
 
 /// Why a study or a benchmark through the registry did not run.
@@ -670,7 +688,7 @@ mod tests {
         let e = find("mcpherson").unwrap_err();
         assert_eq!(
             e.to_string(),
-            "unknown model `mcpherson` (known models: mcpherson-exact, mcpherson-variant, mcpherson-paper, quarter-car-linear)"
+            "unknown model `mcpherson` (known models: mcpherson-exact, mcpherson-variant, mcpherson-paper, double-wishbone, quarter-car-linear)"
         );
     }
 
