@@ -259,6 +259,22 @@ fn figures_draws_what_the_registered_models_allow_and_notes_the_rest() {
         }
         assert_eq!(rows.len(), 201);
     }
+    // The shipped double wishbone's kinematic curves over its domain, in the units the figure shows.
+    assert!(models.iter().any(|(name, _)| name == "double-wishbone"), "{models:?}");
+    assert!(say.contains("double-wishbone: kinematic curves against wheel travel (double-wishbone): "), "{say}");
+    assert_png(&out.join("double-wishbone.png"));
+    assert_svg(&out.join("double-wishbone.svg"));
+    let (header, rows) = read_csv(&out.join("double-wishbone.csv"));
+    assert_eq!(
+        header.join(","),
+        "wheel_travel [mm],beta [deg],ytl [mm],yc_shift [mm],rc_height [mm],motion_ratio [1],wheel_rate [N/m]"
+    );
+    assert_eq!(rows.len(), 241);
+    assert_eq!((rows[0][0], rows[120][0], rows[240][0]), (-120.0, 0.0, 120.0));
+    // At the design position the camber, the track change and the wheel-centre shift are zero.
+    for j in 1..4 {
+        assert!(rows[120][j].abs() < 1e-9, "{}: {}", header[j], rows[120][j]);
+    }
 }
 
 #[test]

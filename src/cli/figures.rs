@@ -8,6 +8,7 @@
 //! | 7 | sprung-mass acceleration (mm/s²) around the bump, 14.8-17 s (the paper prints 3-5 s; docs/mcpherson.md#redrawn-figures) | coordinate `zs`, one input |
 //! | 8 | wheel vertical motion Zu (m) against camber angle (degree), kinematic sweep zs = 0, Zu ±0.1 m | coordinate `zu`, output `beta` |
 //! | 9 | wheel vertical motion Zu (m) against track width variation (m), same sweep | coordinate `zu`, output `ytl` |
+//! | double-wishbone | the shipped double wishbone's camber (degree), track change, wheel-centre shift, roll-centre height (mm), motion ratio and wheel rate (N/m) against wheel travel zu - zs (mm) over its domain ±0.12 m | the model `double-wishbone` |
 //!
 //! Track width variation is read as the lateral shift of the tyre contact point, the `ytl` output
 //! (eq. (23): YC - R beta - YC0 in the paper model; docs/mcpherson.md#strut-and-tyre-deflections for the exact one).
@@ -45,11 +46,26 @@ const FIG6_STRIDE: usize = 10;
 const FIG7_WINDOW: (f64, f64) = (14.8, 17.0);
 /// Wheel travel of Figs. 8 and 9 (m) and its number of points.
 const SWEEP: (f64, f64, usize) = (-0.1, 0.1, 201);
+/// The shipped double wishbone, and the wheel travel zu - zs of its figure (m; its declared domain) with
+/// its number of points.
+const DOUBLE_WISHBONE: &str = "double-wishbone";
+const DOUBLE_WISHBONE_SWEEP: (f64, f64, usize) = (-0.12, 0.12, 241);
+/// The double wishbone's outputs in its figure, each with the panel's title.
+const DOUBLE_WISHBONE_PANELS: [(&str, &str); 6] = [
+    ("beta", "Camber angle"),
+    ("ytl", "Track change (contact point, lateral)"),
+    ("yc_shift", "Wheel-centre lateral shift"),
+    ("rc_height", "Roll-centre height"),
+    ("motion_ratio", "Motion ratio (strut per wheel travel)"),
+    ("wheel_rate", "Wheel rate"),
+];
 
 /// Arguments of `mechgen figures`.
 #[derive(Debug, clap::Args)]
-#[command(after_help = "Writes figN.png, figN.svg and figN.csv for N = 6..9 into DIR (created if missing). \
-                        A figure that no registered model can draw is skipped with a note. The files are \
+#[command(after_help = "Writes figN.png, figN.svg and figN.csv for N = 6..9 into DIR (created if missing), \
+                        and double-wishbone.png, .svg and .csv: the shipped double wishbone's kinematic \
+                        curves against wheel travel. A figure that no registered model can draw is skipped \
+                        with a note. The files are \
                         written once every figure is drawn, all of them or none; SIGINT and SIGTERM remove \
                         them, and DIR if it was created (exit status 130 and 143).")]
 pub struct Args {
@@ -145,6 +161,19 @@ fn draw_into(models: &[ModelEntry], dir: &Path, files: &mut Files) -> Result<Vec
             &able,
             save(dir, fig, &figure, &table, files)?,
         ));
+    }
+
+    match models.iter().find(|m| m.name() == DOUBLE_WISHBONE) {
+        Some(m) => {
+            let (lo, hi, n) = DOUBLE_WISHBONE_SWEEP;
+            let sweep = kinematic_sweep(m.instantiate().as_ref(), lo, hi, n)?;
+            let (figure, table) = double_wishbone_figure(&sweep);
+            let files = save(dir, DOUBLE_WISHBONE, &figure, &table, files)?;
+            report.push(written(DOUBLE_WISHBONE, "kinematic curves against wheel travel", &[*m], files));
+        }
+        None => report.push(format!(
+            "{DOUBLE_WISHBONE}: skipped: the model `{DOUBLE_WISHBONE}` is not registered (registered: {registered})"
+        )),
     }
     Ok(report)
 }
@@ -359,6 +388,50 @@ fn kinematic_figure(output: &str, models: &[ModelEntry], sweeps: &[Table]) -> (F
     (figure(&format!("{title} (kinematic sweep, Zs = 0)"), panels), table)
 }
 
+/// The factor and unit a kinematic quantity is shown in: lengths in mm, angles in degrees.
+fn kinematic_unit(unit: &str) -> (f64, String) {
+    match unit {
+        "m" => (1e3, "mm".to_string()),
+        u => {
+            let (factor, shown) = units::plotted(u);
+            (factor, shown.to_string())
+        }
+    }
+}
+
+/// The double wishbone's kinematic curves against the wheel travel zu - zs of a sweep at zs = 0, one
+/// panel per output, with the CSV of the curves in the units shown.
+fn double_wishbone_figure(sweep: &Table) -> (Figure, Table) {
+    let (travel_factor, travel_unit) = kinematic_unit(sweep.unit("zu"));
+    let travel: Vec<f64> = column(sweep, "zu").iter().map(|z| z * travel_factor).collect();
+    let x_label = units::axis("Wheel travel zu - zs", &travel_unit);
+    let mut table = Table::default();
+    table.push("wheel_travel", &travel_unit, travel.clone());
+    let mut panels = Vec::new();
+    for (k, (name, title)) in DOUBLE_WISHBONE_PANELS.into_iter().enumerate() {
+        let Some(values) = sweep.get(name) else { continue };
+        let (factor, unit) = kinematic_unit(sweep.unit(name));
+        let y: Vec<f64> = values.iter().map(|v| v * factor).collect();
+        let mut panel = Panel::new(x_label.clone(), units::axis(name, &unit));
+        panel.title = Some(title.to_string());
+        let mut line = Series::line(name, travel.clone(), y.clone(), PALETTE[k % PALETTE.len()]);
+        line.label = None;
+        panel.series.push(line);
+        if panel.clip_far_tails(&unit) > 0 {
+            panel.title = panel.title.map(|t| format!("{t} (axis clipped)"));
+        }
+        panels.push(panel);
+        table.push(name, unit, y);
+    }
+    let (lo, hi, _) = DOUBLE_WISHBONE_SWEEP;
+    let title = format!(
+        "{DOUBLE_WISHBONE}: kinematic curves over wheel travel {} to {} mm (kinematic sweep, Zs = 0)",
+        lo * 1e3,
+        hi * 1e3
+    );
+    (figure(&title, panels), table)
+}
+
 /// Writes `stem.png`, `stem.svg` and `stem.csv` into temporary files in `dir`, committed with the
 /// other figures.
 fn save(dir: &Path, stem: &str, figure: &Figure, table: &Table, files: &mut Files) -> Result<Vec<PathBuf>, CliError> {
@@ -429,7 +502,8 @@ mod tests {
         let temp = tempfile::tempdir().unwrap();
         let dir = keep.as_deref().unwrap_or(temp.path());
         let report = draw_all(&models, dir).unwrap();
-        assert_eq!(report.len(), 4, "{report:#?}");
+        assert_eq!(report.len(), 5, "{report:#?}");
+        assert!(report[4].starts_with("double-wishbone: skipped: the model `double-wishbone` is not registered"));
         for (line, fig) in report.iter().zip(["fig6", "fig7", "fig8", "fig9"]) {
             assert!(line.starts_with(fig) && !line.contains("skipped"), "{line}");
         }

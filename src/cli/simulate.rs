@@ -467,6 +467,7 @@ pub fn describe(name: &str) -> Option<&'static str> {
         "wheel_rate" => "wheel rate of the strut spring",
         "ic_y" => "instant centre, lateral",
         "ic_z" => "instant centre, vertical",
+        "rc_height" => "roll-centre height",
         "kinetic_energy" => "kinetic energy T",
         "potential_energy" => "potential energy V",
         _ => return None,
