@@ -183,9 +183,11 @@ fn sweep_figure(model: &str, table: &Table) -> Figure {
         }
         panels.push(panel);
     }
+    // Rows of three, or of four where three would leave one panel alone in the last row.
     let columns = match panels.len() {
         0..=3 => panels.len(),
         4 => 2,
+        n if n % 3 == 1 => 4,
         _ => 3,
     };
     let mut figure = Figure::new(
@@ -228,7 +230,7 @@ mod tests {
         assert!(!figure.panels.iter().any(|p| title(p).starts_with("kinetic_energy")));
         assert_eq!(
             figure.notes,
-            ["plotted in deg; the CSV has rad", "constant over the sweep, not drawn: kinetic_energy = 0 J"]
+            ["plotted in deg; rad in the CSV", "constant over the sweep, not drawn: kinetic_energy = 0 J"]
         );
         assert_eq!(figure.panels.len(), table.names.len() - 2, "every column but zu and the constant one");
         assert!(figure.panels.iter().all(|p| p.y_label.ends_with(']')), "every vertical axis has a unit");

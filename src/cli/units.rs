@@ -58,7 +58,7 @@ pub fn axis(what: &str, unit: &str) -> String {
 }
 
 /// A note for a figure that shows some quantities in other units than `source` has them (each pair
-/// is a unit there and the unit plotted): `plotted in mm and deg; the CSV has m and rad`. `None` when
+/// is a unit there and the unit plotted): `plotted in mm and deg; m and rad in the CSV`. `None` when
 /// nothing is converted.
 pub fn conversion_note<'a>(pairs: impl IntoIterator<Item = (&'a str, &'a str)>, source: &str) -> Option<String> {
     let mut converted: Vec<(&str, &str)> = Vec::new();
@@ -77,7 +77,7 @@ pub fn conversion_note<'a>(pairs: impl IntoIterator<Item = (&'a str, &'a str)>, 
     };
     (!converted.is_empty()).then(|| {
         let (from, to): (Vec<&str>, Vec<&str>) = converted.into_iter().unzip();
-        format!("plotted in {}; {source} has {}", list(to), list(from))
+        format!("plotted in {}; {} in {source}", list(to), list(from))
     })
 }
 
@@ -114,8 +114,8 @@ mod tests {
     #[test]
     fn conversions_are_noted_once_each() {
         let pairs = [("m", "mm"), ("rad", "deg"), ("m", "mm"), ("m/s^2", "m/s^2"), ("", "")];
-        assert_eq!(conversion_note(pairs, "the CSV").unwrap(), "plotted in mm and deg; the CSV has m and rad");
-        assert_eq!(conversion_note([("rad", "deg")], "the CSV").unwrap(), "plotted in deg; the CSV has rad");
+        assert_eq!(conversion_note(pairs, "the CSV").unwrap(), "plotted in mm and deg; m and rad in the CSV");
+        assert_eq!(conversion_note([("rad", "deg")], "the CSV").unwrap(), "plotted in deg; rad in the CSV");
         assert_eq!(conversion_note([("m", "m")], "the CSV"), None);
     }
 }
