@@ -46,4 +46,5 @@ pub use mechgen_generated as models;
 pub use mechgen_macros::mechanism;
 pub use mechgen_runtime as runtime;
 
+pub mod analysis;
 pub mod registry;

@@ -11,6 +11,7 @@ pub mod figures;
 pub mod generate;
 pub mod interrupt;
 pub mod models;
+pub mod modes;
 pub mod montecarlo;
 pub mod simulate;
 pub mod sweep;
@@ -53,6 +54,8 @@ pub enum Command {
     Generate(generate::Args),
     /// Monte-Carlo study: many runs with varied parameters and random roads, in SIMD lanes on every core.
     Montecarlo(montecarlo::Args),
+    /// Static equilibrium and modes: natural frequencies, damping ratios and shapes, from the exact Jacobians.
+    Modes(modes::Args),
     /// Measure a model here: ns per rhs and per RK4 step, batch throughput on one and on all cores.
     Bench(bench::Args),
 }
@@ -67,6 +70,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Eval(args) => eval::run(&args),
         Command::Generate(args) => generate::run(&args),
         Command::Montecarlo(args) => montecarlo::run(&args),
+        Command::Modes(args) => modes::run(&args),
         Command::Bench(args) => bench::run(&args),
     }
 }
