@@ -1,13 +1,19 @@
-//! A planar double-wishbone (short-long arm) quarter car, declared with the conventions of the exact
-//! McPherson model and a certified pose solve over `|zu - zs| <= 0.12 m`, against the independent
-//! absolute-coordinate formulation of tests/common/wishbone.rs (hardpoints and their reasoning there):
-//! accelerations, pose and kinematic outputs over the whole travel, the domain status, and the
-//! interpreter.
+//! A planar double-wishbone (short-long arm) quarter car against the independent absolute-coordinate
+//! formulation of tests/common/wishbone.rs (hardpoints and their reasoning there and in
+//! docs/double-wishbone.md). Every check runs on two solvers: the test's own declaration below, written
+//! out statement by statement, and the shipped `double-wishbone` (generated/src/double_wishbone.rs,
+//! declared through the `double_wishbone` template) as the command line finds it in the registry:
+//! accelerations, pose and kinematic outputs over the whole travel, the domain status, the interpreter,
+//! and a run on the paper road with the same fixed-step integrator. A further check keeps the two
+//! declarations the same model.
 
+mod common;
 #[path = "common/wishbone.rs"]
 mod reference;
 
-use mechgen::runtime::Status;
+use common::multibody::paper_road;
+use mechgen::registry::{self, DynModel};
+use mechgen::runtime::{Method, ModelInfo, SimOptions, Status, road};
 
 /// The declaration, as a `.mech` file would hold it; the `mechanism!` call below is the same text.
 const DOUBLE_WISHBONE: &str = r#"
@@ -241,6 +247,37 @@ const MOTIONS: [(f64, f64, f64, f64, f64); 5] = [
     (0.02, -0.2, -2.8, -0.01, -0.6),
 ];
 
+/// The two solvers every check runs on, each as the command line sees a model: the test's own
+/// declaration above, and the shipped `double-wishbone` (generated/src/double_wishbone.rs, declared by
+/// generated/models/double_wishbone.mech through the `double_wishbone` template) from the registry.
+fn solvers() -> [(&'static str, Box<dyn DynModel>); 2] {
+    [
+        ("the test's declaration", Box::new(double_wishbone::Params::<f64>::default())),
+        ("the shipped double-wishbone", registry::find("double-wishbone").expect("the shipped model is registered")),
+    ]
+}
+
+/// Accelerations `[zs_ddot, zu_ddot]` of `m` at a state.
+fn rhs(m: &dyn DynModel, q: [f64; 2], qd: [f64; 2], zr: f64, zr_dot: f64) -> ([f64; 2], Status) {
+    let mut qdd = [0.0; 2];
+    let status = m.accelerations(0.0, &q, &qd, &[zr], &[zr_dot], &mut qdd);
+    (qdd, status)
+}
+
+/// The pose `[YC, beta]` of `m` at a state.
+fn pose(m: &dyn DynModel, q: [f64; 2], qd: [f64; 2]) -> ([f64; 2], Status) {
+    let mut pose = [0.0; 2];
+    let status = m.dependents(0.0, &q, &qd, &[0.0], &[0.0], &mut pose);
+    (pose, status)
+}
+
+/// The declared outputs of `m` at a state, in declaration order.
+fn outputs(m: &dyn DynModel, q: [f64; 2], qd: [f64; 2], zr: f64, zr_dot: f64) -> (Vec<f64>, Status) {
+    let mut out = vec![0.0; m.info().outputs.len()];
+    let status = m.outputs(0.0, &q, &qd, &[zr], &[zr_dot], &mut out);
+    (out, status)
+}
+
 #[test]
 fn the_inline_declaration_is_the_const() {
     let this = include_str!("double_wishbone.rs");
@@ -251,13 +288,47 @@ fn the_inline_declaration_is_the_const() {
     assert_eq!(inline.to_string(), text.to_string());
 }
 
+#[test]
+fn the_shipped_solver_is_the_test_declaration() {
+    // The two declarations are written differently (constants here, the template's arguments there, and
+    // the roll centre's formula in another order), so the numbers agree to rounding, not bit for bit.
+    let [(_, ours), (_, shipped)] = solvers();
+    let (a, b) = (ours.info(), shipped.info());
+    assert_eq!(b.name, "double-wishbone");
+    assert_eq!((a.coordinates, a.inputs, a.outputs), (b.coordinates, b.inputs, b.outputs));
+    assert_eq!(ours.dependent_names(), shipped.dependent_names());
+    let params = |info: &ModelInfo| info.parameters.iter().map(|p| (p.name, p.unit, p.default)).collect::<Vec<_>>();
+    assert_eq!(params(a), params(b));
+    let close = |x: f64, y: f64, floor: f64| (x - y).abs() <= 1e-14 * x.abs().max(y.abs()).max(floor);
+    let mut worst = 0f64;
+    for (zs, zs_dot, zu_dot, zr, zr_dot) in MOTIONS {
+        for s in travels(zs) {
+            let (q, qd) = ([zs, zs + s], [zs_dot, zu_dot]);
+            let ((qa, sa), (qb, sb)) = (rhs(&*ours, q, qd, zr, zr_dot), rhs(&*shipped, q, qd, zr, zr_dot));
+            assert!(sa.is_ok() && sb.is_ok(), "at {q:?}: {sa:?} {sb:?}");
+            let scale = qa[0].abs().max(qa[1].abs()).max(1.0);
+            worst = worst.max((qa[0] - qb[0]).abs().max((qa[1] - qb[1]).abs()) / scale);
+            assert!((0..2).all(|i| close(qa[i], qb[i], scale)), "accelerations at {q:?}: {qa:?} vs {qb:?}");
+            let ((pa, _), (pb, _)) = (pose(&*ours, q, qd), pose(&*shipped, q, qd));
+            assert!((0..2).all(|i| close(pa[i], pb[i], 0.1)), "pose at {q:?}: {pa:?} vs {pb:?}");
+            let ((oa, _), (ob, _)) = (outputs(&*ours, q, qd, zr, zr_dot), outputs(&*shipped, q, qd, zr, zr_dot));
+            for (k, name) in a.outputs.iter().enumerate() {
+                // Outputs that cross zero are compared against their size over the travel (0.1 m, 0.1 rad).
+                assert!(close(oa[k], ob[k], 0.1), "{name} at {q:?}: {} vs {}", oa[k], ob[k]);
+            }
+        }
+    }
+    eprintln!(
+        "double wishbone, shipped vs the test's declaration, worst relative acceleration difference: {worst:.2e}"
+    );
+}
+
 /// The central difference of `f` at `x` along `dx`.
 fn along<const N: usize>(f: impl Fn(&[f64; 4]) -> [f64; N], x: &[f64; 4], dx: &[f64; 4]) -> [f64; N] {
     let h = 1e-6;
     let (fp, fm) = (f(&std::array::from_fn(|i| x[i] + h * dx[i])), f(&std::array::from_fn(|i| x[i] - h * dx[i])));
     std::array::from_fn(|k| (fp[k] - fm[k]) / (2.0 * h))
 }
-
 #[test]
 fn the_reference_is_consistent() {
     // The reference checked against itself by central differences (good to about 1e-9 here): the
@@ -309,80 +380,88 @@ fn the_reference_is_consistent() {
 
 #[test]
 fn accelerations_match_the_absolute_coordinate_reference_over_the_travel() {
-    let p = double_wishbone::Params::<f64>::default();
     let rp = reference::Params::default();
-    let mut worst = 0f64;
-    for (zs, zs_dot, zu_dot, zr, zr_dot) in MOTIONS {
-        for s in travels(zs) {
-            let zu = zs + s;
-            let (qdd, status) = double_wishbone::rhs(&p, 0.0, &[zs, zu], &[zs_dot, zu_dot], &[zr], &[zr_dot]);
-            assert!(status.is_ok(), "zs = {zs}, zu = {zu}: {status:?}");
-            let want = reference::accelerations(&rp, zs, zu, zs_dot, zu_dot, zr, zr_dot);
-            // Relative to the larger component (the two are coupled through the mass matrix), and to
-            // 1 m/s^2 at the design state at rest, where both are zero.
-            let scale = want[0].abs().max(want[1].abs()).max(1.0);
-            for i in 0..2 {
-                let e = (qdd[i] - want[i]).abs() / scale;
-                worst = worst.max(e);
-                assert!(e <= 1e-10, "acceleration {i} at zs = {zs}, zu = {zu}: {} vs {}", qdd[i], want[i]);
+    for (name, m) in solvers() {
+        let mut worst = 0f64;
+        for (zs, zs_dot, zu_dot, zr, zr_dot) in MOTIONS {
+            for s in travels(zs) {
+                let zu = zs + s;
+                let (qdd, status) = rhs(&*m, [zs, zu], [zs_dot, zu_dot], zr, zr_dot);
+                assert!(status.is_ok(), "{name}, zs = {zs}, zu = {zu}: {status:?}");
+                let want = reference::accelerations(&rp, zs, zu, zs_dot, zu_dot, zr, zr_dot);
+                // Relative to the larger component (the two are coupled through the mass matrix), and to
+                // 1 m/s^2 at the design state at rest, where both are zero.
+                let scale = want[0].abs().max(want[1].abs()).max(1.0);
+                for i in 0..2 {
+                    let e = (qdd[i] - want[i]).abs() / scale;
+                    worst = worst.max(e);
+                    assert!(e <= 1e-10, "{name}, acceleration {i} at zs = {zs}, zu = {zu}: {} vs {}", qdd[i], want[i]);
+                }
             }
         }
+        eprintln!("{name}: worst relative acceleration difference over |zu - zs| <= 0.12: {worst:.2e}");
     }
-    eprintln!("double wishbone, worst relative acceleration difference over |zu - zs| <= 0.12: {worst:.2e}");
 }
 
 #[test]
 fn the_pose_matches_the_reference_over_the_travel() {
-    let p = double_wishbone::Params::<f64>::default();
-    assert_eq!(double_wishbone::DEPENDENT_NAMES, ["YC", "beta"]);
-    let mut worst = [0f64; 2];
-    for zs in [-0.06, 0.0, 0.05] {
-        for s in travels(zs) {
-            let zu = zs + s;
-            let (pose, status) = double_wishbone::dependents(&p, 0.0, &[zs, zu], &[0.3, -0.4], &[0.0], &[0.0]);
-            assert!(status.is_ok(), "zs = {zs}, zu = {zu}: {status:?}");
-            let (yc, beta) = reference::pose(zs, zu);
-            // Residuals within what the certified contract allows (1e-13 of the pose entries, times the
-            // constraint gradients of about 0.75 m).
-            let r = reference::constraints(&[zs, pose[0], reference::ZC0 + zu, pose[1]]);
-            assert!(r[0].abs() <= 5e-14 && r[1].abs() <= 5e-14, "residuals {r:?} at zs = {zs}, zu = {zu}");
-            worst[0] = worst[0].max((pose[0] - yc).abs());
-            worst[1] = worst[1].max((pose[1] - beta).abs());
+    for (name, m) in solvers() {
+        assert_eq!(m.dependent_names(), ["YC", "beta"]);
+        let mut worst = [0f64; 2];
+        for zs in [-0.06, 0.0, 0.05] {
+            for s in travels(zs) {
+                let zu = zs + s;
+                let (pose, status) = pose(&*m, [zs, zu], [0.3, -0.4]);
+                assert!(status.is_ok(), "{name}, zs = {zs}, zu = {zu}: {status:?}");
+                let (yc, beta) = reference::pose(zs, zu);
+                // Residuals within what the certified contract allows (1e-13 of the pose entries, times
+                // the constraint gradients of about 0.75 m).
+                let r = reference::constraints(&[zs, pose[0], reference::ZC0 + zu, pose[1]]);
+                assert!(r[0].abs() <= 5e-14 && r[1].abs() <= 5e-14, "{name}, residuals {r:?} at zs = {zs}, zu = {zu}");
+                worst[0] = worst[0].max((pose[0] - yc).abs());
+                worst[1] = worst[1].max((pose[1] - beta).abs());
+            }
         }
+        eprintln!("{name}: worst pose difference: YC {:.2e} m, beta {:.2e} rad", worst[0], worst[1]);
+        // The certified contract: 1e-13 relative to each entry's largest magnitude over the domain (YC is
+        // about 0.46 m, |beta| reaches 0.08 rad).
+        assert!(worst[0] <= 1e-13 * 0.46 && worst[1] <= 1e-13 * 0.08, "{name}: {worst:?}");
     }
-    eprintln!("double wishbone, worst pose difference: YC {:.2e} m, beta {:.2e} rad", worst[0], worst[1]);
-    // The certified contract: 1e-13 relative to each entry's largest magnitude over the domain (YC is
-    // about 0.46 m, |beta| reaches 0.08 rad).
-    assert!(worst[0] <= 1e-13 * 0.46 && worst[1] <= 1e-13 * 0.08, "{worst:?}");
 }
 
 #[test]
 fn kinematic_outputs_match_the_reference_over_the_travel() {
-    let p = double_wishbone::Params::<f64>::default();
     let rp = reference::Params::default();
     let names = ["beta", "ytl", "yc_shift", "rc_height", "l", "motion_ratio", "wheel_rate"];
-    let idx = |name: &str| double_wishbone::OUTPUT_NAMES.iter().position(|n| *n == name).expect(name);
-    for zs in [0.0, 0.03] {
-        let mut got = Vec::new();
-        let mut want = Vec::new();
-        for s in travels(zs) {
-            let zu = zs + s;
-            let (out, status) = double_wishbone::outputs(&p, 0.0, &[zs, zu], &[0.0; 2], &[0.0], &[0.0]);
-            assert!(status.is_ok(), "zs = {zs}, zu = {zu}: {status:?}");
-            let o = reference::outputs(&rp, zs, zu);
-            got.push(names.map(|n| out[idx(n)]));
-            want.push([o.beta, o.ytl, o.yc_shift, o.rc_height, o.l, o.motion_ratio, o.wheel_rate]);
-        }
-        // Each output relative to its largest magnitude over the travel: beta, ytl, yc_shift, rc_height
-        // and l cross zero.
-        for (k, name) in names.iter().enumerate() {
-            let scale = want.iter().map(|w| w[k].abs()).fold(0.0, f64::max);
-            for (g, w) in got.iter().zip(&want) {
-                assert!((g[k] - w[k]).abs() <= 1e-10 * scale, "{name} at zs = {zs}: {} vs {}", g[k], w[k]);
+    for (solver, m) in solvers() {
+        assert_eq!(m.info().outputs, names);
+        for zs in [0.0, 0.03] {
+            let mut got = Vec::new();
+            let mut want = Vec::new();
+            for s in travels(zs) {
+                let zu = zs + s;
+                let (out, status) = outputs(&*m, [zs, zu], [0.0; 2], 0.0, 0.0);
+                assert!(status.is_ok(), "{solver}, zs = {zs}, zu = {zu}: {status:?}");
+                let o = reference::outputs(&rp, zs, zu);
+                got.push(out);
+                want.push([o.beta, o.ytl, o.yc_shift, o.rc_height, o.l, o.motion_ratio, o.wheel_rate]);
+            }
+            // Each output relative to its largest magnitude over the travel: beta, ytl, yc_shift,
+            // rc_height and l cross zero.
+            for (k, name) in names.iter().enumerate() {
+                let scale = want.iter().map(|w| w[k].abs()).fold(0.0, f64::max);
+                for (g, w) in got.iter().zip(&want) {
+                    assert!(
+                        (g[k] - w[k]).abs() <= 1e-10 * scale,
+                        "{solver}, {name} at zs = {zs}: {} vs {}",
+                        g[k],
+                        w[k]
+                    );
+                }
             }
         }
     }
-    // The design values quoted in tests/common/wishbone.rs.
+    // The design values quoted in docs/double-wishbone.md and tests/common/wishbone.rs.
     let o = reference::outputs(&rp, 0.0, 0.0);
     assert!((o.motion_ratio + 0.667).abs() < 1e-3 && (o.wheel_rate - 16907.0).abs() < 1.0, "{o:?}");
     assert!((o.rc_height - 0.1317).abs() < 1e-4, "{o:?}");
@@ -390,44 +469,119 @@ fn kinematic_outputs_match_the_reference_over_the_travel() {
 
 #[test]
 fn states_inside_the_travel_are_ok_and_outside_are_out_of_domain() {
-    let p = double_wishbone::Params::<f64>::default();
     let qd = [0.2, -0.5];
-    for (zs, zu) in [(0.0, 0.12), (0.0, -0.12), (0.05, 0.16), (-0.07, -0.18), (0.1, 0.1)] {
-        let (_, status) = double_wishbone::rhs(&p, 0.0, &[zs, zu], &qd, &[0.0], &[0.0]);
-        assert!(status.is_ok(), "zs = {zs}, zu = {zu}: {status:?}");
-    }
-    for (zs, zu) in [(0.0, 0.13), (0.0, -0.13), (0.05, 0.18), (-0.02, -0.16), (0.3, 0.0), (0.0, 0.5)] {
-        let (_, status) = double_wishbone::rhs(&p, 0.0, &[zs, zu], &qd, &[0.0], &[0.0]);
-        assert!(status.contains(Status::OUT_OF_DOMAIN), "rhs at zs = {zs}, zu = {zu}: {status:?}");
-        let (_, status) = double_wishbone::dependents(&p, 0.0, &[zs, zu], &qd, &[0.0], &[0.0]);
-        assert!(status.contains(Status::OUT_OF_DOMAIN), "dependents at zs = {zs}, zu = {zu}: {status:?}");
-        let (_, status) = double_wishbone::outputs(&p, 0.0, &[zs, zu], &qd, &[0.0], &[0.0]);
-        assert!(status.contains(Status::OUT_OF_DOMAIN), "outputs at zs = {zs}, zu = {zu}: {status:?}");
+    for (name, m) in solvers() {
+        for (zs, zu) in [(0.0, 0.12), (0.0, -0.12), (0.05, 0.16), (-0.07, -0.18), (0.1, 0.1)] {
+            let (_, status) = rhs(&*m, [zs, zu], qd, 0.0, 0.0);
+            assert!(status.is_ok(), "{name}, zs = {zs}, zu = {zu}: {status:?}");
+        }
+        for (zs, zu) in [(0.0, 0.13), (0.0, -0.13), (0.05, 0.18), (-0.02, -0.16), (0.3, 0.0), (0.0, 0.5)] {
+            let (_, status) = rhs(&*m, [zs, zu], qd, 0.0, 0.0);
+            assert!(status.contains(Status::OUT_OF_DOMAIN), "{name}, rhs at zs = {zs}, zu = {zu}: {status:?}");
+            let (_, status) = pose(&*m, [zs, zu], qd);
+            assert!(status.contains(Status::OUT_OF_DOMAIN), "{name}, dependents at zs = {zs}, zu = {zu}: {status:?}");
+            let (_, status) = outputs(&*m, [zs, zu], qd, 0.0, 0.0);
+            assert!(status.contains(Status::OUT_OF_DOMAIN), "{name}, outputs at zs = {zs}, zu = {zu}: {status:?}");
+        }
     }
 }
 
 #[test]
-fn the_interpreter_agrees_with_the_emitted_solver() {
-    let c = mechgen::codegen::compile_file(DOUBLE_WISHBONE, "double_wishbone.mech").expect("the declaration compiles");
-    let params: Vec<f64> = c.mechanism.params.iter().map(|p| p.default).collect();
-    let g = c.groupings_of(&params);
-    let p = double_wishbone::Params::<f64>::default();
+fn the_interpreter_agrees_with_the_emitted_solvers() {
+    let [(_, ours), (_, shipped)] = solvers();
+    let shipped_text = include_str!("../generated/models/double_wishbone.mech");
+    let declarations = [
+        (DOUBLE_WISHBONE, "double_wishbone.mech", ours),
+        (shipped_text, "generated/models/double_wishbone.mech", shipped),
+    ];
     let close = |a: f64, b: f64, floor: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(floor);
-    for (zs, zs_dot, zu_dot, zr, zr_dot) in MOTIONS {
-        for s in travels(zs).step_by(4) {
-            let (q, qd, u, ud) = ([zs, zs + s], [zs_dot, zu_dot], [zr], [zr_dot]);
-            let vals = c.eval(&params, &g, 0.0, &q, &qd, &u, &ud);
-            let get = |n: &str| vals.iter().find(|(k, _)| k == n).unwrap_or_else(|| panic!("no {n}")).1;
-            let (qdd, _) = double_wishbone::rhs(&p, 0.0, &q, &qd, &u, &ud);
-            assert!(close(get("acc:zs"), qdd[0], 1.0) && close(get("acc:zu"), qdd[1], 1.0), "at {q:?}");
-            let (pose, _) = double_wishbone::dependents(&p, 0.0, &q, &qd, &u, &ud);
-            for (i, name) in double_wishbone::DEPENDENT_NAMES.iter().enumerate() {
-                assert!(close(get(&format!("dep:{name}")), pose[i], 1e-3), "{name} at {q:?}");
-            }
-            let (out, _) = double_wishbone::outputs(&p, 0.0, &q, &qd, &u, &ud);
-            for (i, name) in double_wishbone::OUTPUT_NAMES.iter().enumerate() {
-                assert!(close(get(&format!("out:{name}")), out[i], 1e-3), "{name} at {q:?}");
+    for (text, origin, m) in declarations {
+        let c = mechgen::codegen::compile_file(text, origin).expect("the declaration compiles");
+        let params: Vec<f64> = c.mechanism.params.iter().map(|p| p.default).collect();
+        let g = c.groupings_of(&params);
+        for (zs, zs_dot, zu_dot, zr, zr_dot) in MOTIONS {
+            for s in travels(zs).step_by(4) {
+                let (q, qd) = ([zs, zs + s], [zs_dot, zu_dot]);
+                let vals = c.eval(&params, &g, 0.0, &q, &qd, &[zr], &[zr_dot]);
+                let get = |n: &str| vals.iter().find(|(k, _)| k == n).unwrap_or_else(|| panic!("no {n}")).1;
+                let (qdd, _) = rhs(&*m, q, qd, zr, zr_dot);
+                assert!(close(get("acc:zs"), qdd[0], 1.0) && close(get("acc:zu"), qdd[1], 1.0), "{origin} at {q:?}");
+                let (pose, _) = pose(&*m, q, qd);
+                for (i, name) in m.dependent_names().iter().enumerate() {
+                    assert!(close(get(&format!("dep:{name}")), pose[i], 1e-3), "{origin}: {name} at {q:?}");
+                }
+                let (out, _) = outputs(&*m, q, qd, zr, zr_dot);
+                for (i, name) in m.info().outputs.iter().enumerate() {
+                    assert!(close(get(&format!("out:{name}")), out[i], 1e-3), "{origin}: {name} at {q:?}");
+                }
             }
         }
+    }
+}
+
+/// One classic RK4 step of `h` from `(t, x)` for the reference, `x = (zs, zu, zs_dot, zu_dot)`, driven
+/// by the paper road written out in tests/common/multibody.rs.
+fn reference_rk4_step(p: &reference::Params, t: f64, h: f64, x: [f64; 4]) -> [f64; 4] {
+    let f = |t: f64, x: [f64; 4]| {
+        let (zr, zr_dot) = paper_road(t);
+        let a = reference::accelerations(p, x[0], x[1], x[2], x[3], zr, zr_dot);
+        [x[2], x[3], a[0], a[1]]
+    };
+    let ahead = |k: [f64; 4], c: f64| -> [f64; 4] { std::array::from_fn(|i| x[i] + c * k[i]) };
+    let k1 = f(t, x);
+    let k2 = f(t + h / 2.0, ahead(k1, h / 2.0));
+    let k3 = f(t + h / 2.0, ahead(k2, h / 2.0));
+    let k4 = f(t + h, ahead(k3, h));
+    std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+}
+
+#[test]
+fn the_paper_road_run_matches_the_reference_with_the_same_integrator() {
+    // Both integrated by classic RK4 with dt = 1 ms over 0-50 s from rest at the design state, the
+    // solvers by the runtime's driver (`mechgen simulate --model double-wishbone --dt 0.001`), the
+    // reference by the loop below on the same grid `t_k = k dt`: with the same method and step, the
+    // difference is that of the two models, not an integration error (RK4 at 1 ms is itself about
+    // 1e-7 m from the exact trajectory in zu). The requirement is 1e-8 m; the models agree to a few
+    // 1e-15 m, and the bound below leaves room for rounding on other platforms only.
+    let dt = 1e-3;
+    let t_end = 50.0;
+    let roads = [road::parse("paper").expect("the paper road")];
+    let opts = SimOptions { t0: 0.0, t_end, method: Method::Rk4 { dt }, output_interval: dt, ..SimOptions::default() };
+    let rp = reference::Params::default();
+    let steps = 50_000;
+    let mut reference_run = Vec::with_capacity(steps + 1);
+    let mut x = [0.0; 4];
+    reference_run.push(x);
+    for k in 0..steps {
+        let (t, t_next) = (k as f64 * dt, if k + 1 == steps { t_end } else { (k + 1) as f64 * dt });
+        x = reference_rk4_step(&rp, t, t_next - t, x);
+        reference_run.push(x);
+    }
+    for (name, m) in solvers() {
+        let run = m.simulate(&[&roads[0]], &[0.0; 4], &opts).expect("the run stays inside the travel");
+        let (t, zs, zu) = (run.column("t", 0).unwrap(), run.column("zs", 0).unwrap(), run.column("zu", 0).unwrap());
+        assert_eq!(t.len(), steps + 1, "{name}");
+        let mut worst = [0f64; 2];
+        for (k, want) in reference_run.iter().enumerate() {
+            assert!((t[k] - k as f64 * dt).abs() <= 1e-9, "{name}: record {k} at t = {}", t[k]);
+            worst[0] = worst[0].max((zs[k] - want[0]).abs());
+            worst[1] = worst[1].max((zu[k] - want[1]).abs());
+        }
+        eprintln!(
+            "{name}, paper road, rk4 1 ms, 0-50 s: max |dzs| = {:.2e} m, max |dzu| = {:.2e} m",
+            worst[0], worst[1]
+        );
+        assert!(worst[0] <= 1e-10 && worst[1] <= 1e-10, "{name}: {worst:?}");
+        // The figures quoted in docs/double-wishbone.md: the body overshoots the 50 mm step to 76.4 mm
+        // and settles on it, every spring back at its design length.
+        let peak = zs.iter().copied().fold(f64::MIN, f64::max);
+        assert!((peak - 0.076405).abs() < 1e-5, "{name}: peak zs {peak}");
+        let at_30 = 30_000;
+        assert!(
+            (zs[at_30] - 0.05).abs() < 1e-9 && (zu[at_30] - 0.05).abs() < 1e-9,
+            "{name}: {} {}",
+            zs[at_30],
+            zu[at_30]
+        );
     }
 }
