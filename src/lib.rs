@@ -39,7 +39,8 @@
 //! assert!((x.last().unwrap() - 0.01).abs() < 1e-4); // settled on the raised base
 //! ```
 //!
-//! The shipped McPherson models live in [`models`]; the command-line tool `mechgen` simulates them.
+//! The shipped models (the McPherson models and the double wishbone, docs/double-wishbone.md) live in
+//! [`models`]; the command-line tool `mechgen` simulates them.
 
 pub use mechgen_codegen as codegen;
 pub use mechgen_generated as models;
