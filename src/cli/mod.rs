@@ -13,6 +13,7 @@ pub mod interrupt;
 pub mod models;
 pub mod modes;
 pub mod montecarlo;
+pub mod response;
 pub mod simulate;
 pub mod sweep;
 
@@ -56,6 +57,8 @@ pub enum Command {
     Montecarlo(montecarlo::Args),
     /// Static equilibrium and modes: natural frequencies, damping ratios and shapes, from the exact Jacobians.
     Modes(modes::Args),
+    /// Frequency responses from the road to body acceleration, tyre load and suspension travel (linearised).
+    Response(response::Args),
     /// Measure a model here: ns per rhs and per RK4 step, batch throughput on one and on all cores.
     Bench(bench::Args),
 }
@@ -71,6 +74,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Generate(args) => generate::run(&args),
         Command::Montecarlo(args) => montecarlo::run(&args),
         Command::Modes(args) => modes::run(&args),
+        Command::Response(args) => response::run(&args),
         Command::Bench(args) => bench::run(&args),
     }
 }
