@@ -14,6 +14,7 @@ use super::limits::MAX_SWEEP_POINTS;
 use super::output::{self, Outputs};
 use super::plot::{self, Figure, PALETTE, Panel, Series};
 use super::simulate::apply_params;
+use super::units;
 
 /// Arguments of `mechgen response`.
 #[derive(Debug, clap::Args)]
@@ -176,10 +177,10 @@ fn response_table(names: &[&str], freqs: &[f64], curves: &[Vec<QuarterCarRespons
 
 /// The transmissibility plot: one panel per response, gains against frequency on log axes.
 fn response_figure(names: &[&str], freqs: &[f64], curves: &[Vec<QuarterCarResponse>]) -> Figure {
-    let title = format!("Frequency response to road displacement: {}", names.join(" vs "));
-    let mut figure = Figure::new(title, 1, (900, 330), Vec::new());
+    let mut figure = Figure::new("Frequency response to road displacement (linearised)", 1, (900, 330), Vec::new());
     for (k, (_, label, unit)) in RESPONSES.iter().enumerate() {
-        let mut panel = Panel::new("frequency [Hz]", format!("{label} [{unit}]"));
+        let mut panel = Panel::new(units::axis("Frequency", "Hz"), units::axis(label, unit));
+        (panel.log_x, panel.log_y) = (true, true);
         for (i, (name, curve)) in names.iter().zip(curves).enumerate() {
             let gains: Vec<f64> = curve.iter().map(|r| value(r, k).norm()).collect();
             panel.series.push(Series::line(*name, freqs.to_vec(), gains, PALETTE[i % PALETTE.len()]));

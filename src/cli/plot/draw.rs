@@ -9,7 +9,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::{FONT, Figure, Legend, Mark, Panel, Series, padded};
+use super::{FONT, Figure, Legend, Mark, Panel, Series, log, padded};
 
 /// Most points drawn per series; longer series are thinned keeping each bucket's extremes.
 const MAX_DRAWN_POINTS: usize = 4000;
@@ -72,7 +72,7 @@ pub(super) fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, figure: &F
     let cols = figure.columns();
     let rows = figure.panels.len().div_ceil(cols);
     // One width of the tick-label area for all panels, so that stacked panels line up.
-    let y_area = figure.panels.iter().map(|p| y_label_width(p.y_range_or_fit())).max().unwrap_or(40);
+    let y_area = figure.panels.iter().map(y_label_width).max().unwrap_or(40);
     if rows > 0 {
         for (row, area) in figure.panels.chunks(cols).zip(body.split_evenly((rows, 1))) {
             for (cell, panel) in area.split_evenly((1, row.len())).iter().zip(row) {
@@ -89,10 +89,18 @@ fn draw_panel<DB: DrawingBackend>(
     bitmap: bool,
     y_area: u32,
 ) -> DrawResult<DB> {
+    // Logarithmic axes are drawn as linear ones over the logarithms.
+    let in_decades;
+    let panel = if panel.log_x || panel.log_y {
+        in_decades = log::in_decades(panel);
+        &in_decades
+    } else {
+        panel
+    };
     let x_range = panel.x_range.or_else(|| panel.data_range(true)).map_or((0.0, 1.0), |r| padded(r, 0.0));
     let y_range = panel.y_range_or_fit();
-    let x_fmt = tick_formatter(x_range, X_LABELS);
-    let y_fmt = tick_formatter(y_range, Y_LABELS);
+    let (x_fmt, x_labels) = axis_ticks(x_range, X_LABELS, panel.log_x);
+    let (y_fmt, y_labels) = axis_ticks(y_range, Y_LABELS, panel.log_y);
     let mut builder = ChartBuilder::on(area);
     builder.margin_top(6).margin_bottom(8).margin_left(10).margin_right(24);
     builder.x_label_area_size(54).y_label_area_size(y_area);
@@ -106,14 +114,28 @@ fn draw_panel<DB: DrawingBackend>(
         .y_desc(panel.y_label.as_str())
         .axis_desc_style((FONT, 17))
         .label_style((FONT, 14))
-        .x_labels(X_LABELS)
-        .y_labels(Y_LABELS)
+        .x_labels(x_labels)
+        .y_labels(y_labels)
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
         .bold_line_style(BLACK.mix(0.12))
         .light_line_style(BLACK.mix(0.04))
+        .x_max_light_lines(if panel.log_x { 0 } else { 10 })
+        .y_max_light_lines(if panel.log_y { 0 } else { 10 })
         .axis_style(BLACK.mix(0.7))
         .draw()?;
+    // A logarithmic axis has its grid at 2 to 9 times each decade.
+    let minor = ShapeStyle { color: BLACK.mix(0.06), filled: false, stroke_width: 1 };
+    if panel.log_x {
+        let lines =
+            log::minor_lines(x_range).into_iter().map(|x| PathElement::new([(x, y_range.0), (x, y_range.1)], minor));
+        chart.draw_series(lines)?;
+    }
+    if panel.log_y {
+        let lines =
+            log::minor_lines(y_range).into_iter().map(|y| PathElement::new([(x_range.0, y), (x_range.1, y)], minor));
+        chart.draw_series(lines)?;
+    }
     let mut labelled = false;
     let (width_px, height_px) = chart.plotting_area().dim_in_pixel();
     let pixel =
@@ -322,11 +344,25 @@ fn tick_step((lo, hi): (f64, f64), max_points: usize) -> f64 {
     scale
 }
 
-/// The width of the area for the vertical axis's description and tick labels over `range`.
-fn y_label_width(range: (f64, f64)) -> u32 {
-    let fmt = tick_formatter(range, Y_LABELS);
+/// The width of the area for the description and tick labels of `panel`'s vertical axis.
+fn y_label_width(panel: &Panel) -> u32 {
+    let range = if panel.log_y { log::in_decades(panel).y_range_or_fit() } else { panel.y_range_or_fit() };
+    let (fmt, _) = axis_ticks(range, Y_LABELS, panel.log_y);
     let longest = [range.0, range.1, 0.5 * (range.0 + range.1)].iter().map(|v| fmt(v).len()).max().unwrap_or(4);
     40 + 9 * longest as u32
+}
+
+/// A tick label of an axis, from the tick's position.
+type TickLabel = Box<dyn Fn(&f64) -> String>;
+
+/// The tick labels of an axis over `range` and how many it asks for: by [`tick_formatter`], or in
+/// decades on a logarithmic axis.
+fn axis_ticks(range: (f64, f64), labels: usize, logarithmic: bool) -> (TickLabel, usize) {
+    if logarithmic {
+        (Box::new(|v: &f64| log::label(*v)), log::labels(range, labels))
+    } else {
+        (Box::new(tick_formatter(range, labels)), labels)
+    }
 }
 
 /// Pixel offsets of the 1 px lines that together draw a line `width` px wide (a cross around the

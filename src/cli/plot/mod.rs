@@ -21,6 +21,7 @@ use super::CliError;
 use super::output::Output;
 
 mod draw;
+mod log;
 mod ranges;
 
 pub use ranges::{constant_value, finite_range, padded, robust_range};
@@ -155,6 +156,10 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// Legend position.
     pub legend: Legend,
+    /// A logarithmic horizontal axis (values that are not positive are left out).
+    pub log_x: bool,
+    /// A logarithmic vertical axis (values that are not positive are left out).
+    pub log_y: bool,
 }
 
 impl Panel {
@@ -168,6 +173,8 @@ impl Panel {
             y_range: None,
             series: Vec::new(),
             legend: Legend::Auto,
+            log_x: false,
+            log_y: false,
         }
     }
 
