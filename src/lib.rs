@@ -48,4 +48,5 @@ pub use mechgen_macros::mechanism;
 pub use mechgen_runtime as runtime;
 
 pub mod analysis;
+pub mod bench;
 pub mod registry;

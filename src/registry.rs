@@ -18,7 +18,7 @@
 //!
 //! Each entry also holds monomorphic entry points instantiated for its concrete type: a Monte-Carlo
 //! batch ([`ModelEntry::run_batch`], in `f64`, `f64x4` or `f64x8` lanes) and the measurements of
-//! `mechgen bench` ([`ModelEntry::bench`]); neither makes a dynamic call per step.
+//! `mechgen bench` ([`ModelEntry::bench`], see [`crate::bench`]); neither makes a dynamic call per step.
 //!
 //! ```
 //! use mechgen::registry;
@@ -33,18 +33,16 @@
 use core::cell::Cell;
 use core::fmt;
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use mechgen_generated::{double_wishbone, mcpherson_exact, mcpherson_paper, mcpherson_variant};
-use mechgen_runtime::batch::{
-    self, BatchError, BatchOptions, BatchOutput, Iso8608Roads, MetricSet, SameRoad, StudyRoads,
-};
+use mechgen_runtime::batch::{self, BatchError, BatchOptions, BatchOutput, StudyRoads};
 use mechgen_runtime::models::QuarterCar;
-use mechgen_runtime::road::{Iso8608, Iso8608Class, Iso8608Options, Road};
-use mechgen_runtime::{
-    MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory,
-};
+use mechgen_runtime::road::Road;
+use mechgen_runtime::{Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory};
 use wide::{f64x4, f64x8};
+
+use crate::bench::{BenchOptions, BenchReport, bench_model};
 
 /// How often (in evaluations of the accelerations) an observed run reports its time.
 const OBSERVE_EVERY: u32 = 512;
@@ -367,21 +365,56 @@ impl std::error::Error for UnknownParameter {}
 pub trait Family: Model<f64> + Clone + Default + Send + Sync + 'static {
     /// The same model computing in scalar `S` (one parameter set per lane).
     type At<S: Scalar + Send + Sync>: Model<S> + Clone + Default + Send + Sync;
+
+    /// ns per call of the emitted `rhs` on arrays over `states` (`[q, qd, u, ud]` each), the minimum
+    /// over passes within `budget`; `None` for a hand-written model without one.
+    fn rhs_bare_ns(&self, states: &[f64], budget: Duration) -> Option<f64> {
+        let _ = (states, budget);
+        None
+    }
 }
 
+/// The [`Family`] of an emitted solver's module: its `Params` at every scalar and its bare `rhs`.
 macro_rules! family {
-    ($($name:ident)::+) => {
-        impl Family for $($name)::+<f64> {
-            type At<S: Scalar + Send + Sync> = $($name)::+<S>;
+    ($module:ident) => {
+        impl Family for $module::Params<f64> {
+            type At<S: Scalar + Send + Sync> = $module::Params<S>;
+
+            fn rhs_bare_ns(&self, states: &[f64], budget: Duration) -> Option<f64> {
+                // The states as the emitted arrays, built before the clock starts.
+                let mut prepared: Vec<($module::State<f64>, $module::Input<f64>)> = Vec::new();
+                let (n, m) = ($module::State::<f64>::default().q.len(), $module::Input::<f64>::default().u.len());
+                for s in states.chunks_exact(2 * (n + m)) {
+                    let (mut x, mut i) = ($module::State::<f64>::default(), $module::Input::<f64>::default());
+                    x.q.copy_from_slice(&s[..n]);
+                    x.qd.copy_from_slice(&s[n..2 * n]);
+                    i.u.copy_from_slice(&s[2 * n..2 * n + m]);
+                    i.ud.copy_from_slice(&s[2 * n + m..]);
+                    prepared.push((x, i));
+                }
+                let ns = crate::bench::min_ns_per_op(prepared.len(), budget, 3, || {
+                    let p = black_box(self);
+                    let mut acc = 0.0;
+                    for (x, i) in black_box(&prepared[..]) {
+                        let (a, status) = $module::rhs(p, 0.0, &x.q, &x.qd, &i.u, &i.ud);
+                        acc += a[0] + f64::from(status.is_ok());
+                    }
+                    black_box(acc);
+                });
+                Some(ns)
+            }
         }
     };
 }
 
-family!(mcpherson_exact::Params);
-family!(mcpherson_variant::Params);
-family!(mcpherson_paper::Params);
-family!(double_wishbone::Params);
-family!(QuarterCar);
+family!(mcpherson_exact);
+family!(mcpherson_variant);
+family!(mcpherson_paper);
+family!(double_wishbone);
+
+impl Family for QuarterCar<f64> {
+    type At<S: Scalar + Send + Sync> = QuarterCar<S>;
+}
 
 /// Why a study or a benchmark through the registry did not run.
 #[derive(Clone, Debug, PartialEq)]
@@ -432,7 +465,7 @@ impl fmt::Debug for Study<'_> {
     }
 }
 
-fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, BatchError> {
+pub(crate) fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, BatchError> {
     match study.lanes {
         1 => run_study_in::<f64, F::At<f64>>(study),
         4 => run_study_in::<f64x4, F::At<f64x4>>(study),
@@ -453,206 +486,6 @@ where
         model.set_param(i, S::splat(v));
     }
     batch::run(&model, study.vary, study.roads, &study.options, study.progress)
-}
-
-/// What `mechgen bench` measures (see [`ModelEntry::bench`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BenchReport {
-    /// ns per [`Model::accelerations`] call on `f64` over 4096 fixed states (minimum over repetitions).
-    pub rhs_ns: f64,
-    /// ns per fused [`Model::step_rk4`] of one `f64` sample, road evaluation included (minimum).
-    pub rk4_step_ns: f64,
-    /// Sample-steps per second of a batch on one thread.
-    pub batch_sample_steps_per_s_1t: f64,
-    /// Sample-steps per second of the same batch on every core.
-    pub batch_sample_steps_per_s: f64,
-    /// The lane width the batches ran in (the fastest of [`LANE_WIDTHS`] in a probe).
-    pub lanes: usize,
-    /// Threads of the all-core batch.
-    pub threads: usize,
-    /// Sample-steps per second of the probe for each of [`LANE_WIDTHS`] (one thread, one shared road).
-    pub probe: [f64; 3],
-    /// Samples and steps per sample of the measured batches.
-    pub batch: (usize, u64),
-}
-
-/// How much `mechgen bench` runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct BenchOptions {
-    /// A small version of every measurement (for tests: well under a second).
-    pub quick: bool,
-}
-
-/// Deterministic states for the rhs benchmark: `n` coordinates in ±0.08 m with |q| >= 1 mm (where the
-/// printed paper formulas are defined), velocities in ±1 m/s, road heights in ±0.05 m and road
-/// velocities in ±1 m/s, from a SplitMix64 stream. Each state is `[q, qd, u, ud]`.
-pub fn bench_states(n: usize, m: usize, count: usize) -> Vec<f64> {
-    let mut rng = batch::SampleRng::new(0x5eed, 0, 0);
-    let mut out = Vec::with_capacity(count * 2 * (n + m));
-    for _ in 0..count {
-        for _ in 0..n {
-            let magnitude = 0.001 + 0.079 * rng.uniform();
-            out.push(if rng.uniform() < 0.5 { -magnitude } else { magnitude });
-        }
-        out.extend((0..n).map(|_| 2.0 * rng.uniform() - 1.0));
-        out.extend((0..m).map(|_| 0.1 * rng.uniform() - 0.05));
-        out.extend((0..m).map(|_| 2.0 * rng.uniform() - 1.0));
-    }
-    out
-}
-
-/// Repeats `pass` (which does `per_pass` operations) until `budget` has elapsed (and at least
-/// `min_passes` times), and returns the minimum time per operation in ns: the least disturbed pass on
-/// a shared machine.
-fn min_ns_per_op(per_pass: usize, budget: Duration, min_passes: usize, mut pass: impl FnMut()) -> f64 {
-    let started = Instant::now();
-    let mut best = f64::INFINITY;
-    let mut passes = 0;
-    while passes < min_passes || started.elapsed() < budget {
-        let t = Instant::now();
-        pass();
-        best = best.min(t.elapsed().as_secs_f64() * 1e9 / per_pass as f64);
-        passes += 1;
-    }
-    best
-}
-
-/// The ISO 8608 road of the benchmarks: class C at 20 m/s.
-fn bench_road() -> Result<Iso8608, BatchError> {
-    let mut options = Iso8608Options::new(Iso8608Class::C, 20.0);
-    options.seed = 1;
-    Iso8608::new(options).map_err(|source| BatchError::Road { sample: 0, source })
-}
-
-fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchReport, BatchError> {
-    let quick = options.quick;
-    let info = F::INFO;
-    let (n, m) = (info.coordinates.len(), info.inputs.len());
-    if n > MAX_STEP_COORDINATES || m > MAX_INPUTS {
-        return Err(BatchError::TooManyCoordinates { coordinates: n });
-    }
-    let model = F::default();
-
-    // rhs: Model::accelerations over 4096 fixed states.
-    let states = bench_states(n, m, 4096);
-    let width = 2 * (n + m);
-    let budget = Duration::from_millis(if quick { 20 } else { 1000 });
-    let rhs_ns = min_ns_per_op(4096, budget, 3, || {
-        let mut qdd = [0.0; MAX_STEP_COORDINATES];
-        let mut acc = 0.0;
-        let model = black_box(&model);
-        for s in black_box(&states[..]).chunks_exact(width) {
-            let (q, rest) = s.split_at(n);
-            let (qd, rest) = rest.split_at(n);
-            let (u, ud) = rest.split_at(m);
-            let status = Model::<f64>::accelerations(model, 0.0, q, qd, u, ud, &mut qdd[..n]);
-            acc += qdd[0] + f64::from(status.is_ok());
-        }
-        black_box(acc);
-    });
-
-    // One scalar sample: fused step plus the road at t + dt/2 and t + dt, 10 s at 1 ms.
-    let road = bench_road()?;
-    let steps = if quick { 1000 } else { 10_000 };
-    let dt = 1e-3;
-    let rk4_step_ns = min_ns_per_op(steps, budget, 3, || {
-        let mut q = [0.0; MAX_STEP_COORDINATES];
-        let mut qd = [0.0; MAX_STEP_COORDINATES];
-        let mut u = [[0.0; MAX_INPUTS]; 3];
-        let mut ud = [[0.0; MAX_INPUTS]; 3];
-        let road = black_box(&road);
-        let model = black_box(&model);
-        // Every input sees the road (the shipped models have one); the end inputs of a step are the
-        // start inputs of the next, as in a batch.
-        let set = |u: &mut [f64], ud: &mut [f64], (z, dz): (f64, f64)| {
-            u[..m].fill(z);
-            ud[..m].fill(dz);
-        };
-        set(&mut u[2], &mut ud[2], road.eval(0.0));
-        let mut ok = true;
-        for k in 0..steps {
-            let t = k as f64 * dt;
-            (u[0], ud[0]) = (u[2], ud[2]);
-            set(&mut u[1], &mut ud[1], road.eval(t + 0.5 * dt));
-            set(&mut u[2], &mut ud[2], road.eval((k + 1) as f64 * dt));
-            let status = Model::<f64>::step_rk4(
-                model,
-                t,
-                dt,
-                &mut q[..n],
-                &mut qd[..n],
-                [&u[0][..m], &u[1][..m], &u[2][..m]],
-                [&ud[0][..m], &ud[1][..m], &ud[2][..m]],
-            );
-            ok &= status.is_ok();
-        }
-        black_box((q, qd, ok));
-    });
-
-    // Batches: probe the lane widths on one thread with one shared road, then run the study.
-    let values: Vec<f64> = (0..info.parameters.len()).map(|i| Model::<f64>::param(&model, i)).collect();
-    let metrics = MetricSet::available(info);
-    let no_variation = |_: usize, _: &mut [f64]| {};
-    let shared = StudyRoads::Same(SameRoad(Box::new(bench_road()?)));
-    let probe_options = BatchOptions {
-        samples: if quick { 16 } else { 64 },
-        t_end: if quick { 0.2 } else { 2.0 },
-        dt,
-        metrics,
-        threads: 1,
-        chunk: 64,
-        ..BatchOptions::default()
-    };
-    let mut probe = [0.0; 3];
-    for (rate, lanes) in probe.iter_mut().zip(LANE_WIDTHS) {
-        let study = Study {
-            values: &values,
-            vary: &no_variation,
-            roads: &shared,
-            options: probe_options,
-            lanes,
-            progress: None,
-        };
-        let started = Instant::now();
-        let out = run_study::<F>(&study)?;
-        *rate = (out.samples.len() as u64 * out.steps) as f64 / started.elapsed().as_secs_f64();
-    }
-    // The widest lanes within 3 % of the fastest: wider vectors give the same numbers and pay off on
-    // machines with wider registers.
-    let fastest = probe.iter().copied().fold(0.0, f64::max);
-    let best = (0..3).rev().find(|&i| probe[i] >= 0.97 * fastest).unwrap_or(0);
-    let lanes = LANE_WIDTHS[best];
-
-    let roads = StudyRoads::Iso8608(Iso8608Roads { options: Iso8608Options::new(Iso8608Class::C, 20.0), seed: 1 });
-    let batch_options = BatchOptions {
-        samples: if quick { 32 } else { 1024 },
-        t_end: if quick { 0.2 } else { 10.0 },
-        dt,
-        metrics,
-        threads: 1,
-        chunk: 64,
-        ..BatchOptions::default()
-    };
-    let rate = |threads: usize| -> Result<(f64, usize), BatchError> {
-        let options = BatchOptions { threads, ..batch_options };
-        let study = Study { values: &values, vary: &no_variation, roads: &roads, options, lanes, progress: None };
-        let started = Instant::now();
-        let out = black_box(run_study::<F>(&study)?);
-        let work = (out.samples.len() as u64 * out.steps) as f64;
-        Ok((work / started.elapsed().as_secs_f64(), out.threads))
-    };
-    let (batch_sample_steps_per_s_1t, _) = rate(1)?;
-    let (batch_sample_steps_per_s, threads) = rate(0)?;
-    Ok(BenchReport {
-        rhs_ns,
-        rk4_step_ns,
-        batch_sample_steps_per_s_1t,
-        batch_sample_steps_per_s,
-        lanes,
-        threads,
-        probe,
-        batch: (batch_options.samples, batch_options.steps()),
-    })
 }
 
 #[cfg(test)]

@@ -585,7 +585,7 @@ fn montecarlo_lists_failed_samples_and_exits_with_status_1() {
 }
 
 #[test]
-fn bench_json_is_one_object_with_the_four_figures() {
+fn bench_json_is_one_object_with_the_figures_and_the_job() {
     let dir = tempdir();
     let d = dir.path();
     let out = ok(d, &["bench", "--model", "mcpherson-paper", "--json", "--quick"]);
@@ -594,14 +594,49 @@ fn bench_json_is_one_object_with_the_four_figures() {
     let object = v.as_object().unwrap();
     let mut keys: Vec<&str> = object.keys().map(String::as_str).collect();
     keys.sort_unstable();
-    assert_eq!(keys, ["batch_sample_steps_per_s", "batch_sample_steps_per_s_1t", "rhs_ns", "rk4_step_ns"]);
-    for (k, value) in object {
+    assert_eq!(
+        keys,
+        [
+            "batch_sample_steps_per_s",
+            "batch_sample_steps_per_s_1t",
+            "job",
+            "lanes",
+            "rhs_bare_ns",
+            "rhs_ns",
+            "rk4_step_ns",
+            "rk4_step_road_ns",
+            "threads"
+        ]
+    );
+    for (k, value) in object.iter().filter(|(k, _)| k.ends_with("_ns") || k.ends_with("_per_s") || k.ends_with("_1t")) {
         let x = value.as_f64().unwrap_or_else(|| panic!("{k} is not a number"));
         assert!(x.is_finite() && x > 0.0, "{k} = {x}");
     }
+    assert_eq!(v["job"]["name"], "step");
+    let description = v["job"]["description"].as_str().unwrap();
+    assert!(description.contains("ms, mu, ks, bs, kt, ktl, bt uniform within +-10 %"), "{description}");
+    assert!(description.contains("step:t0=1,t1=1.01,h=0.05+step:t0=6,t1=6.01,h=-0.05"), "{description}");
+    // A hand-written model has no bare rhs; the iso job; a changed job says so.
+    let out = ok(d, &["bench", "--model", "quarter-car-linear", "--json", "--quick", "--job", "iso", "--lanes", "4"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v["rhs_bare_ns"].is_null());
+    assert_eq!(v["job"]["name"], "iso");
+    assert_eq!(v["lanes"], 4);
+    let out = ok(d, &["bench", "--model", "mcpherson-paper", "--json", "--quick", "--road", "sine:amp=0.01,freq=2"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["job"]["name"], "step*");
+    assert!(v["job"]["description"].as_str().unwrap().ends_with("[changed: road sine:amp=0.01,freq=2]"));
     let table = ok(d, &["bench", "--model", "quarter-car-linear", "--quick"]);
-    assert!(table.starts_with("quarter-car-linear:") && table.contains("rk4_step_ns"), "{table}");
+    assert!(table.starts_with("quarter-car-linear:") && table.contains("rk4_step_road_ns"), "{table}");
     fails(d, 2, &["bench", "--model", "nope"], "unknown model `nope`", &[]);
+    fails(d, 2, &["bench", "--model", "mcpherson-paper", "--job", "ramp"], "known: step, iso", &[]);
+    fails(d, 2, &["bench", "--model", "mcpherson-paper", "--lanes", "3"], "--lanes must be 1, 4 or 8", &[]);
+    fails(d, 2, &["bench", "--model", "mcpherson-paper", "--threads", "100000"], "cores", &[]);
+    fails(d, 2, &["bench", "--model", "mcpherson-paper", "--samples", "0"], "--samples must be", &[]);
+    fails(d, 2, &["bench", "--model", "mcpherson-paper", "--t-end", "-1"], "--t-end must be positive", &[]);
+    fails(d, 2, &["bench", "--model", "mcpherson-paper", "--metrics", "speed"], "unknown metric", &[]);
+    fails(d, 2, &["bench", "--model", "mcpherson-paper", "--road", "iso8608:Z"], "road class", &[]);
+    fails(d, 2, &["bench", "--model", "mcpherson-paper", "--samples", "1000000", "--t-end", "1000"], "limit", &[]);
 }
 
 #[test]

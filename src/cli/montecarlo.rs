@@ -271,8 +271,8 @@ fn parse_distribution(text: &str) -> Result<Distribution, String> {
 }
 
 /// The roads of a study.
-struct RoadSetup {
-    roads: StudyRoads,
+pub(super) struct RoadSetup {
+    pub(super) roads: StudyRoads,
     /// The ISO 8608 speed when the road is random.
     speed: Option<f64>,
     /// Grid points synthesised for every sample's own road (0 when all share one).
@@ -280,7 +280,7 @@ struct RoadSetup {
 }
 
 /// The roads of the study.
-fn study_roads(spec: &str, speed: Option<f64>, t_end: f64, seed: u64) -> Result<RoadSetup, CliError> {
+pub(super) fn study_roads(spec: &str, speed: Option<f64>, t_end: f64, seed: u64) -> Result<RoadSetup, CliError> {
     let bad = |why: String| CliError::Input(format!("--road `{spec}`: {why}"));
     let (kind, rest) = spec.split_once(':').unwrap_or((spec, ""));
     let kind = kind.trim().to_ascii_lowercase();
@@ -338,7 +338,7 @@ fn study_roads(spec: &str, speed: Option<f64>, t_end: f64, seed: u64) -> Result<
 }
 
 /// The metrics asked for (all the model supports when none are named).
-fn parse_metrics(entry: &ModelEntry, names: &[String]) -> Result<MetricSet, CliError> {
+pub(super) fn parse_metrics(entry: &ModelEntry, names: &[String]) -> Result<MetricSet, CliError> {
     let available = MetricSet::available(entry.info);
     if names.is_empty() {
         if available.is_empty() {

@@ -1,0 +1,328 @@
+//! What `mechgen bench` measures: a registered model's cost per right-hand side and per RK4 step, and
+//! the throughput of a stated batch job, all in one run of the binary so that their ratios compare
+//! figures of the same machine state.
+//!
+//! Two jobs are defined here and named in every report:
+//!
+//! * **step** (the default): 1024 samples × 10 s at dt = 1 ms (RK4); each of the model's parameters
+//!   `ms`, `mu`, `ks`, `bs` (or `cs`), `kt`, `ktl`, `bt` (or `ct`) that it has drawn uniformly within
+//!   ±10 % of its default; every sample on the same road, a 50 mm Adams step up at t = 1 s and down at
+//!   t = 6 s with 10 ms ramps; the one metric `suspension_travel_max`.
+//! * **iso**: 1024 samples × 10 s at dt = 1 ms; no parameter varied; each sample on its own ISO 8608
+//!   class C realisation at 20 m/s; every metric the model supports.
+//!
+//! The seed is 1 for both. A job's road, metrics, samples and duration can be replaced (`--road`,
+//! `--metrics`, `--samples`, `--t-end`); the report then says so in its description.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use mechgen_runtime::batch::{
+    self, BatchError, BatchOptions, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, StudyRoads, Variation,
+};
+use mechgen_runtime::road::{self, BoxedRoad, Iso8608, Iso8608Class, Iso8608Options, Road};
+use mechgen_runtime::{MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo};
+
+use crate::registry::{Family, LANE_WIDTHS, Study, run_study};
+
+/// The road of the step job: a 50 mm step up at 1 s and down at 6 s, 10 ms ramps.
+pub const STEP_JOB_ROAD: &str = "step:t0=1,t1=1.01,h=0.05+step:t0=6,t1=6.01,h=-0.05";
+
+/// The parameters the step job varies (the first name a model has of each pair).
+pub const STEP_JOB_VARIED: [&[&str]; 7] = [&["ms"], &["mu"], &["ks"], &["bs", "cs"], &["kt"], &["ktl"], &["bt", "ct"]];
+
+/// A batch job: what every sample runs.
+pub struct BenchJob {
+    /// `step`, `iso`, or either with changes.
+    pub name: String,
+    /// One line saying what the job is.
+    pub description: String,
+    /// Each sample's roads.
+    pub roads: StudyRoads,
+    /// The road of one sample, for the scalar step with road evaluation.
+    pub road: BoxedRoad,
+    /// The metrics computed per sample.
+    pub metrics: MetricSet,
+    /// The varied parameters.
+    pub variations: Vec<Variation>,
+    /// The study seed.
+    pub seed: u64,
+    /// Samples.
+    pub samples: usize,
+    /// Simulated time per sample (s).
+    pub t_end: f64,
+    /// RK4 step (s).
+    pub dt: f64,
+}
+
+impl std::fmt::Debug for BenchJob {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BenchJob").field("name", &self.name).field("description", &self.description).finish()
+    }
+}
+
+impl BenchJob {
+    /// The step job for a model (see the module docs).
+    pub fn step(info: &'static ModelInfo) -> Result<BenchJob, String> {
+        let mut variations = Vec::new();
+        let mut varied = Vec::new();
+        for names in STEP_JOB_VARIED {
+            if let Some((index, p)) =
+                names.iter().find_map(|n| info.parameters.iter().enumerate().find(|(_, p)| p.name == *n))
+            {
+                let (lo, hi) = (0.9 * p.default, 1.1 * p.default);
+                let (lo, hi) = (lo.min(hi), lo.max(hi));
+                variations.push(Variation { param: index, distribution: Distribution::Uniform { lo, hi } });
+                varied.push(p.name);
+            }
+        }
+        let spec_road = || road::parse(STEP_JOB_ROAD).map_err(|e| e.to_string());
+        let metrics = MetricSet::EMPTY.with(Metric::SuspensionTravelMax);
+        Ok(BenchJob {
+            name: "step".into(),
+            description: format!(
+                "1024 samples x 10 s at dt = 1 ms (RK4); {} uniform within +-10 %; road {STEP_JOB_ROAD}; metric suspension_travel_max; seed 1",
+                if varied.is_empty() { "no parameter".to_string() } else { varied.join(", ") }
+            ),
+            roads: StudyRoads::Same(SameRoad(spec_road()?)),
+            road: spec_road()?,
+            metrics,
+            variations,
+            seed: 1,
+            samples: 1024,
+            t_end: 10.0,
+            dt: 1e-3,
+        })
+    }
+
+    /// The ISO job for a model (see the module docs).
+    pub fn iso(info: &'static ModelInfo) -> Result<BenchJob, String> {
+        let roads = Iso8608Roads { options: Iso8608Options::new(Iso8608Class::C, 20.0), seed: 1 };
+        let first = Iso8608::new(roads.options_of(0, 0)).map_err(|e| e.to_string())?;
+        Ok(BenchJob {
+            name: "iso".into(),
+            description: "1024 samples x 10 s at dt = 1 ms (RK4); no parameter varied; each sample its own ISO 8608 class C road at 20 m/s; every metric the model supports; seed 1".into(),
+            roads: StudyRoads::Iso8608(roads),
+            road: Box::new(first),
+            metrics: MetricSet::available(info),
+            variations: Vec::new(),
+            seed: 1,
+            samples: 1024,
+            t_end: 10.0,
+            dt: 1e-3,
+        })
+    }
+}
+
+/// How `mechgen bench` runs.
+#[derive(Debug)]
+pub struct BenchOptions {
+    /// The batch job.
+    pub job: BenchJob,
+    /// Lanes per SIMD vector of the batches; `None` probes 1, 4 and 8 on one thread and takes the
+    /// widest within 3 % of the fastest.
+    pub lanes: Option<usize>,
+    /// Threads of the all-core batch (0: every core).
+    pub threads: usize,
+    /// A small version of every measurement (for tests: well under a second; the figures mean little).
+    pub quick: bool,
+}
+
+/// What `mechgen bench` measures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchReport {
+    /// ns per [`Model::accelerations`] call on `f64` over 4096 fixed states (minimum over passes).
+    pub rhs_ns: f64,
+    /// ns per call of the emitted `rhs` on arrays over the same states (`None` for a hand-written
+    /// model).
+    pub rhs_bare_ns: Option<f64>,
+    /// ns per fused [`Model::step_rk4`] of one `f64` sample, the inputs given (read from a table made
+    /// before the clock starts).
+    pub rk4_step_ns: f64,
+    /// The same with the job's road evaluated at `t + dt/2` and `t + dt` in the loop.
+    pub rk4_step_road_ns: f64,
+    /// Sample-steps per second of the job on one thread.
+    pub batch_sample_steps_per_s_1t: f64,
+    /// Sample-steps per second of the job on every thread.
+    pub batch_sample_steps_per_s: f64,
+    /// The lane width the batches ran in.
+    pub lanes: usize,
+    /// Threads of the all-core batch.
+    pub threads: usize,
+    /// Sample-steps per second of the lane probe for each of [`LANE_WIDTHS`] (one thread, 64 samples
+    /// of 2 s of the job), when the lanes were probed.
+    pub probe: Option<[f64; 3]>,
+    /// The job's name and description.
+    pub job: (String, String),
+    /// Samples and steps per sample of the measured batches.
+    pub batch: (usize, u64),
+}
+
+/// Deterministic states for the rhs benchmark: `n` coordinates in ±0.08 m with |q| >= 1 mm (where the
+/// printed paper formulas are defined), velocities in ±1 m/s, road heights in ±0.05 m and road
+/// velocities in ±1 m/s, from a SplitMix64 stream. Each state is `[q, qd, u, ud]`.
+pub fn bench_states(n: usize, m: usize, count: usize) -> Vec<f64> {
+    let mut rng = batch::SampleRng::new(0x5eed, 0, 0);
+    let mut out = Vec::with_capacity(count * 2 * (n + m));
+    for _ in 0..count {
+        for _ in 0..n {
+            let magnitude = 0.001 + 0.079 * rng.uniform();
+            out.push(if rng.uniform() < 0.5 { -magnitude } else { magnitude });
+        }
+        out.extend((0..n).map(|_| 2.0 * rng.uniform() - 1.0));
+        out.extend((0..m).map(|_| 0.1 * rng.uniform() - 0.05));
+        out.extend((0..m).map(|_| 2.0 * rng.uniform() - 1.0));
+    }
+    out
+}
+
+/// Repeats `pass` (which does `per_pass` operations) until `budget` has elapsed (and at least
+/// `min_passes` times), and returns the minimum time per operation in ns: the least disturbed pass on
+/// a shared machine.
+pub(crate) fn min_ns_per_op(per_pass: usize, budget: Duration, min_passes: usize, mut pass: impl FnMut()) -> f64 {
+    let started = Instant::now();
+    let mut best = f64::INFINITY;
+    let mut passes = 0;
+    while passes < min_passes || started.elapsed() < budget {
+        let t = Instant::now();
+        pass();
+        best = best.min(t.elapsed().as_secs_f64() * 1e9 / per_pass.max(1) as f64);
+        passes += 1;
+    }
+    best
+}
+
+/// ns per scalar RK4 step over `steps` steps from rest, the inputs of every step from `inputs(t)`.
+fn step_ns<F: Family>(
+    model: &F,
+    m: usize,
+    steps: usize,
+    dt: f64,
+    budget: Duration,
+    road: &dyn Road,
+    given: bool,
+) -> f64 {
+    let n = F::INFO.coordinates.len();
+    // The inputs at every half step, computed before the clock when they are given.
+    let table: Vec<(f64, f64)> =
+        if given { (0..=2 * steps).map(|k| road.eval(k as f64 * 0.5 * dt)).collect() } else { Vec::new() };
+    min_ns_per_op(steps, budget, 3, || {
+        let mut q = [0.0; MAX_STEP_COORDINATES];
+        let mut qd = [0.0; MAX_STEP_COORDINATES];
+        let mut u = [[0.0; MAX_INPUTS]; 3];
+        let mut ud = [[0.0; MAX_INPUTS]; 3];
+        let model = black_box(model);
+        let table = black_box(&table[..]);
+        // Every input sees the road (the shipped models have one); the end inputs of a step are the
+        // start inputs of the next, as in a batch.
+        let set = |u: &mut [f64], ud: &mut [f64], (z, dz): (f64, f64)| {
+            u[..m].fill(z);
+            ud[..m].fill(dz);
+        };
+        let at = |k: usize| if given { table[k] } else { road.eval(k as f64 * 0.5 * dt) };
+        set(&mut u[2], &mut ud[2], at(0));
+        let mut ok = true;
+        for k in 0..steps {
+            let t = k as f64 * dt;
+            (u[0], ud[0]) = (u[2], ud[2]);
+            set(&mut u[1], &mut ud[1], at(2 * k + 1));
+            set(&mut u[2], &mut ud[2], at(2 * k + 2));
+            let status = Model::<f64>::step_rk4(
+                model,
+                t,
+                dt,
+                &mut q[..n],
+                &mut qd[..n],
+                [&u[0][..m], &u[1][..m], &u[2][..m]],
+                [&ud[0][..m], &ud[1][..m], &ud[2][..m]],
+            );
+            ok &= status.is_ok();
+        }
+        black_box((q, qd, ok));
+    })
+}
+
+/// Measures model family `F` on `options`' job.
+pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchReport, BatchError> {
+    let (quick, job) = (options.quick, &options.job);
+    let info = F::INFO;
+    let (n, m) = (info.coordinates.len(), info.inputs.len());
+    if n > MAX_STEP_COORDINATES || m > MAX_INPUTS {
+        return Err(BatchError::TooManyCoordinates { coordinates: n });
+    }
+    let model = F::default();
+
+    // rhs: Model::accelerations, then the emitted rhs on arrays, over 4096 fixed states.
+    let states = bench_states(n, m, 4096);
+    let width = 2 * (n + m);
+    let budget = Duration::from_millis(if quick { 20 } else { 1000 });
+    let rhs_ns = min_ns_per_op(4096, budget, 3, || {
+        let mut qdd = [0.0; MAX_STEP_COORDINATES];
+        let mut acc = 0.0;
+        let model = black_box(&model);
+        for s in black_box(&states[..]).chunks_exact(width) {
+            let (q, rest) = s.split_at(n);
+            let (qd, rest) = rest.split_at(n);
+            let (u, ud) = rest.split_at(m);
+            let status = Model::<f64>::accelerations(model, 0.0, q, qd, u, ud, &mut qdd[..n]);
+            acc += qdd[0] + f64::from(status.is_ok());
+        }
+        black_box(acc);
+    });
+    let rhs_bare_ns = model.rhs_bare_ns(&states, budget);
+
+    // One scalar sample of the job: the fused step with the inputs given, then with the road.
+    let steps = if quick { 1000 } else { 10_000 };
+    let rk4_step_ns = step_ns(&model, m, steps, job.dt, budget, job.road.as_ref(), true);
+    let rk4_step_road_ns = step_ns(&model, m, steps, job.dt, budget, job.road.as_ref(), false);
+
+    let values: Vec<f64> = (0..info.parameters.len()).map(|i| Model::<f64>::param(&model, i)).collect();
+    let vary = |sample: usize, v: &mut [f64]| Variation::apply(&job.variations, job.seed, sample, v);
+    let base = BatchOptions {
+        samples: if quick { 32 } else { job.samples },
+        t_end: if quick { job.t_end.min(0.2) } else { job.t_end },
+        dt: job.dt,
+        metrics: job.metrics,
+        threads: 1,
+        chunk: 64,
+        ..BatchOptions::default()
+    };
+    let run = |options: BatchOptions, lanes: usize| -> Result<(f64, usize), BatchError> {
+        let study = Study { values: &values, vary: &vary, roads: &job.roads, options, lanes, progress: None };
+        let started = Instant::now();
+        let out = black_box(run_study::<F>(&study)?);
+        let work = (out.samples.len() as u64 * out.steps) as f64;
+        Ok((work / started.elapsed().as_secs_f64(), out.threads))
+    };
+    // The lanes: given, or the widest within 3 % of the fastest in a probe of the job on one thread
+    // (wider vectors give the same numbers and pay off on machines with wider registers).
+    let (lanes, probe) = match options.lanes {
+        Some(lanes) => (lanes, None),
+        None => {
+            let probe_options =
+                BatchOptions { samples: if quick { 16 } else { 64 }, t_end: base.t_end.min(2.0), ..base };
+            let mut probe = [0.0; 3];
+            for (rate, lanes) in probe.iter_mut().zip(LANE_WIDTHS) {
+                *rate = run(probe_options, lanes)?.0;
+            }
+            let fastest = probe.iter().copied().fold(0.0, f64::max);
+            let best = (0..3).rev().find(|&i| probe[i] >= 0.97 * fastest).unwrap_or(0);
+            (LANE_WIDTHS[best], Some(probe))
+        }
+    };
+    let (batch_sample_steps_per_s_1t, _) = run(base, lanes)?;
+    let (batch_sample_steps_per_s, threads) = run(BatchOptions { threads: options.threads, ..base }, lanes)?;
+    Ok(BenchReport {
+        rhs_ns,
+        rhs_bare_ns,
+        rk4_step_ns,
+        rk4_step_road_ns,
+        batch_sample_steps_per_s_1t,
+        batch_sample_steps_per_s,
+        lanes,
+        threads,
+        probe,
+        job: (job.name.clone(), job.description.clone()),
+        batch: (base.samples, base.steps()),
+    })
+}
