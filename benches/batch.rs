@@ -1,7 +1,8 @@
 //! Throughput of the batch driver (`mechgen_runtime::batch`): the same study in 1, 4 and 8 SIMD lanes
 //! on one thread, and on one thread against all threads. A study is 32 or 64 samples of a McPherson
 //! model, each with its own spring rate and its own ISO 8608 class C road at 20 m/s, 10 s at
-//! dt = 1 ms, with every metric of the Monte-Carlo command (the road synthesis included).
+//! dt = 1 ms, with every metric of the Monte-Carlo command (the road synthesis included); and the
+//! synthesis of one such road alone.
 
 use std::hint::black_box;
 
@@ -81,5 +82,20 @@ fn threads(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, lanes, threads);
+/// The cold path of every Monte-Carlo sample: synthesising its ISO 8608 road (class C at 20 m/s, the
+/// 200 m a 10 s sample needs, as `montecarlo` makes it).
+fn road_synthesis(c: &mut Criterion) {
+    let mut g = c.benchmark_group("iso8608_synthesis_200m");
+    let mut seed = 0u64;
+    g.bench_function("class_c", |b| {
+        b.iter(|| {
+            seed += 1;
+            let options = Iso8608Options { seed, ..Iso8608Options::new(Iso8608Class::C, 20.0) };
+            black_box(mechgen_runtime::road::Iso8608::new(options).expect("the road"))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, lanes, threads, road_synthesis);
 criterion_main!(benches);

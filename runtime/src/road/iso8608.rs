@@ -7,7 +7,7 @@
 //! the band, `z(x) = sum_k sqrt(2 Gd(n_k) / L) cos(2 pi n_k x + phi_k)`, with independent uniform
 //! phases `phi_k` from a seeded ChaCha8 generator (the harmonic superposition of Cebon, *Handbook of
 //! Vehicle-Road Interaction* (1999), ch. 3; Agostinacchio, Ciampa & Olita, Eur. Transp. Res. Rev. 6
-//! (2014) 267–275). One inverse FFT each gives the height, slope and curvature on a grid 8 samples per
+//! (2014) 267–275). Two inverse FFTs give the height, slope and curvature on a grid 8 samples per
 //! wavelength of the highest frequency; between grid points the profile is the quintic Hermite
 //! interpolant of those, so it is twice continuously differentiable and its slope is the exact
 //! derivative of what `eval` returns. The profile repeats with period `L`, smoothly.
@@ -101,6 +101,8 @@ impl Iso8608Options {
 std::thread_local! {
     /// The FFT planner of this thread (see [`Iso8608::new`]).
     static PLANNER: core::cell::RefCell<FftPlanner<f64>> = core::cell::RefCell::new(FftPlanner::new());
+    /// The synthesis buffers of this thread (see [`synthesise`]).
+    static BUFFERS: core::cell::RefCell<Buffers> = core::cell::RefCell::new(Buffers::default());
 }
 
 /// A synthesised ISO 8608 profile (see the module docs).
@@ -155,10 +157,18 @@ impl Iso8608 {
         }
         let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
         let dn = 1.0 / o.length;
+        let reference = o.class.reference_psd();
         let lines: Vec<(usize, f64, f64)> = (k_min..=k_max)
             .map(|k| {
                 let n = k as f64 * dn;
-                let amplitude = (2.0 * o.class.psd(n, o.waviness) * dn).sqrt();
+                // Gd(n) = Gd(n0) (n / n0)^-w, with the usual w = 2 without a call to `pow`.
+                let shape = if o.waviness == 2.0 {
+                    let r = N0 / n;
+                    r * r
+                } else {
+                    libm::pow(n / N0, -o.waviness)
+                };
+                let amplitude = (2.0 * reference * shape * dn).sqrt();
                 // The top 53 bits as a uniform number in [0, 1).
                 let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
                 (k, amplitude, TAU * u)
@@ -172,29 +182,7 @@ impl Iso8608 {
                 requirement: "makes the spectral density infinite at the bottom of the band",
             });
         }
-        // One planner per thread: it keeps its plans, so a Monte-Carlo study of thousands of roads of one
-        // length plans its transform once per worker instead of once per road.
-        let ifft = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(grid));
-        // Height, slope, curvature: multiply line k by 1, i 2 pi n_k, -(2 pi n_k)^2.
-        let synthesise = |order: u32| -> Vec<f64> {
-            let mut spectrum = vec![Complex::new(0.0, 0.0); grid];
-            for &(k, a, phi) in &lines {
-                let w = TAU * k as f64 * dn;
-                let factor = match order {
-                    0 => Complex::new(1.0, 0.0),
-                    1 => Complex::new(0.0, w),
-                    _ => Complex::new(-w * w, 0.0),
-                };
-                let c = Complex::from_polar(0.5 * a, phi) * factor;
-                spectrum[k] += c;
-                spectrum[grid - k] += c.conj();
-            }
-            ifft.process(&mut spectrum);
-            spectrum.iter().map(|c| c.re).collect()
-        };
-        let z = synthesise(0);
-        let dz = synthesise(1);
-        let ddz = synthesise(2);
+        let (z, dz, ddz) = synthesise(grid, dn, &lines);
         Ok(Self { options, dx: o.length / grid as f64, z, dz, ddz, lines })
     }
 
@@ -259,6 +247,53 @@ impl Iso8608 {
             (z + a * c, dz - a * w * s)
         })
     }
+}
+
+/// Height, slope and curvature on the grid from the spectral lines `(k, amplitude, phase)`: line `k`
+/// contributes `c = amplitude/2 e^{i phase}` at `k` and its conjugate at `grid - k`, times `1`,
+/// `i w` and `-w^2` (`w = 2 pi k dn`). Height and slope are real, so one inverse FFT of the spectrum
+/// `Z + i DZ` gives both (`z` its real part, `dz` its imaginary part); a second gives the curvature.
+/// The buffers, the scratch space and the plan are the thread's, kept from one road to the next.
+fn synthesise(grid: usize, dn: f64, lines: &[(usize, f64, f64)]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    BUFFERS.with(|cell| {
+        let mut b = cell.borrow_mut();
+        let ifft = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(grid));
+        let zero = Complex::new(0.0, 0.0);
+        let Buffers { packed, curvature, scratch } = &mut *b;
+        packed.clear();
+        packed.resize(grid, zero);
+        curvature.clear();
+        curvature.resize(grid, zero);
+        // The scratch space needs no zeros: the transform writes it before reading it.
+        let need = ifft.get_inplace_scratch_len();
+        if scratch.len() < need {
+            scratch.resize(need, zero);
+        }
+        for &(k, a, phi) in lines {
+            let w = TAU * k as f64 * dn;
+            let c = Complex::from_polar(0.5 * a, phi);
+            let cc = c.conj();
+            // Z + i DZ: at k, c + i (i w c) = (1 - w) c; at grid - k, c* + i (i w c)* = (1 + w) c*.
+            packed[k] += c * (1.0 - w);
+            packed[grid - k] += cc * (1.0 + w);
+            curvature[k] += c * (-w * w);
+            curvature[grid - k] += cc * (-w * w);
+        }
+        ifft.process_with_scratch(packed, &mut scratch[..need]);
+        ifft.process_with_scratch(curvature, &mut scratch[..need]);
+        let z = packed.iter().map(|c| c.re).collect();
+        let dz = packed.iter().map(|c| c.im).collect();
+        let ddz = curvature.iter().map(|c| c.re).collect();
+        (z, dz, ddz)
+    })
+}
+
+/// The synthesis buffers of one thread.
+#[derive(Default)]
+struct Buffers {
+    packed: Vec<Complex<f64>>,
+    curvature: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
 }
 
 impl Road for Iso8608 {
