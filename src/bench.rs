@@ -21,7 +21,8 @@ use mechgen_runtime::batch::{
     self, BatchError, BatchOptions, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, StudyRoads, Variation,
 };
 use mechgen_runtime::road::{self, BoxedRoad, Iso8608, Iso8608Class, Iso8608Options, Road};
-use mechgen_runtime::{MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo};
+use mechgen_runtime::{MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo, Scalar};
+use wide::{f64x4, f64x8};
 
 use crate::registry::{Family, LANE_WIDTHS, Study, run_study};
 
@@ -141,6 +142,9 @@ pub struct BenchReport {
     pub rk4_step_ns: f64,
     /// The same with the job's road evaluated at `t + dt/2` and `t + dt` in the loop.
     pub rk4_step_road_ns: f64,
+    /// ns per fused step of one vector at the batches' lane width (one sample per lane, inputs given):
+    /// the model's share of a batch step, against which the engine's overhead is measured.
+    pub rk4_step_lanes_ns: f64,
     /// Sample-steps per second of the job on one thread.
     pub batch_sample_steps_per_s_1t: f64,
     /// Sample-steps per second of the job on every thread.
@@ -156,6 +160,14 @@ pub struct BenchReport {
     pub job: (String, String),
     /// Samples and steps per sample of the measured batches.
     pub batch: (usize, u64),
+}
+
+impl BenchReport {
+    /// The engine's overhead on one thread: batch time per sample-step over the fused step's time per
+    /// sample at the same lane width, minus 1.
+    pub fn engine_overhead(&self) -> f64 {
+        (1e9 / self.batch_sample_steps_per_s_1t) / (self.rk4_step_lanes_ns / self.lanes as f64) - 1.0
+    }
 }
 
 /// Deterministic states for the rhs benchmark: `n` coordinates in ±0.08 m with |q| >= 1 mm (where the
@@ -192,9 +204,12 @@ pub(crate) fn min_ns_per_op(per_pass: usize, budget: Duration, min_passes: usize
     best
 }
 
-/// ns per scalar RK4 step over `steps` steps from rest, the inputs of every step from `inputs(t)`.
-fn step_ns<F: Family>(
-    model: &F,
+/// ns per RK4 step of one `S` (one sample per lane) over `steps` steps from rest, every lane on the
+/// same road: its values read from a table made before the clock starts when `given`, evaluated in the
+/// loop otherwise.
+#[allow(clippy::too_many_arguments)]
+fn step_ns<S: Scalar, M: Model<S>>(
+    model: &M,
     m: usize,
     steps: usize,
     dt: f64,
@@ -202,35 +217,44 @@ fn step_ns<F: Family>(
     road: &dyn Road,
     given: bool,
 ) -> f64 {
-    let n = F::INFO.coordinates.len();
-    // The inputs at every half step, computed before the clock when they are given.
-    let table: Vec<(f64, f64)> =
-        if given { (0..=2 * steps).map(|k| road.eval(k as f64 * 0.5 * dt)).collect() } else { Vec::new() };
+    let n = M::INFO.coordinates.len();
+    let table: Vec<(S, S)> = if given {
+        (0..=2 * steps).map(|k| road.eval(k as f64 * 0.5 * dt)).map(|(z, dz)| (S::splat(z), S::splat(dz))).collect()
+    } else {
+        Vec::new()
+    };
+    let zero = S::splat(0.0);
     min_ns_per_op(steps, budget, 3, || {
-        let mut q = [0.0; MAX_STEP_COORDINATES];
-        let mut qd = [0.0; MAX_STEP_COORDINATES];
-        let mut u = [[0.0; MAX_INPUTS]; 3];
-        let mut ud = [[0.0; MAX_INPUTS]; 3];
+        let mut q = [zero; MAX_STEP_COORDINATES];
+        let mut qd = [zero; MAX_STEP_COORDINATES];
+        let mut u = [[zero; MAX_INPUTS]; 3];
+        let mut ud = [[zero; MAX_INPUTS]; 3];
         let model = black_box(model);
         let table = black_box(&table[..]);
         // Every input sees the road (the shipped models have one); the end inputs of a step are the
         // start inputs of the next, as in a batch.
-        let set = |u: &mut [f64], ud: &mut [f64], (z, dz): (f64, f64)| {
+        let set = |u: &mut [S], ud: &mut [S], (z, dz): (S, S)| {
             u[..m].fill(z);
             ud[..m].fill(dz);
         };
-        let at = |k: usize| if given { table[k] } else { road.eval(k as f64 * 0.5 * dt) };
+        let at = |k: usize| {
+            if given {
+                table[k]
+            } else {
+                let (z, dz) = road.eval(k as f64 * 0.5 * dt);
+                (S::splat(z), S::splat(dz))
+            }
+        };
         set(&mut u[2], &mut ud[2], at(0));
         let mut ok = true;
         for k in 0..steps {
-            let t = k as f64 * dt;
+            let t = S::splat(k as f64 * dt);
             (u[0], ud[0]) = (u[2], ud[2]);
             set(&mut u[1], &mut ud[1], at(2 * k + 1));
             set(&mut u[2], &mut ud[2], at(2 * k + 2));
-            let status = Model::<f64>::step_rk4(
-                model,
+            let status = model.step_rk4(
                 t,
-                dt,
+                S::splat(dt),
                 &mut q[..n],
                 &mut qd[..n],
                 [&u[0][..m], &u[1][..m], &u[2][..m]],
@@ -240,6 +264,16 @@ fn step_ns<F: Family>(
         }
         black_box((q, qd, ok));
     })
+}
+
+/// ns per fused RK4 step of one vector of `lanes` samples (inputs given), in the family's model at
+/// that width.
+fn lane_step_ns<F: Family>(lanes: usize, m: usize, steps: usize, dt: f64, budget: Duration, road: &dyn Road) -> f64 {
+    match lanes {
+        4 => step_ns(&F::At::<f64x4>::default(), m, steps, dt, budget, road, true),
+        8 => step_ns(&F::At::<f64x8>::default(), m, steps, dt, budget, road, true),
+        _ => step_ns(&F::At::<f64>::default(), m, steps, dt, budget, road, true),
+    }
 }
 
 /// Measures model family `F` on `options`' job.
@@ -273,8 +307,8 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
 
     // One scalar sample of the job: the fused step with the inputs given, then with the road.
     let steps = if quick { 1000 } else { 10_000 };
-    let rk4_step_ns = step_ns(&model, m, steps, job.dt, budget, job.road.as_ref(), true);
-    let rk4_step_road_ns = step_ns(&model, m, steps, job.dt, budget, job.road.as_ref(), false);
+    let rk4_step_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), true);
+    let rk4_step_road_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), false);
 
     let values: Vec<f64> = (0..info.parameters.len()).map(|i| Model::<f64>::param(&model, i)).collect();
     let vary = |sample: usize, v: &mut [f64]| Variation::apply(&job.variations, job.seed, sample, v);
@@ -310,6 +344,7 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
             (LANE_WIDTHS[best], Some(probe))
         }
     };
+    let rk4_step_lanes_ns = lane_step_ns::<F>(lanes, m, steps, job.dt, budget, job.road.as_ref());
     let (batch_sample_steps_per_s_1t, _) = run(base, lanes)?;
     let (batch_sample_steps_per_s, threads) = run(BatchOptions { threads: options.threads, ..base }, lanes)?;
     Ok(BenchReport {
@@ -317,6 +352,7 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
         rhs_bare_ns,
         rk4_step_ns,
         rk4_step_road_ns,
+        rk4_step_lanes_ns,
         batch_sample_steps_per_s_1t,
         batch_sample_steps_per_s,
         lanes,

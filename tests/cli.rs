@@ -652,10 +652,12 @@ fn bench_json_is_one_object_with_the_figures_and_the_job() {
         [
             "batch_sample_steps_per_s",
             "batch_sample_steps_per_s_1t",
+            "engine_overhead",
             "job",
             "lanes",
             "rhs_bare_ns",
             "rhs_ns",
+            "rk4_step_lanes_ns",
             "rk4_step_ns",
             "rk4_step_road_ns",
             "threads"

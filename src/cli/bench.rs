@@ -45,8 +45,8 @@ pub struct Args {
     /// Threads of the all-core batch (default: every core).
     #[arg(long, value_name = "T", default_value_t = 0)]
     pub threads: usize,
-    /// Print one JSON object (rhs_ns, rhs_bare_ns, rk4_step_ns, rk4_step_road_ns,
-    /// batch_sample_steps_per_s_1t, batch_sample_steps_per_s, lanes, threads, job).
+    /// Print one JSON object (rhs_ns, rhs_bare_ns, rk4_step_ns, rk4_step_road_ns, rk4_step_lanes_ns,
+    /// engine_overhead, batch_sample_steps_per_s_1t, batch_sample_steps_per_s, lanes, threads, job).
     #[arg(long)]
     pub json: bool,
     /// Tiny workloads (for tests; the figures mean little).
@@ -137,6 +137,8 @@ fn json(r: &BenchReport) -> String {
         "rhs_bare_ns": r.rhs_bare_ns,
         "rk4_step_ns": r.rk4_step_ns,
         "rk4_step_road_ns": r.rk4_step_road_ns,
+        "rk4_step_lanes_ns": r.rk4_step_lanes_ns,
+        "engine_overhead": r.engine_overhead(),
         "batch_sample_steps_per_s_1t": r.batch_sample_steps_per_s_1t,
         "batch_sample_steps_per_s": r.batch_sample_steps_per_s,
         "lanes": r.lanes,
@@ -182,6 +184,11 @@ fn table(name: &str, r: &BenchReport) -> String {
                 r.threads,
                 r.batch_sample_steps_per_s / r.batch_sample_steps_per_s_1t
             ),
+        ),
+        (
+            "engine_overhead",
+            format!("{:.3}", r.engine_overhead()),
+            "batch time per sample-step / fused step time per sample at the same lanes - 1 (1 thread)".to_string(),
         ),
         ("lanes", String::new(), probe),
         ("job", r.job.0.clone(), r.job.1.clone()),
