@@ -95,6 +95,7 @@ impl CsvRoad {
             .from_reader(reader);
         let mut t = Vec::new();
         let mut z = Vec::new();
+        let mut lines = Vec::new();
         let mut first = true;
         for record in rdr.records() {
             let record = record.map_err(|e| {
@@ -132,6 +133,7 @@ impl CsvRoad {
             }
             t.push(a);
             z.push(h);
+            lines.push(line);
         }
         if let Abscissa::Distance { speed } = abscissa {
             if !(speed > 0.0 && speed.is_finite()) {
@@ -145,7 +147,21 @@ impl CsvRoad {
                 *ti /= speed;
             }
         }
-        Self::from_points(t, z, interpolation).map_err(|found| CsvError::TooFewPoints { path: name.to_string(), found })
+        // Points closer than the heights can be divided by (5e-324 apart, say) would give an infinite
+        // slope and a NaN height between them.
+        for i in 1..t.len() {
+            let spacing = t[i] - t[i - 1];
+            if !((z[i] - z[i - 1]) / spacing).is_finite() || !(1.0 / spacing).is_finite() {
+                return Err(CsvError::Steep { path: name.to_string(), line: lines[i], spacing });
+            }
+        }
+        let road = Self::from_points(t, z, interpolation)
+            .map_err(|found| CsvError::TooFewPoints { path: name.to_string(), found })?;
+        if let Some(i) = road.m.iter().position(|m| !m.is_finite()) {
+            let spacing = if i > 0 { road.t[i] - road.t[i - 1] } else { road.t[1] - road.t[0] };
+            return Err(CsvError::Steep { path: name.to_string(), line: lines[i.max(1)], spacing });
+        }
+        Ok(road)
     }
 
     /// A road through the points `(t[i], z[i])`, `t` strictly increasing; `Err(len)` when there are
@@ -363,6 +379,21 @@ mod tests {
         )
         .unwrap_err();
         assert!(matches!(e, CsvError::Parse { .. }));
+    }
+
+    #[test]
+    fn points_too_close_for_a_finite_slope_are_refused() {
+        // Found by fuzzing csv_profile: two abscissae 1.2e-321 apart gave an infinite slope and a NaN
+        // height at t = 0.
+        for interpolation in [Interpolation::Linear, Interpolation::Cubic] {
+            let e = read("-1230.55e-324,0\n.0,1\n5000,1\n", interpolation).unwrap_err();
+            assert!(matches!(e, CsvError::Steep { line: 2, .. }), "{e:?}");
+            assert!(e.to_string().contains("line 2: the slope from the previous point is not finite"), "{e}");
+        }
+        // Close but representable points are fine, and evaluate finitely between them.
+        let road = read("0,0\n1e-300,1e-300\n1,1\n", Interpolation::Linear).unwrap();
+        let (z, dz) = road.eval(5e-301);
+        assert!(z.is_finite() && dz.is_finite());
     }
 
     #[test]

@@ -75,6 +75,16 @@ pub enum CsvError {
         /// Points found.
         found: usize,
     },
+    /// Two points so close that the slope between them is not a finite number.
+    #[error("road profile {}, line {line}: the slope from the previous point is not finite (the points are {spacing:e} apart)", one_line(.path))]
+    Steep {
+        /// The file.
+        path: String,
+        /// Line number (1-based) of the second point.
+        line: u64,
+        /// The distance between the abscissae (in the abscissa's unit).
+        spacing: f64,
+    },
     /// The abscissa does not increase strictly.
     #[error("road profile {}, line {line}: abscissa {value} is not after the previous one, {previous}", one_line(.path))]
     NotIncreasing {
