@@ -428,7 +428,7 @@ fn simulate_survives_road_specs_and_road_files() {
         sim_pass(&["--road", "csv:r_bom.csv"]),
         sim_pass(&["--road", "csv:r_crlf.csv"]),
         sim_pass(&["--road", "csv:r_wide.csv"]),
-        road("csv:r_nul.csv", 2, "height `\\u{0}` is not a finite number"),
+        road("csv:r_nul.csv", 2, "height `\\0` is not a finite number"),
         road("csv:r_esc.csv", 2, "height `\\u{1b}[31mred` is not a finite number"),
         road("csv:r_latin1.csv", 2, "invalid utf-8"),
         road("csv:r_subnormal.csv", 1, "step size fell"),
