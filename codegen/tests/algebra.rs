@@ -353,3 +353,32 @@ fn canonical_text_round_trips() {
         }
     }
 }
+
+/// The canonical order of the members of a deep chain (`sin(sin(...(q)...))`, which the chain rule
+/// multiplies together): each comparison descends until the two differ, so without memoising, sorting
+/// their cosines took time of the third power of the depth (a 250-deep chain's second derivative took
+/// seconds); with the memo, each pair after the first costs a few steps. Here it takes 0.2 s, and took
+/// 11 s before: the bound lies 20 times above the one and a third of the other.
+#[test]
+fn the_order_of_a_deep_chain_is_cheap() {
+    let mut p = pool();
+    let q = p.lookup("q").unwrap();
+    let mut chain = vec![p.sym(q)];
+    for _ in 0..1500 {
+        let last = *chain.last().unwrap();
+        chain.push(p.sin(last));
+    }
+    let cosines: Vec<_> = chain.iter().map(|&s| p.cos(s)).collect();
+    let started = std::time::Instant::now();
+    let mut less = 0;
+    for (k, &a) in cosines.iter().enumerate() {
+        for &b in &cosines[k + 1..] {
+            less += usize::from(p.cmp_factor(a, b) == std::cmp::Ordering::Less);
+        }
+    }
+    let product = p.mul(&cosines);
+    let elapsed = started.elapsed();
+    assert_eq!(less, cosines.len() * (cosines.len() - 1) / 2, "a deeper chain member sorts after");
+    assert_eq!(p.print(product).matches("cos(").count(), cosines.len());
+    assert!(elapsed.as_secs_f64() < 4.0, "ordering a 1500-deep chain took {elapsed:?}");
+}

@@ -15,6 +15,8 @@ mod order;
 mod parse;
 pub mod tape;
 
+use std::cell::RefCell;
+
 use num_traits::{One, Zero};
 
 use crate::hash::FxHashMap as HashMap;
@@ -30,10 +32,14 @@ pub use parse::{MAX_DEPTH, ParseError, ParseErrorKind};
 #[derive(Clone, Debug)]
 pub struct Pool {
     pub(crate) nodes: Vec<Node>,
+    /// The height of each node (0 for a leaf, else one more than its highest child).
+    heights: Vec<u32>,
     memo: HashMap<Node, ExprId>,
     symbols: Vec<Symbol>,
     symbol_ids: HashMap<String, SymbolId>,
     pub(crate) diff_memo: HashMap<(ExprId, SymbolId), ExprId>,
+    /// The canonical order's comparisons of composite nodes, memoised (see [`order`]).
+    order_memo: RefCell<HashMap<(ExprId, ExprId), std::cmp::Ordering>>,
     /// When set, `d(e, x)` in parsed text becomes a fresh intermediate recorded here, defined later as
     /// `∂e/∂x` (a declaration's derivatives must see the partials of its implicit dependents).
     pub(crate) deferred: Option<Vec<(SymbolId, ExprId, SymbolId)>>,
@@ -52,10 +58,12 @@ impl Pool {
     pub fn new() -> Pool {
         let mut pool = Pool {
             nodes: Vec::new(),
+            heights: Vec::new(),
             memo: HashMap::default(),
             symbols: Vec::new(),
             symbol_ids: HashMap::default(),
             diff_memo: HashMap::default(),
+            order_memo: RefCell::default(),
             deferred: None,
             zero: ExprId(0),
             one: ExprId(0),
@@ -80,12 +88,19 @@ impl Pool {
         &self.nodes[id.index()]
     }
 
+    /// The height of an expression: 0 for a number or a symbol, else one more than its highest operand.
+    pub fn height(&self, id: ExprId) -> u32 {
+        self.heights[id.index()]
+    }
+
     pub(crate) fn intern(&mut self, node: Node) -> ExprId {
         if let Some(&id) = self.memo.get(&node) {
             return id;
         }
         debug_assert!(node.children().iter().all(|c| c.index() < self.nodes.len()), "children-first order");
         let id = ExprId(u32::try_from(self.nodes.len()).expect("more than 2^32 nodes"));
+        let height = node.children().iter().map(|c| self.heights[c.index()] + 1).max().unwrap_or(0);
+        self.heights.push(height);
         self.nodes.push(node.clone());
         self.memo.insert(node, id);
         id

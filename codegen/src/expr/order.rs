@@ -3,10 +3,23 @@
 //! Sums are ordered like monomials in lexicographic order (`x + x*y + x^2 + y`); products are ordered by
 //! base, then exponent. The order depends on structure and symbol names only, never on ids, so the
 //! canonical text of an expression does not depend on the order in which it was built.
+//!
+//! Comparing two composite nodes descends into them until they differ, so comparing the members of a
+//! deep chain (`sin(sin(...(x)...))` and its derivatives) costs the chain's depth each time. The
+//! results of those descents are memoised per pair of ids (ids are never reused and a node never
+//! changes, so a pair always compares the same way), which makes the order of a chain's members cost
+//! a few steps each after the first; the memo only changes how fast the order is found, never the
+//! order.
 
 use std::cmp::Ordering;
 
 use super::{ExprId, Node, Pool, Rational};
+
+/// The most comparisons the order memo keeps: past it, it starts afresh (about 24 MiB at most).
+const ORDER_MEMO_LIMIT: usize = 1 << 20;
+
+/// The heights at which comparisons are memoised (every eighth).
+const ORDER_MEMO_STRIDE: u32 = 8;
 
 impl Pool {
     /// The non-numeric factors of a term: the operands of a product after its coefficient, or the term.
@@ -87,7 +100,41 @@ impl Pool {
         match (self.node(a), self.node(b)) {
             (Node::Num(x), Node::Num(y)) => x.cmp(y),
             (Node::Sym(x), Node::Sym(y)) => self.symbol(*x).name.cmp(&self.symbol(*y).name).then_with(|| x.cmp(y)),
-            (Node::Call(f, x), Node::Call(g, y)) => f.name().cmp(g.name()).then_with(|| self.cmp_expr(*x, *y)),
+            // `Func`'s declaration order is its names' alphabetical order (checked in the tests).
+            (Node::Call(f, _), Node::Call(g, _)) if f != g => f.cmp(g),
+            _ => self.cmp_composite_memo(a, b),
+        }
+    }
+
+    /// [`Pool::cmp_composite`], memoised per pair (stored once, for the smaller id first) at every
+    /// [`ORDER_MEMO_STRIDE`]-th height of the lower of the two: a descent that does not stop early then
+    /// meets a memoised pair within that many steps, and the memo holds a fraction of the pairs.
+    fn cmp_composite_memo(&self, a: ExprId, b: ExprId) -> Ordering {
+        if !self.height(a).min(self.height(b)).is_multiple_of(ORDER_MEMO_STRIDE) {
+            return self.cmp_composite(a, b);
+        }
+        let (key, flip) = if a < b { ((a, b), false) } else { ((b, a), true) };
+        let known = self.order_memo.borrow().get(&key).copied();
+        let o = match known {
+            Some(o) => o,
+            None => {
+                let o = self.cmp_composite(key.0, key.1);
+                let mut memo = self.order_memo.borrow_mut();
+                if memo.len() >= ORDER_MEMO_LIMIT {
+                    memo.clear();
+                }
+                memo.insert(key, o);
+                o
+            }
+        };
+        if flip { o.reverse() } else { o }
+    }
+
+    /// The order of two distinct composite nodes of one rank (two calls of one function, two `atan2`,
+    /// two powers, two products or two sums): by their operands.
+    fn cmp_composite(&self, a: ExprId, b: ExprId) -> Ordering {
+        match (self.node(a), self.node(b)) {
+            (Node::Call(_, x), Node::Call(_, y)) => self.cmp_expr(*x, *y),
             (Node::Atan2([y1, x1]), Node::Atan2([y2, x2])) => {
                 self.cmp_expr(*y1, *y2).then_with(|| self.cmp_expr(*x1, *x2))
             }
@@ -102,6 +149,21 @@ impl Pool {
                 xs.len().cmp(&ys.len())
             }
             _ => Ordering::Equal,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Func;
+
+    /// Calls of different functions are ordered by `Func`'s declaration order, which must be the order
+    /// of their names.
+    #[test]
+    fn functions_are_declared_in_the_order_of_their_names() {
+        let all = [Func::Cos, Func::Exp, Func::Ln, Func::Sin, Func::Tan];
+        for pair in all.windows(2) {
+            assert!(pair[0] < pair[1] && pair[0].name() < pair[1].name(), "{pair:?}");
         }
     }
 }
