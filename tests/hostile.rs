@@ -626,7 +626,7 @@ fn generate_survives_malformed_declarations_and_paths() {
         fail(&["generate", "deep.mech"], 2, "brackets are nested more than 1024 levels deep"),
         fail(&["generate", "signs.mech"], 2, "the expression is nested more than 256 levels deep"),
         fail(&["generate", "powers.mech"], 2, "the expression is nested more than 256 levels deep"),
-        fail(&["generate", "tower.mech"], 2, "exponent must be an exact number"),
+        fail(&["generate", "tower.mech"], 2, "the exponent is a power too large to compute exactly"),
         fail(&["generate", "huge_const.mech"], 2, "not finite"),
         fail(&["generate", "root_neg.mech"], 2, "square root (or other even root) of a negative number"),
         fail(&["generate", "nan_design.mech"], 2, "not finite at the design state"),

@@ -197,6 +197,20 @@ const CASES: &[(&str, &str, &str)] = &[
     ("print", "sqrt(9/4)", "3/2"),
     ("print", "2^(1/2)*2^(1/2)", "2"),
     ("print", "8^(2/3)", "4"),
+    // Powers of numbers are folded exactly up to 16384 bits; a larger one stays a power (the fuzz
+    // campaign's 30-digit decimal to the 999th overflowed the stack when hashed).
+    ("print", "2^100", "1267650600228229401496703205376"),
+    ("print", "1.2345678901234567890123456789^999", "1.2345678901234567890123456789^999"),
+    (
+        "print",
+        "x*1.2345678901234567890123456789^999*1.2345678901234567890123456789",
+        "1.2345678901234567890123456789*1.2345678901234567890123456789^999*x",
+    ),
+    (
+        "parse-error",
+        "2^(1.2345678901234567890123456789^999)",
+        "at byte 2: the exponent is a power too large to compute exactly (more than 16384 bits); write a smaller exponent",
+    ),
     ("print", "x*x^(1/2)", "x^(3/2)"),
     ("print", "1/sqrt(x)*x", "sqrt(x)"),
     ("print", "-(a - b)", "-(a - b)"),

@@ -109,6 +109,7 @@ fn parse_errors_carry_positions() {
         ("sinh(x)", ParseErrorKind::UnknownFunction("sinh".into()), 0..4),
         ("atan2(x)", ParseErrorKind::WrongArity { name: "atan2".into(), expected: 2, found: 1 }, 0..8),
         ("x^(y + 1)", ParseErrorKind::NonConstantExponent, 2..9),
+        ("x^(1.2345678901234567890123456789^999)", ParseErrorKind::ExponentTooLarge, 2..38),
         ("1/(x - x)", ParseErrorKind::Algebra(AlgebraError::DivisionByZero), 2..9),
         ("ln(2 - 2)", ParseErrorKind::Algebra(AlgebraError::LogOfNonPositive), 0..9),
     ];
@@ -230,4 +231,20 @@ fn declarations_past_the_coordinate_limit_are_refused_at_the_first_extra_coordin
     let errors = mechgen_codegen::compile_file(&decl(limit + 1), "past.mech").map(|_| ()).unwrap_err();
     assert_eq!(errors[0].message, format!("{} generalized coordinates: at most {limit} are supported", limit + 1));
     assert_eq!(errors[0].line, 2);
+}
+
+/// A power of a number too large to fold exactly (found by the fuzz campaign: hashing its 30,000-digit
+/// numerator overflowed the stack) stays a power and is evaluated in floating point; as an exponent it
+/// is refused with the reason.
+#[test]
+fn huge_powers_of_numbers_are_not_folded() {
+    let text = "model m;\ncoordinates x;\nkinetic = 1/2*m*x_dot^2;\nparameter m: \"kg\" = 1.2345678901234567890123456789^999;\n";
+    let c = mechgen_codegen::compile_file(text, "power.mech").unwrap();
+    let exact = 2.6513205347455156e91; // 1.2345678901234567890123456789^999, rounded from the exact value
+    let default = c.mechanism.params[0].default;
+    assert!((default - exact).abs() <= 1e-12 * exact, "{default}");
+    let text = "model m;\ncoordinates x;\nparameter m: \"kg\" = 2^(1.2345678901234567890123456789^999);\nkinetic = 1/2*m*x_dot^2;\n";
+    let errors = mechgen_codegen::compile_file(text, "exponent.mech").map(|_| ()).unwrap_err();
+    assert_eq!((errors[0].line, errors[0].column), (3, 23));
+    assert!(errors[0].message.starts_with("the exponent is a power too large to compute exactly"), "{}", errors[0]);
 }

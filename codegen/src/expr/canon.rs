@@ -7,6 +7,11 @@ use num_traits::{One, Signed, ToPrimitive, Zero};
 
 use super::{AlgebraError, ExprId, Func, Node, Pool, Rational, int, ratio};
 
+/// The largest power of a number folded exactly, in bits of its numerator or denominator (about 4,900
+/// decimal digits): a larger one, such as a 30-digit decimal to the 999th, stays the power it is written
+/// as (evaluated in floating point), so a declaration cannot ask for numbers of unbounded size.
+pub(crate) const MAX_FOLDED_BITS: u64 = 1 << 14;
+
 impl Pool {
     /// Splits a term into its numeric coefficient and the rest (`3*x*y` → `(3, x*y)`).
     pub fn split_coeff(&mut self, id: ExprId) -> (Rational, ExprId) {
@@ -320,8 +325,11 @@ impl Pool {
         let whole = exponent.floor();
         let frac = exponent - &whole;
         let w = whole.to_integer().to_i32();
+        let bits = r.numer().bits().max(r.denom().bits());
         let mut value = match w {
-            Some(w) if w.unsigned_abs() <= 4096 => rational_powi(r, w),
+            Some(w) if w.unsigned_abs() <= 4096 && u64::from(w.unsigned_abs()) * bits <= MAX_FOLDED_BITS => {
+                rational_powi(r, w)
+            }
             _ => return self.intern(Node::Pow(base, exponent.clone())),
         };
         if frac.is_zero() {

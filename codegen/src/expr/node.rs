@@ -1,6 +1,8 @@
 //! The vocabulary of the pool: expression and symbol ids, symbol kinds, functions, nodes and exact
 //! rationals.
 
+use std::hash::{Hash, Hasher};
+
 use num_bigint::BigInt;
 
 use super::AlgebraError;
@@ -113,7 +115,7 @@ impl Func {
 }
 
 /// A node of the pool. Children are ids of nodes created earlier.
-#[derive(Clone, PartialEq, Eq, Hash, Debug)]
+#[derive(Clone, PartialEq, Eq, Debug)]
 pub enum Node {
     /// An exact rational number.
     Num(Rational),
@@ -132,6 +134,34 @@ pub enum Node {
     Call(Func, ExprId),
     /// `atan2(y, x)`, as `[y, x]`.
     Atan2([ExprId; 2]),
+}
+
+/// Hashes a rational by its numerator and denominator, which are kept reduced with a positive
+/// denominator, so equal rationals hash alike. (num-rational's own `Hash` recurses once per partial
+/// quotient of the continued fraction: thousands of frames for a number of thousands of digits.)
+fn hash_rational<H: Hasher>(r: &Rational, state: &mut H) {
+    r.numer().hash(state);
+    r.denom().hash(state);
+}
+
+impl Hash for Node {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        std::mem::discriminant(self).hash(state);
+        match self {
+            Node::Num(r) => hash_rational(r, state),
+            Node::Sym(s) => s.hash(state),
+            Node::Add(xs) | Node::Mul(xs) => xs.hash(state),
+            Node::Pow(b, e) => {
+                b.hash(state);
+                hash_rational(e, state);
+            }
+            Node::Call(f, a) => {
+                f.hash(state);
+                a.hash(state);
+            }
+            Node::Atan2(yx) => yx.hash(state),
+        }
+    }
 }
 
 impl Node {

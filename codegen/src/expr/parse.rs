@@ -39,6 +39,8 @@ pub enum ParseErrorKind {
     UnknownSymbol(String),
     /// An exponent that is not an exact number.
     NonConstantExponent,
+    /// An exponent that is a power of a number too large to fold exactly.
+    ExponentTooLarge,
     /// The variable of `d(e, x)` is not a symbol.
     NotASymbol,
     /// An algebra failure while building the expression (division by an exact zero, ...).
@@ -75,6 +77,11 @@ impl fmt::Display for ParseErrorKind {
             }
             ParseErrorKind::UnknownSymbol(n) => write!(f, "undeclared symbol `{n}`"),
             ParseErrorKind::NonConstantExponent => write!(f, "exponent must be an exact number"),
+            ParseErrorKind::ExponentTooLarge => write!(
+                f,
+                "the exponent is a power too large to compute exactly (more than {} bits); write a smaller exponent",
+                super::canon::MAX_FOLDED_BITS
+            ),
             ParseErrorKind::NotASymbol => write!(f, "the second argument of `d(e, x)` must be a symbol"),
             ParseErrorKind::Algebra(e) => write!(f, "{e}"),
             ParseErrorKind::TooDeep => write!(f, "the expression is nested more than {MAX_DEPTH} levels deep"),
@@ -293,7 +300,12 @@ impl Parser<'_, '_> {
             let exp = self.unary()?;
             let span = start..self.toks.get(self.pos.saturating_sub(1)).map_or(self.end, |t| t.1.end);
             let Some(e) = self.pool.as_num(exp).cloned() else {
-                return Err(ParseError { kind: ParseErrorKind::NonConstantExponent, span });
+                let kind = if self.pool.free_symbols(exp).is_empty() {
+                    ParseErrorKind::ExponentTooLarge
+                } else {
+                    ParseErrorKind::NonConstantExponent
+                };
+                return Err(ParseError { kind, span });
             };
             let r = self.pool.pow(base, &e);
             return self.alg(r, span);
