@@ -77,7 +77,7 @@ pub fn ldlt_solve(
             terms.push(pool.neg(t));
         }
         let dj = pool.add(&terms);
-        let s = pool.declare_intermediate(&format!("D_{}", names[j]), dj)?;
+        let s = pool.fresh_intermediate(&format!("D_{}", names[j]), dj);
         d[j] = pool.sym(s);
         dinv[j] = pool.powi(d[j], -1)?;
         for i in j + 1..n {
@@ -88,7 +88,7 @@ pub fn ldlt_solve(
             }
             let s = pool.add(&terms);
             let lij = pool.mul2(s, dinv[j]);
-            let sym = pool.declare_intermediate(&format!("L_{}_{}", names[i], names[j]), lij)?;
+            let sym = pool.fresh_intermediate(&format!("L_{}_{}", names[i], names[j]), lij);
             l[i][j] = pool.sym(sym);
         }
     }
@@ -109,7 +109,7 @@ pub fn ldlt_solve(
             terms.push(pool.neg(t));
         }
         let xi = pool.add(&terms);
-        let s = pool.declare_intermediate(&format!("{}_ddot_solved", names[i]), xi)?;
+        let s = pool.fresh_intermediate(&format!("{}_ddot_solved", names[i]), xi);
         x[i] = pool.sym(s);
     }
     Ok((x, d))

@@ -140,11 +140,38 @@ impl Pool {
         Ok(id)
     }
 
-    /// Declares a named intermediate expression.
+    /// Declares a named intermediate expression, or gives the intermediate of that name a new
+    /// definition.
     pub fn declare_intermediate(&mut self, name: &str, definition: ExprId) -> Result<SymbolId, AlgebraError> {
         let id = self.declare(name, SymbolKind::Intermediate)?;
         self.symbols[id.index()].definition = Some(definition);
         Ok(id)
+    }
+
+    /// Gives the intermediate `id` its definition (replacing any earlier one).
+    pub fn define(&mut self, id: SymbolId, definition: ExprId) {
+        self.symbols[id.index()].definition = Some(definition);
+    }
+
+    /// A new intermediate defined as `definition`, named `name` or, when a symbol of that name exists
+    /// (a user's `let h_x`, say, or another internal), `name_1`, `name_2`, ...: the derivation's own
+    /// names never capture, nor redefine, a declared one.
+    pub fn fresh_intermediate(&mut self, name: &str, definition: ExprId) -> SymbolId {
+        let mut unique = name.to_string();
+        let mut k = 0;
+        while self.symbol_ids.contains_key(&unique) {
+            k += 1;
+            unique = format!("{name}_{k}");
+        }
+        let id = SymbolId(u32::try_from(self.symbols.len()).expect("more than 2^32 symbols"));
+        self.symbols.push(Symbol {
+            name: unique.clone(),
+            kind: SymbolKind::Intermediate,
+            definition: Some(definition),
+            partials: None,
+        });
+        self.symbol_ids.insert(unique, id);
+        id
     }
 
     /// Gives an intermediate the partial derivatives that differentiation uses for it (the implicit

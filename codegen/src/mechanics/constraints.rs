@@ -65,11 +65,11 @@ impl Mechanism {
         if let Some(d) = best {
             let err = at(dep_loc);
             let s_name = if self.pool.lookup("S").is_none() { "S" } else { "S_shared" };
-            let s = self.pool.declare_intermediate(s_name, d).map_err(&err)?;
+            let s = self.pool.fresh_intermediate(s_name, d);
             let s_e = self.pool.sym(s);
             let inv = self.pool.powi(s_e, -1).map_err(&err)?;
             let g_name = if self.pool.lookup("sigma").is_none() { "sigma" } else { "sigma_shared" };
-            let g = self.pool.declare_intermediate(g_name, inv).map_err(&err)?;
+            let g = self.pool.fresh_intermediate(g_name, inv);
             sigma = Some((d, self.pool.sym(g)));
             shared = Some(s_e);
         }
@@ -79,8 +79,7 @@ impl Mechanism {
                 Some((d, g)) if d == den => self.pool.mul2(num, g),
                 _ => self.pool.div(num, den).map_err(at(dep_loc))?,
             };
-            let name = self.name_of(deps[k]);
-            self.pool.declare_intermediate(&name, value).map_err(at(dep_loc))?;
+            self.pool.define(deps[k], value);
             dependents.push((deps[k], value));
         }
         Ok(SolvedConstraints { dependents, shared_denominator: shared, pose: None })

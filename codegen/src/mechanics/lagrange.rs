@@ -225,7 +225,7 @@ impl Mechanism {
                 let v = if matches!(self.pool.node(e), Node::Num(_)) {
                     e
                 } else {
-                    let s = self.pool.declare_intermediate(&format!("M_{}_{}", names[i], names[j]), e).map_err(&err)?;
+                    let s = self.pool.fresh_intermediate(&format!("M_{}_{}", names[i], names[j]), e);
                     self.pool.sym(s)
                 };
                 m[i][j] = v;
@@ -234,7 +234,7 @@ impl Mechanism {
         }
         let mut h = Vec::with_capacity(n);
         for i in 0..n {
-            let s = self.pool.declare_intermediate(&format!("h_{}", names[i]), bias[i]).map_err(&err)?;
+            let s = self.pool.fresh_intermediate(&format!("h_{}", names[i]), bias[i]);
             h.push(self.pool.sym(s));
         }
         if n > 3 {
@@ -260,7 +260,7 @@ impl Mechanism {
             .map_err(|e| MechError::new(loc, MechErrorKind::SingularMass(e.to_string())))?;
         let det = sol.denominator;
         let dname = if self.pool.lookup("det_M").is_none() { "det_M" } else { "__det_M" };
-        let d = self.pool.declare_intermediate(dname, det).map_err(&err)?;
+        let d = self.pool.fresh_intermediate(dname, det);
         let de = self.pool.sym(d);
         let inv = self.pool.powi(de, -1).map_err(&err)?;
         if !self.state_independent(mass).map_err(&err)? {
@@ -277,7 +277,7 @@ impl Mechanism {
                 let c = self.pool.diff(num, hj).map_err(&err)?;
                 let c = self.pool.mul2(c, inv);
                 let name = format!("Minv_{}_{}", names[i], names[j]);
-                let sym = self.pool.declare_intermediate(&name, c).map_err(&err)?;
+                let sym = self.pool.fresh_intermediate(&name, c);
                 let ce = self.pool.sym(sym);
                 terms.push(self.pool.mul2(ce, h[j]));
             }

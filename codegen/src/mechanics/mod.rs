@@ -310,8 +310,7 @@ impl Mechanism {
             .collect();
         for (s, def) in lets {
             let d = self.simplify(def, loc)?;
-            let name = self.name_of(s);
-            self.pool.declare_intermediate(&name, d).map_err(at(loc))?;
+            self.pool.define(s, d);
         }
         let solved = self.solve_constraints()?;
         // Rates of dependents and intermediates, now that their definitions are known.
@@ -319,14 +318,12 @@ impl Mechanism {
         for (rate, base) in self.pending_rates.clone() {
             let b = self.pool.sym(base);
             let d = self.pool.time_derivative(b, &rates, Some(self.time)).map_err(at(loc))?;
-            let name = self.name_of(rate);
-            self.pool.declare_intermediate(&name, d).map_err(at(loc))?;
+            self.pool.define(rate, d);
         }
         // Derivatives written `d(e, x)`, now that implicit dependents have their partials.
         for (sym, e, x) in self.pool.take_deferred() {
             let d = self.pool.diff(e, x).map_err(at(loc))?;
-            let name = self.name_of(sym);
-            self.pool.declare_intermediate(&name, d).map_err(at(loc))?;
+            self.pool.define(sym, d);
         }
         let motion = self.equations_of_motion(&rates)?;
         let mut outputs = Vec::new();

@@ -51,7 +51,7 @@ impl Mechanism {
                 for (k, f) in ["sin", "cos"].iter().enumerate() {
                     let name = format!("{f}_{}", names[j]);
                     let name = if self.pool.lookup(&name).is_none() { name } else { format!("__{name}") };
-                    syms[k] = self.pool.declare_intermediate(&name, nodes[k])?;
+                    syms[k] = self.pool.fresh_intermediate(&name, nodes[k]);
                 }
                 trig.push(Trig { index: j, nodes, syms });
             }
@@ -100,7 +100,7 @@ impl Mechanism {
                     while self.pool.lookup(&name).is_some() {
                         name.insert(0, '_');
                     }
-                    let sym = self.pool.declare_intermediate(&name, *e)?;
+                    let sym = self.pool.fresh_intermediate(&name, *e);
                     *e = self.pool.sym(sym);
                 }
             }
@@ -209,7 +209,7 @@ impl Mechanism {
                     while self.pool.lookup(&name).is_some() {
                         name.insert(0, '_');
                     }
-                    let sym = self.pool.declare_intermediate(&name, next)?;
+                    let sym = self.pool.fresh_intermediate(&name, next);
                     self.pool.sym(sym)
                 } else {
                     next

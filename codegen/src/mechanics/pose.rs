@@ -151,14 +151,14 @@ impl Mechanism {
         // trigonometric companions start as sin and cos of the start.
         let mut starts = Vec::with_capacity(nx + 2 * trig.len());
         for j in 0..nx {
-            starts.push(self.pool.declare_intermediate(&format!("__start_{}", names[j]), start[j]).map_err(&err)?);
+            starts.push(self.pool.fresh_intermediate(&format!("__start_{}", names[j]), start[j]));
         }
         for t in &trig {
             let xe = self.pool.sym(starts[t.index]);
             let values = [self.pool.sin(xe), self.pool.cos(xe)];
             for k in 0..2 {
                 let name = format!("__start_{}", self.name_of(t.syms[k]));
-                starts.push(self.pool.declare_intermediate(&name, values[k]).map_err(&err)?);
+                starts.push(self.pool.fresh_intermediate(&name, values[k]));
             }
         }
         let start_syms: Vec<ExprId> = starts.iter().map(|&s| self.pool.sym(s)).collect();
@@ -193,7 +193,7 @@ impl Mechanism {
         let x = self.iterate(&poly, &eqs_t, &phix_t, &trig, start_syms, iterations, "__newton_").map_err(&err)?;
         let mut dependents = Vec::with_capacity(nx);
         for j in 0..nx {
-            self.pool.declare_intermediate(&names[j], x[j]).map_err(&err)?;
+            self.pool.define(xs[j], x[j]);
             dependents.push((xs[j], x[j]));
         }
         let (pose_trig, residual_checks) = self.pose_checks(eqs, &jacs, &design, &trig, &x)?;
@@ -223,8 +223,7 @@ impl Mechanism {
             Start::Taylor => {}
             Start::Closed(values) => {
                 for (j, &v) in values.iter().enumerate() {
-                    let name = self.name_of(starts[j]);
-                    self.pool.declare_intermediate(&name, v)?;
+                    self.pool.define(starts[j], v);
                 }
             }
             Start::Fitted { coefs, center } => {
@@ -240,8 +239,7 @@ impl Mechanism {
                         terms.push(self.pool.mul2(a, sp));
                     }
                     let value = self.pool.add(&terms);
-                    let name = self.name_of(starts[j]);
-                    self.pool.declare_intermediate(&name, value)?;
+                    self.pool.define(starts[j], value);
                 }
             }
         }
@@ -265,8 +263,7 @@ impl Mechanism {
         let mut pose_trig = Vec::new();
         for (t_index, t) in trig.iter().enumerate() {
             for k in 0..2 {
-                let name = self.name_of(t.syms[k]);
-                self.pool.declare_intermediate(&name, x[nx + 2 * t_index + k]).map_err(&err)?;
+                self.pool.define(t.syms[k], x[nx + 2 * t_index + k]);
                 pose_trig.push((t.syms[k], t.nodes[k]));
             }
             // The companions must end on the unit circle: off it (Newton not converged) the pose is not
@@ -359,7 +356,7 @@ impl Mechanism {
         let nx = xs.len();
         let (det, adj) = adjugate(&mut self.pool, &jacs.phix).map_err(&err)?;
         let det_name = if self.pool.lookup("det_Phi_x").is_none() { "det_Phi_x" } else { "__det_Phi_x" };
-        let det_sym = self.pool.declare_intermediate(det_name, det).map_err(&err)?;
+        let det_sym = self.pool.fresh_intermediate(det_name, det);
         let det_e = self.pool.sym(det_sym);
         let det0 = design.eval(self, det)?;
         if det0.is_nan() || det0 == 0.0 {
@@ -408,8 +405,7 @@ impl Mechanism {
                         self.pool.mul2(neg, inv_det)
                     }
                 };
-                let sym =
-                    self.pool.declare_intermediate(&format!("d{}_d{}", names[j], qnames[k]), value).map_err(&err)?;
+                let sym = self.pool.fresh_intermediate(&format!("d{}_d{}", names[j], qnames[k]), value);
                 jac[j][k] = self.pool.sym(sym);
             }
         }
@@ -476,7 +472,7 @@ impl Mechanism {
                     let neg = self.pool.neg(sum);
                     let value = self.pool.mul2(neg, imp.inv_det);
                     let name = format!("d2{}_d{}_d{}", names[j], qnames[k], qnames[l]);
-                    let sym = self.pool.declare_intermediate(&name, value)?;
+                    let sym = self.pool.fresh_intermediate(&name, value);
                     hess[j][k][l] = self.pool.sym(sym);
                     hess[j][l][k] = hess[j][k][l];
                 }

@@ -501,11 +501,7 @@ pub fn validate(decl: &Declaration) -> Result<Mechanism, Vec<MechError>> {
         b.errors.finish()?;
     }
     for (s, def) in geo.lets {
-        let let_name = b.pool.symbol(s).name.clone();
-        b.pool.declare_intermediate(&let_name, def).map_err(|e| {
-            let loc = decl.lets.iter().find(|l| l.name.text == let_name).map_or(Loc::WHOLE, |l| l.name.loc);
-            vec![MechError::new(loc, e.into())]
-        })?;
+        b.pool.define(s, def);
     }
     let zero = b.pool.zero();
     let display_name = decl.display_name.clone().unwrap_or_else(|| name.text.replace('_', "-"));
