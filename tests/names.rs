@@ -172,3 +172,110 @@ fn lets_named_like_the_internals_of_a_pose_give_the_same_numbers() {
     let internal = ["det_Phi_x_1", "sin_y", "cos_y", "M_x_x", "h_x", "det_M", "S"];
     same_numbers(POSE, &harmless, &internal, &states(1, 0));
 }
+
+mechgen::mechanism! {
+    /// Names that are also the emitted functions' arguments (`q`, `qd`, `u`, `ud`, `p`, `pose`, `guess`,
+    /// `qdd`, `values`, `status`), the scalar type (`S`), the private `update`, and internals (`h_q`,
+    /// `M_q_qd`, `t0`).
+    model odd_names;
+    coordinates q: "m" in -0.4..0.4, qd: "m";
+    inputs u: "m", ud: "m";
+    parameter p: "kg" = 1.5;
+    parameter qdd: "N/m" = 100;
+    parameter guess: "N*s/m" = 2;
+    parameter status: "m" = 1;
+    parameter update: "m" = 0.1;
+    parameter S: "kg" = 0.5;
+    dependent pose: "m" = status, th = 0;
+    constraint q^2 + pose^2 = status^2;
+    constraint status*sin(th) = q;
+    let values = q - u - update;
+    let h_q = qd - ud;
+    let M_q_qd = pose*cos(th);
+    let t0 = values*h_q/status;
+    kinetic = 1/2*p*(q_dot^2 + qd_dot^2 + pose_dot^2) + 1/2*S*status^2*th_dot^2;
+    potential = 1/2*qdd*(values^2 + h_q^2 + M_q_qd^2 + t0^2);
+    dissipation = 1/2*guess*(values_dot^2 + h_q_dot^2);
+    output values: "m" = values;
+    output pose: "m" = pose;
+    output h_q: "m" = h_q + t0;
+}
+
+mechgen::mechanism! {
+    /// `odd_names` with harmless names.
+    model plain_names;
+    coordinates a: "m" in -0.4..0.4, b: "m";
+    inputs c: "m", e: "m";
+    parameter m: "kg" = 1.5;
+    parameter k: "N/m" = 100;
+    parameter damping: "N*s/m" = 2;
+    parameter r: "m" = 1;
+    parameter offset: "m" = 0.1;
+    parameter J: "kg" = 0.5;
+    dependent y: "m" = r, th = 0;
+    constraint a^2 + y^2 = r^2;
+    constraint r*sin(th) = a;
+    let s1 = a - c - offset;
+    let s2 = b - e;
+    let s3 = y*cos(th);
+    let s4 = s1*s2/r;
+    kinetic = 1/2*m*(a_dot^2 + b_dot^2 + y_dot^2) + 1/2*J*r^2*th_dot^2;
+    potential = 1/2*k*(s1^2 + s2^2 + s3^2 + s4^2);
+    dissipation = 1/2*damping*(s1_dot^2 + s2_dot^2);
+    output values: "m" = s1;
+    output pose: "m" = y;
+    output h_q: "m" = s2 + s4;
+}
+
+/// Declared names that are also names of the emitted code compile (the emitted locals take a suffix)
+/// and give the numbers of the same declaration with harmless names.
+#[test]
+fn names_of_the_emitted_code_can_be_declared() {
+    let odd = odd_names::Params::<f64>::default().with_p(1.7).with_update(0.05);
+    let plain = plain_names::Params::<f64>::default().with_m(1.7).with_offset(0.05);
+    assert_eq!(odd.values(), plain.values());
+    assert_eq!(odd.update(), 0.05);
+    assert_eq!(odd_names::PARAMETERS.map(|p| p.name), ["p", "qdd", "guess", "status", "update", "S"]);
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-12 * x.abs().max(1.0));
+    for s in 0..4 {
+        let v = |i: usize| 0.05 * ((s * 4 + i) as f64).sin();
+        let (q, qd, u, ud) = ([v(0), v(1)], [v(2), v(3)], [v(4), v(5)], [v(6), v(7)]);
+        let (a, sa) = odd_names::rhs(&odd, 0.5, &q, &qd, &u, &ud);
+        let (b, sb) = plain_names::rhs(&plain, 0.5, &q, &qd, &u, &ud);
+        assert!(sa.is_ok() && sb.is_ok() && close(&a, &b), "{a:?} {b:?}");
+        let (a, _) = odd_names::outputs(&odd, 0.5, &q, &qd, &u, &ud);
+        let (b, _) = plain_names::outputs(&plain, 0.5, &q, &qd, &u, &ud);
+        assert!(close(&a, &b), "{a:?} {b:?}");
+        let (a, _) = odd_names::dependents(&odd, 0.5, &q, &qd, &u, &ud);
+        let (b, _) = plain_names::dependents(&plain, 0.5, &q, &qd, &u, &ud);
+        assert!(close(&a, &b), "{a:?} {b:?}");
+        assert!(close(&odd_names::solve_pose(&odd, &q), &plain_names::solve_pose(&plain, &q)));
+        let mut xa = odd_names::State { q, qd };
+        let mut xb = plain_names::State { q, qd };
+        let ia = odd_names::Input { u, ud };
+        let ib = plain_names::Input { u, ud };
+        let _ = odd_names::step_rk4(&odd, 0.0, 1e-3, &mut xa, &ia, &ia, &ia);
+        let _ = plain_names::step_rk4(&plain, 0.0, 1e-3, &mut xb, &ib, &ib, &ib);
+        assert!(close(&xa.q, &xb.q) && close(&xa.qd, &xb.qd));
+    }
+}
+
+/// The names a parameter cannot take: the methods of `Params` and the accessors of another parameter.
+#[test]
+fn parameters_named_like_accessors_are_refused_at_the_name() {
+    for (name, message) in [
+        ("values", "`values` cannot name a parameter: the emitted `Params` has methods"),
+        ("from_values", "`from_values` cannot name a parameter"),
+        ("groupings", "`groupings` cannot name a parameter"),
+        ("default", "`default` cannot name a parameter"),
+        ("set_m", "`set_m` cannot name a parameter beside `m`: `Params::set_m` sets `m`"),
+        ("with_m", "`with_m` cannot name a parameter beside `m`: `Params::with_m` is the copy with another `m`"),
+    ] {
+        let text = format!(
+            "model o;\ncoordinates x: \"m\";\nparameter m: \"kg\" = 1;\nparameter {name}: \"N/m\" = 100;\nkinetic = 1/2*m*x_dot^2;\npotential = 1/2*{name}*x^2;\n"
+        );
+        let errors = compile_file(&text, "o.mech").map(|_| ()).unwrap_err();
+        assert_eq!((errors[0].line, errors[0].column), (4, 11), "{name}");
+        assert!(errors[0].message.starts_with(message), "{name}: {}", errors[0].message);
+    }
+}

@@ -257,6 +257,9 @@ fn params(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
     let pnames = &cx.pnames;
     let setters: Vec<Ident> = m.params.iter().map(|p| format_ident!("set_{}", p.name)).collect();
     let withs: Vec<Ident> = m.params.iter().map(|p| format_ident!("with_{}", p.name)).collect();
+    // The private method that recomputes the groupings is `update`, unless an accessor takes the name.
+    let taken = |n: &str| pnames.iter().chain(&setters).chain(&withs).any(|i| i == n);
+    let update = if taken("update") { format_ident!("__update") } else { format_ident!("update") };
     let defaults: Vec<Literal> = m.params.iter().map(|p| f64_literal(p.default)).collect::<Result<_, _>>()?;
     let pdocs: Vec<String> = m
         .params
@@ -296,7 +299,7 @@ fn params(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
             /// A parameter set from values in declaration order.
             pub fn from_values(values: [#s; #np_l]) -> Self {
                 let mut p = Params { #(#pnames: values[#indices],)* groupings: [<#s as #rt::Scalar>::splat(0.0f64); #g_l] };
-                p.update();
+                p.#update();
                 p
             }
             /// The values in declaration order.
@@ -311,11 +314,11 @@ fn params(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
                 #[doc = #pdocs]
                 pub fn #pnames(&self) -> #s { self.#pnames }
                 /// Sets the parameter and recomputes the groupings.
-                pub fn #setters(&mut self, value: #s) { self.#pnames = value; self.update(); }
+                pub fn #setters(&mut self, value: #s) { self.#pnames = value; self.#update(); }
                 /// The parameter set with this parameter changed.
                 pub fn #withs(mut self, value: #s) -> Self { self.#setters(value); self }
             )*
-            fn update(&mut self) {
+            fn #update(&mut self) {
                 #g_body
                 self.groupings = [#(#g_outs),*];
             }

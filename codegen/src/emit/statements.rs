@@ -67,6 +67,12 @@ fn is_keyword(s: &str) -> bool {
     )
 }
 
+/// The names of the emitted functions' arguments (`p`, `q`, `qd`, `u`, `ud`, `pose`, `guess`, `__x`)
+/// and of the results bound after the statements (`qdd`, `values`, `status`): no statement's value
+/// takes one. (`t`, the time argument, is the name of the time symbol itself, which nothing else can
+/// take.)
+const RESERVED_LOCALS: [&str; 11] = ["p", "q", "qd", "u", "ud", "pose", "guess", "__x", "qdd", "values", "status"];
+
 /// A valid identifier for `name`, or an error.
 pub fn ident(name: &str) -> Result<Ident, EmitError> {
     let ok = !name.is_empty()
@@ -95,8 +101,10 @@ pub fn emit_statements(
 ) -> Result<(TokenStream, Vec<TokenStream>), EmitError> {
     let rt = &opts.runtime;
     let s = &opts.scalar;
-    // Value identifiers: user names where given and unique, `t<k>` otherwise.
-    let mut used: HashSet<String> = HashSet::new();
+    // Value identifiers: user names where given and unique, `t<k>` otherwise. A name the emitted
+    // functions use for their arguments and results is taken from the start, so a value named `q` or
+    // `p` (a coordinate, a parameter) becomes `q_1`, `p_1` and does not shadow them.
+    let mut used: HashSet<String> = RESERVED_LOCALS.iter().map(|s| s.to_string()).collect();
     let mut names: Vec<Ident> = Vec::with_capacity(ssa.insts.len());
     for (k, n) in ssa.names.iter().enumerate() {
         let base = match n {

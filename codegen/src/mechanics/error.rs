@@ -35,6 +35,21 @@ pub enum MechErrorKind {
     /// A name declared twice.
     #[error("`{0}` is declared twice")]
     DeclaredTwice(String),
+    /// A parameter named like a method of the emitted `Params`.
+    #[error(
+        "`{0}` cannot name a parameter: the emitted `Params` has methods `values`, `from_values`, `groupings` and `default` of its own"
+    )]
+    ParamNameTaken(String),
+    /// A parameter named like an accessor of another parameter.
+    #[error("`{name}` cannot name a parameter beside `{other}`: `Params::{name}` {role} `{other}`")]
+    AccessorClash {
+        /// The parameter.
+        name: String,
+        /// The other parameter.
+        other: String,
+        /// What the accessor of the other one does.
+        role: &'static str,
+    },
     /// A name implied by a declaration (`x_dot` by `x`) that is already declared.
     #[error("`{0}` is declared twice (it is implied by this declaration)")]
     ImpliedTwice(String),

@@ -221,7 +221,29 @@ fn variables(b: &mut Builder, decl: &Declaration, model: &Name) -> Variables {
     v
 }
 
+/// The methods the emitted `Params` has of its own, which no parameter's getter may take.
+const PARAMS_METHODS: [&str; 4] = ["values", "from_values", "groupings", "default"];
+
+/// Refuses a parameter whose accessors would clash with those of `Params` or of another parameter
+/// (`set_k` beside `k`).
+fn parameter_names(b: &mut Builder, decl: &Declaration) {
+    for p in &decl.params {
+        let name = &p.name.text;
+        if PARAMS_METHODS.contains(&name.as_str()) {
+            b.errors.at(p.name.loc, MechErrorKind::ParamNameTaken(name.clone()));
+        }
+        for (prefix, role) in [("set_", "sets"), ("with_", "is the copy with another")] {
+            let Some(base) = name.strip_prefix(prefix) else { continue };
+            if decl.params.iter().any(|q| q.name.text == base) {
+                b.errors
+                    .at(p.name.loc, MechErrorKind::AccessorClash { name: name.clone(), other: base.to_string(), role });
+            }
+        }
+    }
+}
+
 fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
+    parameter_names(b, decl);
     let mut params = Vec::new();
     for p in &decl.params {
         let default = b.expr(&p.default);
