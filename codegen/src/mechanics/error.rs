@@ -200,6 +200,12 @@ pub enum MechErrorKind {
     /// A parameter default that is not a constant expression.
     #[error("default of `{0}` must be a constant expression")]
     DefaultNotConstant(String),
+    /// A second `force` on one coordinate.
+    #[error("the force on `{0}` is declared twice: sum its terms in one `force {0} = ...;`")]
+    ForceTwice(String),
+    /// Where the first `force` on a coordinate declared twice is (reported beside [`Self::ForceTwice`]).
+    #[error("the first `force {0}` is here")]
+    FirstForce(String),
     /// A force on something that is not a coordinate.
     #[error("`{0}` is not a generalized coordinate")]
     NotACoordinate(String),

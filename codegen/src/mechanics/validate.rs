@@ -342,10 +342,17 @@ fn geometry(b: &mut Builder, decl: &Declaration, model: &Name) -> Geometry {
 fn forces(b: &mut Builder, decl: &Declaration, n: usize) -> Vec<Option<ExprId>> {
     let mut forces = vec![None; n];
     b.places.forces = vec![Loc::WHOLE; n];
+    let mut first: Vec<Option<Loc>> = vec![None; n];
     for f in &decl.forces {
         let e = b.expr(&f.expr);
         match decl.coordinates.iter().position(|c| c.text == f.name.text) {
             Some(i) if i < forces.len() => {
+                if let Some(at) = first[i] {
+                    b.errors.at(f.name.loc, MechErrorKind::ForceTwice(f.name.text.clone()));
+                    b.errors.at(at, MechErrorKind::FirstForce(f.name.text.clone()));
+                    continue;
+                }
+                first[i] = Some(f.name.loc);
                 forces[i] = e;
                 b.places.forces[i] = f.expr.loc;
             }
