@@ -248,3 +248,21 @@ fn huge_powers_of_numbers_are_not_folded() {
     assert_eq!((errors[0].line, errors[0].column), (3, 23));
     assert!(errors[0].message.starts_with("the exponent is a power too large to compute exactly"), "{}", errors[0]);
 }
+
+/// An acceleration in an output or a force is refused at its token, or, read through a let's rate, at
+/// the output or force, naming the rate.
+#[test]
+fn accelerations_in_outputs_and_forces_are_refused() {
+    let head =
+        "model m;\ncoordinates x: \"m\";\nparameter m: \"kg\" = 1;\nlet speed = 2*x_dot;\nkinetic = 1/2*m*x_dot^2;\n";
+    for (line, at, message) in [
+        ("output a: \"N\" = m*x_ddot;", 19, "output `a` reads the acceleration `x_ddot`: outputs and forces are"),
+        ("force x = -m*x_ddot;", 14, "the force on `x` reads the acceleration `x_ddot`: outputs and forces"),
+        ("output a: \"m/s^2\" = speed_dot;", 8, "output `a` reads the acceleration `x_ddot` (through `speed_dot`)"),
+        ("force x = -m*speed_dot;", 11, "the force on `x` reads the acceleration `x_ddot` (through `speed_dot`)"),
+    ] {
+        let errors = mechgen_codegen::compile_file(&format!("{head}{line}\n"), "a.mech").map(|_| ()).unwrap_err();
+        assert_eq!((errors[0].line, errors[0].column), (6, at), "{line}: {}", errors[0]);
+        assert!(errors[0].message.starts_with(message), "{line}: {}", errors[0]);
+    }
+}

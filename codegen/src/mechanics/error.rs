@@ -200,6 +200,19 @@ pub enum MechErrorKind {
     /// A parameter default that is not a constant expression.
     #[error("default of `{0}` must be a constant expression")]
     DefaultNotConstant(String),
+    /// An output or a force that reads an acceleration, directly or through a let or rate (`via`).
+    #[error(
+        "{what} reads the acceleration `{acc}`{}: outputs and forces are functions of the time, the state and the inputs, not of the accelerations",
+        via.as_ref().map_or_else(String::new, |v| format!(" (through `{v}`)"))
+    )]
+    ReadsAcceleration {
+        /// The output or force (`output `o``, `the force on `x``).
+        what: String,
+        /// The acceleration.
+        acc: String,
+        /// The let or rate it is read through, if not written directly.
+        via: Option<String>,
+    },
     /// A second `force` on one coordinate.
     #[error("the force on `{0}` is declared twice: sum its terms in one `force {0} = ...;`")]
     ForceTwice(String),

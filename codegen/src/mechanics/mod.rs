@@ -325,6 +325,7 @@ impl Mechanism {
             let d = self.pool.diff(e, x).map_err(at(loc))?;
             self.pool.define(sym, d);
         }
+        self.check_no_accelerations()?;
         let motion = self.equations_of_motion(&rates)?;
         let mut outputs = Vec::new();
         for o in self.outputs.clone() {
@@ -341,6 +342,46 @@ impl Mechanism {
             outputs,
             dimensions,
         })
+    }
+
+    /// Refuses an output or a force that reads an acceleration through a let or a rate (`speed_dot`
+    /// with `let speed = x_dot;`); one written directly is refused at validation, at its token.
+    fn check_no_accelerations(&self) -> Result<(), MechError> {
+        let mut items: Vec<(String, ExprId, Loc)> =
+            self.outputs.iter().map(|o| (format!("output `{}`", o.name), o.expr, o.loc)).collect();
+        for (i, &f) in self.forces.iter().enumerate() {
+            let loc = self.places.forces.get(i).copied().unwrap_or(self.name_loc);
+            items.push((format!("the force on `{}`", self.name_of(self.coords[i])), f, loc));
+        }
+        for (what, e, loc) in items {
+            if let Some((acc, via)) = self.acceleration_read(e) {
+                let (acc, via) = (self.name_of(acc), via.map(|v| self.name_of(v)));
+                return Err(MechError::new(loc, MechErrorKind::ReadsAcceleration { what, acc, via }));
+            }
+        }
+        Ok(())
+    }
+
+    /// The first acceleration `e` reads, following the definitions of intermediates, with the symbol of
+    /// `e` it is read through (`None` when `e` reads it directly).
+    fn acceleration_read(&self, e: ExprId) -> Option<(SymbolId, Option<SymbolId>)> {
+        let mut seen: std::collections::HashSet<SymbolId> = std::collections::HashSet::new();
+        for top in self.pool.free_symbols(e) {
+            let mut stack = vec![top];
+            while let Some(s) = stack.pop() {
+                if !seen.insert(s) {
+                    continue;
+                }
+                let sym = self.pool.symbol(s);
+                if sym.kind == SymbolKind::Acceleration {
+                    return Some((s, (s != top).then_some(top)));
+                }
+                if let (SymbolKind::Intermediate, Some(d)) = (sym.kind, sym.definition) {
+                    stack.extend(self.pool.free_symbols(d));
+                }
+            }
+        }
+        None
     }
 
     /// Replaces intermediates other than `keep` by their definitions.

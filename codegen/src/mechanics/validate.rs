@@ -143,6 +143,19 @@ impl Builder {
         }
     }
 
+    /// Refuses an acceleration written in `e` (an output or a force, `what`), at its token.
+    fn no_accelerations(&mut self, e: &Source, what: &str) {
+        for (range, loc) in &e.pieces {
+            let Some(token) = e.text.get(range.clone()) else { continue };
+            let Some(&s) = self.scope.names.get(token) else { continue };
+            if self.pool.symbol(s).kind == SymbolKind::Acceleration {
+                let kind =
+                    MechErrorKind::ReadsAcceleration { what: what.to_string(), acc: token.to_string(), via: None };
+                self.errors.at(*loc, kind);
+            }
+        }
+    }
+
     fn energy(&mut self, e: &Option<Energy>) -> Option<(ExprId, Loc)> {
         e.as_ref().and_then(|e| self.expr(&e.expr).map(|x| (x, e.keyword)))
     }
@@ -345,6 +358,7 @@ fn forces(b: &mut Builder, decl: &Declaration, n: usize) -> Vec<Option<ExprId>> 
     let mut first: Vec<Option<Loc>> = vec![None; n];
     for f in &decl.forces {
         let e = b.expr(&f.expr);
+        b.no_accelerations(&f.expr, &format!("the force on `{}`", f.name.text));
         match decl.coordinates.iter().position(|c| c.text == f.name.text) {
             Some(i) if i < forces.len() => {
                 if let Some(at) = first[i] {
@@ -467,6 +481,7 @@ fn outputs(b: &mut Builder, decl: &Declaration) -> Vec<Output> {
     let mut output_names: HashMap<String, Loc> = HashMap::new();
     for o in &decl.outputs {
         let e = b.expr(&o.expr);
+        b.no_accelerations(&o.expr, &format!("output `{}`", o.name.text));
         if output_names.insert(o.name.text.clone(), o.name.loc).is_some() {
             b.errors.at(o.name.loc, MechErrorKind::OutputTwice(o.name.text.clone()));
             continue;
