@@ -266,3 +266,22 @@ fn accelerations_in_outputs_and_forces_are_refused() {
         assert!(errors[0].message.starts_with(message), "{line}: {}", errors[0]);
     }
 }
+
+/// A kinetic energy that couples a coordinate's velocity with an input's rate, directly or through a
+/// dependent of a linear constraint, is refused at `kinetic` (its equation would need the input's second
+/// derivative); a term of the input's rate alone is fine.
+#[test]
+fn input_rates_coupled_in_the_kinetic_energy_are_refused() {
+    let head = "model m;\ncoordinates x: \"m\";\ninputs u: \"m\";\nparameter m: \"kg\" = 1;\ndependent y: \"m\";\nconstraint y = x + u;\n";
+    for kinetic in ["kinetic = 1/2*m*(x_dot - u_dot)^2;", "kinetic = 1/2*m*y_dot^2;"] {
+        let errors = mechgen_codegen::compile_file(&format!("{head}{kinetic}\n"), "k.mech").map(|_| ()).unwrap_err();
+        assert_eq!((errors[0].line, errors[0].column), (7, 1), "{kinetic}: {}", errors[0]);
+        assert!(
+            errors[0].message.starts_with("the kinetic energy couples `x_dot` with the input rate `u_dot`"),
+            "{kinetic}: {}",
+            errors[0]
+        );
+    }
+    let fine = format!("{head}kinetic = 1/2*m*x_dot^2 + 1/2*m*u_dot^2 + 0*y;\n");
+    assert!(mechgen_codegen::compile_file(&fine, "k.mech").is_ok());
+}

@@ -268,6 +268,16 @@ pub enum MechErrorKind {
     /// The constraint Jacobian is singular at the design point.
     #[error("the constraints are singular at the design point")]
     SingularAtDesign,
+    /// A kinetic energy that couples a coordinate's velocity with an input's rate.
+    #[error(
+        "the kinetic energy couples `{coordinate}_dot` with the input rate `{rate}`: the Lagrange equation of `{coordinate}` would need the input's second derivative, which inputs do not have (write T with the coordinates' velocities only, or make the input a coordinate)"
+    )]
+    MomentumReadsInputRate {
+        /// The coordinate whose momentum reads the rate.
+        coordinate: String,
+        /// The input's rate.
+        rate: String,
+    },
     /// T is not a quadratic form in the velocities.
     #[error("the kinetic energy must be quadratic in the velocities: T(q, 0) = 0 and T(q, 2v) = 4 T(q, v)")]
     KineticNotQuadratic,

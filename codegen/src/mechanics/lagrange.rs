@@ -39,6 +39,7 @@ impl Mechanism {
         let mut el = Vec::with_capacity(n);
         for i in 0..n {
             let p = self.pool.diff(lagrangian, self.vels[i]).map_err(&err)?;
+            self.check_no_input_rate(p, i)?;
             let dp = self.pool.time_derivative(p, rates, Some(self.time)).map_err(&err)?;
             let dl = self.pool.diff(lagrangian, self.coords[i]).map_err(&err)?;
             let dd = self.pool.diff(dissipation, self.vels[i]).map_err(&err)?;
@@ -63,6 +64,23 @@ impl Mechanism {
         self.check_design_state(&mass, &bias)?;
         let solved = self.solve_accelerations(&mass, &bias)?;
         Ok(Motion { mass, bias, accelerations: solved.accelerations, pivots: solved.pivots })
+    }
+
+    /// Refuses a generalized momentum `p = ∂L/∂q̇_i` that reads an input's rate: its time derivative
+    /// would need the input's second derivative, which inputs do not have.
+    fn check_no_input_rate(&mut self, p: ExprId, i: usize) -> Result<(), MechError> {
+        for k in 0..self.input_rates.len() {
+            let d = self.pool.diff(p, self.input_rates[k]).map_err(at(self.kinetic_loc))?;
+            if d != self.pool.zero() {
+                let coordinate = self.name_of(self.coords[i]);
+                let rate = self.name_of(self.input_rates[k]);
+                return Err(MechError::new(
+                    self.kinetic_loc,
+                    MechErrorKind::MomentumReadsInputRate { coordinate, rate },
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Checks the equations of motion at the design state (all coordinates, velocities and inputs 0,

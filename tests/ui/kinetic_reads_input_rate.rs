@@ -1,0 +1,11 @@
+mechgen::mechanism! {
+    model base_driven;
+    coordinates x: "m";
+    inputs base: "m";
+    parameter m: "kg" = 1.0;
+    parameter k: "N/m" = 100;
+    kinetic = 1/2*m*(x_dot + base_dot)^2;
+    potential = 1/2*k*x^2;
+}
+
+fn main() {}
