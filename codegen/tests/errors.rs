@@ -285,3 +285,24 @@ fn input_rates_coupled_in_the_kinetic_energy_are_refused() {
     let fine = format!("{head}kinetic = 1/2*m*x_dot^2 + 1/2*m*u_dot^2 + 0*y;\n");
     assert!(mechgen_codegen::compile_file(&fine, "k.mech").is_ok());
 }
+
+/// A parameter without a declared range is positive when its unit is a mass or a moment of inertia,
+/// whatever the spelling of the unit.
+#[test]
+fn masses_and_inertias_are_positive_by_their_dimension() {
+    let decl = |unit: &str, default: &str| {
+        format!(
+            "model m;\ncoordinates x: \"rad\";\nparameter p: \"{unit}\" = {default};\nparameter J: \"kg*m^2\" = 1;\nkinetic = 1/2*J*x_dot^2;\n"
+        )
+    };
+    for unit in ["kg", "kg*m^2", "kg m^2", "m^2*kg", "kg.m^2", "J*s^2", "N*s^2/m", "kg*m^2/rad"] {
+        let c = mechgen_codegen::compile_file(&decl(unit, "1"), "p.mech").unwrap();
+        assert_eq!(c.mechanism.params[0].range.to_string(), "(0, inf)", "{unit}");
+        let errors = mechgen_codegen::compile_file(&decl(unit, "-1"), "p.mech").map(|_| ()).unwrap_err();
+        assert_eq!(errors[0].message, "the default -1 of `p` is outside its range (0, inf)", "{unit}");
+    }
+    for unit in ["N/m", "kg/m", "1", "m"] {
+        let c = mechgen_codegen::compile_file(&decl(unit, "-1"), "p.mech").unwrap();
+        assert_eq!(c.mechanism.params[0].range.to_string(), "(-inf, inf)", "{unit}");
+    }
+}

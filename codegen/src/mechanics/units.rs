@@ -22,6 +22,10 @@ impl Dim {
     pub const LENGTH: Dim = Dim([2, 0, 0, 0, 0, 0, 0]);
     /// Time (s).
     pub const TIME: Dim = Dim([0, 0, 2, 0, 0, 0, 0]);
+    /// Mass (kg).
+    pub const MASS: Dim = Dim([0, 2, 0, 0, 0, 0, 0]);
+    /// Moment of inertia (kg*m^2).
+    pub const INERTIA: Dim = Dim([4, 2, 0, 0, 0, 0, 0]);
     /// Energy (J = kg*m^2/s^2).
     pub const ENERGY: Dim = Dim([4, 2, -4, 0, 0, 0, 0]);
     /// Power (W = J/s).
@@ -63,7 +67,7 @@ const NAMED: [(&str, Dim); 8] = [
     ("N/m", Dim([0, 2, -4, 0, 0, 0, 0])),
     ("N*s/m", Dim([0, 2, -2, 0, 0, 0, 0])),
     ("Pa", Dim([-2, 2, -4, 0, 0, 0, 0])),
-    ("kg*m^2", Dim([4, 2, 0, 0, 0, 0, 0])),
+    ("kg*m^2", Dim::INERTIA),
     ("1", Dim::ONE),
 ];
 

@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 
 use super::error::{Errors, MechError, MechErrorKind};
-use super::units::parse_unit;
+use super::units::{Dim, parse_unit};
 use super::{DeclaredUnit, Domain, Mechanism, Output, Param, ParamRange, Places};
 use crate::expr::{ExprId, ParseErrorKind, Pool, SymbolId, SymbolKind};
 use crate::front::ast::{Declaration, Energy, Name, OptionDecl, RangeDecl, Source, UnitDecl};
@@ -266,7 +266,7 @@ fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
         let value = b.pool.fold_constants(default).ok().and_then(|v| b.pool.eval_exact_f64(v));
         let range = match &p.range {
             Some(r) => param_range(b, r),
-            None => Some(default_range(p.unit.as_ref().map_or("", |u| u.text.as_str()))),
+            None => Some(default_range(p.unit.as_ref())),
         };
         let Some(range) = range else { continue };
         match value {
@@ -395,12 +395,12 @@ fn options(b: &mut Builder, decl: &Declaration) -> (bool, Vec<SymbolId>) {
     (drop_velocity_products, small_angle)
 }
 
-/// The range of a parameter without a declared one: masses and inertias (units `kg`, `kg*m^2`) are
-/// positive, everything else may take any finite value.
-fn default_range(unit: &str) -> ParamRange {
-    let unit: String = unit.chars().filter(|c| !c.is_whitespace()).collect();
-    match unit.as_str() {
-        "kg" | "kg*m^2" | "kg*m2" | "kg.m^2" => ParamRange::POSITIVE,
+/// The range of a parameter without a declared one: masses and moments of inertia (a unit of the
+/// dimension of `kg` or `kg*m^2`, however it is written) are positive, everything else may take any
+/// finite value.
+fn default_range(unit: Option<&UnitDecl>) -> ParamRange {
+    match unit.map(|u| parse_unit(&u.text)) {
+        Some(Ok(dim)) if dim == Dim::MASS || dim == Dim::INERTIA => ParamRange::POSITIVE,
         _ => ParamRange::ANY,
     }
 }
