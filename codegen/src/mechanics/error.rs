@@ -149,6 +149,9 @@ pub enum MechErrorKind {
     /// Nonlinear constraints that read an input.
     #[error("the nonlinear constraints read the input `{0}`: a pose solve depends on the coordinates only")]
     ConstraintsReadInput(String),
+    /// Nonlinear constraints that read the time, a velocity or an acceleration.
+    #[error("the nonlinear constraints read {0}: a pose solve depends on the coordinates only")]
+    ConstraintsRead(String),
     /// No `model NAME;`.
     #[error("missing `model NAME;`: every mechanism needs a name")]
     MissingName,

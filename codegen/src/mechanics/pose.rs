@@ -101,12 +101,20 @@ impl Mechanism {
             let v = d.expect("checked by the caller");
             x0.push(self.pool.fold_constants(v).map_err(&err)?);
         }
-        for &eq in eqs {
+        for (i, &eq) in eqs.iter().enumerate() {
             let inlined = self.pool.inline_intermediates(eq).map_err(&err)?;
-            if let Some(&u) =
-                self.pool.free_symbols(inlined).iter().find(|s| self.inputs.contains(s) || self.input_rates.contains(s))
-            {
+            let read = self.pool.free_symbols(inlined);
+            if let Some(&u) = read.iter().find(|s| self.inputs.contains(s) || self.input_rates.contains(s)) {
                 return Err(MechError::new(loc, MechErrorKind::ConstraintsReadInput(self.name_of(u))));
+            }
+            let state = |s: &SymbolId| *s == self.time || self.vels.contains(s) || self.accs.contains(s);
+            if let Some(&s) = read.iter().find(|s| state(s)) {
+                let what = match s {
+                    s if s == self.time => "the time `t`".to_string(),
+                    s if self.vels.contains(&s) => format!("the velocity `{}`", self.name_of(s)),
+                    s => format!("the acceleration `{}`", self.name_of(s)),
+                };
+                return Err(MechError::new(self.constraints[i].1, MechErrorKind::ConstraintsRead(what)));
             }
         }
         let jacs = self.constraint_jacobians(eqs).map_err(&err)?;
