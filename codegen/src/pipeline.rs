@@ -175,59 +175,6 @@ fn file_errors(origin: &str, e: syn::Error) -> Vec<FileError> {
 /// The most bytes of declaration text the file door reads.
 pub const MAX_DECLARATION_BYTES: usize = 1 << 20;
 
-/// The position (1-based line, column) where brackets nest more deeply than any expression may, if
-/// they do: checked before tokenizing, so no stage recurses over a pathological nesting. Strings and
-/// comments are skipped.
-fn too_deep(text: &str) -> Option<(usize, usize)> {
-    let limit = 4 * crate::expr::MAX_DEPTH;
-    let (mut depth, mut line, mut col) = (0usize, 1usize, 0usize);
-    let mut chars = text.chars().peekable();
-    while let Some(c) = chars.next() {
-        col += 1;
-        match c {
-            '\n' => {
-                line += 1;
-                col = 0;
-            }
-            '"' => {
-                while let Some(s) = chars.next() {
-                    col += 1;
-                    match s {
-                        '\\' => {
-                            chars.next();
-                            col += 1;
-                        }
-                        '"' => break,
-                        '\n' => {
-                            line += 1;
-                            col = 0;
-                        }
-                        _ => {}
-                    }
-                }
-            }
-            '/' if chars.peek() == Some(&'/') => {
-                for s in chars.by_ref() {
-                    if s == '\n' {
-                        line += 1;
-                        col = 0;
-                        break;
-                    }
-                }
-            }
-            '(' | '[' | '{' => {
-                depth += 1;
-                if depth > limit {
-                    return Some((line, col));
-                }
-            }
-            ')' | ']' | '}' => depth = depth.saturating_sub(1),
-            _ => {}
-        }
-    }
-    None
-}
-
 /// Compiles the text of a `.mech` file; errors carry line and column.
 pub fn compile_file(text: &str, origin: &str) -> Result<Compiled, Vec<FileError>> {
     let refuse =
@@ -236,18 +183,20 @@ pub fn compile_file(text: &str, origin: &str) -> Result<Compiled, Vec<FileError>
         let message = format!("the declaration is {} bytes; at most {MAX_DECLARATION_BYTES} are read", text.len());
         return Err(refuse(1, 1, message));
     }
-    if let Some((line, column)) = too_deep(text) {
-        let message = format!("brackets are nested more than {} levels deep", 4 * crate::expr::MAX_DEPTH);
-        return Err(refuse(line, column, message));
+    let limit = 4 * crate::expr::MAX_DEPTH;
+    if let Some((line, column)) = front::text::too_deep(text, limit) {
+        return Err(refuse(line, column, format!("brackets are nested more than {limit} levels deep")));
     }
-    let tokens = TokenStream::from_str(text).map_err(|e| {
-        let start = e.span().start();
-        vec![FileError {
-            origin: origin.into(),
-            line: start.line.max(1),
-            column: start.column + 1,
-            message: e.to_string(),
-        }]
+    let tokens = TokenStream::from_str(text).map_err(|e| match front::text::lex_error(text) {
+        Some(t) => refuse(t.line, t.column, t.message),
+        None => {
+            let start = e.span().start();
+            refuse(
+                start.line.max(1),
+                start.column + 1,
+                "this is no token of the language (a malformed number, say)".to_string(),
+            )
+        }
     })?;
     let base = Path::new(origin).parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     let base = if base.as_os_str().is_empty() { PathBuf::from(".") } else { base };

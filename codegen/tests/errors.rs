@@ -306,3 +306,26 @@ fn masses_and_inertias_are_positive_by_their_dimension() {
         assert_eq!(c.mechanism.params[0].range.to_string(), "(-inf, inf)", "{unit}");
     }
 }
+
+/// Mistakes at the end of a `.mech` text or in its tokens are reported at their line and column with
+/// what was expected (they were reported at 1:1, or as "cannot parse string into token stream").
+#[test]
+fn the_file_door_says_where_and_what_was_expected() {
+    let head = "model m;\ncoordinates x: \"m\";\nparameter m: \"kg\" = 1;\n";
+    for (rest, line, column, message) in [
+        ("kinetic = 1/2*m*x_dot^2", 4, 23, "expected `;` at the end of the last statement"),
+        ("kinetic = 1/2*m*x_dot^2;\n/// dangling\n", 5, 1, "a doc comment (`///`) must be followed by the statement"),
+        ("parameter k: \"N/m\" = 1 in [0];\n", 4, 27, "expected two bounds: `(lo, hi)` or `[lo, hi]`"),
+        ("kinetic = 1/2*m*x_dot^2;\n//! inner\n", 5, 1, "inner doc comments (`//!`) are not allowed"),
+        ("parameter k: \"N/m\" = 1 in (0, 1];\n", 4, 32, "`]` does not close the `(` opened at 4:27 (a range is"),
+        ("kinetic = 1/2*m*(x_dot^2;\n", 4, 17, "`(` is never closed by `)`"),
+        ("kinetic = 1/2*m*x_dot^2);\n", 4, 24, "`)` closes no bracket: none is open here"),
+        ("output o: \"m = x;\n", 4, 11, "unterminated string: the `\"` here is never closed"),
+        ("kinetic = 1/2*m*x_dot^2; /* open\n", 4, 26, "unterminated comment: the `/*` here is never closed by `*/`"),
+        ("kinetic = 1/2*m*x_dot^2;\nparameter\n", 5, 9, "unexpected end of input, expected identifier"),
+    ] {
+        let errors = mechgen_codegen::compile_file(&format!("{head}{rest}"), "e.mech").map(|_| ()).unwrap_err();
+        assert_eq!((errors[0].line, errors[0].column), (line, column), "{rest:?}: {}", errors[0]);
+        assert!(errors[0].message.starts_with(message), "{rest:?}: {}", errors[0]);
+    }
+}

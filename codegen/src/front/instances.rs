@@ -197,7 +197,10 @@ impl Statements<'_> {
 
     /// Parses one statement given as text, as if written at `span`, noting `note` on its locations.
     fn statement_text(&mut self, text: &str, span: Span, note: &str, d: &mut Declaration) -> syn::Result<()> {
-        let tokens = TokenStream::from_str(text).map_err(|e| syn::Error::new(span, format!("{e} ({note})")))?;
+        let tokens = TokenStream::from_str(text).map_err(|e| {
+            let why = super::text::lex_error(text).map_or_else(|| e.to_string(), |t| t.message);
+            syn::Error::new(span, format!("{why} ({note})"))
+        })?;
         self.statement_tokens(respan(tokens, span), note, d)
     }
 

@@ -7,6 +7,7 @@ pub mod ast;
 mod instances;
 mod parse;
 mod templates;
+pub mod text;
 
 use std::rc::Rc;
 

@@ -58,11 +58,24 @@ pub(super) mod kw {
 /// Parses a whole declaration, recording the span of every name and expression token in `spans`;
 /// `load` reads the files of its `use` statements.
 pub fn declaration(tokens: TokenStream, spans: &mut Spans, load: &Loader<'_>) -> syn::Result<Declaration> {
+    // The statements are parsed inside a group spanning the last token, so that an error at the end of
+    // the declaration ("unexpected end of input") points at that token, not at the call site (which
+    // a `.mech` file reports as 1:1).
+    let end = tokens.clone().into_iter().last().map(|t| match t {
+        TokenTree::Group(g) => g.span_close(),
+        t => t.span(),
+    });
+    let mut group = proc_macro2::Group::new(Delimiter::Brace, tokens);
+    if let Some(end) = end {
+        group.set_span(end);
+    }
     let parser = |input: ParseStream| {
+        let content;
+        syn::braced!(content in input);
         Statements { spans: &mut *spans, load, templates: Vec::new(), instances: Vec::new(), uses: Vec::new() }
-            .parse(input)
+            .parse(&content)
     };
-    parser.parse2(tokens)
+    parser.parse2(TokenStream::from(TokenTree::Group(group)))
 }
 
 /// The statement parser: the span table it fills, the reader of used files, and the templates and
@@ -78,7 +91,17 @@ pub(super) struct Statements<'s> {
 /// Doc comments (`/// ...`, which arrive as `#[doc = "..."]`) before a statement.
 pub(super) fn docs(input: ParseStream) -> syn::Result<String> {
     let mut lines = Vec::new();
-    for attr in input.call(syn::Attribute::parse_outer)? {
+    while input.peek(Token![#]) {
+        if input.peek2(Token![!]) {
+            return Err(input.error(
+                "inner doc comments (`//!`) are not allowed: write `///` to document the statement below, or `//` for a comment",
+            ));
+        }
+        let pound_token = input.parse()?;
+        let content;
+        let bracket_token = syn::bracketed!(content in input);
+        let meta = content.parse()?;
+        let attr = syn::Attribute { pound_token, style: syn::AttrStyle::Outer, bracket_token, meta };
         match &attr.meta {
             syn::Meta::NameValue(nv) if nv.path.is_ident("doc") => {
                 if let syn::Expr::Lit(syn::ExprLit { lit: syn::Lit::Str(s), .. }) = &nv.value {
@@ -223,15 +246,19 @@ impl Statements<'_> {
         };
         let open = group.delimiter() == Delimiter::Parenthesis;
         let loc = self.spans.at(group.span());
+        let two_bounds = || syn::Error::new(group.span(), "expected two bounds: `(lo, hi)` or `[lo, hi]`");
         let bounds = |input: ParseStream| -> syn::Result<(Vec<TokenTree>, Vec<TokenTree>)> {
             let lo = tokens_until(input, Stops { comma: true, ..Stops::default() })?;
+            if !input.peek(Token![,]) {
+                return Err(two_bounds());
+            }
             input.parse::<Token![,]>()?;
             let hi = tokens_until(input, Stops::default())?;
             Ok((lo, hi))
         };
         let (lo, hi) = bounds.parse2(group.stream())?;
         if lo.is_empty() || hi.is_empty() {
-            return Err(syn::Error::new(group.span(), "expected two bounds: `(lo, hi)` or `[lo, hi]`"));
+            return Err(two_bounds());
         }
         Ok(RangeDecl { lo: self.source(&lo), hi: self.source(&hi), open, loc })
     }
@@ -327,7 +354,15 @@ impl Statements<'_> {
     fn parse(mut self, input: ParseStream) -> syn::Result<Declaration> {
         let mut d = Declaration::default();
         while !input.is_empty() {
+            let at = input.span();
+            let documented = input.peek(Token![#]);
             let doc = docs(input)?;
+            if documented && input.is_empty() {
+                return Err(syn::Error::new(
+                    at,
+                    "a doc comment (`///`) must be followed by the statement it documents: write `//` for a plain comment",
+                ));
+            }
             if input.peek(kw::template) {
                 self.template(input)?;
                 if input.peek(Token![;]) {
@@ -336,6 +371,9 @@ impl Statements<'_> {
                 continue;
             }
             self.statement(input, &mut d, doc)?;
+            if input.is_empty() {
+                return Err(syn::Error::new(input.span(), "expected `;` at the end of the last statement"));
+            }
             input.parse::<Token![;]>()?;
         }
         self.instantiate(&mut d)?;

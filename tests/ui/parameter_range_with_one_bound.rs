@@ -1,0 +1,9 @@
+mechgen::mechanism! {
+    model oscillator;
+    coordinates x: "m";
+    parameter m: "kg" = 1.0;
+    parameter zeta = 0.05 in [0];
+    kinetic = 1/2*m*x_dot^2;
+}
+
+fn main() {}
