@@ -197,6 +197,20 @@ const CASES: &[(&str, &str, &str)] = &[
     ("print", "sqrt(9/4)", "3/2"),
     ("print", "2^(1/2)*2^(1/2)", "2"),
     ("print", "8^(2/3)", "4"),
+    // Powers of numbers are folded exactly up to 16384 bits; a larger one stays a power (the fuzz
+    // campaign's 30-digit decimal to the 999th overflowed the stack when hashed).
+    ("print", "2^100", "1267650600228229401496703205376"),
+    ("print", "1.2345678901234567890123456789^999", "1.2345678901234567890123456789^999"),
+    (
+        "print",
+        "x*1.2345678901234567890123456789^999*1.2345678901234567890123456789",
+        "1.2345678901234567890123456789*1.2345678901234567890123456789^999*x",
+    ),
+    (
+        "parse-error",
+        "2^(1.2345678901234567890123456789^999)",
+        "at byte 2: the exponent is a power too large to compute exactly (more than 16384 bits); write a smaller exponent",
+    ),
     ("print", "x*x^(1/2)", "x^(3/2)"),
     ("print", "1/sqrt(x)*x", "sqrt(x)"),
     ("print", "-(a - b)", "-(a - b)"),
@@ -352,4 +366,33 @@ fn canonical_text_round_trips() {
             assert_eq!(p.print(e), text, "print(parse(print(e))) for {op} {input}");
         }
     }
+}
+
+/// The canonical order of the members of a deep chain (`sin(sin(...(q)...))`, which the chain rule
+/// multiplies together): each comparison descends until the two differ, so without memoising, sorting
+/// their cosines took time of the third power of the depth (a 250-deep chain's second derivative took
+/// seconds); with the memo, each pair after the first costs a few steps. Here it takes 0.2 s, and took
+/// 11 s before: the bound lies 20 times above the one and a third of the other.
+#[test]
+fn the_order_of_a_deep_chain_is_cheap() {
+    let mut p = pool();
+    let q = p.lookup("q").unwrap();
+    let mut chain = vec![p.sym(q)];
+    for _ in 0..1500 {
+        let last = *chain.last().unwrap();
+        chain.push(p.sin(last));
+    }
+    let cosines: Vec<_> = chain.iter().map(|&s| p.cos(s)).collect();
+    let started = std::time::Instant::now();
+    let mut less = 0;
+    for (k, &a) in cosines.iter().enumerate() {
+        for &b in &cosines[k + 1..] {
+            less += usize::from(p.cmp_factor(a, b) == std::cmp::Ordering::Less);
+        }
+    }
+    let product = p.mul(&cosines);
+    let elapsed = started.elapsed();
+    assert_eq!(less, cosines.len() * (cosines.len() - 1) / 2, "a deeper chain member sorts after");
+    assert_eq!(p.print(product).matches("cos(").count(), cosines.len());
+    assert!(elapsed.as_secs_f64() < 4.0, "ordering a 1500-deep chain took {elapsed:?}");
 }

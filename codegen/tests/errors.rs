@@ -109,6 +109,7 @@ fn parse_errors_carry_positions() {
         ("sinh(x)", ParseErrorKind::UnknownFunction("sinh".into()), 0..4),
         ("atan2(x)", ParseErrorKind::WrongArity { name: "atan2".into(), expected: 2, found: 1 }, 0..8),
         ("x^(y + 1)", ParseErrorKind::NonConstantExponent, 2..9),
+        ("x^(1.2345678901234567890123456789^999)", ParseErrorKind::ExponentTooLarge, 2..38),
         ("1/(x - x)", ParseErrorKind::Algebra(AlgebraError::DivisionByZero), 2..9),
         ("ln(2 - 2)", ParseErrorKind::Algebra(AlgebraError::LogOfNonPositive), 0..9),
     ];
@@ -230,4 +231,101 @@ fn declarations_past_the_coordinate_limit_are_refused_at_the_first_extra_coordin
     let errors = mechgen_codegen::compile_file(&decl(limit + 1), "past.mech").map(|_| ()).unwrap_err();
     assert_eq!(errors[0].message, format!("{} generalized coordinates: at most {limit} are supported", limit + 1));
     assert_eq!(errors[0].line, 2);
+}
+
+/// A power of a number too large to fold exactly (found by the fuzz campaign: hashing its 30,000-digit
+/// numerator overflowed the stack) stays a power and is evaluated in floating point; as an exponent it
+/// is refused with the reason.
+#[test]
+fn huge_powers_of_numbers_are_not_folded() {
+    let text = "model m;\ncoordinates x;\nkinetic = 1/2*m*x_dot^2;\nparameter m: \"kg\" = 1.2345678901234567890123456789^999;\n";
+    let c = mechgen_codegen::compile_file(text, "power.mech").unwrap();
+    let exact = 2.6513205347455156e91; // 1.2345678901234567890123456789^999, rounded from the exact value
+    let default = c.mechanism.params[0].default;
+    assert!((default - exact).abs() <= 1e-12 * exact, "{default}");
+    let text = "model m;\ncoordinates x;\nparameter m: \"kg\" = 2^(1.2345678901234567890123456789^999);\nkinetic = 1/2*m*x_dot^2;\n";
+    let errors = mechgen_codegen::compile_file(text, "exponent.mech").map(|_| ()).unwrap_err();
+    assert_eq!((errors[0].line, errors[0].column), (3, 23));
+    assert!(errors[0].message.starts_with("the exponent is a power too large to compute exactly"), "{}", errors[0]);
+}
+
+/// An acceleration in an output or a force is refused at its token, or, read through a let's rate, at
+/// the output or force, naming the rate.
+#[test]
+fn accelerations_in_outputs_and_forces_are_refused() {
+    let head =
+        "model m;\ncoordinates x: \"m\";\nparameter m: \"kg\" = 1;\nlet speed = 2*x_dot;\nkinetic = 1/2*m*x_dot^2;\n";
+    for (line, at, message) in [
+        ("output a: \"N\" = m*x_ddot;", 19, "output `a` reads the acceleration `x_ddot`: outputs and forces are"),
+        ("force x = -m*x_ddot;", 14, "the force on `x` reads the acceleration `x_ddot`: outputs and forces"),
+        ("output a: \"m/s^2\" = speed_dot;", 8, "output `a` reads the acceleration `x_ddot` (through `speed_dot`)"),
+        ("force x = -m*speed_dot;", 11, "the force on `x` reads the acceleration `x_ddot` (through `speed_dot`)"),
+    ] {
+        let errors = mechgen_codegen::compile_file(&format!("{head}{line}\n"), "a.mech").map(|_| ()).unwrap_err();
+        assert_eq!((errors[0].line, errors[0].column), (6, at), "{line}: {}", errors[0]);
+        assert!(errors[0].message.starts_with(message), "{line}: {}", errors[0]);
+    }
+}
+
+/// A kinetic energy that couples a coordinate's velocity with an input's rate, directly or through a
+/// dependent of a linear constraint, is refused at `kinetic` (its equation would need the input's second
+/// derivative); a term of the input's rate alone is fine.
+#[test]
+fn input_rates_coupled_in_the_kinetic_energy_are_refused() {
+    let head = "model m;\ncoordinates x: \"m\";\ninputs u: \"m\";\nparameter m: \"kg\" = 1;\ndependent y: \"m\";\nconstraint y = x + u;\n";
+    for kinetic in ["kinetic = 1/2*m*(x_dot - u_dot)^2;", "kinetic = 1/2*m*y_dot^2;"] {
+        let errors = mechgen_codegen::compile_file(&format!("{head}{kinetic}\n"), "k.mech").map(|_| ()).unwrap_err();
+        assert_eq!((errors[0].line, errors[0].column), (7, 1), "{kinetic}: {}", errors[0]);
+        assert!(
+            errors[0].message.starts_with("the kinetic energy couples `x_dot` with the input rate `u_dot`"),
+            "{kinetic}: {}",
+            errors[0]
+        );
+    }
+    let fine = format!("{head}kinetic = 1/2*m*x_dot^2 + 1/2*m*u_dot^2 + 0*y;\n");
+    assert!(mechgen_codegen::compile_file(&fine, "k.mech").is_ok());
+}
+
+/// A parameter without a declared range is positive when its unit is a mass or a moment of inertia,
+/// whatever the spelling of the unit.
+#[test]
+fn masses_and_inertias_are_positive_by_their_dimension() {
+    let decl = |unit: &str, default: &str| {
+        format!(
+            "model m;\ncoordinates x: \"rad\";\nparameter p: \"{unit}\" = {default};\nparameter J: \"kg*m^2\" = 1;\nkinetic = 1/2*J*x_dot^2;\n"
+        )
+    };
+    for unit in ["kg", "kg*m^2", "kg m^2", "m^2*kg", "kg.m^2", "J*s^2", "N*s^2/m", "kg*m^2/rad"] {
+        let c = mechgen_codegen::compile_file(&decl(unit, "1"), "p.mech").unwrap();
+        assert_eq!(c.mechanism.params[0].range.to_string(), "(0, inf)", "{unit}");
+        let errors = mechgen_codegen::compile_file(&decl(unit, "-1"), "p.mech").map(|_| ()).unwrap_err();
+        assert_eq!(errors[0].message, "the default -1 of `p` is outside its range (0, inf)", "{unit}");
+    }
+    for unit in ["N/m", "kg/m", "1", "m"] {
+        let c = mechgen_codegen::compile_file(&decl(unit, "-1"), "p.mech").unwrap();
+        assert_eq!(c.mechanism.params[0].range.to_string(), "(-inf, inf)", "{unit}");
+    }
+}
+
+/// Mistakes at the end of a `.mech` text or in its tokens are reported at their line and column with
+/// what was expected (they were reported at 1:1, or as "cannot parse string into token stream").
+#[test]
+fn the_file_door_says_where_and_what_was_expected() {
+    let head = "model m;\ncoordinates x: \"m\";\nparameter m: \"kg\" = 1;\n";
+    for (rest, line, column, message) in [
+        ("kinetic = 1/2*m*x_dot^2", 4, 23, "expected `;` at the end of the last statement"),
+        ("kinetic = 1/2*m*x_dot^2;\n/// dangling\n", 5, 1, "a doc comment (`///`) must be followed by the statement"),
+        ("parameter k: \"N/m\" = 1 in [0];\n", 4, 27, "expected two bounds: `(lo, hi)` or `[lo, hi]`"),
+        ("kinetic = 1/2*m*x_dot^2;\n//! inner\n", 5, 1, "inner doc comments (`//!`) are not allowed"),
+        ("parameter k: \"N/m\" = 1 in (0, 1];\n", 4, 32, "`]` does not close the `(` opened at 4:27 (a range is"),
+        ("kinetic = 1/2*m*(x_dot^2;\n", 4, 17, "`(` is never closed by `)`"),
+        ("kinetic = 1/2*m*x_dot^2);\n", 4, 24, "`)` closes no bracket: none is open here"),
+        ("output o: \"m = x;\n", 4, 11, "unterminated string: the `\"` here is never closed"),
+        ("kinetic = 1/2*m*x_dot^2; /* open\n", 4, 26, "unterminated comment: the `/*` here is never closed by `*/`"),
+        ("kinetic = 1/2*m*x_dot^2;\nparameter\n", 5, 9, "unexpected end of input, expected identifier"),
+    ] {
+        let errors = mechgen_codegen::compile_file(&format!("{head}{rest}"), "e.mech").map(|_| ()).unwrap_err();
+        assert_eq!((errors[0].line, errors[0].column), (line, column), "{rest:?}: {}", errors[0]);
+        assert!(errors[0].message.starts_with(message), "{rest:?}: {}", errors[0]);
+    }
 }

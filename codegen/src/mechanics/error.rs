@@ -35,6 +35,21 @@ pub enum MechErrorKind {
     /// A name declared twice.
     #[error("`{0}` is declared twice")]
     DeclaredTwice(String),
+    /// A parameter named like a method of the emitted `Params`.
+    #[error(
+        "`{0}` cannot name a parameter: the emitted `Params` has methods `values`, `from_values`, `groupings` and `default` of its own"
+    )]
+    ParamNameTaken(String),
+    /// A parameter named like an accessor of another parameter.
+    #[error("`{name}` cannot name a parameter beside `{other}`: `Params::{name}` {role} `{other}`")]
+    AccessorClash {
+        /// The parameter.
+        name: String,
+        /// The other parameter.
+        other: String,
+        /// What the accessor of the other one does.
+        role: &'static str,
+    },
     /// A name implied by a declaration (`x_dot` by `x`) that is already declared.
     #[error("`{0}` is declared twice (it is implied by this declaration)")]
     ImpliedTwice(String),
@@ -134,6 +149,9 @@ pub enum MechErrorKind {
     /// Nonlinear constraints that read an input.
     #[error("the nonlinear constraints read the input `{0}`: a pose solve depends on the coordinates only")]
     ConstraintsReadInput(String),
+    /// Nonlinear constraints that read the time, a velocity or an acceleration.
+    #[error("the nonlinear constraints read {0}: a pose solve depends on the coordinates only")]
+    ConstraintsRead(String),
     /// No `model NAME;`.
     #[error("missing `model NAME;`: every mechanism needs a name")]
     MissingName,
@@ -185,6 +203,25 @@ pub enum MechErrorKind {
     /// A parameter default that is not a constant expression.
     #[error("default of `{0}` must be a constant expression")]
     DefaultNotConstant(String),
+    /// An output or a force that reads an acceleration, directly or through a let or rate (`via`).
+    #[error(
+        "{what} reads the acceleration `{acc}`{}: outputs and forces are functions of the time, the state and the inputs, not of the accelerations",
+        via.as_ref().map_or_else(String::new, |v| format!(" (through `{v}`)"))
+    )]
+    ReadsAcceleration {
+        /// The output or force (`output `o``, `the force on `x``).
+        what: String,
+        /// The acceleration.
+        acc: String,
+        /// The let or rate it is read through, if not written directly.
+        via: Option<String>,
+    },
+    /// A second `force` on one coordinate.
+    #[error("the force on `{0}` is declared twice: sum its terms in one `force {0} = ...;`")]
+    ForceTwice(String),
+    /// Where the first `force` on a coordinate declared twice is (reported beside [`Self::ForceTwice`]).
+    #[error("the first `force {0}` is here")]
+    FirstForce(String),
     /// A force on something that is not a coordinate.
     #[error("`{0}` is not a generalized coordinate")]
     NotACoordinate(String),
@@ -234,6 +271,16 @@ pub enum MechErrorKind {
     /// The constraint Jacobian is singular at the design point.
     #[error("the constraints are singular at the design point")]
     SingularAtDesign,
+    /// A kinetic energy that couples a coordinate's velocity with an input's rate.
+    #[error(
+        "the kinetic energy couples `{coordinate}_dot` with the input rate `{rate}`: the Lagrange equation of `{coordinate}` would need the input's second derivative, which inputs do not have (write T with the coordinates' velocities only, or make the input a coordinate)"
+    )]
+    MomentumReadsInputRate {
+        /// The coordinate whose momentum reads the rate.
+        coordinate: String,
+        /// The input's rate.
+        rate: String,
+    },
     /// T is not a quadratic form in the velocities.
     #[error("the kinetic energy must be quadratic in the velocities: T(q, 0) = 0 and T(q, 2v) = 4 T(q, v)")]
     KineticNotQuadratic,

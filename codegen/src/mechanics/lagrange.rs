@@ -39,6 +39,7 @@ impl Mechanism {
         let mut el = Vec::with_capacity(n);
         for i in 0..n {
             let p = self.pool.diff(lagrangian, self.vels[i]).map_err(&err)?;
+            self.check_no_input_rate(p, i)?;
             let dp = self.pool.time_derivative(p, rates, Some(self.time)).map_err(&err)?;
             let dl = self.pool.diff(lagrangian, self.coords[i]).map_err(&err)?;
             let dd = self.pool.diff(dissipation, self.vels[i]).map_err(&err)?;
@@ -63,6 +64,23 @@ impl Mechanism {
         self.check_design_state(&mass, &bias)?;
         let solved = self.solve_accelerations(&mass, &bias)?;
         Ok(Motion { mass, bias, accelerations: solved.accelerations, pivots: solved.pivots })
+    }
+
+    /// Refuses a generalized momentum `p = ∂L/∂q̇_i` that reads an input's rate: its time derivative
+    /// would need the input's second derivative, which inputs do not have.
+    fn check_no_input_rate(&mut self, p: ExprId, i: usize) -> Result<(), MechError> {
+        for k in 0..self.input_rates.len() {
+            let d = self.pool.diff(p, self.input_rates[k]).map_err(at(self.kinetic_loc))?;
+            if d != self.pool.zero() {
+                let coordinate = self.name_of(self.coords[i]);
+                let rate = self.name_of(self.input_rates[k]);
+                return Err(MechError::new(
+                    self.kinetic_loc,
+                    MechErrorKind::MomentumReadsInputRate { coordinate, rate },
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Checks the equations of motion at the design state (all coordinates, velocities and inputs 0,
@@ -225,7 +243,7 @@ impl Mechanism {
                 let v = if matches!(self.pool.node(e), Node::Num(_)) {
                     e
                 } else {
-                    let s = self.pool.declare_intermediate(&format!("M_{}_{}", names[i], names[j]), e).map_err(&err)?;
+                    let s = self.pool.fresh_intermediate(&format!("M_{}_{}", names[i], names[j]), e);
                     self.pool.sym(s)
                 };
                 m[i][j] = v;
@@ -234,7 +252,7 @@ impl Mechanism {
         }
         let mut h = Vec::with_capacity(n);
         for i in 0..n {
-            let s = self.pool.declare_intermediate(&format!("h_{}", names[i]), bias[i]).map_err(&err)?;
+            let s = self.pool.fresh_intermediate(&format!("h_{}", names[i]), bias[i]);
             h.push(self.pool.sym(s));
         }
         if n > 3 {
@@ -260,7 +278,7 @@ impl Mechanism {
             .map_err(|e| MechError::new(loc, MechErrorKind::SingularMass(e.to_string())))?;
         let det = sol.denominator;
         let dname = if self.pool.lookup("det_M").is_none() { "det_M" } else { "__det_M" };
-        let d = self.pool.declare_intermediate(dname, det).map_err(&err)?;
+        let d = self.pool.fresh_intermediate(dname, det);
         let de = self.pool.sym(d);
         let inv = self.pool.powi(de, -1).map_err(&err)?;
         if !self.state_independent(mass).map_err(&err)? {
@@ -277,7 +295,7 @@ impl Mechanism {
                 let c = self.pool.diff(num, hj).map_err(&err)?;
                 let c = self.pool.mul2(c, inv);
                 let name = format!("Minv_{}_{}", names[i], names[j]);
-                let sym = self.pool.declare_intermediate(&name, c).map_err(&err)?;
+                let sym = self.pool.fresh_intermediate(&name, c);
                 let ce = self.pool.sym(sym);
                 terms.push(self.pool.mul2(ce, h[j]));
             }

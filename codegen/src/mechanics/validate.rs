@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 
 use super::error::{Errors, MechError, MechErrorKind};
-use super::units::parse_unit;
+use super::units::{Dim, parse_unit};
 use super::{DeclaredUnit, Domain, Mechanism, Output, Param, ParamRange, Places};
 use crate::expr::{ExprId, ParseErrorKind, Pool, SymbolId, SymbolKind};
 use crate::front::ast::{Declaration, Energy, Name, OptionDecl, RangeDecl, Source, UnitDecl};
@@ -143,6 +143,19 @@ impl Builder {
         }
     }
 
+    /// Refuses an acceleration written in `e` (an output or a force, `what`), at its token.
+    fn no_accelerations(&mut self, e: &Source, what: &str) {
+        for (range, loc) in &e.pieces {
+            let Some(token) = e.text.get(range.clone()) else { continue };
+            let Some(&s) = self.scope.names.get(token) else { continue };
+            if self.pool.symbol(s).kind == SymbolKind::Acceleration {
+                let kind =
+                    MechErrorKind::ReadsAcceleration { what: what.to_string(), acc: token.to_string(), via: None };
+                self.errors.at(*loc, kind);
+            }
+        }
+    }
+
     fn energy(&mut self, e: &Option<Energy>) -> Option<(ExprId, Loc)> {
         e.as_ref().and_then(|e| self.expr(&e.expr).map(|x| (x, e.keyword)))
     }
@@ -221,7 +234,29 @@ fn variables(b: &mut Builder, decl: &Declaration, model: &Name) -> Variables {
     v
 }
 
+/// The methods the emitted `Params` has of its own, which no parameter's getter may take.
+const PARAMS_METHODS: [&str; 4] = ["values", "from_values", "groupings", "default"];
+
+/// Refuses a parameter whose accessors would clash with those of `Params` or of another parameter
+/// (`set_k` beside `k`).
+fn parameter_names(b: &mut Builder, decl: &Declaration) {
+    for p in &decl.params {
+        let name = &p.name.text;
+        if PARAMS_METHODS.contains(&name.as_str()) {
+            b.errors.at(p.name.loc, MechErrorKind::ParamNameTaken(name.clone()));
+        }
+        for (prefix, role) in [("set_", "sets"), ("with_", "is the copy with another")] {
+            let Some(base) = name.strip_prefix(prefix) else { continue };
+            if decl.params.iter().any(|q| q.name.text == base) {
+                b.errors
+                    .at(p.name.loc, MechErrorKind::AccessorClash { name: name.clone(), other: base.to_string(), role });
+            }
+        }
+    }
+}
+
 fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
+    parameter_names(b, decl);
     let mut params = Vec::new();
     for p in &decl.params {
         let default = b.expr(&p.default);
@@ -231,7 +266,7 @@ fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
         let value = b.pool.fold_constants(default).ok().and_then(|v| b.pool.eval_exact_f64(v));
         let range = match &p.range {
             Some(r) => param_range(b, r),
-            None => Some(default_range(p.unit.as_ref().map_or("", |u| u.text.as_str()))),
+            None => Some(default_range(p.unit.as_ref())),
         };
         let Some(range) = range else { continue };
         match value {
@@ -320,10 +355,18 @@ fn geometry(b: &mut Builder, decl: &Declaration, model: &Name) -> Geometry {
 fn forces(b: &mut Builder, decl: &Declaration, n: usize) -> Vec<Option<ExprId>> {
     let mut forces = vec![None; n];
     b.places.forces = vec![Loc::WHOLE; n];
+    let mut first: Vec<Option<Loc>> = vec![None; n];
     for f in &decl.forces {
         let e = b.expr(&f.expr);
+        b.no_accelerations(&f.expr, &format!("the force on `{}`", f.name.text));
         match decl.coordinates.iter().position(|c| c.text == f.name.text) {
             Some(i) if i < forces.len() => {
+                if let Some(at) = first[i] {
+                    b.errors.at(f.name.loc, MechErrorKind::ForceTwice(f.name.text.clone()));
+                    b.errors.at(at, MechErrorKind::FirstForce(f.name.text.clone()));
+                    continue;
+                }
+                first[i] = Some(f.name.loc);
                 forces[i] = e;
                 b.places.forces[i] = f.expr.loc;
             }
@@ -352,12 +395,12 @@ fn options(b: &mut Builder, decl: &Declaration) -> (bool, Vec<SymbolId>) {
     (drop_velocity_products, small_angle)
 }
 
-/// The range of a parameter without a declared one: masses and inertias (units `kg`, `kg*m^2`) are
-/// positive, everything else may take any finite value.
-fn default_range(unit: &str) -> ParamRange {
-    let unit: String = unit.chars().filter(|c| !c.is_whitespace()).collect();
-    match unit.as_str() {
-        "kg" | "kg*m^2" | "kg*m2" | "kg.m^2" => ParamRange::POSITIVE,
+/// The range of a parameter without a declared one: masses and moments of inertia (a unit of the
+/// dimension of `kg` or `kg*m^2`, however it is written) are positive, everything else may take any
+/// finite value.
+fn default_range(unit: Option<&UnitDecl>) -> ParamRange {
+    match unit.map(|u| parse_unit(&u.text)) {
+        Some(Ok(dim)) if dim == Dim::MASS || dim == Dim::INERTIA => ParamRange::POSITIVE,
         _ => ParamRange::ANY,
     }
 }
@@ -438,6 +481,7 @@ fn outputs(b: &mut Builder, decl: &Declaration) -> Vec<Output> {
     let mut output_names: HashMap<String, Loc> = HashMap::new();
     for o in &decl.outputs {
         let e = b.expr(&o.expr);
+        b.no_accelerations(&o.expr, &format!("output `{}`", o.name.text));
         if output_names.insert(o.name.text.clone(), o.name.loc).is_some() {
             b.errors.at(o.name.loc, MechErrorKind::OutputTwice(o.name.text.clone()));
             continue;
@@ -501,11 +545,7 @@ pub fn validate(decl: &Declaration) -> Result<Mechanism, Vec<MechError>> {
         b.errors.finish()?;
     }
     for (s, def) in geo.lets {
-        let let_name = b.pool.symbol(s).name.clone();
-        b.pool.declare_intermediate(&let_name, def).map_err(|e| {
-            let loc = decl.lets.iter().find(|l| l.name.text == let_name).map_or(Loc::WHOLE, |l| l.name.loc);
-            vec![MechError::new(loc, e.into())]
-        })?;
+        b.pool.define(s, def);
     }
     let zero = b.pool.zero();
     let display_name = decl.display_name.clone().unwrap_or_else(|| name.text.replace('_', "-"));
