@@ -1,6 +1,7 @@
 //! Partial derivatives (memoised over the DAG) and the total time derivative.
 
 use crate::expr::AlgebraError;
+use crate::hash::FxHashSet;
 use crate::expr::{ExprId, Func, Node, Pool, SymbolId, SymbolKind, int};
 
 impl Pool {
@@ -12,7 +13,21 @@ impl Pool {
         if let Some(&d) = self.diff_memo.get(&(e, x)) {
             return Ok(d);
         }
-        for id in self.reachable(&[e]) {
+        // The nodes below `e` not yet differentiated by `x`, in increasing (children-first) order. A
+        // node's derivative is memoised only after its operands', so the walk stops at memoised nodes
+        // and repeated derivatives of a large DAG cost only what is new.
+        let mut todo = Vec::new();
+        let mut seen = FxHashSet::default();
+        let mut stack = vec![e];
+        while let Some(y) = stack.pop() {
+            if self.diff_memo.contains_key(&(y, x)) || !seen.insert(y) {
+                continue;
+            }
+            todo.push(y);
+            stack.extend(self.node(y).children());
+        }
+        todo.sort_unstable();
+        for id in todo {
             if self.diff_memo.contains_key(&(id, x)) {
                 continue;
             }
@@ -20,6 +35,37 @@ impl Pool {
             self.diff_memo.insert((id, x), d);
         }
         Ok(self.diff_memo[&(e, x)])
+    }
+
+    /// The symbols by which `e` may have a nonzero partial derivative, sorted: those it contains,
+    /// those of the intermediates' definitions, and the variables of given partials (see
+    /// [`Pool::set_partials`]). Every other symbol's derivative is 0, found without differentiating.
+    pub fn dependencies(&self, e: ExprId) -> Vec<SymbolId> {
+        let mut out = Vec::new();
+        let mut seen = FxHashSet::default();
+        let mut seen_defs = FxHashSet::default();
+        let mut stack = vec![e];
+        while let Some(y) = stack.pop() {
+            if !seen.insert(y) {
+                continue;
+            }
+            let Node::Sym(s) = self.node(y) else {
+                stack.extend(self.node(y).children());
+                continue;
+            };
+            out.push(*s);
+            let sym = self.symbol(*s);
+            if let Some(partials) = &sym.partials {
+                out.extend(partials.iter().map(|(v, _)| *v));
+            } else if let (SymbolKind::Intermediate, Some(def)) = (sym.kind, sym.definition)
+                && seen_defs.insert(*s)
+            {
+                stack.push(def);
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
     }
 
     fn diff_node(&mut self, id: ExprId, x: SymbolId) -> Result<ExprId, AlgebraError> {
@@ -115,14 +161,20 @@ impl Pool {
         time: Option<SymbolId>,
     ) -> Result<ExprId, AlgebraError> {
         let mut terms = Vec::with_capacity(rates.len() + 1);
+        let deps = self.dependencies(e);
         for &(s, ds) in rates {
+            if deps.binary_search(&s).is_err() {
+                continue;
+            }
             let p = self.diff(e, s)?;
             if p != self.zero() {
                 let r = self.sym(ds);
                 terms.push(self.mul2(p, r));
             }
         }
-        if let Some(t) = time {
+        if let Some(t) = time
+            && deps.binary_search(&t).is_ok()
+        {
             terms.push(self.diff(e, t)?);
         }
         Ok(self.add(&terms))

@@ -212,11 +212,13 @@ impl Pool {
 
     /// The symbols that occur in `e` (not looking into definitions), sorted by id.
     pub fn free_symbols(&self, e: ExprId) -> Vec<SymbolId> {
-        let mut seen = vec![false; e.index() + 1];
+        // A set of the nodes visited, not a flag per id below `e`: the cost follows the expression's
+        // size, not the pool's (small expressions of a large pool are asked about often).
+        let mut seen = crate::hash::FxHashSet::default();
         let mut out = Vec::new();
         let mut stack = vec![e];
         while let Some(x) = stack.pop() {
-            if std::mem::replace(&mut seen[x.index()], true) {
+            if !seen.insert(x) {
                 continue;
             }
             match self.node(x) {
@@ -236,16 +238,18 @@ impl Pool {
 
     /// The ids reachable from `roots`, in increasing (children-first) order.
     pub fn reachable(&self, roots: &[ExprId]) -> Vec<ExprId> {
-        let max = roots.iter().map(|r| r.index()).max().map_or(0, |m| m + 1);
-        let mut seen = vec![false; max];
+        // As in `free_symbols`: the cost follows the number of nodes reached, not the pool's size.
+        let mut seen = crate::hash::FxHashSet::default();
+        let mut out = Vec::new();
         let mut stack: Vec<ExprId> = roots.to_vec();
         while let Some(x) = stack.pop() {
-            if std::mem::replace(&mut seen[x.index()], true) {
-                continue;
+            if seen.insert(x) {
+                out.push(x);
+                stack.extend(self.node(x).children());
             }
-            stack.extend(self.node(x).children());
         }
-        seen.iter().enumerate().filter(|(_, s)| **s).map(|(i, _)| ExprId(i as u32)).collect()
+        out.sort_unstable();
+        out
     }
 
     /// Number of distinct nodes reachable from `e`.

@@ -1,7 +1,7 @@
 //! The lowerer: expressions of one pool to one SSA list, with value numbering, use counts, user names
 //! kept, balanced-tree sums and products, and constants folded.
 
-use crate::hash::FxHashMap as HashMap;
+use crate::hash::{FxHashMap as HashMap, FxHashSet};
 
 use num_traits::{Signed, ToPrimitive};
 
@@ -13,6 +13,8 @@ pub struct Lowerer<'p> {
     pool: &'p Pool,
     ssa: Ssa,
     done: HashMap<ExprId, Value>,
+    /// The subexpressions [`Lowerer::bind`] made inputs (done, but their operands are not).
+    bound: FxHashSet<ExprId>,
     dedup: HashMap<(u8, u32, u32, u64), Value>,
     inputs: HashMap<SymbolId, Value>,
     names: HashMap<ExprId, String>,
@@ -27,6 +29,7 @@ impl<'p> Lowerer<'p> {
             pool,
             ssa: Ssa::default(),
             done: HashMap::default(),
+            bound: FxHashSet::default(),
             dedup: HashMap::default(),
             inputs: HashMap::default(),
             names: HashMap::default(),
@@ -48,6 +51,7 @@ impl<'p> Lowerer<'p> {
     pub fn bind(&mut self, e: ExprId, symbol: SymbolId) {
         if let Some(&v) = self.inputs.get(&symbol) {
             self.done.insert(e, v);
+            self.bound.insert(e);
         }
     }
 
@@ -77,7 +81,7 @@ impl<'p> Lowerer<'p> {
 
     fn count_uses(&mut self, roots: &[ExprId]) {
         let mut all: Vec<ExprId> = roots.to_vec();
-        let mut seen_defs: Vec<SymbolId> = Vec::new();
+        let mut seen_defs: FxHashSet<SymbolId> = FxHashSet::default();
         let mut k = 0;
         while k < all.len() {
             let batch = self.pool.reachable(&all[k..]);
@@ -86,9 +90,8 @@ impl<'p> Lowerer<'p> {
                 if let Node::Sym(s) = self.pool.node(id) {
                     let sym = self.pool.symbol(*s);
                     if let (SymbolKind::Intermediate | SymbolKind::Constant, Some(d)) = (sym.kind, sym.definition)
-                        && !seen_defs.contains(s)
+                        && seen_defs.insert(*s)
                     {
-                        seen_defs.push(*s);
                         all.push(d);
                     }
                 }
@@ -145,7 +148,27 @@ impl<'p> Lowerer<'p> {
         if let Some(&v) = self.done.get(&e) {
             return Ok(v);
         }
-        for id in self.pool.reachable(&[e]) {
+        // The nodes below `e` not lowered yet, in increasing (children-first) order. A lowered node's
+        // operands were lowered before it, so the walk stops there; a bound node was not lowered, and
+        // its operands are visited (and lowered) as if it were not bound.
+        let mut todo = Vec::new();
+        let mut seen = FxHashSet::default();
+        let mut stack = vec![e];
+        while let Some(y) = stack.pop() {
+            if !seen.insert(y) {
+                continue;
+            }
+            if self.done.contains_key(&y) {
+                if !self.bound.contains(&y) {
+                    continue;
+                }
+            } else {
+                todo.push(y);
+            }
+            stack.extend(self.pool.node(y).children());
+        }
+        todo.sort_unstable();
+        for id in todo {
             if self.done.contains_key(&id) {
                 continue;
             }

@@ -26,10 +26,14 @@ impl Mechanism {
         let err = at(self.name_loc);
         let vars = self.jacobian_variables();
         let mut rows = Vec::with_capacity(accelerations.len());
+        let zero = self.pool.zero();
         for &a in accelerations {
+            // Only the variables an acceleration depends on are differentiated by: in a sparse system
+            // (a chain of springs) each depends on a few, and the rest of its row is 0.
+            let deps = self.pool.dependencies(a);
             let mut row = Vec::with_capacity(vars.len());
             for &x in &vars {
-                row.push(self.pool.diff(a, x).map_err(&err)?);
+                row.push(if deps.binary_search(&x).is_ok() { self.pool.diff(a, x).map_err(&err)? } else { zero });
             }
             rows.push(row);
         }

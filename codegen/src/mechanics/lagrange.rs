@@ -52,7 +52,12 @@ impl Mechanism {
         let mut mass = vec![vec![zero; n]; n];
         let mut bias = Vec::with_capacity(n);
         for (i, row) in mass.iter_mut().enumerate() {
+            // An equation reads few accelerations in a sparse system: the other entries stay 0.
+            let deps = self.pool.dependencies(el[i]);
             for (entry, &acc) in row.iter_mut().zip(&self.accs) {
+                if deps.binary_search(&acc).is_err() {
+                    continue;
+                }
                 let m = self.pool.diff(el[i], acc).map_err(&err)?;
                 *entry = self.pool.subst(m, &to_zero).map_err(&err)?;
             }
