@@ -59,6 +59,10 @@ pub fn determinant(pool: &mut Pool, a: &[Vec<ExprId>]) -> Result<ExprId, Algebra
 /// The unrolled LDLᵀ solve of `M x = -h` for a symmetric `M` (`m`, by rows) with `M = L D Lᵀ`, unit lower
 /// `L`: `L y = -h`, `D z = y`, `Lᵀ x = z`. The entries `D_i`, `L_i_j` and the solution `<name>_ddot_solved`
 /// are named intermediates (`names` are the unknowns' names). Returns the solution and the pivots `D`.
+///
+/// Structural zeros are kept out: an entry of `L` that is 0 whatever the values (no entry of `M` and no
+/// fill-in from earlier columns) is not named and takes no part in the sums, so a banded or diagonal
+/// `M` (a chain of masses) costs its nonzeros, not `n³`.
 #[allow(clippy::needless_range_loop)] // Matrix formulas read best with explicit indices.
 pub fn ldlt_solve(
     pool: &mut Pool,
@@ -67,12 +71,17 @@ pub fn ldlt_solve(
     names: &[String],
 ) -> Result<(Vec<ExprId>, Vec<ExprId>), AlgebraError> {
     let n = m.len();
-    let mut l = vec![vec![pool.zero(); n]; n];
-    let mut d = vec![pool.zero(); n];
-    let mut dinv = vec![pool.zero(); n];
+    let zero = pool.zero();
+    let mut l = vec![vec![zero; n]; n];
+    // The columns `k < i` of row `i` of `L` that are not 0, increasing, and the rows `i > k` of column
+    // `k`, increasing.
+    let mut row_nz: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut col_nz: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let mut d = vec![zero; n];
+    let mut dinv = vec![zero; n];
     for j in 0..n {
         let mut terms = vec![m[j][j]];
-        for k in 0..j {
+        for &k in &row_nz[j] {
             let t = pool.mul(&[l[j][k], l[j][k], d[k]]);
             terms.push(pool.neg(t));
         }
@@ -82,29 +91,37 @@ pub fn ldlt_solve(
         dinv[j] = pool.powi(d[j], -1)?;
         for i in j + 1..n {
             let mut terms = vec![m[i][j]];
-            for k in 0..j {
+            for &k in &row_nz[i] {
+                if l[j][k] == zero {
+                    continue;
+                }
                 let t = pool.mul(&[l[i][k], l[j][k], d[k]]);
                 terms.push(pool.neg(t));
             }
             let s = pool.add(&terms);
+            if s == zero {
+                continue;
+            }
             let lij = pool.mul2(s, dinv[j]);
             let sym = pool.declare_intermediate(&format!("L_{}_{}", names[i], names[j]), lij)?;
             l[i][j] = pool.sym(sym);
+            row_nz[i].push(j);
+            col_nz[j].push(i);
         }
     }
-    let mut y = vec![pool.zero(); n];
+    let mut y = vec![zero; n];
     for i in 0..n {
         let mut terms = vec![pool.neg(h[i])];
-        for k in 0..i {
+        for &k in &row_nz[i] {
             let t = pool.mul2(l[i][k], y[k]);
             terms.push(pool.neg(t));
         }
         y[i] = pool.add(&terms);
     }
-    let mut x = vec![pool.zero(); n];
+    let mut x = vec![zero; n];
     for i in (0..n).rev() {
         let mut terms = vec![pool.mul2(y[i], dinv[i])];
-        for k in i + 1..n {
+        for &k in &col_nz[i] {
             let t = pool.mul2(l[k][i], x[k]);
             terms.push(pool.neg(t));
         }
