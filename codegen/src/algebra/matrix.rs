@@ -90,6 +90,9 @@ pub fn ldlt_solve(
         d[j] = pool.sym(s);
         dinv[j] = pool.powi(d[j], -1)?;
         for i in j + 1..n {
+            if m[i][j] == zero && !row_nz[i].iter().any(|&k| l[j][k] != zero) {
+                continue;
+            }
             let mut terms = vec![m[i][j]];
             for &k in &row_nz[i] {
                 if l[j][k] == zero {

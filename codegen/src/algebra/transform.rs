@@ -12,6 +12,11 @@ impl Pool {
     /// Replaces each symbol `s` of `map` by its expression, simultaneously.
     pub fn subst(&mut self, e: ExprId, map: &[(SymbolId, ExprId)]) -> Result<ExprId, AlgebraError> {
         let lookup: HashMap<SymbolId, ExprId> = map.iter().copied().collect();
+        self.subst_map(e, &lookup)
+    }
+
+    /// [`Pool::subst`] with the map built once (for many substitutions of one map).
+    pub fn subst_map(&mut self, e: ExprId, lookup: &HashMap<SymbolId, ExprId>) -> Result<ExprId, AlgebraError> {
         self.rebuild(e, &mut |pool, id, _| {
             Ok(match pool.node(id) {
                 Node::Sym(s) => lookup.get(s).copied(),

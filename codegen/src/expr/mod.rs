@@ -34,6 +34,8 @@ pub struct Pool {
     symbols: Vec<Symbol>,
     symbol_ids: HashMap<String, SymbolId>,
     pub(crate) diff_memo: HashMap<(ExprId, SymbolId), ExprId>,
+    /// The symbols each node may have a nonzero derivative by (`Pool::dependencies`), memoised.
+    pub(crate) deps_memo: crate::algebra::diff::DepsMemo,
     /// When set, `d(e, x)` in parsed text becomes a fresh intermediate recorded here, defined later as
     /// `∂e/∂x` (a declaration's derivatives must see the partials of its implicit dependents).
     pub(crate) deferred: Option<Vec<(SymbolId, ExprId, SymbolId)>>,
@@ -56,6 +58,7 @@ impl Pool {
             symbols: Vec::new(),
             symbol_ids: HashMap::default(),
             diff_memo: HashMap::default(),
+            deps_memo: Default::default(),
             deferred: None,
             zero: ExprId(0),
             one: ExprId(0),
@@ -121,6 +124,7 @@ impl Pool {
             Some(v) if v.is_finite() => {}
             _ => return Err(AlgebraError::NonFiniteConstant { name: name.to_string() }),
         }
+        self.definition_changed(id);
         self.symbols[id.index()].definition = Some(folded);
         Ok(id)
     }
@@ -128,6 +132,7 @@ impl Pool {
     /// Declares a named intermediate expression.
     pub fn declare_intermediate(&mut self, name: &str, definition: ExprId) -> Result<SymbolId, AlgebraError> {
         let id = self.declare(name, SymbolKind::Intermediate)?;
+        self.definition_changed(id);
         self.symbols[id.index()].definition = Some(definition);
         Ok(id)
     }
@@ -136,6 +141,7 @@ impl Pool {
     /// function theorem's `J = -Phi_x^-1 Phi_q` for dependents of nonlinear constraints). Clears the
     /// derivative memo, whose entries may have treated the symbol as independent.
     pub fn set_partials(&mut self, id: SymbolId, partials: Vec<(SymbolId, ExprId)>) {
+        self.definition_changed(id);
         self.symbols[id.index()].partials = Some(partials);
         self.diff_memo.clear();
     }

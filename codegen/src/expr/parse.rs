@@ -234,13 +234,18 @@ impl Parser<'_, '_> {
     }
 
     fn expr(&mut self) -> Result<ExprId, ParseError> {
-        let mut acc = self.term()?;
+        // The terms are summed once at the end: adding them one by one would canonicalise a growing
+        // sum at every `+` (quadratic in the number of terms, as in an energy of many springs).
+        let mut terms = vec![self.term()?];
         while let Some(op @ ('+' | '-')) = self.peek_op() {
             self.pos += 1;
             let rhs = self.term()?;
-            acc = if op == '+' { self.pool.add2(acc, rhs) } else { self.pool.sub(acc, rhs) };
+            terms.push(if op == '+' { rhs } else { self.pool.neg(rhs) });
         }
-        Ok(acc)
+        Ok(match terms.as_slice() {
+            [one] => *one,
+            _ => self.pool.add(&terms),
+        })
     }
 
     fn term(&mut self) -> Result<ExprId, ParseError> {

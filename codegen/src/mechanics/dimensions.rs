@@ -109,28 +109,37 @@ enum Claim {
 }
 
 /// The linear system of the unknown dimensions, in reduced row echelon form: each row expresses its
-/// pivot unknown by the others and a constant.
+/// pivot unknown by the others (none of them a pivot) and a constant.
 #[derive(Default)]
 struct System {
     rows: Vec<(usize, Affine)>,
+    /// The row of each pivot unknown.
+    row_of: HashMap<usize, usize>,
 }
 
 impl System {
-    /// `e` with every pivot unknown replaced by its row.
+    /// `e` with every pivot unknown replaced by its row (rows hold no pivots, so one pass does).
     fn reduce(&self, e: &Affine) -> Affine {
-        let mut e = e.clone();
-        for (pivot, row) in &self.rows {
-            if let Some(&(_, c)) = e.vars.iter().find(|x| x.0 == *pivot) {
-                e = e.minus(&Affine::var(*pivot).scaled(c)).plus(&row.scaled(c));
+        let mut out = Affine { vars: Vec::new(), constant: e.constant };
+        let mut parts = Vec::new();
+        for &(v, c) in &e.vars {
+            match self.row_of.get(&v) {
+                Some(&r) => parts.push(self.rows[r].1.scaled(c)),
+                None => out.vars.push((v, c)),
             }
         }
-        e
+        for p in &parts {
+            out = out.plus(p);
+        }
+        out
     }
 
     /// Adds `e = 0`; `false` when it contradicts the system.
     fn add(&mut self, e: &Affine) -> bool {
         let e = self.reduce(e);
-        let Some(&(pivot, c)) = e.vars.first() else {
+        // The newest unknown becomes the pivot: a statement usually relates a new unknown to those
+        // before it (`x1 - x0`, `x2 - x1`, ... along a chain), so earlier rows need no update.
+        let Some(&(pivot, c)) = e.vars.last() else {
             return e.constant.iter().all(Zero::is_zero);
         };
         // pivot = -(rest) / c
@@ -140,6 +149,7 @@ impl System {
                 *r = r.minus(&Affine::var(pivot).scaled(k)).plus(&row.scaled(k));
             }
         }
+        self.row_of.insert(pivot, self.rows.len());
         self.rows.push((pivot, row));
         true
     }

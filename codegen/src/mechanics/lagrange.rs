@@ -48,7 +48,7 @@ impl Mechanism {
             el.push(self.pool.add2(a, b));
         }
         let zero = self.pool.zero();
-        let to_zero: Vec<(SymbolId, ExprId)> = self.accs.iter().map(|&a| (a, zero)).collect();
+        let to_zero: std::collections::HashMap<SymbolId, ExprId> = self.accs.iter().map(|&a| (a, zero)).collect();
         let mut mass = vec![vec![zero; n]; n];
         let mut bias = Vec::with_capacity(n);
         for (i, row) in mass.iter_mut().enumerate() {
@@ -59,9 +59,9 @@ impl Mechanism {
                     continue;
                 }
                 let m = self.pool.diff(el[i], acc).map_err(&err)?;
-                *entry = self.pool.subst(m, &to_zero).map_err(&err)?;
+                *entry = self.pool.subst_map(m, &to_zero).map_err(&err)?;
             }
-            let h = self.pool.subst(el[i], &to_zero).map_err(&err)?;
+            let h = self.pool.subst_map(el[i], &to_zero).map_err(&err)?;
             let h = if self.drop_velocity_products { self.drop_products(h)? } else { h };
             bias.push(h);
         }
@@ -93,23 +93,37 @@ impl Mechanism {
             state.then_some(0.0)
         };
         let n = mass.len();
-        let mut entries: Vec<ExprId> = mass.iter().flatten().copied().collect();
-        entries.extend(bias);
-        let Ok(values) = crate::expr::eval::eval_many(&self.pool, &entries, &env) else { return Ok(()) };
-        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        // The entries that are 0 whatever the values (most of a sparse system's) are not evaluated.
+        let zero = self.pool.zero();
+        let mut places: Vec<usize> = (0..n * n).filter(|&k| mass[k / n][k % n] != zero).collect();
+        places.extend(n * n..n * n + n);
+        let entries: Vec<ExprId> =
+            places.iter().map(|&k| if k < n * n { mass[k / n][k % n] } else { bias[k - n * n] }).collect();
+        let Ok(evaluated) = crate::expr::eval::eval_many(&self.pool, &entries, &env) else { return Ok(()) };
+        if let Some(p) = evaluated.iter().position(|v| !v.is_finite()) {
+            let k = places[p];
             let what = if k < n * n {
                 format!("the mass matrix entry M[{}][{}]", k / n, k % n)
             } else {
                 format!("the equation of `{}`", self.name_of(self.coords[k - n * n]))
             };
-            return Err(MechError::new(self.name_loc, MechErrorKind::NotFiniteAtDesign { what, value: values[k] }));
+            return Err(MechError::new(self.name_loc, MechErrorKind::NotFiniteAtDesign { what, value: evaluated[p] }));
+        }
+        let mut values = vec![0.0; n * n];
+        for (&k, &v) in places.iter().zip(&evaluated) {
+            if k < n * n {
+                values[k] = v;
+            }
         }
         let m = |i: usize, j: usize| values[i * n + j];
         let scale = (0..n).map(|i| m(i, i).abs()).fold(0.0, f64::max);
+        // LDLᵀ over the nonzero entries: `row_nz[i]` holds the columns `k < i` where `L[i][k]` may be
+        // nonzero (a structural zero of `M` with no fill-in stays 0).
         let mut l = vec![vec![0.0; n]; n];
+        let mut row_nz: Vec<Vec<usize>> = vec![Vec::new(); n];
         let mut d = vec![0.0; n];
         for j in 0..n {
-            d[j] = m(j, j) - (0..j).map(|k| l[j][k] * l[j][k] * d[k]).sum::<f64>();
+            d[j] = m(j, j) - row_nz[j].iter().map(|&k| l[j][k] * l[j][k] * d[k]).sum::<f64>();
             if d[j] <= 1e-12 * scale {
                 let coordinate = self.name_of(self.coords[j]);
                 return Err(MechError::new(
@@ -118,7 +132,11 @@ impl Mechanism {
                 ));
             }
             for i in j + 1..n {
-                l[i][j] = (m(i, j) - (0..j).map(|k| l[i][k] * l[j][k] * d[k]).sum::<f64>()) / d[j];
+                let structural = mass[i][j] != zero || row_nz[i].iter().any(|&k| l[j][k] != 0.0);
+                if structural {
+                    l[i][j] = (m(i, j) - row_nz[i].iter().map(|&k| l[i][k] * l[j][k] * d[k]).sum::<f64>()) / d[j];
+                    row_nz[i].push(j);
+                }
             }
         }
         Ok(())
