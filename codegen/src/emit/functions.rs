@@ -39,14 +39,18 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
 
     let mass = c.function(&[MASS]);
     let (mass_body, mass_outs) = emit_statements(&mass, &cx.bindings, opts)?;
-    let mut mass_entries = vec![vec![quote!(<#s as #rt::Scalar>::splat(0.0f64)); n]; n];
+    // The upper triangle's entries of the list, mirrored; the rest is 0.
+    let mut mass_cells = Vec::with_capacity(2 * mass.outputs.len());
     for ((name, _), tokens) in mass.outputs.iter().zip(mass_outs) {
         let mut parts = name[MASS.len()..].split(':').map(|x| x.parse::<usize>().unwrap_or(0));
         let (i, j) = (parts.next().unwrap_or(0), parts.next().unwrap_or(0));
-        mass_entries[i][j] = tokens.clone();
-        mass_entries[j][i] = tokens;
+        if i != j {
+            mass_cells.push((j, i, tokens.clone()));
+        }
+        mass_cells.push((i, j, tokens));
     }
-    let mass_rows: Vec<TokenStream> = mass_entries.iter().map(|row| quote!([#(#row),*])).collect();
+    let mass_grid = super::linear::grid(cx, "mass", n, n, mass_cells);
+    let (mass_setup, mass_value) = (&mass_grid.setup, &mass_grid.value);
 
     let outs = c.function(&[OUT, NZPIVOT, RESID, DOMAIN]);
     let out_core = checked_values(cx, &outs, OUT)?;
@@ -95,7 +99,8 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
         pub fn mass_matrix<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> [[#s; #n_l]; #n_l] {
             #prelude
             #mass_body
-            [#(#mass_rows),*]
+            #mass_setup
+            #mass_value
         }
 
         #outputs_fns

@@ -54,6 +54,12 @@ fn is_check(name: &str) -> bool {
     [PIVOT, NZPIVOT, RESID, DOMAIN].iter().any(|p| name.starts_with(p))
 }
 
+/// The row and column of a Jacobian output `jac:i:j`.
+pub fn jacobian_cell(name: &str) -> Option<(usize, usize)> {
+    let (i, j) = name.strip_prefix(JAC)?.split_once(':')?;
+    Some((i.parse().ok()?, j.parse().ok()?))
+}
+
 /// What a function reports besides its numbers (the interpreter's side of the emitted status).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Checks {
@@ -154,8 +160,11 @@ impl Compiled {
         for (k, &(r, _)) in residual_checks.iter().enumerate() {
             outputs.push((format!("{RESID}{k}"), r));
         }
+        // Entries that are 0 whatever the values (most of a sparse system's) are left out of the lists;
+        // the emitted matrices start at 0.
+        let zero = pool.zero();
         for (i, row) in derivation.mass.iter().enumerate() {
-            for (j, &e) in row.iter().enumerate().skip(i) {
+            for (j, &e) in row.iter().enumerate().skip(i).filter(|(_, e)| **e != zero) {
                 outputs.push((format!("{MASS}{i}:{j}"), e));
             }
         }
@@ -180,7 +189,7 @@ impl Compiled {
                 }
             }
             for (i, row) in derivation.mass.iter().enumerate() {
-                for (j, &e) in row.iter().enumerate().skip(i) {
+                for (j, &e) in row.iter().enumerate().skip(i).filter(|(_, e)| **e != zero) {
                     lw.name(e, &format!("M_{}_{}", names[i], names[j]));
                 }
             }
@@ -194,7 +203,7 @@ impl Compiled {
         // the parameters as inputs (no groupings: they are evaluated at linearisation points).
         let mut linear_outputs: Vec<(String, ExprId)> = Vec::new();
         for (i, row) in derivation.jacobian.iter().enumerate() {
-            for (j, &e) in row.iter().enumerate() {
+            for (j, &e) in row.iter().enumerate().filter(|(_, e)| **e != zero) {
                 linear_outputs.push((format!("{JAC}{i}:{j}"), e));
             }
         }
@@ -282,8 +291,9 @@ impl Compiled {
         c
     }
 
-    /// Evaluates the Jacobians and the checks of `rhs` at a state: the outputs of [`Compiled::linear`] by
-    /// name (`jac:i:j` for `∂q̈_i/∂x_j`, the columns the coordinates, velocities, inputs, input rates).
+    /// Evaluates the Jacobians and the checks of `rhs` at a state, by name: every `jac:i:j` (`∂q̈_i/∂x_j`,
+    /// the columns the coordinates, velocities, inputs, input rates; row by row, the entries that
+    /// [`Compiled::linear`] leaves out as 0), then the checks.
     #[allow(clippy::too_many_arguments)]
     pub fn eval_linear(
         &self,
@@ -297,7 +307,20 @@ impl Compiled {
         let mut x = self.state_inputs(params, t, q, qd, u, ud);
         x.extend_from_slice(params);
         let vals = self.linear.eval(&x);
-        self.linear.outputs.iter().map(|(n, _)| n.clone()).zip(vals).collect()
+        let lay = self.layout();
+        let cols = 2 * lay.n + 2 * lay.m;
+        let mut grid = vec![0.0; lay.n * cols];
+        let mut checks = Vec::new();
+        for ((name, _), v) in self.linear.outputs.iter().zip(vals) {
+            match jacobian_cell(name) {
+                Some((i, j)) if i < lay.n && j < cols => grid[i * cols + j] = v,
+                _ => checks.push((name.clone(), v)),
+            }
+        }
+        let mut out: Vec<(String, f64)> =
+            grid.into_iter().enumerate().map(|(k, v)| (format!("{JAC}{}:{}", k / cols, k % cols), v)).collect();
+        out.extend(checks);
+        out
     }
 
     /// The inputs of the main list before the groupings: the state and the pose.

@@ -9,6 +9,8 @@ mod split;
 mod ssa;
 mod summary;
 
-pub use compile::{ACC, CHECKS, Checks, Compiled, DEP, DOMAIN, JAC, Layout, MASS, NZPIVOT, OUT, PIVOT, RESID};
+pub use compile::{
+    ACC, CHECKS, Checks, Compiled, DEP, DOMAIN, JAC, Layout, MASS, NZPIVOT, OUT, PIVOT, RESID, jacobian_cell,
+};
 pub use lowerer::{Lowerer, lower};
 pub use ssa::{Inst, LowerError, OpCount, Ssa, Value};
