@@ -98,7 +98,8 @@ fn fixtures() -> Vec<(&'static str, Vec<u8>)> {
                 "model o;\ncoordinates x;\nparameter m: \"kg\" = 1;\nparameter k: \"N/m\" = 1;\nconstant L: \"m\" = 5;\nkinetic = 1/2*m*x_dot^2;\npotential = 1/2*k*L^(3/2)*sqrt(x - L);\n",
             ),
         ),
-        ("many.mech", many_coordinates(65)),
+        ("many.mech", many_coordinates(513)),
+        ("coupled.mech", coupled_coordinates(65)),
         (
             "bad_unit.mech",
             text(
@@ -173,6 +174,20 @@ fn many_coordinates(n: usize) -> Vec<u8> {
         "model many;\ncoordinates {};\nparameter m: \"kg\" = 1;\nkinetic = {};\n",
         names.join(", "),
         kinetic.join(" + ")
+    )
+    .into_bytes()
+}
+
+/// A declaration of `n` masses whose kinetic energy couples every pair (a dense mass matrix).
+fn coupled_coordinates(n: usize) -> Vec<u8> {
+    let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
+    let rates: Vec<String> = names.iter().map(|x| format!("{x}_dot")).collect();
+    let own: Vec<String> = rates.iter().map(|v| format!("1/2*m*{v}^2")).collect();
+    format!(
+        "model coupled;\ncoordinates {};\nparameter m: \"kg\" = 1;\nkinetic = 1/2*m*({})^2 + {};\n",
+        names.join(", "),
+        rates.join(" + "),
+        own.join(" + ")
     )
     .into_bytes()
 }
@@ -630,7 +645,8 @@ fn generate_survives_malformed_declarations_and_paths() {
         fail(&["generate", "huge_const.mech"], 2, "not finite"),
         fail(&["generate", "root_neg.mech"], 2, "square root (or other even root) of a negative number"),
         fail(&["generate", "nan_design.mech"], 2, "not finite at the design state"),
-        fail(&["generate", "many.mech"], 2, "65 generalized coordinates: at most 64 are supported"),
+        fail(&["generate", "many.mech"], 2, "513 generalized coordinates: at most 512 are supported"),
+        fail(&["generate", "coupled.mech"], 2, "the kinetic energy couples 65 coordinates"),
         fail(&["generate", "bad_unit.mech"], 2, "unknown unit `per`"),
         fail(&["generate", "no_domain.mech"], 2, "certified over a declared domain: bound `x`"),
         fail(&["generate", "far_domain.mech"], 2, "the pose is not certified over the declared domain"),

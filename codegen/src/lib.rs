@@ -39,7 +39,7 @@ pub use lower::{
     RESID, Ssa, Value, lower,
 };
 pub use mechanics::{
-    Certificate, Derivation, Dim, Dimensions, Domain, LINE_SAMPLES, MAX_COORDINATES, MAX_STEPS, MechError,
+    Certificate, Derivation, Dim, Dimensions, Domain, LINE_SAMPLES, MAX_COORDINATES, MAX_COUPLED, MAX_STEPS, MechError,
     MechErrorKind, Mechanism, Output, Param, ParamRange, Pose, StartKind, TOLERANCE, UnitError, WARM_ITERATIONS,
     parse_unit,
 };

@@ -215,6 +215,32 @@ fn huge_constants_are_named_by_their_magnitude() {
 }
 
 #[test]
+fn mass_matrices_coupling_more_than_the_limit_are_refused_at_the_kinetic_energy() {
+    // A chain of masses coupled through the kinetic energy (`(x1_dot - x0_dot)^2`, ...): one coupled
+    // group of `n`.
+    let decl = |n: usize| {
+        let own: Vec<String> = (0..n).map(|i| format!("1/2*m*x{i}_dot^2")).collect();
+        let links: Vec<String> = (1..n).map(|i| format!("1/2*mc*(x{i}_dot - x{}_dot)^2", i - 1)).collect();
+        let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
+        format!(
+            "model chain;\ncoordinates {};\nparameter m: \"kg\" = 1;\nparameter mc: \"kg\" = 0.1;\nkinetic = {} + {};\n",
+            names.join(", "),
+            own.join(" + "),
+            links.join(" + ")
+        )
+    };
+    let limit = mechgen_codegen::MAX_COUPLED;
+    assert!(mechgen_codegen::compile_file(&decl(limit), "at.mech").is_ok());
+    let errors = mechgen_codegen::compile_file(&decl(limit + 1), "past.mech").map(|_| ()).unwrap_err();
+    let want = format!(
+        "the kinetic energy couples {} coordinates (`x0` and those joined to it through the mass matrix): at most {limit} may be coupled",
+        limit + 1
+    );
+    assert_eq!(errors[0].message, want);
+    assert_eq!(errors[0].line, 5);
+}
+
+#[test]
 fn declarations_past_the_coordinate_limit_are_refused_at_the_first_extra_coordinate() {
     let decl = |n: usize| {
         let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();

@@ -140,6 +140,17 @@ pub enum MechErrorKind {
     /// More coordinates than a declaration may have.
     #[error("{0} generalized coordinates: at most {max} are supported", max = super::validate::MAX_COORDINATES)]
     TooManyCoordinates(usize),
+    /// A mass matrix that couples too many coordinates into one group.
+    #[error(
+        "the kinetic energy couples {coupled} coordinates (`{first}` and those joined to it through the mass matrix): at most {max} may be coupled",
+        max = super::lagrange::MAX_COUPLED
+    )]
+    TooManyCoupled {
+        /// The size of the group.
+        coupled: usize,
+        /// Its first coordinate.
+        first: String,
+    },
     /// No coordinates.
     #[error("declare at least one generalized coordinate (`coordinates q1, q2;`)")]
     NoCoordinates,

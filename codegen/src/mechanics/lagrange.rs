@@ -7,6 +7,10 @@ use super::{Mechanism, at};
 use crate::algebra::matrix::ldlt_solve;
 use crate::expr::{AlgebraError, ExprId, Node, SymbolId, SymbolKind};
 
+/// The most coordinates the mass matrix may couple into one group (the size of the densest system
+/// that generates in a few seconds; any number of such groups may sit side by side).
+pub const MAX_COUPLED: usize = 64;
+
 /// The equations of motion `M(q) q̈ + h = 0` and their solution.
 pub(super) struct Motion {
     /// `M(q)`, symmetric, by rows.
@@ -65,9 +69,45 @@ impl Mechanism {
             let h = if self.drop_velocity_products { self.drop_products(h)? } else { h };
             bias.push(h);
         }
+        self.check_coupling(&mass)?;
         self.check_design_state(&mass, &bias)?;
         let solved = self.solve_accelerations(&mass, &bias)?;
         Ok(Motion { mass, bias, accelerations: solved.accelerations, pivots: solved.pivots })
+    }
+
+    /// Refuses a mass matrix that couples more than [`MAX_COUPLED`] coordinates into one group (joined
+    /// by nonzero off-diagonal entries): the solve of a coupled group, and the Jacobian through it,
+    /// grow with a high power of its size, whereas uncoupled groups cost what they hold.
+    fn check_coupling(&self, mass: &[Vec<ExprId>]) -> Result<(), MechError> {
+        let n = mass.len();
+        let zero = self.pool.zero();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(parent: &mut [usize], mut i: usize) -> usize {
+            while parent[i] != i {
+                parent[i] = parent[parent[i]];
+                i = parent[i];
+            }
+            i
+        }
+        for (i, row) in mass.iter().enumerate() {
+            for (j, &e) in row.iter().enumerate().skip(i + 1) {
+                if e != zero {
+                    let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+                    parent[a.max(b)] = a.min(b);
+                }
+            }
+        }
+        let mut size = vec![0usize; n];
+        for i in 0..n {
+            size[root(&mut parent, i)] += 1;
+        }
+        match (0..n).find(|&r| size[r] > MAX_COUPLED) {
+            Some(r) => {
+                let kind = MechErrorKind::TooManyCoupled { coupled: size[r], first: self.name_of(self.coords[r]) };
+                Err(MechError::new(self.kinetic_loc, kind))
+            }
+            None => Ok(()),
+        }
     }
 
     /// Checks the equations of motion at the design state (all coordinates, velocities and inputs 0,

@@ -22,6 +22,7 @@ mod validate;
 pub use certify::{Certificate, LINE_SAMPLES, MAX_STEPS, StartKind, TOLERANCE};
 pub use dimensions::Dimensions;
 pub use error::{MechError, MechErrorKind};
+pub use lagrange::MAX_COUPLED;
 pub use pose::WARM_ITERATIONS;
 pub use units::{Dim, UnitError, parse_unit};
 pub use validate::{MAX_COORDINATES, validate};

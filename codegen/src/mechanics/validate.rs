@@ -10,9 +10,12 @@ use crate::expr::{ExprId, ParseErrorKind, Pool, SymbolId, SymbolKind};
 use crate::front::ast::{Declaration, Energy, Name, OptionDecl, RangeDecl, Source, UnitDecl};
 use crate::loc::Loc;
 
-/// The most generalized coordinates a declaration may have: derivation time grows steeply with them
-/// (about 0.3 s at 50, several seconds past 100), so the limit bounds the work a declaration can ask for.
-pub const MAX_COORDINATES: usize = 64;
+/// The most generalized coordinates a declaration may have, a bound on the work it can ask for.
+/// Generation time grows about linearly with the coordinates of a sparse system (a ring of 400 masses
+/// and springs takes well under a second); how many of them the mass matrix may couple is bounded
+/// separately ([`MAX_COUPLED`](super::MAX_COUPLED)), since a coupled group costs a high power
+/// of its size.
+pub const MAX_COORDINATES: usize = 512;
 
 /// π to 50 decimal places, the value of the built-in constant `pi`.
 const PI_DIGITS: &str = "3.14159265358979323846264338327950288419716939937511";
