@@ -1,4 +1,7 @@
-//! Seeded random expressions for property and differential tests (not part of the public API).
+//! Seeded random expressions for property and differential tests, and families of declarations
+//! that grow with a size ([`families`]), for benches and tests (not part of the public API).
+
+pub mod families;
 
 use crate::expr::{ExprId, Func, Pool, SymbolId, ratio};
 
