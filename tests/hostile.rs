@@ -98,7 +98,8 @@ fn fixtures() -> Vec<(&'static str, Vec<u8>)> {
                 "model o;\ncoordinates x;\nparameter m: \"kg\" = 1;\nparameter k: \"N/m\" = 1;\nconstant L: \"m\" = 5;\nkinetic = 1/2*m*x_dot^2;\npotential = 1/2*k*L^(3/2)*sqrt(x - L);\n",
             ),
         ),
-        ("many.mech", many_coordinates(65)),
+        ("many.mech", many_coordinates(513)),
+        ("coupled.mech", coupled_coordinates(65)),
         (
             "bad_unit.mech",
             text(
@@ -173,6 +174,20 @@ fn many_coordinates(n: usize) -> Vec<u8> {
         "model many;\ncoordinates {};\nparameter m: \"kg\" = 1;\nkinetic = {};\n",
         names.join(", "),
         kinetic.join(" + ")
+    )
+    .into_bytes()
+}
+
+/// A declaration of `n` masses whose kinetic energy couples every pair (a dense mass matrix).
+fn coupled_coordinates(n: usize) -> Vec<u8> {
+    let names: Vec<String> = (0..n).map(|i| format!("x{i}")).collect();
+    let rates: Vec<String> = names.iter().map(|x| format!("{x}_dot")).collect();
+    let own: Vec<String> = rates.iter().map(|v| format!("1/2*m*{v}^2")).collect();
+    format!(
+        "model coupled;\ncoordinates {};\nparameter m: \"kg\" = 1;\nkinetic = 1/2*m*({})^2 + {};\n",
+        names.join(", "),
+        rates.join(" + "),
+        own.join(" + ")
     )
     .into_bytes()
 }
@@ -431,8 +446,9 @@ fn simulate_survives_road_specs_and_road_files() {
         road("csv:r_nul.csv", 2, "height `\\0` is not a finite number"),
         road("csv:r_esc.csv", 2, "height `\\u{1b}[31mred` is not a finite number"),
         road("csv:r_latin1.csv", 2, "invalid utf-8"),
-        road("csv:r_subnormal.csv", 1, "step size fell"),
-        road("csv:r_huge.csv", 1, "non-finite"),
+        // Refused when read: a slope between two points that is not finite (too close, or too steep).
+        road("csv:r_subnormal.csv", 2, "line 2: the slope from the previous point is not finite"),
+        road("csv:r_huge.csv", 2, "line 2: the slope from the previous point is not finite"),
         road("csv:r_empty.csv", 2, "at least 2 points are needed, found 0"),
         road("csv:r_header.csv", 2, "at least 2 points are needed, found 0"),
         road("csv:r_single.csv", 2, "at least 2 points are needed, found 1"),
@@ -630,7 +646,8 @@ fn generate_survives_malformed_declarations_and_paths() {
         fail(&["generate", "huge_const.mech"], 2, "not finite"),
         fail(&["generate", "root_neg.mech"], 2, "square root (or other even root) of a negative number"),
         fail(&["generate", "nan_design.mech"], 2, "not finite at the design state"),
-        fail(&["generate", "many.mech"], 2, "65 generalized coordinates: at most 64 are supported"),
+        fail(&["generate", "many.mech"], 2, "513 generalized coordinates: at most 512 are supported"),
+        fail(&["generate", "coupled.mech"], 2, "the kinetic energy couples 65 coordinates"),
         fail(&["generate", "bad_unit.mech"], 2, "unknown unit `per`"),
         fail(&["generate", "no_domain.mech"], 2, "certified over a declared domain: bound `x`"),
         fail(&["generate", "far_domain.mech"], 2, "the pose is not certified over the declared domain"),

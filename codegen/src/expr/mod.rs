@@ -40,6 +40,8 @@ pub struct Pool {
     pub(crate) diff_memo: HashMap<(ExprId, SymbolId), ExprId>,
     /// The canonical order's comparisons of composite nodes, memoised (see [`order`]).
     order_memo: RefCell<HashMap<(ExprId, ExprId), std::cmp::Ordering>>,
+    /// The symbols each node may have a nonzero derivative by (`Pool::dependencies`), memoised.
+    pub(crate) deps_memo: crate::algebra::diff::DepsMemo,
     /// When set, `d(e, x)` in parsed text becomes a fresh intermediate recorded here, defined later as
     /// `∂e/∂x` (a declaration's derivatives must see the partials of its implicit dependents).
     pub(crate) deferred: Option<Vec<(SymbolId, ExprId, SymbolId)>>,
@@ -64,6 +66,7 @@ impl Pool {
             symbol_ids: HashMap::default(),
             diff_memo: HashMap::default(),
             order_memo: RefCell::default(),
+            deps_memo: Default::default(),
             deferred: None,
             zero: ExprId(0),
             one: ExprId(0),
@@ -136,6 +139,7 @@ impl Pool {
             Some(v) if v.is_finite() => {}
             _ => return Err(AlgebraError::NonFiniteConstant { name: name.to_string() }),
         }
+        self.definition_changed(id);
         self.symbols[id.index()].definition = Some(folded);
         Ok(id)
     }
@@ -144,12 +148,14 @@ impl Pool {
     /// definition.
     pub fn declare_intermediate(&mut self, name: &str, definition: ExprId) -> Result<SymbolId, AlgebraError> {
         let id = self.declare(name, SymbolKind::Intermediate)?;
+        self.definition_changed(id);
         self.symbols[id.index()].definition = Some(definition);
         Ok(id)
     }
 
     /// Gives the intermediate `id` its definition (replacing any earlier one).
     pub fn define(&mut self, id: SymbolId, definition: ExprId) {
+        self.definition_changed(id);
         self.symbols[id.index()].definition = Some(definition);
     }
 
@@ -178,6 +184,7 @@ impl Pool {
     /// function theorem's `J = -Phi_x^-1 Phi_q` for dependents of nonlinear constraints). Clears the
     /// derivative memo, whose entries may have treated the symbol as independent.
     pub fn set_partials(&mut self, id: SymbolId, partials: Vec<(SymbolId, ExprId)>) {
+        self.definition_changed(id);
         self.symbols[id.index()].partials = Some(partials);
         self.diff_memo.clear();
     }
@@ -254,11 +261,13 @@ impl Pool {
 
     /// The symbols that occur in `e` (not looking into definitions), sorted by id.
     pub fn free_symbols(&self, e: ExprId) -> Vec<SymbolId> {
-        let mut seen = vec![false; e.index() + 1];
+        // A set of the nodes visited, not a flag per id below `e`: the cost follows the expression's
+        // size, not the pool's (small expressions of a large pool are asked about often).
+        let mut seen = crate::hash::FxHashSet::default();
         let mut out = Vec::new();
         let mut stack = vec![e];
         while let Some(x) = stack.pop() {
-            if std::mem::replace(&mut seen[x.index()], true) {
+            if !seen.insert(x) {
                 continue;
             }
             match self.node(x) {
@@ -278,16 +287,18 @@ impl Pool {
 
     /// The ids reachable from `roots`, in increasing (children-first) order.
     pub fn reachable(&self, roots: &[ExprId]) -> Vec<ExprId> {
-        let max = roots.iter().map(|r| r.index()).max().map_or(0, |m| m + 1);
-        let mut seen = vec![false; max];
+        // As in `free_symbols`: the cost follows the number of nodes reached, not the pool's size.
+        let mut seen = crate::hash::FxHashSet::default();
+        let mut out = Vec::new();
         let mut stack: Vec<ExprId> = roots.to_vec();
         while let Some(x) = stack.pop() {
-            if std::mem::replace(&mut seen[x.index()], true) {
-                continue;
+            if seen.insert(x) {
+                out.push(x);
+                stack.extend(self.node(x).children());
             }
-            stack.extend(self.node(x).children());
         }
-        seen.iter().enumerate().filter(|(_, s)| **s).map(|(i, _)| ExprId(i as u32)).collect()
+        out.sort_unstable();
+        out
     }
 
     /// Number of distinct nodes reachable from `e`.

@@ -7,6 +7,10 @@ use super::{Mechanism, at};
 use crate::algebra::matrix::ldlt_solve;
 use crate::expr::{AlgebraError, ExprId, Node, SymbolId, SymbolKind};
 
+/// The most coordinates the mass matrix may couple into one group (the size of the densest system
+/// that generates in a few seconds; any number of such groups may sit side by side).
+pub const MAX_COUPLED: usize = 64;
+
 /// The equations of motion `M(q) q̈ + h = 0` and their solution.
 pub(super) struct Motion {
     /// `M(q)`, symmetric, by rows.
@@ -49,18 +53,24 @@ impl Mechanism {
             el.push(self.pool.add2(a, b));
         }
         let zero = self.pool.zero();
-        let to_zero: Vec<(SymbolId, ExprId)> = self.accs.iter().map(|&a| (a, zero)).collect();
+        let to_zero: std::collections::HashMap<SymbolId, ExprId> = self.accs.iter().map(|&a| (a, zero)).collect();
         let mut mass = vec![vec![zero; n]; n];
         let mut bias = Vec::with_capacity(n);
         for (i, row) in mass.iter_mut().enumerate() {
+            // An equation reads few accelerations in a sparse system: the other entries stay 0.
+            let deps = self.pool.dependencies(el[i]);
             for (entry, &acc) in row.iter_mut().zip(&self.accs) {
+                if deps.binary_search(&acc).is_err() {
+                    continue;
+                }
                 let m = self.pool.diff(el[i], acc).map_err(&err)?;
-                *entry = self.pool.subst(m, &to_zero).map_err(&err)?;
+                *entry = self.pool.subst_map(m, &to_zero).map_err(&err)?;
             }
-            let h = self.pool.subst(el[i], &to_zero).map_err(&err)?;
+            let h = self.pool.subst_map(el[i], &to_zero).map_err(&err)?;
             let h = if self.drop_velocity_products { self.drop_products(h)? } else { h };
             bias.push(h);
         }
+        self.check_coupling(&mass)?;
         self.check_design_state(&mass, &bias)?;
         let solved = self.solve_accelerations(&mass, &bias)?;
         Ok(Motion { mass, bias, accelerations: solved.accelerations, pivots: solved.pivots })
@@ -81,6 +91,41 @@ impl Mechanism {
             }
         }
         Ok(())
+    }
+
+    /// Refuses a mass matrix that couples more than [`MAX_COUPLED`] coordinates into one group (joined
+    /// by nonzero off-diagonal entries): the solve of a coupled group, and the Jacobian through it,
+    /// grow with a high power of its size, whereas uncoupled groups cost what they hold.
+    fn check_coupling(&self, mass: &[Vec<ExprId>]) -> Result<(), MechError> {
+        let n = mass.len();
+        let zero = self.pool.zero();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(parent: &mut [usize], mut i: usize) -> usize {
+            while parent[i] != i {
+                parent[i] = parent[parent[i]];
+                i = parent[i];
+            }
+            i
+        }
+        for (i, row) in mass.iter().enumerate() {
+            for (j, &e) in row.iter().enumerate().skip(i + 1) {
+                if e != zero {
+                    let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+                    parent[a.max(b)] = a.min(b);
+                }
+            }
+        }
+        let mut size = vec![0usize; n];
+        for i in 0..n {
+            size[root(&mut parent, i)] += 1;
+        }
+        match (0..n).find(|&r| size[r] > MAX_COUPLED) {
+            Some(r) => {
+                let kind = MechErrorKind::TooManyCoupled { coupled: size[r], first: self.name_of(self.coords[r]) };
+                Err(MechError::new(self.kinetic_loc, kind))
+            }
+            None => Ok(()),
+        }
     }
 
     /// Checks the equations of motion at the design state (all coordinates, velocities and inputs 0,
@@ -106,23 +151,37 @@ impl Mechanism {
             state.then_some(0.0)
         };
         let n = mass.len();
-        let mut entries: Vec<ExprId> = mass.iter().flatten().copied().collect();
-        entries.extend(bias);
-        let Ok(values) = crate::expr::eval::eval_many(&self.pool, &entries, &env) else { return Ok(()) };
-        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        // The entries that are 0 whatever the values (most of a sparse system's) are not evaluated.
+        let zero = self.pool.zero();
+        let mut places: Vec<usize> = (0..n * n).filter(|&k| mass[k / n][k % n] != zero).collect();
+        places.extend(n * n..n * n + n);
+        let entries: Vec<ExprId> =
+            places.iter().map(|&k| if k < n * n { mass[k / n][k % n] } else { bias[k - n * n] }).collect();
+        let Ok(evaluated) = crate::expr::eval::eval_many(&self.pool, &entries, &env) else { return Ok(()) };
+        if let Some(p) = evaluated.iter().position(|v| !v.is_finite()) {
+            let k = places[p];
             let what = if k < n * n {
                 format!("the mass matrix entry M[{}][{}]", k / n, k % n)
             } else {
                 format!("the equation of `{}`", self.name_of(self.coords[k - n * n]))
             };
-            return Err(MechError::new(self.name_loc, MechErrorKind::NotFiniteAtDesign { what, value: values[k] }));
+            return Err(MechError::new(self.name_loc, MechErrorKind::NotFiniteAtDesign { what, value: evaluated[p] }));
+        }
+        let mut values = vec![0.0; n * n];
+        for (&k, &v) in places.iter().zip(&evaluated) {
+            if k < n * n {
+                values[k] = v;
+            }
         }
         let m = |i: usize, j: usize| values[i * n + j];
         let scale = (0..n).map(|i| m(i, i).abs()).fold(0.0, f64::max);
+        // LDLᵀ over the nonzero entries: `row_nz[i]` holds the columns `k < i` where `L[i][k]` may be
+        // nonzero (a structural zero of `M` with no fill-in stays 0).
         let mut l = vec![vec![0.0; n]; n];
+        let mut row_nz: Vec<Vec<usize>> = vec![Vec::new(); n];
         let mut d = vec![0.0; n];
         for j in 0..n {
-            d[j] = m(j, j) - (0..j).map(|k| l[j][k] * l[j][k] * d[k]).sum::<f64>();
+            d[j] = m(j, j) - row_nz[j].iter().map(|&k| l[j][k] * l[j][k] * d[k]).sum::<f64>();
             if d[j] <= 1e-12 * scale {
                 let coordinate = self.name_of(self.coords[j]);
                 return Err(MechError::new(
@@ -131,7 +190,11 @@ impl Mechanism {
                 ));
             }
             for i in j + 1..n {
-                l[i][j] = (m(i, j) - (0..j).map(|k| l[i][k] * l[j][k] * d[k]).sum::<f64>()) / d[j];
+                let structural = mass[i][j] != zero || row_nz[i].iter().any(|&k| l[j][k] != 0.0);
+                if structural {
+                    l[i][j] = (m(i, j) - row_nz[i].iter().map(|&k| l[i][k] * l[j][k] * d[k]).sum::<f64>()) / d[j];
+                    row_nz[i].push(j);
+                }
             }
         }
         Ok(())
