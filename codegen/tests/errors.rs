@@ -355,3 +355,41 @@ fn the_file_door_says_where_and_what_was_expected() {
         assert!(errors[0].message.starts_with(message), "{rest:?}: {}", errors[0]);
     }
 }
+
+/// Names of other characters than ASCII letters, digits and `_` are refused where declared; so is the
+/// implied rate of a dependent or let, whichever comes first; a one-letter name gets no suggestion.
+#[test]
+fn names_that_cannot_be_declared_and_suggestions() {
+    let head = "model m;\ncoordinates x: \"m\";\nparameter m: \"kg\" = 1;\n";
+    for (rest, line, column, message) in [
+        ("coordinates θ: \"m\";\nkinetic = 1/2*m*x_dot^2;", 4, 13, "`θ` cannot be a name: names are ASCII letters"),
+        ("parameter r#k: \"m\" = 1;\nkinetic = 1/2*m*x_dot^2;", 4, 11, "`r#k` cannot be a name"),
+        (
+            "let s = 2*x;\nlet s_dot = 5*x;\nkinetic = 1/2*m*s_dot^2;",
+            5,
+            5,
+            "`s_dot` cannot be declared: it is the implied rate of `s`",
+        ),
+        (
+            "constant y_dot = 1;\ndependent y: \"m\";\nconstraint y = x;\nkinetic = 1/2*m*x_dot^2;",
+            4,
+            10,
+            "`y_dot` cannot be declared: it is the implied rate of `y`",
+        ),
+        ("kinetic = 1/2*m*x_dot^2 + 0*z;", 4, 29, "undeclared symbol `z`"),
+        (
+            "let stretch = x;\nkinetic = 1/2*m*x_dot^2 + 0*strech;",
+            5,
+            29,
+            "undeclared symbol `strech` (did you mean `stretch`?)",
+        ),
+    ] {
+        let errors = mechgen_codegen::compile_file(&format!("{head}{rest}\n"), "n.mech").map(|_| ()).unwrap_err();
+        assert_eq!((errors[0].line, errors[0].column), (line, column), "{rest:?}: {}", errors[0]);
+        assert!(errors[0].message.starts_with(message), "{rest:?}: {}", errors[0]);
+    }
+    // `t` was suggested for any one-letter name when it was the only other one-letter name.
+    let text = "model m;\ncoordinates zs: \"m\";\nparameter ms: \"kg\" = 1;\nkinetic = 1/2*ms*zs_dot^2 + 0*y;\n";
+    let errors = mechgen_codegen::compile_file(text, "n.mech").map(|_| ()).unwrap_err();
+    assert_eq!(errors[0].message, "undeclared symbol `y`");
+}

@@ -98,8 +98,10 @@ impl Mechanism {
             SolveError::Inconsistent { equation } => {
                 MechError::new(self.constraints[equation].1, MechErrorKind::Inconsistent)
             }
-            SolveError::NonLinear { equation, unknown } => {
-                MechError::new(self.constraints[equation].1, MechErrorKind::NotLinearIn(self.name_of(deps[unknown])))
+            // Reached only when a design value is missing (otherwise the constraints are solved as
+            // nonlinear ones): the same error as there.
+            SolveError::NonLinear { equation, .. } => {
+                MechError::new(self.constraints[equation].1, MechErrorKind::NonlinearWithoutDesign)
             }
             SolveError::Algebra(a) => MechError::new(dep_loc, a.into()),
         }

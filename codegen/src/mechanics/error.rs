@@ -26,6 +26,9 @@ impl MechError {
 /// What went wrong.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum MechErrorKind {
+    /// A name of other characters than ASCII letters, digits and `_` (`θ`, a raw identifier).
+    #[error("`{0}` cannot be a name: names are ASCII letters, digits and `_`, not starting with a digit")]
+    NotAName(String),
     /// A name that starts with `__`.
     #[error("`{0}`: names starting with `__` are reserved for generated code")]
     ReservedName(String),
@@ -53,6 +56,14 @@ pub enum MechErrorKind {
     /// A name implied by a declaration (`x_dot` by `x`) that is already declared.
     #[error("`{0}` is declared twice (it is implied by this declaration)")]
     ImpliedTwice(String),
+    /// A declaration of the implied rate of a dependent or let.
+    #[error("`{rate}` cannot be declared: it is the implied rate of `{base}` (its time derivative)")]
+    RateDeclared {
+        /// The rate (`s_dot`).
+        rate: String,
+        /// The dependent or let (`s`).
+        base: String,
+    },
     /// An output declared twice.
     #[error("output `{0}` is declared twice")]
     OutputTwice(String),
@@ -265,11 +276,6 @@ pub enum MechErrorKind {
     /// A constraint that contradicts the others.
     #[error("this constraint contradicts the others")]
     Inconsistent,
-    /// A constraint the linear solver cannot take.
-    #[error(
-        "this constraint is not linear in the dependent coordinate `{0}` (nonlinear constraints are not supported yet)"
-    )]
-    NotLinearIn(String),
     /// More dependents of nonlinear constraints than the pose solve supports.
     #[error("at most 3 dependent coordinates of nonlinear constraints are supported")]
     TooManyNonlinear,

@@ -42,6 +42,11 @@ impl Builder {
     /// Declares a name, reporting a duplicate or a reserved name.
     fn claim(&mut self, name: &Name) -> bool {
         let s = &name.text;
+        let letters = |c: char| c.is_ascii_alphanumeric() || c == '_';
+        if !s.chars().all(letters) || s.starts_with(|c: char| c.is_ascii_digit()) {
+            self.errors.at(name.loc, MechErrorKind::NotAName(s.clone()));
+            return false;
+        }
         if s.starts_with("__") {
             self.errors.at(name.loc, MechErrorKind::ReservedName(s.clone()));
             return false;
@@ -165,9 +170,14 @@ impl Builder {
 }
 
 /// The name closest to `name` by edit distance, if one is close enough to be a likely misspelling (at
-/// most a third of its letters changed, at least one) and no other is as close.
+/// most a third of its letters changed, at least one, and fewer than it has: a one-letter name gets no
+/// suggestion, as every other one-letter name is as close) and no other is as close.
 fn closest<'a>(name: &str, names: impl Iterator<Item = &'a str>) -> Option<String> {
-    let limit = (name.chars().count() / 3).max(1);
+    let length = name.chars().count();
+    let limit = (length / 3).max(1).min(length.saturating_sub(1));
+    if limit == 0 {
+        return None;
+    }
     let mut best: Option<(usize, &str, bool)> = None;
     for candidate in names.filter(|c| !c.starts_with("__")) {
         let d = edit_distance(name, candidate);
@@ -336,6 +346,13 @@ fn geometry(b: &mut Builder, decl: &Declaration, model: &Name) -> Geometry {
         if let Some(def) = def {
             g.lets.push((s, def));
             b.places.lets.push((s, l.expr.loc));
+        }
+    }
+    // `X_dot` of a dependent or let `X` is its implied rate: it cannot be declared as well.
+    for base in decl.dependents.iter().chain(decl.lets.iter().map(|l| &l.name)) {
+        let rate = format!("{}_dot", base.text);
+        if let Some(&loc) = b.declared.get(&rate) {
+            b.errors.at(loc, MechErrorKind::RateDeclared { rate, base: base.text.clone() });
         }
     }
     for c in &decl.constraints {
