@@ -393,3 +393,16 @@ fn names_that_cannot_be_declared_and_suggestions() {
     let errors = mechgen_codegen::compile_file(text, "n.mech").map(|_| ()).unwrap_err();
     assert_eq!(errors[0].message, "undeclared symbol `y`");
 }
+
+/// A parameter's default and range bounds may use constants (declared anywhere); another parameter is
+/// refused as before.
+#[test]
+fn parameter_defaults_may_use_constants() {
+    let text = "model m;\ncoordinates x: \"m\";\nparameter m: \"kg\" = 2*m0 in (0, 10*m0);\nparameter L: \"m\" = L0/2;\nconstant L0: \"m\" = 0.3;\nconstant m0 = 2;\nkinetic = 1/2*m*x_dot^2;\n";
+    let c = mechgen_codegen::compile_file(text, "d.mech").unwrap();
+    let params: Vec<(f64, String)> = c.mechanism.params.iter().map(|p| (p.default, p.range.to_string())).collect();
+    assert_eq!(params, [(4.0, "(0, 20)".to_string()), (0.15, "(-inf, inf)".to_string())]);
+    let text = "model m;\ncoordinates x: \"m\";\nparameter m: \"kg\" = 1;\nparameter k: \"N/m\" = 100*m;\nkinetic = 1/2*m*x_dot^2;\n";
+    let errors = mechgen_codegen::compile_file(text, "d.mech").map(|_| ()).unwrap_err();
+    assert_eq!(errors[0].message, "default of `k` must be a constant expression");
+}

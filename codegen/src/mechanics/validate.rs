@@ -268,14 +268,38 @@ fn parameter_names(b: &mut Builder, decl: &Declaration) {
     }
 }
 
+/// The parameters with their defaults and ranges, and the constants. The parameters' names are
+/// declared first (so a constant defined by one is refused as such), then the constants, then the
+/// defaults and ranges, which may use the constants.
 fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
     parameter_names(b, decl);
-    let mut params = Vec::new();
+    let mut symbols = Vec::with_capacity(decl.params.len());
     for p in &decl.params {
-        let default = b.expr(&p.default);
-        let Some(s) = b.declare(&p.name, SymbolKind::Parameter) else { continue };
-        b.unit(&p.unit, s);
-        let Some(default) = default else { continue };
+        let s = b.declare(&p.name, SymbolKind::Parameter);
+        if let Some(s) = s {
+            b.unit(&p.unit, s);
+        }
+        symbols.push(s);
+    }
+    for c in &decl.constants {
+        let value = b.expr(&c.expr);
+        if !b.claim(&c.name) {
+            continue;
+        }
+        let Some(value) = value else { continue };
+        match b.pool.declare_constant(&c.name.text, value) {
+            Ok(id) => {
+                b.scope.names.insert(c.name.text.clone(), id);
+                b.unit(&c.unit, id);
+                b.places.constants.push((id, value, c.expr.loc));
+            }
+            Err(e) => b.errors.at(c.expr.loc, e),
+        }
+    }
+    let mut params = Vec::new();
+    for (p, s) in decl.params.iter().zip(symbols) {
+        let Some(s) = s else { continue };
+        let Some(default) = b.expr(&p.default) else { continue };
         let value = b.pool.fold_constants(default).ok().and_then(|v| b.pool.eval_exact_f64(v));
         let range = match &p.range {
             Some(r) => param_range(b, r),
@@ -297,21 +321,6 @@ fn parameters(b: &mut Builder, decl: &Declaration) -> Vec<Param> {
             }),
             Some(_) => b.errors.at(p.default.loc, MechErrorKind::DefaultNotFinite(p.name.text.clone())),
             None => b.errors.at(p.default.loc, MechErrorKind::DefaultNotConstant(p.name.text.clone())),
-        }
-    }
-    for c in &decl.constants {
-        let value = b.expr(&c.expr);
-        if !b.claim(&c.name) {
-            continue;
-        }
-        let Some(value) = value else { continue };
-        match b.pool.declare_constant(&c.name.text, value) {
-            Ok(id) => {
-                b.scope.names.insert(c.name.text.clone(), id);
-                b.unit(&c.unit, id);
-                b.places.constants.push((id, value, c.expr.loc));
-            }
-            Err(e) => b.errors.at(c.expr.loc, e),
         }
     }
     params
