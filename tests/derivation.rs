@@ -2,7 +2,7 @@
 //! numerical solve of the same M q̈ = -h with nalgebra, and the fused `step_rk4` against the runtime's
 //! RK4 driver.
 
-use mechgen::runtime::{Method, Model, SimOptions, road, simulate};
+use mechgen::runtime::{Method, Model, SimOptions, Status, road, simulate};
 use nalgebra::{Matrix4, Vector4};
 
 mechgen::mechanism! {
@@ -136,4 +136,22 @@ fn a_singular_pose_is_reported_by_status_not_as_a_silent_nan() {
         mechgen::runtime::simulate(&p, &[] as &[mechgen::runtime::road::BoxedRoad], &[0.0, 0.1], &opts).unwrap_err();
     let text = err.to_string();
     assert!(text.contains("t ="), "{text}");
+}
+
+/// `Model::step_rk4` and `step_rk4_from` check their slices like the other methods: one shorter than
+/// the model's dimensions gives `NON_FINITE` and leaves the state as it is (they indexed, and panicked).
+#[test]
+fn the_model_steps_refuse_short_slices() {
+    let p = chain4::Params::<f64>::default();
+    let (u, ud) = ([0.01], [0.0]);
+    let full: [&[f64]; 3] = [&u, &u, &u];
+    let rates: [&[f64]; 3] = [&ud, &ud, &ud];
+    let none: [&[f64]; 3] = [&[], &u, &u];
+    let (mut q, mut qd) = ([0.1, 0.2, 0.3, 0.4], [0.0; 4]);
+    assert_eq!(Model::step_rk4(&p, 0.0, 1e-3, &mut q[..3], &mut qd, full, rates), Status::NON_FINITE);
+    assert_eq!(Model::step_rk4(&p, 0.0, 1e-3, &mut q, &mut qd, none, rates), Status::NON_FINITE);
+    assert_eq!(Model::step_rk4_from(&p, 0.0, 1e-3, &mut q, &mut qd, full, rates, &[0.0; 3]), Status::NON_FINITE);
+    assert_eq!((q, qd), ([0.1, 0.2, 0.3, 0.4], [0.0; 4]), "the state is left as it is");
+    assert!(Model::step_rk4(&p, 0.0, 1e-3, &mut q, &mut qd, full, rates).is_ok());
+    assert_ne!(qd, [0.0; 4]);
 }

@@ -1424,7 +1424,7 @@ pub mod mcpherson_variant {
             .union(::mechgen_runtime::Status::finite(&qdd));
         (qdd, status)
     }
-    /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved from the Taylor start.
+    /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved as `solve_pose` solves it (fitted polynomial of degree 20 then 1 Newton step(s)).
     #[inline]
     pub fn rhs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -3083,6 +3083,19 @@ pub mod mcpherson_variant {
     /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `SINGULAR` when the
     /// pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
     /// state is outside the declared domain.
+    ///
+    /// The outputs:
+    /// * `yc` (`m`)
+    /// * `beta` (`rad`)
+    /// * `theta` (`rad`)
+    /// * `l` (`m`)
+    /// * `ytl` (`m`)
+    /// * `yc_shift` (`m`)
+    /// * `strut_length` (`m`)
+    /// * `motion_ratio` (`1`)
+    /// * `wheel_rate` (`N/m`)
+    /// * `ic_y` (`m`)
+    /// * `ic_z` (`m`)
     #[inline]
     pub fn outputs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -3549,7 +3562,8 @@ pub mod mcpherson_variant {
             *qdd = a;
             status
         }
-        #[allow(unused_variables)]
+        /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
+        /// (no panic).
         fn step_rk4(
             &self,
             t: S,
@@ -3559,26 +3573,27 @@ pub mod mcpherson_variant {
             u: [&[S]; 3],
             ud: [&[S]; 3],
         ) -> ::mechgen_runtime::Status {
-            let mut x = State {
-                q: [q[0], q[1]],
-                qd: [qd[0], qd[1]],
+            let input = |u: &[S], ud: &[S]| Some(Input {
+                u: *u.first_chunk::<1>()?,
+                ud: *ud.first_chunk::<1>()?,
+            });
+            let (Some(q), Some(qd), Some(i0), Some(i_half), Some(i1)) = (
+                q.first_chunk_mut::<2>(),
+                qd.first_chunk_mut::<2>(),
+                input(u[0], ud[0]),
+                input(u[1], ud[1]),
+                input(u[2], ud[2]),
+            ) else {
+                return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let [u0, u_half, u1] = u;
-            let [ud0, ud_half, ud1] = ud;
-            let i0 = Input { u: [u0[0]], ud: [ud0[0]] };
-            let i_half = Input {
-                u: [u_half[0]],
-                ud: [ud_half[0]],
-            };
-            let i1 = Input { u: [u1[0]], ud: [ud1[0]] };
+            let mut x = State { q: *q, qd: *qd };
             let status = step_rk4(self, t, dt, &mut x, &i0, &i_half, &i1);
-            q[0] = x.q[0];
-            q[1] = x.q[1];
-            qd[0] = x.qd[0];
-            qd[1] = x.qd[1];
+            *q = x.q;
+            *qd = x.qd;
             status
         }
-        #[allow(unused_variables)]
+        /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
+        /// (no panic).
         fn step_rk4_from(
             &self,
             t: S,
@@ -3589,26 +3604,24 @@ pub mod mcpherson_variant {
             ud: [&[S]; 3],
             a0: &[S],
         ) -> ::mechgen_runtime::Status {
-            let Some(a1) = a0.first_chunk::<2>() else {
+            let input = |u: &[S], ud: &[S]| Some(Input {
+                u: *u.first_chunk::<1>()?,
+                ud: *ud.first_chunk::<1>()?,
+            });
+            let (Some(q), Some(qd), Some(i0), Some(i_half), Some(i1), Some(a1)) = (
+                q.first_chunk_mut::<2>(),
+                qd.first_chunk_mut::<2>(),
+                input(u[0], ud[0]),
+                input(u[1], ud[1]),
+                input(u[2], ud[2]),
+                a0.first_chunk::<2>(),
+            ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let mut x = State {
-                q: [q[0], q[1]],
-                qd: [qd[0], qd[1]],
-            };
-            let [u0, u_half, u1] = u;
-            let [ud0, ud_half, ud1] = ud;
-            let i0 = Input { u: [u0[0]], ud: [ud0[0]] };
-            let i_half = Input {
-                u: [u_half[0]],
-                ud: [ud_half[0]],
-            };
-            let i1 = Input { u: [u1[0]], ud: [ud1[0]] };
+            let mut x = State { q: *q, qd: *qd };
             let status = step_rk4_from(self, t, dt, &mut x, &i0, &i_half, &i1, a1);
-            q[0] = x.q[0];
-            q[1] = x.q[1];
-            qd[0] = x.qd[0];
-            qd[1] = x.qd[1];
+            *q = x.q;
+            *qd = x.qd;
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).

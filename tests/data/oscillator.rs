@@ -300,6 +300,9 @@ pub mod oscillator {
     }
     /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `NON_FINITE` when a
     /// value is not finite, `OUT_OF_DOMAIN` when the state is outside the declared domain.
+    ///
+    /// The outputs:
+    /// * `force` (`N`): Spring force.
     #[inline]
     pub fn outputs<S: ::mechgen::runtime::Scalar>(
         p: &Params<S>,
@@ -413,7 +416,8 @@ pub mod oscillator {
             *qdd = a;
             status
         }
-        #[allow(unused_variables)]
+        /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
+        /// (no panic).
         fn step_rk4(
             &self,
             t: S,
@@ -423,21 +427,27 @@ pub mod oscillator {
             u: [&[S]; 3],
             ud: [&[S]; 3],
         ) -> ::mechgen::runtime::Status {
-            let mut x = State { q: [q[0]], qd: [qd[0]] };
-            let [u0, u_half, u1] = u;
-            let [ud0, ud_half, ud1] = ud;
-            let i0 = Input { u: [u0[0]], ud: [ud0[0]] };
-            let i_half = Input {
-                u: [u_half[0]],
-                ud: [ud_half[0]],
+            let input = |u: &[S], ud: &[S]| Some(Input {
+                u: *u.first_chunk::<1>()?,
+                ud: *ud.first_chunk::<1>()?,
+            });
+            let (Some(q), Some(qd), Some(i0), Some(i_half), Some(i1)) = (
+                q.first_chunk_mut::<1>(),
+                qd.first_chunk_mut::<1>(),
+                input(u[0], ud[0]),
+                input(u[1], ud[1]),
+                input(u[2], ud[2]),
+            ) else {
+                return ::mechgen::runtime::Status::NON_FINITE;
             };
-            let i1 = Input { u: [u1[0]], ud: [ud1[0]] };
+            let mut x = State { q: *q, qd: *qd };
             let status = step_rk4(self, t, dt, &mut x, &i0, &i_half, &i1);
-            q[0] = x.q[0];
-            qd[0] = x.qd[0];
+            *q = x.q;
+            *qd = x.qd;
             status
         }
-        #[allow(unused_variables)]
+        /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
+        /// (no panic).
         fn step_rk4_from(
             &self,
             t: S,
@@ -448,21 +458,24 @@ pub mod oscillator {
             ud: [&[S]; 3],
             a0: &[S],
         ) -> ::mechgen::runtime::Status {
-            let Some(a1) = a0.first_chunk::<1>() else {
+            let input = |u: &[S], ud: &[S]| Some(Input {
+                u: *u.first_chunk::<1>()?,
+                ud: *ud.first_chunk::<1>()?,
+            });
+            let (Some(q), Some(qd), Some(i0), Some(i_half), Some(i1), Some(a1)) = (
+                q.first_chunk_mut::<1>(),
+                qd.first_chunk_mut::<1>(),
+                input(u[0], ud[0]),
+                input(u[1], ud[1]),
+                input(u[2], ud[2]),
+                a0.first_chunk::<1>(),
+            ) else {
                 return ::mechgen::runtime::Status::NON_FINITE;
             };
-            let mut x = State { q: [q[0]], qd: [qd[0]] };
-            let [u0, u_half, u1] = u;
-            let [ud0, ud_half, ud1] = ud;
-            let i0 = Input { u: [u0[0]], ud: [ud0[0]] };
-            let i_half = Input {
-                u: [u_half[0]],
-                ud: [ud_half[0]],
-            };
-            let i1 = Input { u: [u1[0]], ud: [ud1[0]] };
+            let mut x = State { q: *q, qd: *qd };
             let status = step_rk4_from(self, t, dt, &mut x, &i0, &i_half, &i1, a1);
-            q[0] = x.q[0];
-            qd[0] = x.qd[0];
+            *q = x.q;
+            *qd = x.qd;
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).

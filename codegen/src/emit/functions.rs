@@ -54,10 +54,12 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
 
     let outs = c.function(&[OUT, NZPIVOT, RESID, DOMAIN]);
     let out_core = checked_values(cx, &outs, OUT)?;
+    let out_docs = output_docs(c);
     let outputs_fns = match &c.pose {
         None => quote! {
             /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `NON_FINITE` when a
             /// value is not finite, `OUT_OF_DOMAIN` when the state is outside the declared domain.
+            #(#[doc = #out_docs])*
             #[inline]
             pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
                 #out_core
@@ -71,6 +73,7 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
                 /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `SINGULAR` when the
                 /// pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
                 /// state is outside the declared domain.
+                #(#[doc = #out_docs])*
                 #[inline]
                 pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
                     let pose = solve_pose(p, q);
@@ -116,6 +119,20 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
 
         #steps
     })
+}
+
+/// The lines of `outputs`' doc comment that list the outputs, each with its unit and its doc comment.
+fn output_docs(c: &Compiled) -> Vec<String> {
+    if c.mechanism.outputs.is_empty() {
+        return Vec::new();
+    }
+    let mut lines = vec![String::new(), " The outputs:".to_string()];
+    for (o, unit) in c.mechanism.outputs.iter().zip(super::module::output_units(c)) {
+        let unit = if unit.is_empty() { String::new() } else { format!(" (`{unit}`)") };
+        let doc = if o.doc.is_empty() { String::new() } else { format!(": {}", o.doc) };
+        lines.push(format!(" * `{}`{unit}{doc}", o.name));
+    }
+    lines
 }
 
 /// The body of `rhs` (or `rhs_at_pose`): the list, the accelerations and the status.
@@ -246,6 +263,13 @@ fn pose_functions(
         }
         None => format!(" The pose.{layout_doc}"),
     };
+    let rhs_doc = match pose {
+        Some(p) => format!(
+            " Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved as `solve_pose` solves it ({} then {} Newton step(s)).",
+            p.certificate.start, p.certificate.steps
+        ),
+        None => " Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved as `solve_pose` solves it.".to_string(),
+    };
     let warm_doc = format!(
         " The pose after {warm_iters} Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it).{layout_doc}"
     );
@@ -272,7 +296,7 @@ fn pose_functions(
             #rhs_core
         }
 
-        /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved from the Taylor start.
+        #[doc = #rhs_doc]
         #[inline]
         pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
             let pose = pose_for_rhs(p, q);

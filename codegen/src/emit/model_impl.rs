@@ -11,14 +11,11 @@ use super::module::{Ctx, lit};
 pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
     let (rt, s) = (cx.rt, cx.s);
     let (n_l, nu_l, nout_l) = (&cx.n_l, &cx.nu_l, &cx.nout_l);
-    let (qi, qdi) = (&cx.qi, &cx.qdi);
     let ndep_l = &cx.ndep_l;
     let pnames = &cx.pnames;
     let setters: Vec<proc_macro2::Ident> =
         cx.c.mechanism.params.iter().map(|p| quote::format_ident!("set_{}", p.name)).collect();
     let indices: Vec<Literal> = (0..pnames.len()).map(lit).collect();
-    let acc_idx: Vec<Literal> = (0..cx.lay.n).map(lit).collect();
-    let in_idx: Vec<Literal> = (0..cx.lay.m).map(lit).collect();
     let jacobian_impl = jacobian_impl(cx);
     let acc_out_impl = match &cx.c.pose {
         None => quote!(),
@@ -65,34 +62,44 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
             status
         }
 
-        #[allow(unused_variables)]
+        /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
+        /// (no panic).
         fn step_rk4(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3]) -> #rt::Status {
-            let mut x = State { q: [#(#qi),*], qd: [#(#qdi),*] };
-            let [u0, u_half, u1] = u;
-            let [ud0, ud_half, ud1] = ud;
-            let i0 = Input { u: [#(u0[#in_idx]),*], ud: [#(ud0[#in_idx]),*] };
-            let i_half = Input { u: [#(u_half[#in_idx]),*], ud: [#(ud_half[#in_idx]),*] };
-            let i1 = Input { u: [#(u1[#in_idx]),*], ud: [#(ud1[#in_idx]),*] };
+            let input = |u: &[#s], ud: &[#s]| Some(Input { u: *u.first_chunk::<#nu_l>()?, ud: *ud.first_chunk::<#nu_l>()? });
+            let (Some(q), Some(qd), Some(i0), Some(i_half), Some(i1)) = (
+                q.first_chunk_mut::<#n_l>(),
+                qd.first_chunk_mut::<#n_l>(),
+                input(u[0], ud[0]),
+                input(u[1], ud[1]),
+                input(u[2], ud[2]),
+            ) else {
+                return #rt::Status::NON_FINITE;
+            };
+            let mut x = State { q: *q, qd: *qd };
             let status = step_rk4(self, t, dt, &mut x, &i0, &i_half, &i1);
-            #(q[#acc_idx] = x.q[#acc_idx];)*
-            #(qd[#acc_idx] = x.qd[#acc_idx];)*
+            *q = x.q;
+            *qd = x.qd;
             status
         }
 
-        #[allow(unused_variables)]
+        /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
+        /// (no panic).
         fn step_rk4_from(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3], a0: &[#s]) -> #rt::Status {
-            let Some(a1) = a0.first_chunk::<#n_l>() else {
+            let input = |u: &[#s], ud: &[#s]| Some(Input { u: *u.first_chunk::<#nu_l>()?, ud: *ud.first_chunk::<#nu_l>()? });
+            let (Some(q), Some(qd), Some(i0), Some(i_half), Some(i1), Some(a1)) = (
+                q.first_chunk_mut::<#n_l>(),
+                qd.first_chunk_mut::<#n_l>(),
+                input(u[0], ud[0]),
+                input(u[1], ud[1]),
+                input(u[2], ud[2]),
+                a0.first_chunk::<#n_l>(),
+            ) else {
                 return #rt::Status::NON_FINITE;
             };
-            let mut x = State { q: [#(#qi),*], qd: [#(#qdi),*] };
-            let [u0, u_half, u1] = u;
-            let [ud0, ud_half, ud1] = ud;
-            let i0 = Input { u: [#(u0[#in_idx]),*], ud: [#(ud0[#in_idx]),*] };
-            let i_half = Input { u: [#(u_half[#in_idx]),*], ud: [#(ud_half[#in_idx]),*] };
-            let i1 = Input { u: [#(u1[#in_idx]),*], ud: [#(ud1[#in_idx]),*] };
+            let mut x = State { q: *q, qd: *qd };
             let status = step_rk4_from(self, t, dt, &mut x, &i0, &i_half, &i1, a1);
-            #(q[#acc_idx] = x.q[#acc_idx];)*
-            #(qd[#acc_idx] = x.qd[#acc_idx];)*
+            *q = x.q;
+            *qd = x.qd;
             status
         }
 

@@ -44,9 +44,8 @@ pub(super) struct Ctx<'c> {
     pub ndep_l: Literal,
     /// Input bindings of the main list (`t`, `q[i]`, ..., `pose[k]`, `p.groupings[k]`).
     pub bindings: Vec<TokenStream>,
-    /// `q[i]`, `qd[i]`.
+    /// `q[i]`.
     pub qi: Vec<TokenStream>,
-    pub qdi: Vec<TokenStream>,
     /// The parameters' field names.
     pub pnames: Vec<Ident>,
 }
@@ -79,7 +78,6 @@ impl<'c> Ctx<'c> {
             ndep_l: lit(c.derivation.dependents.len()),
             bindings,
             qi: entries("q", n),
-            qdi: entries("qd", n),
             pnames,
         })
     }
@@ -151,6 +149,16 @@ fn module_doc(cx: &Ctx<'_>, rhs_ops: &str) -> String {
     )
 }
 
+/// A unit as declared, else as inferred from its dimension (empty where it stays undetermined).
+fn shown(declared: &str, inferred: Option<crate::mechanics::Dim>) -> String {
+    if declared.is_empty() { inferred.map_or_else(String::new, |d| d.to_string()) } else { declared.to_string() }
+}
+
+/// The units of the outputs, as `OUTPUT_UNITS` gives them.
+pub(super) fn output_units(c: &Compiled) -> Vec<String> {
+    c.mechanism.outputs.iter().zip(&c.derivation.dimensions.outputs).map(|(o, &d)| shown(&o.unit, d)).collect()
+}
+
 /// The constants of the module: name, dimensions, operation counts, names and `INFO`.
 fn header(cx: &Ctx<'_>, rhs_ops: &crate::lower::OpCount) -> Result<TokenStream, EmitError> {
     let c = cx.c;
@@ -160,12 +168,8 @@ fn header(cx: &Ctx<'_>, rhs_ops: &crate::lower::OpCount) -> Result<TokenStream, 
     let coord_names: Vec<String> = m.coords.iter().map(|&x| pool.symbol(x).name.clone()).collect();
     let input_names: Vec<String> = m.inputs.iter().map(|&x| pool.symbol(x).name.clone()).collect();
     let output_names: Vec<String> = c.derivation.outputs.iter().map(|(o, _)| o.clone()).collect();
-    // Units as declared, else as inferred from the dimensions (empty where they stay undetermined).
     let dims = &c.derivation.dimensions;
-    let shown = |declared: &str, inferred: Option<crate::mechanics::Dim>| {
-        if declared.is_empty() { inferred.map_or_else(String::new, |d| d.to_string()) } else { declared.to_string() }
-    };
-    let output_units: Vec<String> = m.outputs.iter().zip(&dims.outputs).map(|(o, &d)| shown(&o.unit, d)).collect();
+    let output_units = output_units(c);
     let coordinate_units: Vec<String> = dims.coordinates.iter().map(|&d| shown("", d)).collect();
     let input_units: Vec<String> = dims.inputs.iter().map(|&d| shown("", d)).collect();
     let dep_names: Vec<String> = c.derivation.dependents.iter().map(|&(d, _)| pool.symbol(d).name.clone()).collect();

@@ -44,7 +44,7 @@ pub struct Compiled {
     /// The Jacobians (`jac:i:j`) with the checks of `rhs`: inputs are `t`, `q`, `q̇`, `u`, `u̇`, the pose
     /// (as for [`Compiled::main`]), then the parameters.
     pub linear: Ssa,
-    /// For nonlinear constraints, the pose solve from the Taylor start (inputs `q`, then the parameters)
+    /// For nonlinear constraints, the pose solve from its certified start (inputs `q`, then the parameters)
     /// and from a warm start (inputs `q`, the start, then the parameters).
     pub pose: Option<(Ssa, Ssa)>,
 }
