@@ -176,7 +176,7 @@ fn lets_named_like_the_internals_of_a_pose_give_the_same_numbers() {
 mechgen::mechanism! {
     /// Names that are also the emitted functions' arguments (`q`, `qd`, `u`, `ud`, `p`, `pose`, `guess`,
     /// `qdd`, `values`, `status`), the scalar type (`S`), the private `update`, and internals (`h_q`,
-    /// `M_q_qd`, `t0`).
+    /// `M_q_qd`, and `t0`, `k1` of the emitted locals).
     model odd_names;
     coordinates q: "m" in -0.4..0.4, qd: "m";
     inputs u: "m", ud: "m";
@@ -193,8 +193,9 @@ mechgen::mechanism! {
     let h_q = qd - ud;
     let M_q_qd = pose*cos(th);
     let t0 = values*h_q/status;
+    let k1 = t0 + status/2;
     kinetic = 1/2*p*(q_dot^2 + qd_dot^2 + pose_dot^2) + 1/2*S*status^2*th_dot^2;
-    potential = 1/2*qdd*(values^2 + h_q^2 + M_q_qd^2 + t0^2);
+    potential = 1/2*qdd*(values^2 + h_q^2 + M_q_qd^2 + t0^2 + k1^2);
     dissipation = 1/2*guess*(values_dot^2 + h_q_dot^2);
     output values: "m" = values;
     output pose: "m" = pose;
@@ -219,8 +220,9 @@ mechgen::mechanism! {
     let s2 = b - e;
     let s3 = y*cos(th);
     let s4 = s1*s2/r;
+    let s5 = s4 + r/2;
     kinetic = 1/2*m*(a_dot^2 + b_dot^2 + y_dot^2) + 1/2*J*r^2*th_dot^2;
-    potential = 1/2*k*(s1^2 + s2^2 + s3^2 + s4^2);
+    potential = 1/2*k*(s1^2 + s2^2 + s3^2 + s4^2 + s5^2);
     dissipation = 1/2*damping*(s1_dot^2 + s2_dot^2);
     output values: "m" = s1;
     output pose: "m" = y;
