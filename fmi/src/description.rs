@@ -45,7 +45,9 @@ pub struct Config {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DescriptionError {
     /// Two variables would have the same name.
-    #[error("two FMI variables would be named `{name}` (a coordinate, input, output or parameter, or a `_dot`/`_ddot` of one)")]
+    #[error(
+        "two FMI variables would be named `{name}` (a coordinate, input, output or parameter, or a `_dot`/`_ddot` of one)"
+    )]
     DuplicateName {
         /// The name.
         name: String,
@@ -84,12 +86,13 @@ pub fn model_identifier(name: &str) -> Result<String, DescriptionError> {
 /// defaults, kinds, step or generating version changes it.
 pub fn guid(info: &ModelInfo, config: &Config) -> Result<String, DescriptionError> {
     let text = model_description_xml(info, "", config.kinds, config.step)?;
-    let h = fnv1a_128(text.as_bytes());
+    let h = hash128(text.as_bytes());
     let hex = format!("{h:032x}");
     Ok(format!("{{{}-{}-{}-{}-{}}}", &hex[..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..]))
 }
 
-fn fnv1a_128(bytes: &[u8]) -> u128 {
+/// The 128-bit FNV-1a hash of `bytes` (stable across builds and platforms: the GUID and cache keys use it).
+pub fn hash128(bytes: &[u8]) -> u128 {
     const OFFSET: u128 = 0x6c62_272e_07bb_0142_62b8_2175_6295_c58d;
     const PRIME: u128 = 0x0000_0000_0100_0000_0000_0000_0000_013b;
     bytes.iter().fold(OFFSET, |h, &b| (h ^ u128::from(b)).wrapping_mul(PRIME))
@@ -105,7 +108,12 @@ pub const LOG_CATEGORIES: [(&str, &str); 5] = [
 ];
 
 /// The modelDescription.xml of an FMU of `info` with the given GUID, interfaces and Co-Simulation step.
-pub fn model_description_xml(info: &ModelInfo, guid: &str, kinds: Kinds, step: f64) -> Result<String, DescriptionError> {
+pub fn model_description_xml(
+    info: &ModelInfo,
+    guid: &str,
+    kinds: Kinds,
+    step: f64,
+) -> Result<String, DescriptionError> {
     if !(step > 0.0 && step.is_finite()) {
         return Err(DescriptionError::BadStep { step });
     }
@@ -184,7 +192,9 @@ pub fn model_description_xml(info: &ModelInfo, guid: &str, kinds: Kinds, step: f
         let coordinate = |i: usize| info.coordinates.get(i).copied().unwrap_or("?");
         let input = |j: usize| info.inputs.get(j).copied().unwrap_or("?");
         let (attrs, description, mut real) = match v {
-            Var::Time => (r#"causality="independent" variability="continuous""#, "Simulation time".to_string(), String::new()),
+            Var::Time => {
+                (r#"causality="independent" variability="continuous""#, "Simulation time".to_string(), String::new())
+            }
             Var::Q(i) => (
                 r#"causality="output" variability="continuous" initial="exact""#,
                 format!("Generalized coordinate {} (continuous state)", coordinate(i)),
@@ -202,7 +212,10 @@ pub fn model_description_xml(info: &ModelInfo, guid: &str, kinds: Kinds, step: f
             ),
             Var::U(j) => (
                 r#"causality="input" variability="continuous""#,
-                format!("Input {} (Co-Simulation: its first derivative may be given by fmi2SetRealInputDerivatives)", input(j)),
+                format!(
+                    "Input {} (Co-Simulation: its first derivative may be given by fmi2SetRealInputDerivatives)",
+                    input(j)
+                ),
                 r#" start="0.0""#.to_string(),
             ),
             Var::Ud(j) => (
@@ -214,7 +227,11 @@ pub fn model_description_xml(info: &ModelInfo, guid: &str, kinds: Kinds, step: f
                 ),
                 r#" start="0.0""#.to_string(),
             ),
-            Var::Out(_) => (r#"causality="output" variability="continuous" initial="calculated""#, "Declared output".into(), String::new()),
+            Var::Out(_) => (
+                r#"causality="output" variability="continuous" initial="calculated""#,
+                "Declared output".into(),
+                String::new(),
+            ),
             Var::Param(l) => {
                 let Some(p) = info.parameters.get(l) else { continue };
                 let mut real = format!(r#" start="{}""#, num(p.default));
@@ -247,7 +264,8 @@ pub fn model_description_xml(info: &ModelInfo, guid: &str, kinds: Kinds, step: f
         .chain((0..layout.k).map(|o| index(Var::Out(o))))
         .collect();
     let derivatives: Vec<usize> = (0..n).map(|i| index(Var::Qd(i))).chain((0..n).map(|i| index(Var::Qdd(i)))).collect();
-    let mut initial: Vec<usize> = (0..n).map(|i| index(Var::Qdd(i))).chain((0..layout.k).map(|o| index(Var::Out(o)))).collect();
+    let mut initial: Vec<usize> =
+        (0..n).map(|i| index(Var::Qdd(i))).chain((0..layout.k).map(|o| index(Var::Out(o)))).collect();
     initial.sort_unstable();
     let _ = writeln!(x, "  <ModelStructure>");
     for (tag, list) in [("Outputs", &outputs), ("Derivatives", &derivatives), ("InitialUnknowns", &initial)] {

@@ -21,8 +21,8 @@ use mechgen_runtime::Model;
 use crate::description::{self, Config, LOG_CATEGORIES};
 use crate::instance::{Failure, FmiResult, Instance, Kind, Snapshot};
 use crate::types::{
-    Boolean, CallbackFunctions, Component, ComponentEnvironment, EventInfo, FmiString, FmuState, LAST_SUCCESSFUL_TIME,
-    Logger, MODEL_EXCHANGE, CO_SIMULATION, Status, TERMINATED, ValueReference,
+    Boolean, CO_SIMULATION, CallbackFunctions, Component, ComponentEnvironment, EventInfo, FmiString, FmuState,
+    LAST_SUCCESSFUL_TIME, Logger, MODEL_EXCHANGE, Status, TERMINATED, ValueReference,
 };
 
 /// What `fmi2Instantiate` allocates: the instance and what it needs to talk to its importer.
@@ -242,11 +242,8 @@ pub unsafe fn set_debug_logging<M>(c: Component, logging_on: Boolean, n: usize, 
         let name = unsafe { text(p) };
         if !name.as_deref().is_some_and(|n| LOG_CATEGORIES.iter().any(|(c, _)| *c == n)) {
             let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(c, _)| *c).collect();
-            let message = format!(
-                "unknown log category {} (known: {})",
-                name.as_deref().unwrap_or("(NULL)"),
-                known.join(", ")
-            );
+            let message =
+                format!("unknown log category {} (known: {})", name.as_deref().unwrap_or("(NULL)"), known.join(", "));
             return log_failure::<M>(c, &Failure::error(message));
         }
     }

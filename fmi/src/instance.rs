@@ -90,6 +90,8 @@ pub struct Snapshot<M> {
     inputs: Vec<f64>,
     /// First derivatives given by `fmi2SetRealInputDerivatives` for the next step, per input variable.
     input_slopes: Vec<Option<f64>>,
+    /// Model Exchange: the time at which each input's value holds (it follows its rate from there).
+    input_times: Vec<f64>,
     last_successful_time: f64,
     terminated: bool,
 }
@@ -129,6 +131,7 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
             qd: vec![0.0; layout.n],
             inputs: vec![0.0; 2 * layout.m],
             input_slopes: vec![None; 2 * layout.m],
+            input_times: vec![0.0; layout.m],
             last_successful_time: 0.0,
             terminated: false,
         }
@@ -159,11 +162,7 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
             return Ok(());
         }
         let list: Vec<&str> = allowed.iter().map(|m| m.name()).collect();
-        Err(Failure::error(format!(
-            "{call} is not allowed in {} (only in {})",
-            self.now.mode.name(),
-            list.join(", ")
-        )))
+        Err(Failure::error(format!("{call} is not allowed in {} (only in {})", self.now.mode.name(), list.join(", "))))
     }
 
     fn require_kind(&self, call: &str, kind: Kind) -> FmiResult {
@@ -194,6 +193,7 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
             return Err(Failure::error(format!("the start time {start_time} is not finite")));
         }
         self.now.t = start_time;
+        self.now.input_times.fill(start_time);
         self.now.last_successful_time = start_time;
         self.cache = None;
         Ok(())
@@ -222,10 +222,7 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
 
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> FmiResult {
-        self.require(
-            "fmi2Terminate",
-            &[Mode::StepComplete, Mode::StepFailed, Mode::Event, Mode::ContinuousTime],
-        )?;
+        self.require("fmi2Terminate", &[Mode::StepComplete, Mode::StepFailed, Mode::Event, Mode::ContinuousTime])?;
         self.now.mode = Mode::Terminated;
         Ok(())
     }
@@ -236,10 +233,32 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
         self.cache = None;
     }
 
+    /// The inputs and their rates that the model sees at time `t`: [`Self::cs_inputs_at`] or
+    /// [`Self::me_inputs_at`].
+    fn inputs_now(&self, t: f64, u: &mut [f64], ud: &mut [f64]) {
+        match self.kind {
+            Kind::CoSimulation => self.cs_inputs_at(t, t, u, ud),
+            Kind::ModelExchange => self.me_inputs_at(t, u, ud),
+        }
+    }
+
+    /// Model Exchange: each input follows its rate variable from the time its value was set (a
+    /// first-order hold; with the value set at the current time, it is that value), and its rate is
+    /// the rate variable.
+    fn me_inputs_at(&self, t: f64, u: &mut [f64], ud: &mut [f64]) {
+        let m = self.layout.m;
+        let s = &self.now;
+        for j in 0..m {
+            let rate = s.inputs[m + j];
+            u[j] = s.inputs[j] + rate * (t - s.input_times[j]);
+            ud[j] = rate;
+        }
+    }
+
     /// The inputs and their rates at time `t` inside a Co-Simulation step that started at `t0`: each
     /// input goes along its given first derivative; an input's rate is that derivative when one was
     /// given, else the rate variable (itself along its derivative).
-    fn inputs_at(&self, t0: f64, t: f64, u: &mut [f64], ud: &mut [f64]) {
+    fn cs_inputs_at(&self, t0: f64, t: f64, u: &mut [f64], ud: &mut [f64]) {
         let m = self.layout.m;
         let s = &self.now;
         for j in 0..m {
@@ -259,7 +278,7 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
             let Layout { n, m, k, .. } = self.layout;
             let (mut u, mut ud) = (vec![0.0; m], vec![0.0; m]);
             let t = self.now.t;
-            self.inputs_at(t, t, &mut u, &mut ud);
+            self.inputs_now(t, &mut u, &mut ud);
             let mut qdd = vec![0.0; n];
             let mut out = vec![0.0; k];
             let s = &self.now;
@@ -309,13 +328,9 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
             }
             let allowed: &[Mode] = match var {
                 Var::Q(_) | Var::Qd(_) => &[Mode::Instantiated, Mode::Initialization],
-                Var::U(_) | Var::Ud(_) => &[
-                    Mode::Instantiated,
-                    Mode::Initialization,
-                    Mode::StepComplete,
-                    Mode::Event,
-                    Mode::ContinuousTime,
-                ],
+                Var::U(_) | Var::Ud(_) => {
+                    &[Mode::Instantiated, Mode::Initialization, Mode::StepComplete, Mode::Event, Mode::ContinuousTime]
+                }
                 Var::Param(_) => &[Mode::Instantiated, Mode::Initialization, Mode::StepComplete, Mode::Event],
                 Var::Time | Var::Qdd(_) | Var::Out(_) => {
                     return Err(Failure::error(format!("{} is computed by the FMU and cannot be set", name(var))));
@@ -340,8 +355,12 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
                 Var::U(j) => {
                     s.inputs[j] = value;
                     s.input_slopes[j] = None;
+                    s.input_times[j] = s.t;
                 }
                 Var::Ud(j) => {
+                    // The input keeps the value it has reached along the old rate.
+                    s.inputs[j] += s.inputs[m + j] * (s.t - s.input_times[j]);
+                    s.input_times[j] = s.t;
                     s.inputs[m + j] = value;
                     s.input_slopes[m + j] = None;
                 }
@@ -358,10 +377,7 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
     /// its derivative).
     pub fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> FmiResult {
         self.require_kind("fmi2SetRealInputDerivatives", Kind::CoSimulation)?;
-        self.require(
-            "fmi2SetRealInputDerivatives",
-            &[Mode::Instantiated, Mode::Initialization, Mode::StepComplete],
-        )?;
+        self.require("fmi2SetRealInputDerivatives", &[Mode::Instantiated, Mode::Initialization, Mode::StepComplete])?;
         let m = self.layout.m;
         let mut checked = Vec::with_capacity(vrs.len());
         for ((&vr, &order), &value) in vrs.iter().zip(orders).zip(values) {
@@ -407,9 +423,10 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
                 "the communication point {tc} is not the FMU's time {t} (use fmi2SetFMUstate to go back)"
             )));
         }
-        let ratio = h / self.config.step;
-        // The slack keeps a step of exactly k sub-steps from becoming k + 1 by rounding.
-        let count = (ratio * (1.0 - 1e-12)).ceil().clamp(1.0, 1e9) as u64;
+        // The slack keeps a step of k sub-steps from becoming k + 1 by rounding: a communication step
+        // between two times near 15 s carries an absolute error of a few 1e-15 s, so `h / step` can
+        // exceed k by some 1e-12 (the runtime's fixed-step driver allows the same 1e-9).
+        let count = (h / self.config.step - 1e-9).ceil().clamp(1.0, 1e9) as u64;
         let dt = h / count as f64;
         let m = self.layout.m;
         let mut u = [vec![0.0; m], vec![0.0; m], vec![0.0; m]];
@@ -423,17 +440,11 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
             let t1 = if i + 1 == count { tc + h } else { tc + dt * (i + 1) as f64 };
             let step = t1 - t0;
             for (k, at) in [t0, t0 + 0.5 * step, t1].into_iter().enumerate() {
-                self.inputs_at(tc, at, &mut u[k], &mut ud[k]);
+                self.cs_inputs_at(tc, at, &mut u[k], &mut ud[k]);
             }
             let (q0, qd0) = (q.clone(), qd.clone());
-            let status = self.now.model.step_rk4(
-                t0,
-                step,
-                &mut q,
-                &mut qd,
-                [&u[0], &u[1], &u[2]],
-                [&ud[0], &ud[1], &ud[2]],
-            );
+            let status =
+                self.now.model.step_rk4(t0, step, &mut q, &mut qd, [&u[0], &u[1], &u[2]], [&ud[0], &ud[1], &ud[2]]);
             if !status.is_ok() || !q.iter().chain(&qd).all(|v| v.is_finite()) {
                 let what = if status.is_ok() { "non-finite state" } else { status.name() };
                 (q, qd) = (q0, qd0);
@@ -582,7 +593,7 @@ impl<M: Model<f64> + Clone + Default> Instance<M> {
     /// `fmi2SetFMUstate`: back to a copy taken from an instance of the same model.
     pub fn restore(&mut self, snapshot: &Snapshot<M>) -> FmiResult {
         let l = self.layout;
-        if snapshot.q.len() != l.n || snapshot.inputs.len() != 2 * l.m {
+        if snapshot.q.len() != l.n || snapshot.inputs.len() != 2 * l.m || snapshot.input_times.len() != l.m {
             return Err(Failure::error("the FMU state does not belong to this model"));
         }
         self.now = snapshot.clone();

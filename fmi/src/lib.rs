@@ -100,7 +100,14 @@ macro_rules! export_fmi2 {
                 stop_time: f64,
             ) -> c_int {
                 unsafe {
-                    ffi::setup_experiment::<Model>(c, tolerance_defined, tolerance, start_time, stop_time_defined, stop_time)
+                    ffi::setup_experiment::<Model>(
+                        c,
+                        tolerance_defined,
+                        tolerance,
+                        start_time,
+                        stop_time_defined,
+                        stop_time,
+                    )
                 }
             }
             #[unsafe(no_mangle)]
@@ -120,35 +127,75 @@ macro_rules! export_fmi2 {
                 unsafe { ffi::reset::<Model>(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(c: Component, vr: *const ValueReference, nvr: usize, value: *mut f64) -> c_int {
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: Component,
+                vr: *const ValueReference,
+                nvr: usize,
+                value: *mut f64,
+            ) -> c_int {
                 unsafe { ffi::get_real::<Model>(c, vr, nvr, value) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(c: Component, vr: *const ValueReference, nvr: usize, value: *mut c_int) -> c_int {
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: Component,
+                vr: *const ValueReference,
+                nvr: usize,
+                value: *mut c_int,
+            ) -> c_int {
                 unsafe { ffi::no_variables::<Model>(c, vr, nvr, value.cast::<c_void>()) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: Component, vr: *const ValueReference, nvr: usize, value: *mut Boolean) -> c_int {
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: Component,
+                vr: *const ValueReference,
+                nvr: usize,
+                value: *mut Boolean,
+            ) -> c_int {
                 unsafe { ffi::no_variables::<Model>(c, vr, nvr, value.cast::<c_void>()) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(c: Component, vr: *const ValueReference, nvr: usize, value: *mut FmiString) -> c_int {
+            pub unsafe extern "C" fn fmi2GetString(
+                c: Component,
+                vr: *const ValueReference,
+                nvr: usize,
+                value: *mut FmiString,
+            ) -> c_int {
                 unsafe { ffi::no_variables::<Model>(c, vr, nvr, value.cast::<c_void>()) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(c: Component, vr: *const ValueReference, nvr: usize, value: *const f64) -> c_int {
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: Component,
+                vr: *const ValueReference,
+                nvr: usize,
+                value: *const f64,
+            ) -> c_int {
                 unsafe { ffi::set_real::<Model>(c, vr, nvr, value) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(c: Component, vr: *const ValueReference, nvr: usize, value: *const c_int) -> c_int {
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: Component,
+                vr: *const ValueReference,
+                nvr: usize,
+                value: *const c_int,
+            ) -> c_int {
                 unsafe { ffi::no_variables::<Model>(c, vr, nvr, value.cast::<c_void>()) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: Component, vr: *const ValueReference, nvr: usize, value: *const Boolean) -> c_int {
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: Component,
+                vr: *const ValueReference,
+                nvr: usize,
+                value: *const Boolean,
+            ) -> c_int {
                 unsafe { ffi::no_variables::<Model>(c, vr, nvr, value.cast::<c_void>()) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(c: Component, vr: *const ValueReference, nvr: usize, value: *const FmiString) -> c_int {
+            pub unsafe extern "C" fn fmi2SetString(
+                c: Component,
+                vr: *const ValueReference,
+                nvr: usize,
+                value: *const FmiString,
+            ) -> c_int {
                 unsafe { ffi::no_variables::<Model>(c, vr, nvr, value.cast::<c_void>()) }
             }
             #[unsafe(no_mangle)]
@@ -164,11 +211,20 @@ macro_rules! export_fmi2 {
                 unsafe { ffi::free_fmu_state::<Model>(c, state) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Component, _state: FmuState, _size: *mut usize) -> c_int {
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: Component,
+                _state: FmuState,
+                _size: *mut usize,
+            ) -> c_int {
                 unsafe { ffi::no_serialization::<Model>(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: Component, _state: FmuState, _bytes: *mut c_char, _size: usize) -> c_int {
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: Component,
+                _state: FmuState,
+                _bytes: *mut c_char,
+                _size: usize,
+            ) -> c_int {
                 unsafe { ffi::no_serialization::<Model>(c) }
             }
             #[unsafe(no_mangle)]
@@ -211,7 +267,9 @@ macro_rules! export_fmi2 {
                 enter_event_mode: *mut Boolean,
                 terminate_simulation: *mut Boolean,
             ) -> c_int {
-                unsafe { ffi::completed_integrator_step::<Model>(c, no_set_prior, enter_event_mode, terminate_simulation) }
+                unsafe {
+                    ffi::completed_integrator_step::<Model>(c, no_set_prior, enter_event_mode, terminate_simulation)
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetTime(c: Component, time: f64) -> c_int {
@@ -234,7 +292,11 @@ macro_rules! export_fmi2 {
                 unsafe { ffi::get_continuous_states::<Model>(c, x, nx) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: Component, x_nominal: *mut f64, nx: usize) -> c_int {
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: Component,
+                x_nominal: *mut f64,
+                nx: usize,
+            ) -> c_int {
                 unsafe { ffi::get_nominals::<Model>(c, x_nominal, nx) }
             }
             #[unsafe(no_mangle)]

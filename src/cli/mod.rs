@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 pub mod bench;
 pub mod eval;
 pub mod figures;
+pub mod fmu;
 pub mod generate;
 pub mod interrupt;
 pub mod models;
@@ -18,6 +19,7 @@ pub mod simulate;
 pub mod sweep;
 
 mod files;
+mod fmu_build;
 mod format;
 mod limits;
 mod output;
@@ -54,6 +56,8 @@ pub enum Command {
     Eval(eval::Args),
     /// Emit the Rust solver of a `.mech` declaration.
     Generate(generate::Args),
+    /// Export a model or a `.mech` declaration as an FMI 2.0 FMU (Co-Simulation and Model Exchange).
+    Fmu(fmu::Args),
     /// Monte-Carlo study: many runs with varied parameters and random roads, in SIMD lanes on every core.
     Montecarlo(montecarlo::Args),
     /// Static equilibrium and modes: natural frequencies, damping ratios and shapes, from the exact Jacobians.
@@ -73,6 +77,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Figures(args) => figures::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Generate(args) => generate::run(&args),
+        Command::Fmu(args) => fmu::run(&args),
         Command::Montecarlo(args) => montecarlo::run(&args),
         Command::Modes(args) => modes::run(&args),
         Command::Response(args) => response::run(&args),
