@@ -39,6 +39,9 @@ pub enum Var {
     Param(usize),
 }
 
+/// A variable of a group from its index in the group.
+type MakeVar = fn(usize) -> Var;
+
 /// The sizes that fix the value references of a model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Layout {
@@ -71,7 +74,7 @@ impl Layout {
             return Some(Var::Time);
         }
         i -= 1;
-        let groups: [(usize, fn(usize) -> Var); 7] =
+        let groups: [(usize, MakeVar); 7] =
             [(n, Var::Q), (n, Var::Qd), (n, Var::Qdd), (m, Var::U), (m, Var::Ud), (k, Var::Out), (p, Var::Param)];
         for (len, make) in groups {
             if i < len {
