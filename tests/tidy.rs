@@ -92,7 +92,7 @@ fn derivation_and_lowering_know_no_syntax() {
 
 #[test]
 fn every_module_says_what_it_is_for() {
-    for krate in ["codegen", "runtime"] {
+    for krate in ["codegen", "runtime", "fmi"] {
         let missing: Vec<String> =
             sources_of(krate).into_iter().filter(|(_, t)| !t.starts_with("//!")).map(|(rel, _)| rel).collect();
         assert!(missing.is_empty(), "{krate}: files without a `//!` module doc: {missing:?}");
@@ -141,7 +141,7 @@ fn function_lengths(text: &str) -> Vec<(String, usize, usize)> {
 #[test]
 fn rooms_stay_small() {
     let mut violations = Vec::new();
-    for (rel, text) in sources_of("codegen").into_iter().chain(sources_of("runtime")) {
+    for (rel, text) in sources_of("codegen").into_iter().chain(sources_of("runtime")).chain(sources_of("fmi")) {
         let n = text.lines().count();
         if n > 700 {
             violations.push(format!("{rel}: {n} lines (at most 700)"));

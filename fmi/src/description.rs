@@ -125,8 +125,6 @@ pub fn model_description_xml(
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
         return Err(DescriptionError::DuplicateName { name: w[0].clone() });
     }
-    let index = |v: Var| layout.vr(v) as usize + 1;
-
     let mut x = String::new();
     // Writing to a String cannot fail; the results are ignored on that ground.
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
@@ -151,6 +149,22 @@ pub fn model_description_xml(
         );
     }
 
+    write_units(&mut x, info, &vars);
+    let _ = writeln!(x, "  <LogCategories>");
+    for (name, doc) in LOG_CATEGORIES {
+        let _ = writeln!(x, r#"    <Category name="{name}" description="{}"/>"#, esc(doc));
+    }
+    let _ = writeln!(x, "  </LogCategories>");
+    let _ = writeln!(x, r#"  <DefaultExperiment startTime="0.0" stepSize="{}"/>"#, num(step));
+
+    write_variables(&mut x, info, &layout, &vars);
+    write_structure(&mut x, &layout);
+    let _ = writeln!(x, "</fmiModelDescription>");
+    Ok(x)
+}
+
+/// `<UnitDefinitions>`: every unit a variable uses, in SI base units where known.
+fn write_units(x: &mut String, info: &ModelInfo, vars: &[Var]) {
     let mut unit_names: Vec<String> = vars.iter().filter_map(|&v| variables::unit(info, v)).collect();
     unit_names.sort();
     unit_names.dedup();
@@ -177,16 +191,13 @@ pub fn model_description_xml(
         }
         let _ = writeln!(x, "  </UnitDefinitions>");
     }
+}
 
-    let _ = writeln!(x, "  <LogCategories>");
-    for (name, doc) in LOG_CATEGORIES {
-        let _ = writeln!(x, r#"    <Category name="{name}" description="{}"/>"#, esc(doc));
-    }
-    let _ = writeln!(x, "  </LogCategories>");
-    let _ = writeln!(x, r#"  <DefaultExperiment startTime="0.0" stepSize="{}"/>"#, num(step));
-
+/// `<ModelVariables>`, in value-reference order.
+fn write_variables(x: &mut String, info: &ModelInfo, layout: &Layout, vars: &[Var]) {
+    let index = |v: Var| layout.vr(v) as usize + 1;
     let _ = writeln!(x, "  <ModelVariables>");
-    for &v in &vars {
+    for &v in vars {
         let name = variables::name(info, v);
         let vr = layout.vr(v);
         let coordinate = |i: usize| info.coordinates.get(i).copied().unwrap_or("?");
@@ -256,7 +267,11 @@ pub fn model_description_xml(
         );
     }
     let _ = writeln!(x, "  </ModelVariables>");
+}
 
+/// `<ModelStructure>`: the outputs, the state derivatives and the initial unknowns, by index.
+fn write_structure(x: &mut String, layout: &Layout) {
+    let index = |v: Var| layout.vr(v) as usize + 1;
     let n = layout.n;
     let outputs: Vec<usize> = (0..n)
         .map(|i| index(Var::Q(i)))
@@ -279,8 +294,6 @@ pub fn model_description_xml(
         let _ = writeln!(x, "    </{tag}>");
     }
     let _ = writeln!(x, "  </ModelStructure>");
-    let _ = writeln!(x, "</fmiModelDescription>");
-    Ok(x)
 }
 
 /// A number as xs:double: Rust's shortest round-trip form (`0.3`, `38404.0`, `1e-7`).

@@ -65,10 +65,8 @@ fn the_paper_model_description_is_well_formed_and_lists_every_variable_in_order(
     let found: Vec<&str> = tags.iter().map(String::as_str).filter(|t| sections.contains(t)).collect();
     assert_eq!(found, sections);
     assert_eq!(tags.iter().filter(|t| *t == "ScalarVariable").count(), 23);
-    let names: Vec<&str> = xml
-        .lines()
-        .filter_map(|l| l.trim().strip_prefix("<ScalarVariable name=\"")?.split('"').next())
-        .collect();
+    let names: Vec<&str> =
+        xml.lines().filter_map(|l| l.trim().strip_prefix("<ScalarVariable name=\"")?.split('"').next()).collect();
     assert_eq!(
         names,
         [
