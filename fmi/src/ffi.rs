@@ -227,7 +227,7 @@ pub unsafe fn free_instance<M>(c: Component) {
 /// `fmi2SetDebugLogging`: on or off, for the categories named (all when none is).
 ///
 /// # Safety
-/// See [`call`]; `categories` is NULL or `n` strings.
+/// `c` is NULL or a live component of this library for model `M`; `categories` is NULL or `n` strings.
 pub unsafe fn set_debug_logging<M>(c: Component, logging_on: Boolean, n: usize, categories: *const FmiString) -> c_int {
     if c.is_null() {
         return Status::Error.code();
