@@ -41,3 +41,12 @@ def test_bad_arguments_exit_2_with_one_line_and_write_nothing(mechgen, tmp_path)
         assert r.returncode == 2, args
         assert r.stderr.count("\n") == 1 and r.stderr.startswith("error: "), r.stderr
         assert not out.exists()
+
+
+def test_the_same_model_and_options_give_the_same_bytes(mechgen, fmu_dir, tmp_path):
+    out = tmp_path / "again.fmu"
+    r = subprocess.run([mechgen, "fmu", "--model", "mcpherson-paper", "-o", str(out)], check=True,
+                       capture_output=True, text=True)
+    assert r.stdout.startswith("mcpherson_paper: FMI 2.0 FMU (Co-Simulation and Model Exchange")
+    with open(out, "rb") as a, open(fmu_path(fmu_dir, "mcpherson-paper"), "rb") as b:
+        assert a.read() == b.read()

@@ -111,7 +111,20 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     )
     .map_err(|e| CliError::input(format!("cannot assemble the FMU: {e}")))?;
     out.write_with(|f| f.write_all(&archive))?;
-    output::commit_all([out])
+    let written = out.path().display().to_string();
+    output::commit_all([out])?;
+    let interfaces = match kinds {
+        mechgen_fmi::Kinds::CoSimulation => "Co-Simulation",
+        mechgen_fmi::Kinds::ModelExchange => "Model Exchange",
+        mechgen_fmi::Kinds::Both => "Co-Simulation and Model Exchange",
+    };
+    super::say(&format!(
+        "{}: FMI 2.0 FMU ({interfaces}, RK4 sub-steps of at most {} s), {} bytes; wrote {written}",
+        built.model_identifier,
+        args.step,
+        archive.len()
+    ));
+    Ok(())
 }
 
 #[cfg(test)]
