@@ -226,6 +226,32 @@ def test_instances_are_independent(lib):
         lib.lib.fmi2FreeInstance(c)
 
 
+def test_instances_in_threads_give_the_runs_they_give_alone(lib):
+    # ctypes releases the GIL during each call, so the two threads step their instances at once.
+    import threading
+
+    def run(c, slope, out):
+        for i in range(2000):
+            out.append(lib.ramp_step(c, i * 1e-3, 1e-3, slope))
+        out.append(lib.get(c, "zu"))
+
+    slopes = (0.4, -0.3)
+    threaded = [[] for _ in slopes]
+    instances = [lib.ready() for _ in slopes]
+    threads = [threading.Thread(target=run, args=(c, s, out)) for c, s, out in zip(instances, slopes, threaded)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    for c, slope, out in zip(instances, slopes, threaded):
+        alone = []
+        single = lib.ready()
+        run(single, slope, alone)
+        assert out == alone and set(out[:-1]) == {OK}
+        lib.lib.fmi2FreeInstance(single)
+        lib.lib.fmi2FreeInstance(c)
+
+
 def test_fmu_states_and_reset_bring_an_instance_back(lib):
     c = lib.ready()
     for i in range(100):
