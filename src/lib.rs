@@ -42,6 +42,9 @@
 //! The shipped models (the McPherson models and the double wishbone, docs/double-wishbone.md) live in
 //! [`models`]; the command-line tool `mechgen` simulates them.
 
+// The command line's modules name the crate `mechgen::`, as the binary does.
+extern crate self as mechgen;
+
 pub use mechgen_codegen as codegen;
 pub use mechgen_generated as models;
 pub use mechgen_macros::mechanism;
@@ -49,4 +52,6 @@ pub use mechgen_runtime as runtime;
 
 pub mod analysis;
 pub mod bench;
+pub mod cli;
 pub mod registry;
+pub mod rows;

@@ -2,7 +2,7 @@
 //! paper's figures. Every failure is one line on stderr (`error: ...`) and a non-zero exit status:
 //! 2 for bad input, 1 when a simulation fails numerically.
 
-mod cli;
+use mechgen::cli;
 
 use std::process::ExitCode;
 
@@ -43,7 +43,7 @@ fn usage_error(e: &clap::Error) -> ExitCode {
         _ => {
             // `args_os`: `args` panics on an argument that is not UTF-8.
             let subcommand = std::env::args_os().nth(1).and_then(|a| a.into_string().ok()).filter(|a| {
-                ["models", "simulate", "sweep", "figures", "eval", "generate", "montecarlo", "bench"]
+                ["models", "simulate", "sweep", "figures", "eval", "generate", "montecarlo", "merge", "bench"]
                     .contains(&a.as_str())
             });
             eprintln!("error: {}", cli::printable(&cli::clap_error_line(e, subcommand.as_deref())));

@@ -36,9 +36,9 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use mechgen_generated::{double_wishbone, mcpherson_exact, mcpherson_paper, mcpherson_variant};
-use mechgen_runtime::batch::{self, BatchError, BatchOptions, BatchOutput, StudyRoads};
+use mechgen_runtime::batch::{self, BatchError, BatchOptions, BatchOutput, SampleRoads, StudyRoad, StudyRoads};
 use mechgen_runtime::models::QuarterCar;
-use mechgen_runtime::road::Road;
+use mechgen_runtime::road::{InvalidRoad, Road};
 use mechgen_runtime::{Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory};
 use wide::{f64x4, f64x8};
 
@@ -232,11 +232,13 @@ pub struct ModelEntry {
     make: fn() -> Box<dyn DynModel>,
     /// Monomorphic batch and benchmark entry points (models registered with [`register_family`]).
     batch: Option<BatchFn>,
+    rows: Option<RowsFn>,
     bench: Option<BenchFn>,
 }
 
 /// A monomorphic batch entry point.
-type BatchFn = fn(&Study<'_>) -> Result<BatchOutput, BatchError>;
+type BatchFn = fn(&Study<'_>, usize) -> Result<BatchOutput, BatchError>;
+type RowsFn = fn(&[f64], &[f64], crate::rows::Quantity, &mut [f64], usize) -> Result<(), crate::rows::RowsError>;
 /// A monomorphic benchmark entry point.
 type BenchFn = fn(&BenchOptions) -> Result<BenchReport, BatchError>;
 
@@ -254,8 +256,30 @@ impl ModelEntry {
     /// Runs a Monte-Carlo batch of this model ([`mechgen_runtime::batch::run`] instantiated for the
     /// model's `Params<S>` with `S` of `study.lanes` lanes).
     pub fn run_batch(&self, study: &Study<'_>) -> Result<BatchOutput, StudyError> {
+        self.run_samples_from(study, 0)
+    }
+
+    /// Runs samples `first..first + study.options.samples` of a study (a shard of it): batch sample `i`
+    /// takes the parameters (`study.vary`) and roads of study sample `first + i`, and its failure, if
+    /// any, is numbered `first + i`. Each sample's result is the one the whole study gives it.
+    pub fn run_samples_from(&self, study: &Study<'_>, first: usize) -> Result<BatchOutput, StudyError> {
         let run = self.batch.ok_or(StudyError::NotBatched { model: self.info.name })?;
-        run(study).map_err(StudyError::Batch)
+        run(study, first).map_err(StudyError::Batch)
+    }
+
+    /// The accelerations or outputs of this model with parameter `values` (order of `info.parameters`)
+    /// at every row `[q, q_dot, u, u_dot]` of `states` (row-major), into the rows of `out`, in SIMD
+    /// lanes on `threads` threads (0: every core); see [`crate::rows`].
+    pub fn evaluate_rows(
+        &self,
+        values: &[f64],
+        states: &[f64],
+        quantity: crate::rows::Quantity,
+        out: &mut [f64],
+        threads: usize,
+    ) -> Result<(), crate::rows::RowsError> {
+        let rows = self.rows.ok_or(crate::rows::RowsError::NotBatched { model: self.info.name })?;
+        rows(values, states, quantity, out, threads)
     }
 
     /// Measures this model (what `mechgen bench` prints).
@@ -278,7 +302,7 @@ fn make_default<M: Model<f64> + Clone + Default + 'static>() -> Box<dyn DynModel
 /// The registry entry of model type `M`, named by `M::INFO.name`. It runs single simulations only;
 /// [`register_family`] adds batches and benchmarks.
 pub const fn register<M: Model<f64> + Clone + Default + 'static>(description: &'static str) -> ModelEntry {
-    ModelEntry { info: M::INFO, description, make: make_default::<M>, batch: None, bench: None }
+    ModelEntry { info: M::INFO, description, make: make_default::<M>, batch: None, bench: None, rows: None }
 }
 
 /// The registry entry of model family `M` (see [`Family`]): single runs, and Monte-Carlo batches and
@@ -288,8 +312,9 @@ pub const fn register_family<M: Family>(description: &'static str) -> ModelEntry
         info: M::INFO,
         description,
         make: make_default::<M>,
-        batch: Some(run_study::<M>),
+        batch: Some(run_study_from::<M>),
         bench: Some(bench_model::<M>),
+        rows: Some(crate::rows::evaluate::<M>),
     }
 }
 
@@ -466,17 +491,22 @@ impl fmt::Debug for Study<'_> {
 }
 
 pub(crate) fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, BatchError> {
+    run_study_from::<F>(study, 0)
+}
+
+/// [`run_study`] of the samples `first..` of a study (see [`ModelEntry::run_samples_from`]).
+pub(crate) fn run_study_from<F: Family>(study: &Study<'_>, first: usize) -> Result<BatchOutput, BatchError> {
     match study.lanes {
-        1 => run_study_in::<f64, F::At<f64>>(study),
-        4 => run_study_in::<f64x4, F::At<f64x4>>(study),
-        8 => run_study_in::<f64x8, F::At<f64x8>>(study),
+        1 => run_study_in::<f64, F::At<f64>>(study, first),
+        4 => run_study_in::<f64x4, F::At<f64x4>>(study, first),
+        8 => run_study_in::<f64x8, F::At<f64x8>>(study, first),
         lanes => {
             Err(BatchError::InvalidOption { name: "lanes", value: lanes as f64, requirement: "must be 1, 4 or 8" })
         }
     }
 }
 
-fn run_study_in<S, M>(study: &Study<'_>) -> Result<BatchOutput, BatchError>
+fn run_study_in<S, M>(study: &Study<'_>, first: usize) -> Result<BatchOutput, BatchError>
 where
     S: Scalar + Send + Sync,
     M: Model<S> + Clone + Default + Sync,
@@ -485,7 +515,36 @@ where
     for (i, &v) in study.values.iter().enumerate().take(M::INFO.parameters.len()) {
         model.set_param(i, S::splat(v));
     }
-    batch::run(&model, study.vary, study.roads, &study.options, study.progress)
+    if first == 0 {
+        return batch::run(&model, study.vary, study.roads, &study.options, study.progress);
+    }
+    let vary = |sample: usize, values: &mut [f64]| (study.vary)(first + sample, values);
+    let roads = Offset { roads: study.roads, first };
+    let mut out = batch::run(&model, &vary, &roads, &study.options, study.progress).map_err(|e| match e {
+        BatchError::Road { sample, source } => BatchError::Road { sample: first + sample, source },
+        e => e,
+    })?;
+    for failure in out.samples.iter_mut().filter_map(|s| s.as_mut().err()) {
+        failure.sample += first;
+    }
+    Ok(out)
+}
+
+/// The roads of samples `first..` of a study as the roads of samples `0..` of a batch.
+struct Offset<'a> {
+    roads: &'a StudyRoads,
+    first: usize,
+}
+
+impl SampleRoads for Offset<'_> {
+    type Road<'r>
+        = StudyRoad<'r>
+    where
+        Self: 'r;
+
+    fn road(&self, sample: usize, input: usize) -> Result<StudyRoad<'_>, InvalidRoad> {
+        self.roads.road(self.first + sample, input)
+    }
 }
 
 #[cfg(test)]

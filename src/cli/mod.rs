@@ -1,5 +1,9 @@
 //! The `mechgen` command line: argument definitions, the error type every subcommand returns, and
 //! dispatch. Each subcommand lives in its own file; the files without a subcommand are shared helpers.
+//!
+//! It is a module of the library (the binary `src/main.rs` only parses and reports) so that the Python
+//! bindings run exactly what the commands run: `montecarlo::run` and `merge::run` take the same
+//! arguments as `mechgen montecarlo` and `mechgen merge`.
 
 use std::fmt;
 
@@ -10,10 +14,12 @@ pub mod eval;
 pub mod figures;
 pub mod generate;
 pub mod interrupt;
+pub mod merge;
 pub mod models;
 pub mod modes;
 pub mod montecarlo;
 pub mod response;
+pub mod shards;
 pub mod simulate;
 pub mod sweep;
 
@@ -56,6 +62,8 @@ pub enum Command {
     Generate(generate::Args),
     /// Monte-Carlo study: many runs with varied parameters and random roads, in SIMD lanes on every core.
     Montecarlo(montecarlo::Args),
+    /// Merge the parts of a sharded Monte-Carlo study into the summary, CSV and plot of the whole study.
+    Merge(merge::Args),
     /// Static equilibrium and modes: natural frequencies, damping ratios and shapes, from the exact Jacobians.
     Modes(modes::Args),
     /// Frequency responses from the road to body acceleration, tyre load and suspension travel (linearised).
@@ -74,6 +82,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Eval(args) => eval::run(&args),
         Command::Generate(args) => generate::run(&args),
         Command::Montecarlo(args) => montecarlo::run(&args),
+        Command::Merge(args) => merge::run(&args),
         Command::Modes(args) => modes::run(&args),
         Command::Response(args) => response::run(&args),
         Command::Bench(args) => bench::run(&args),

@@ -5,6 +5,7 @@
 
 use std::collections::BTreeMap;
 use std::io::Write;
+use std::ops::Range;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -25,6 +26,7 @@ use super::limits;
 use super::output::{self, Outputs};
 use super::plot::{self, Figure, PALETTE, Panel, Series};
 use super::progress::Progress;
+use super::shards::{self, Fingerprint, Number, RunRecord, Shard};
 use super::units;
 
 /// Default lanes per SIMD vector (the fastest in `mechgen bench` on the shipped models here).
@@ -117,39 +119,40 @@ pub struct Args {
     /// Also plot histograms of the metrics (.png or .svg).
     #[arg(long, value_name = "HIST.png")]
     pub plot: Option<PathBuf>,
+    /// Run only shard I of N (from 0) and write its part to -o; `mechgen merge` combines the parts.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
+}
+
+/// What a finished study reports besides its outputs.
+#[derive(Debug)]
+pub struct Done {
+    /// The line `mechgen montecarlo` prints: samples, steps, time, throughput, failures and the files
+    /// written.
+    pub line: String,
+    /// The error the command ends with when samples failed (the outputs are written and list them);
+    /// `None` when every sample finished. A shard's failures are left to the merge: a shard that ran
+    /// is never an error, so a job array does not retry it.
+    pub failed: Option<CliError>,
 }
 
 /// Runs `mechgen montecarlo`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let entry = registry::entry(&args.model).map_err(CliError::input)?;
-    let info = entry.info;
-    let mut model = entry.instantiate();
-    super::simulate::apply_params(model.as_mut(), &args.params)?;
-    let values: Vec<f64> =
-        info.parameters.iter().map(|p| model.param(p.name).map_err(CliError::input)).collect::<Result<_, _>>()?;
-    let variations = parse_variations(&entry, &args.vary, &args.params)?;
-    if args.samples == 0 {
-        return Err(CliError::Input("--samples must be at least 1".into()));
-    }
-    // The size of the study before the road, whose synthesis grows with the run's length.
-    limits::check_study(args.samples, args.t_end, args.dt)?;
-    let RoadSetup { roads, speed, grid } = study_roads(&args.road, args.speed, args.t_end, args.seed)?;
-    limits::check_work(args.samples, args.t_end, args.dt, grid)?;
-    let metrics = parse_metrics(&entry, &args.metrics)?;
-    if ![1, 4, 8].contains(&args.lanes) {
-        return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {}", args.lanes)));
-    }
-    let (threads, threads_note) = limits::threads(args.threads);
-    let options = BatchOptions {
-        samples: args.samples,
-        t_end: args.t_end,
-        dt: args.dt,
-        metrics_from: args.warmup,
-        metrics,
-        threads,
-        ..BatchOptions::default()
-    };
+    let done = study(args)?;
+    super::say(&done.line);
+    done.failed.map_or(Ok(()), Err)
+}
 
+/// Runs the study of `args` and writes its outputs (the summary, or with `--shard` the part), without
+/// printing: what `mechgen montecarlo` and the Python `mechgen.montecarlo` do.
+pub fn study(args: &Args) -> Result<Done, CliError> {
+    let setup = Setup::new(args)?;
+    let shard = args.shard;
+    if shard.is_some() && (args.csv.is_some() || args.plot.is_some()) {
+        return Err(CliError::Input(
+            "with --shard, -o is the shard's part file; --csv and --plot are written by `mechgen merge`".into(),
+        ));
+    }
     // Open every output before the run so that a bad path fails in a moment, not after the study.
     if let Some(p) = &args.plot {
         plot::PlotFormat::of(p)?;
@@ -160,64 +163,182 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut csv_out = args.csv.as_deref().map(|p| outputs.create("--csv", p)).transpose()?;
     let mut plot_out = args.plot.as_deref().map(|p| outputs.create("--plot", p)).transpose()?;
 
-    let seed = args.seed;
-    let vary = |sample: usize, v: &mut [f64]| Variation::apply(&variations, seed, sample, v);
-    let progress = Progress::new(&format!("{} x {}", info.name, args.samples), 0.0, args.samples as f64 * 1e-3);
-    let report = |done: usize| progress.update(done as f64 * 1e-3);
-    let study =
-        Study { values: &values, vary: &vary, roads: &roads, options, lanes: args.lanes, progress: Some(&report) };
-    let started = Instant::now();
-    // Setup errors of a batch (options, metrics, roads) are bad input; numerical failures of samples
-    // are in the output.
-    let out = entry.run_batch(&study).map_err(|e| match e {
-        StudyError::Batch(BatchError::Weighting(_)) => CliError::Input(format!(
-            "{e} (use --dt {} or less, or --metrics without body_accel_wk_rms)",
-            1.0 / WK_MIN_SAMPLE_RATE
-        )),
-        e => CliError::input(e),
-    })?;
-    let wall = started.elapsed().as_secs_f64();
-    progress.finish();
-    if let Some(note) = threads_note {
-        eprintln!("{note}");
-    }
-
-    let summary = summarize(args, &entry, &values, speed, &out, wall);
-    let text = serde_json::to_string_pretty(&summary).map_err(CliError::input)?;
-    summary_out.write_with(|f| writeln!(f, "{text}"))?;
-    if let Some(csv) = &mut csv_out {
-        let table = per_sample_csv(&entry, &values, &variations, seed, &out);
-        csv.write_with(|f| f.write_all(table.as_bytes()))?;
-    }
-    if let Some(p) = &mut plot_out {
-        plot::save(&histograms(args, &out), p)?;
-    }
+    let range = shard.map_or(0..args.samples, |s| s.range(args.samples));
+    let (out, wall) = setup.execute(args, range.clone())?;
+    let (samples, failures) = (out.samples.len(), out.failure_count());
     let mut written = vec![summary_out.path().display().to_string()];
+    let line = |steps_per_s: f64, written: &[String]| {
+        let what = match shard {
+            Some(s) => {
+                format!("shard {s} of {} ({} samples, {}..{})", setup.entry.info.name, samples, range.start, range.end)
+            }
+            None => format!("{}: {samples} samples", setup.entry.info.name),
+        };
+        format!(
+            "{what} x {} steps in {wall:.3} s ({} samples/s, {} sample-steps/s; {} lanes, {} threads), {failures} \
+             failed; wrote {}",
+            out.steps,
+            short(samples as f64 / wall.max(1e-9)),
+            short(steps_per_s),
+            out.lanes,
+            out.threads,
+            written.join(", ")
+        )
+    };
+    if let Some(s) = shard {
+        let run = RunRecord {
+            threads: args.threads,
+            threads_used: out.threads,
+            lanes: out.lanes,
+            steps_per_sample: out.steps,
+            wall_time_s: wall,
+        };
+        let text = shards::part_text(&setup.fingerprint(args), s, range.clone(), &out, run);
+        summary_out.write_with(|f| f.write_all(text.as_bytes()))?;
+        output::commit_all([summary_out])?;
+        let steps_per_s = samples as f64 * out.steps as f64 / wall.max(1e-9);
+        return Ok(Done { line: line(steps_per_s, &written), failed: None });
+    }
+    let summary = write_outputs(args, &setup, &out, wall, [&mut summary_out], csv_out.as_mut(), plot_out.as_mut())?;
     written.extend(csv_out.iter().chain(&plot_out).map(|o| o.path().display().to_string()));
     output::commit_all(std::iter::once(summary_out).chain(csv_out).chain(plot_out))?;
-
-    let failures = out.failure_count();
-    super::say(&format!(
-        "{}: {} samples x {} steps in {:.3} s ({} samples/s, {} sample-steps/s; {} lanes, {} threads), \
-         {} failed; wrote {}",
-        info.name,
-        args.samples,
-        out.steps,
-        wall,
-        short(summary.throughput.samples_per_s),
-        short(summary.throughput.sample_steps_per_s),
-        out.lanes,
-        out.threads,
-        failures,
-        written.join(", ")
-    ));
-    match out.failures().next() {
-        Some(first) => Err(CliError::Numerical(format!(
+    let failed = out.failures().next().map(|first| {
+        CliError::Numerical(format!(
             "{failures} of {} samples failed (the outputs list them); the first: {first}",
             args.samples
-        ))),
-        None => Ok(()),
+        ))
+    });
+    Ok(Done { line: line(summary.throughput.sample_steps_per_s, &written), failed })
+}
+
+/// A study checked and ready to run: the model, its parameter values, the variations, roads and
+/// batch options of every sample.
+pub(super) struct Setup {
+    pub(super) entry: ModelEntry,
+    values: Vec<f64>,
+    variations: Vec<Variation>,
+    roads: StudyRoads,
+    speed: Option<f64>,
+    pub(super) options: BatchOptions,
+    threads_note: Option<String>,
+}
+
+impl Setup {
+    /// Checks the study of `args` (everything but the outputs).
+    pub(super) fn new(args: &Args) -> Result<Self, CliError> {
+        let entry = registry::entry(&args.model).map_err(CliError::input)?;
+        let info = entry.info;
+        let mut model = entry.instantiate();
+        super::simulate::apply_params(model.as_mut(), &args.params)?;
+        let values: Vec<f64> =
+            info.parameters.iter().map(|p| model.param(p.name).map_err(CliError::input)).collect::<Result<_, _>>()?;
+        let variations = parse_variations(&entry, &args.vary, &args.params)?;
+        if args.samples == 0 {
+            return Err(CliError::Input("--samples must be at least 1".into()));
+        }
+        // The size of the study before the road, whose synthesis grows with the run's length.
+        limits::check_study(args.samples, args.t_end, args.dt)?;
+        let RoadSetup { roads, speed, grid } = study_roads(&args.road, args.speed, args.t_end, args.seed)?;
+        limits::check_work(args.samples, args.t_end, args.dt, grid)?;
+        let metrics = parse_metrics(&entry, &args.metrics)?;
+        if ![1, 4, 8].contains(&args.lanes) {
+            return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {}", args.lanes)));
+        }
+        let (threads, threads_note) = limits::threads(args.threads);
+        let options = BatchOptions {
+            samples: args.samples,
+            t_end: args.t_end,
+            dt: args.dt,
+            metrics_from: args.warmup,
+            metrics,
+            threads,
+            ..BatchOptions::default()
+        };
+        Ok(Self { entry, values, variations, roads, speed, options, threads_note })
     }
+
+    /// What decides the results of the study of `args` (see [`Fingerprint`]).
+    pub(super) fn fingerprint(&self, args: &Args) -> Fingerprint {
+        Fingerprint {
+            model: self.entry.info.name.to_string(),
+            samples: args.samples,
+            seed: args.seed,
+            vary: args.vary.clone(),
+            params: args.params.clone(),
+            road: args.road.clone(),
+            speed: args.speed.map(Number),
+            t_end: Number(args.t_end),
+            dt: Number(args.dt),
+            warmup: Number(args.warmup),
+            metrics: args.metrics.clone(),
+            metric_names: self.options.metrics.iter().map(|m| m.name().to_string()).collect(),
+            integrator: "rk4".to_string(),
+        }
+    }
+
+    /// Runs the samples `range` of the study (all of them, or a shard's): their results in order, the
+    /// failures numbered in the whole study, and the wall time.
+    fn execute(&self, args: &Args, range: Range<usize>) -> Result<(BatchOutput, f64), CliError> {
+        let info = self.entry.info;
+        let (seed, variations) = (args.seed, &self.variations);
+        let vary = |sample: usize, v: &mut [f64]| Variation::apply(variations, seed, sample, v);
+        let count = range.len();
+        let progress = Progress::new(&format!("{} x {count}", info.name), 0.0, count as f64 * 1e-3);
+        let report = |done: usize| progress.update(done as f64 * 1e-3);
+        let options = BatchOptions { samples: count, ..self.options };
+        let study = Study {
+            values: &self.values,
+            vary: &vary,
+            roads: &self.roads,
+            options,
+            lanes: args.lanes,
+            progress: Some(&report),
+        };
+        let started = Instant::now();
+        // Setup errors of a batch (options, metrics, roads) are bad input; numerical failures of samples
+        // are in the output.
+        // A shard's samples take the draws and roads of their indices in the whole study.
+        let out = self.entry.run_samples_from(&study, range.start).map_err(|e| match e {
+            StudyError::Batch(BatchError::Weighting(_)) => CliError::Input(format!(
+                "{e} (use --dt {} or less, or --metrics without body_accel_wk_rms)",
+                1.0 / WK_MIN_SAMPLE_RATE
+            )),
+            e => CliError::input(e),
+        })?;
+        let wall = started.elapsed().as_secs_f64();
+        progress.finish();
+        if let Some(note) = &self.threads_note {
+            eprintln!("{note}");
+        }
+        Ok((out, wall))
+    }
+}
+
+/// Writes the summary (into each of `summary_outs`), the CSV and the histograms of the whole study
+/// `out` (in memory; the caller commits them): shared by a single run and a merge, so both write the
+/// same bytes. Returns the summary.
+pub(super) fn write_outputs<'o>(
+    args: &Args,
+    setup: &Setup,
+    out: &BatchOutput,
+    wall: f64,
+    summary_outs: impl IntoIterator<Item = &'o mut output::Output>,
+    csv_out: Option<&mut output::Output>,
+    plot_out: Option<&mut output::Output>,
+) -> Result<Summary, CliError> {
+    let summary = summarize(args, &setup.entry, &setup.values, setup.speed, out, wall);
+    let text = serde_json::to_string_pretty(&summary).map_err(CliError::input)?;
+    for o in summary_outs {
+        o.write_with(|f| writeln!(f, "{text}"))?;
+    }
+    if let Some(csv) = csv_out {
+        let table = per_sample_csv(&setup.entry, &setup.values, &setup.variations, args.seed, out);
+        csv.write_with(|f| f.write_all(table.as_bytes()))?;
+    }
+    if let Some(p) = plot_out {
+        plot::save(&histograms(args, out), p)?;
+    }
+    Ok(summary)
 }
 
 /// `--vary` specs as variations, after checking the names against the model.
@@ -360,7 +481,7 @@ pub(super) fn parse_metrics(entry: &ModelEntry, names: &[String]) -> Result<Metr
 
 /// Everything the summary JSON holds.
 #[derive(Debug, Serialize)]
-struct Summary {
+pub(super) struct Summary {
     model: String,
     samples: usize,
     seed: u64,
@@ -385,7 +506,7 @@ struct Summary {
     /// The first failures (all are in the CSV).
     failed_samples: Vec<FailureSummary>,
     wall_time_s: f64,
-    throughput: Throughput,
+    pub(super) throughput: Throughput,
 }
 
 #[derive(Debug, Serialize)]
@@ -410,9 +531,9 @@ struct FailureSummary {
 }
 
 #[derive(Debug, Serialize)]
-struct Throughput {
-    samples_per_s: f64,
-    sample_steps_per_s: f64,
+pub(super) struct Throughput {
+    pub(super) samples_per_s: f64,
+    pub(super) sample_steps_per_s: f64,
 }
 
 fn summarize(

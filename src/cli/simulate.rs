@@ -111,6 +111,13 @@ pub struct Args {
 
 /// Runs `mechgen simulate`.
 pub fn run(args: &Args) -> Result<(), CliError> {
+    super::say(&execute(args)?);
+    Ok(())
+}
+
+/// Runs `mechgen simulate` without printing: writes the outputs and returns the line the command prints
+/// (what the Python bindings call).
+pub fn execute(args: &Args) -> Result<String, CliError> {
     let mut model = registry::find(&args.model).map_err(CliError::input)?;
     apply_params(model.as_mut(), &args.params)?;
     let info = model.info();
@@ -170,7 +177,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     written.extend(plot_out.iter().chain(&summary_out).map(|o| o.path().display().to_string()));
     output::commit_all(std::iter::once(csv).chain(plot_out).chain(summary_out))?;
     let stats = trajectory.stats;
-    super::say(&format!(
+    Ok(format!(
         "{}: {} to {} s, {} steps, {} evaluations in {:.3} s; wrote {}",
         info.name,
         short(args.t0),
@@ -179,8 +186,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         stats.rhs_evals,
         wall,
         written.join(", ")
-    ));
-    Ok(())
+    ))
 }
 
 /// Applies `name=value` settings to `model`.

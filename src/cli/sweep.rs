@@ -41,6 +41,13 @@ pub struct Args {
 
 /// Runs `mechgen sweep`.
 pub fn run(args: &Args) -> Result<(), CliError> {
+    super::say(&execute(args)?);
+    Ok(())
+}
+
+/// Runs `mechgen sweep` without printing: writes the outputs and returns the line the command prints
+/// (what the Python bindings call).
+pub fn execute(args: &Args) -> Result<String, CliError> {
     let mut model = registry::find(&args.model).map_err(CliError::input)?;
     apply_params(model.as_mut(), &args.params)?;
     let (lo, hi) = parse_range(&args.zu)?;
@@ -67,15 +74,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut written = vec![csv.path().display().to_string()];
     written.extend(plot_out.iter().map(|o| o.path().display().to_string()));
     output::commit_all(std::iter::once(csv).chain(plot_out))?;
-    super::say(&format!(
+    Ok(format!(
         "{}: {} points, zu from {} to {} m; wrote {}",
         model.info().name,
         args.n,
         short(lo),
         short(hi),
         written.join(", ")
-    ));
-    Ok(())
+    ))
 }
 
 /// Parses `LO:HI` (finite, LO < HI).

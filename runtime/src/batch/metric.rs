@@ -143,4 +143,14 @@ impl SampleMetrics {
         let v = self.values[metric.index()];
         (!v.is_nan()).then_some(v)
     }
+
+    /// The metrics of a sample from their values (a NaN value, like a metric left out, has none): how
+    /// the results of a study run in parts are put back together.
+    pub fn from_values(values: impl IntoIterator<Item = (Metric, f64)>) -> Self {
+        let mut out = Self::NONE;
+        for (metric, v) in values {
+            out.values[metric.index()] = v;
+        }
+        out
+    }
 }
