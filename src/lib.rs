@@ -52,6 +52,10 @@ pub use mechgen_runtime as runtime;
 
 pub mod analysis;
 pub mod bench;
+/// The command line's implementation, public for the Python bindings (python/), which run the commands'
+/// own code; not a stable API. Its docs were written for a binary and link to its private helpers.
+#[doc(hidden)]
+#[allow(rustdoc::private_intra_doc_links)]
 pub mod cli;
 pub mod registry;
 pub mod rows;
