@@ -32,8 +32,11 @@ def accelerations(model: str, rows: int, repeats: int) -> dict:
     rng = np.random.default_rng(1)
     states = rng.uniform(-0.03, 0.03, size=(rows, len(m.state_columns)))
     m.accelerations(states[:1000])  # warm the thread pool
-    python = min(_timed(lambda: m.accelerations(states)) for _ in range(repeats))
-    rust = _mechgen._rust_rows_seconds(m._m, states, repeats)
+    # Alternated, so that a change of the machine's load falls on both alike; the fastest of each.
+    python, rust = float("inf"), float("inf")
+    for _ in range(repeats):
+        python = min(python, _timed(lambda: m.accelerations(states)))
+        rust = min(rust, _mechgen._rust_rows_seconds(m._m, states, 1))
     return {
         "model": model,
         "rows": rows,
@@ -42,6 +45,20 @@ def accelerations(model: str, rows: int, repeats: int) -> dict:
         "ratio": python / rust,
         "ns_per_row_python": python / rows * 1e9,
     }
+
+
+def interpreter(rows: int) -> dict:
+    mech = os.path.join(os.path.dirname(__file__), "..", "..", "generated", "models", "mcpherson_exact.mech")
+    started = time.perf_counter()
+    m = mechgen.Model.from_mech(mech)
+    derive_s = time.perf_counter() - started
+    states = np.random.default_rng(2).uniform(-0.03, 0.03, size=(rows, len(m.state_columns)))
+    eval_s = _timed(lambda: m.accelerations(states))
+    compiled = mechgen.Model("mcpherson-exact")
+    many = np.random.default_rng(3).uniform(-0.03, 0.03, size=(200_000, len(m.state_columns)))
+    one_core = min(_timed(lambda: compiled.accelerations(many, threads=1)) for _ in range(5)) / len(many)
+    return {"rows": rows, "derive_s": derive_s, "us_per_row": eval_s / rows * 1e6,
+            "compiled_one_core_ns_per_row": one_core * 1e9, "slowdown": eval_s / rows / one_core}
 
 
 def dask_study(mechgen_bin: str, samples: int, shards: int) -> dict:
@@ -55,6 +72,9 @@ def dask_study(mechgen_bin: str, samples: int, shards: int) -> dict:
         started = time.perf_counter()
         subprocess.run(cli + ["-o", os.path.join(tmp, "cli.json")], check=True, capture_output=True)
         cli_s = time.perf_counter() - started
+        started = time.perf_counter()
+        mechgen.montecarlo("mcpherson-exact", **study)
+        in_process_s = time.perf_counter() - started
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                           dashboard_address=None) as cluster, Client(cluster) as client:
             client.run(lambda: __import__("mechgen"))  # import the package on the workers first
@@ -65,8 +85,8 @@ def dask_study(mechgen_bin: str, samples: int, shards: int) -> dict:
         with open(os.path.join(tmp, "cli.json")) as f:
             single = json.load(f)
     same = single["metrics"] == merged["metrics"]
-    return {"samples": samples, "shards": shards, "cli_s": cli_s, "dask_s": dask_s, "ratio": dask_s / cli_s,
-            "same_metrics": same}
+    return {"samples": samples, "shards": shards, "cli_s": cli_s, "python_single_s": in_process_s, "dask_s": dask_s,
+            "ratio": dask_s / cli_s, "same_metrics": same}
 
 
 def _timed(f) -> float:
@@ -85,6 +105,7 @@ def main() -> None:
     p.add_argument("--skip-dask", action="store_true")
     a = p.parse_args()
     out = {"accelerations": [accelerations(m, a.rows, a.repeats) for m in ("mcpherson-exact", "quarter-car-linear")]}
+    out["interpreter"] = interpreter(2000)
     if not a.skip_dask:
         out["dask"] = dask_study(a.mechgen, a.samples, a.shards)
     json.dump(out, sys.stdout, indent=2)

@@ -77,13 +77,14 @@ class Model:
     def from_mech(cls, path: PathLike) -> "Model":
         """A ``.mech`` declaration, derived at run time and evaluated by the interpreter.
 
-        The derivation takes a fraction of a second to a few seconds (the exact McPherson model: about
-        a second). The interpreter walks the derived expressions for every state: some tens of
-        microseconds per state for the McPherson models, about a thousand times slower than the
-        compiled solvers of :class:`Model` by name, which take some tens of nanoseconds per state on
-        one core. Use it to try a declaration on a few thousand states; for speed, generate and
+        Measured on the project machine (``python/benches/bench_python.py``, benches/README.md): the
+        derivation of the exact McPherson model takes about 0.25 s; the interpreter then walks the
+        derived expressions for every state, about 8.5 microseconds per state, some 100 times the
+        compiled solver's 87 nanoseconds per state on one core (SIMD lanes). Use it to try a
+        declaration on some thousands of states; for speed, generate and
         compile the solver (``mechgen generate``). An interpreted model has ``parameters``, ``set``,
-        ``accelerations`` and ``outputs`` (rows spread over the cores); it does not simulate.
+        ``accelerations`` and ``outputs`` (one state after the other, without the GIL); it does not
+        simulate.
         """
         self = cls.__new__(cls)
         self._m = _mechgen.Model.from_mech(os.fspath(path))

@@ -21,7 +21,12 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 create_exception!(mechgen, MechgenError, PyValueError, "Bad input: the message is the one line `mechgen` prints.");
-create_exception!(mechgen, NumericalError, MechgenError, "A simulation failed numerically (the command's exit status 1).");
+create_exception!(
+    mechgen,
+    NumericalError,
+    MechgenError,
+    "A simulation failed numerically (the command's exit status 1)."
+);
 
 /// The Python exception of a command's error.
 fn py_err(e: CliError) -> PyErr {
@@ -185,7 +190,9 @@ impl Model {
         let mut out = vec![0.0; rows * cols];
         let (backend, values) = (&self.backend, &self.values);
         py.detach(|| match backend {
-            Backend::Registry(e) => e.evaluate_rows(values, data, quantity, &mut out, threads).map_err(|e| e.to_string()),
+            Backend::Registry(e) => {
+                e.evaluate_rows(values, data, quantity, &mut out, threads).map_err(|e| e.to_string())
+            }
             Backend::Mech(m) => {
                 interpret_rows(m, values, data, width, quantity, &mut out);
                 Ok(())
@@ -252,8 +259,8 @@ impl Model {
     #[staticmethod]
     fn from_mech(path: PathBuf) -> PyResult<Self> {
         let text = cli::generate::read_mech(&path).map_err(py_err)?;
-        let compiled =
-            mechgen::codegen::compile_file(&text, &path.display().to_string()).map_err(|e| py_err(cli::generate::mech_error(e)))?;
+        let compiled = mechgen::codegen::compile_file(&text, &path.display().to_string())
+            .map_err(|e| py_err(cli::generate::mech_error(e)))?;
         let mech = &compiled.mechanism;
         let name = |s| mech.pool.symbol(s).name.clone();
         let coordinates: Vec<String> = mech.coords.iter().map(|&s| name(s)).collect();
@@ -263,7 +270,8 @@ impl Model {
         let out_keys = outputs.iter().map(|o| format!("out:{o}")).collect();
         let values = mech.params.iter().map(|p| p.default).collect();
         let display = if mech.display_name.is_empty() { mech.name.clone() } else { mech.display_name.clone() };
-        let m = Mech { name: display, coordinates, inputs, outputs, acc_keys, out_keys, compiled: Mutex::new(compiled) };
+        let m =
+            Mech { name: display, coordinates, inputs, outputs, acc_keys, out_keys, compiled: Mutex::new(compiled) };
         Ok(Self { backend: Backend::Mech(Arc::new(m)), values })
     }
 
@@ -348,7 +356,10 @@ impl Model {
                     let compiled = m.lock();
                     let p = &compiled.mechanism.params[i];
                     if !(value.is_finite() && p.range.contains(value)) {
-                        return Err(input_err(format!("parameter `{name}` = {value} is outside its range {}", p.range)));
+                        return Err(input_err(format!(
+                            "parameter `{name}` = {value} is outside its range {}",
+                            p.range
+                        )));
                     }
                 }
             }
@@ -553,7 +564,8 @@ fn montecarlo(
         shard,
     };
     let done = py.detach(|| cli::montecarlo::study(&args)).map_err(py_err)?;
-    let text = std::fs::read_to_string(&output).map_err(|e| input_err(format!("cannot read {}: {e}", output.display())))?;
+    let text =
+        std::fs::read_to_string(&output).map_err(|e| input_err(format!("cannot read {}: {e}", output.display())))?;
     Ok((text, done.failed.map(|e| e.to_string())))
 }
 
@@ -572,7 +584,8 @@ fn merge(
     let output = output.unwrap_or_else(|| dir.path().join("summary.json"));
     let args = cli::merge::Args { parts, output: output.clone(), csv, plot };
     let done = py.detach(|| cli::merge::merge(&args)).map_err(py_err)?;
-    let text = std::fs::read_to_string(&output).map_err(|e| input_err(format!("cannot read {}: {e}", output.display())))?;
+    let text =
+        std::fs::read_to_string(&output).map_err(|e| input_err(format!("cannot read {}: {e}", output.display())))?;
     Ok((text, done.failed.map(|e| e.to_string())))
 }
 
@@ -598,7 +611,9 @@ fn _rust_rows_seconds(
         for _ in 0..repeats.max(1) {
             let started = Instant::now();
             let mut out = vec![0.0; rows * cols];
-            entry.evaluate_rows(&values, &data, Quantity::Accelerations, &mut out, threads).map_err(|e| e.to_string())?;
+            entry
+                .evaluate_rows(&values, &data, Quantity::Accelerations, &mut out, threads)
+                .map_err(|e| e.to_string())?;
             std::hint::black_box(&out);
             best = best.min(started.elapsed().as_secs_f64());
         }

@@ -3,8 +3,8 @@
 //! the same study writes, bit for bit, through the same code (`montecarlo::write_outputs`).
 //!
 //! Only the record of how the study ran differs: `wall_time_s` is the sum of the parts' times (their
-//! compute time), the throughput follows from it, and `threads_used` and `lanes` are the largest of
-//! the parts'.
+//! compute time), the throughput follows from it, `threads` is the parts' `--threads` (0 where they
+//! differ), and `threads_used` and `lanes` are the largest of the parts'.
 
 use std::path::PathBuf;
 

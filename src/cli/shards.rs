@@ -387,8 +387,8 @@ pub fn read_part(path: &Path) -> Result<Part, CliError> {
 pub struct Merged {
     /// The study.
     pub study: Fingerprint,
-    /// How the parts ran, summed over them: the wall time is the sum of theirs (their compute time,
-    /// not the elapsed time of a parallel run), threads and lanes the largest.
+    /// How the parts ran: the wall time is the sum of theirs (their compute time, not the elapsed time
+    /// of a parallel run), `threads` theirs (0 where they differ), threads used and lanes the largest.
     pub run: RunRecord,
     /// The parts' results in sample order (`BatchOutput::samples` of the whole study).
     pub samples: Vec<PartResult>,
