@@ -136,7 +136,7 @@ fn merges_of_parts_that_are_not_one_whole_study_are_refused() {
         refused(d, &args.iter().map(String::as_str).collect::<Vec<_>>(), needle);
         assert!(!d.join("merged.csv").exists());
     };
-    check(&["p0.json", "p2.json"], "shard 1/3 of the study missing");
+    check(&["p0.json", "p2.json"], "shard 1/3 of the study is missing");
     check(&["p0.json", "p1.json", "p1.json", "p2.json"], "shard 1/3 is given twice");
     check(&["p0.json", "other1.json", "p2.json"], "parts of different studies: they differ in seed (11 vs 12)");
 

@@ -37,7 +37,7 @@ def test_a_model_brings_its_settings_and_refusals_are_exceptions(tmp_path):
     with pytest.raises(mechgen.MechgenError, match="is not a shard I/N"):
         mechgen.montecarlo("quarter-car-linear", 10, shard=(2, 2))
     mechgen.montecarlo("quarter-car-linear", **STUDY, shard=(0, 2), output=tmp_path / "a.json")
-    with pytest.raises(mechgen.MechgenError, match="shard 1/2 of the study missing"):
+    with pytest.raises(mechgen.MechgenError, match="shard 1/2 of the study is missing"):
         mechgen.merge([tmp_path / "a.json"])
 
 

@@ -433,8 +433,8 @@ pub fn merge(parts: Vec<(PathBuf, Part)>) -> Result<Merged, CliError> {
     let missing: Vec<String> =
         slots.iter().enumerate().filter(|(_, s)| s.is_none()).map(|(i, _)| format!("{i}/{count}")).collect();
     if !missing.is_empty() {
-        let many = if missing.len() == 1 { "shard" } else { "shards" };
-        return Err(CliError::Input(format!("{many} {} of the study missing", missing.join(", ")) + " (not given)"));
+        let (many, are) = if missing.len() == 1 { ("shard", "is") } else { ("shards", "are") };
+        return Err(CliError::Input(format!("{many} {} of the study {are} missing", missing.join(", "))));
     }
     let mut run = RunRecord { threads: 0, threads_used: 0, lanes: 0, steps_per_sample: 0, wall_time_s: 0.0 };
     let mut samples = Vec::with_capacity(study.samples);
