@@ -62,7 +62,10 @@ def test_a_worker_killed_in_the_middle_of_a_study_changes_nothing(client, tmp_pa
     assert victim is not None, "no shard started"
     time.sleep(0.5)
     pids = client.run(os.getpid, workers=[victim])
+    running = client.processing(workers=[victim])[victim]
     os.kill(pids[victim], signal.SIGKILL)
+    # The worker died with a shard in hand: that shard has to run again elsewhere.
+    assert any(str(key).startswith("mechgen-shard-") for key in running), running
     runner.join(timeout=600)
     assert not runner.is_alive(), "the study did not finish"
     # The killed worker is gone (the nanny starts a new one under another address).
