@@ -217,7 +217,7 @@ fn step_ns<S: Scalar, M: Model<S>>(
     road: &dyn Road,
     given: bool,
 ) -> f64 {
-    let n = M::INFO.coordinates.len();
+    let n = model.info().coordinates.len();
     let table: Vec<(S, S)> = if given {
         (0..=2 * steps).map(|k| road.eval(k as f64 * 0.5 * dt)).map(|(z, dz)| (S::splat(z), S::splat(dz))).collect()
     } else {
@@ -279,12 +279,12 @@ fn lane_step_ns<F: Family>(lanes: usize, m: usize, steps: usize, dt: f64, budget
 /// Measures model family `F` on `options`' job.
 pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchReport, BatchError> {
     let (quick, job) = (options.quick, &options.job);
-    let info = F::INFO;
+    let model = F::default();
+    let info = model.info();
     let (n, m) = (info.coordinates.len(), info.inputs.len());
     if n > MAX_STEP_COORDINATES || m > MAX_INPUTS {
         return Err(BatchError::TooManyCoordinates { coordinates: n });
     }
-    let model = F::default();
 
     // rhs: Model::accelerations, then the emitted rhs on arrays, over 4096 fixed states.
     let states = bench_states(n, m, 4096);

@@ -49,4 +49,5 @@ pub use mechgen_runtime as runtime;
 
 pub mod analysis;
 pub mod bench;
+pub mod build;
 pub mod registry;

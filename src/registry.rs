@@ -113,7 +113,7 @@ pub trait DynModel {
 
 impl<M: Model<f64> + Clone + Default + 'static> DynModel for M {
     fn info(&self) -> &'static ModelInfo {
-        M::INFO
+        <M as Model<f64>>::info(self)
     }
 
     fn accelerations(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], qdd: &mut [f64]) -> Status {
@@ -141,13 +141,14 @@ impl<M: Model<f64> + Clone + Default + 'static> DynModel for M {
     }
 
     fn param(&self, name: &str) -> Result<f64, UnknownParameter> {
-        let index = param_index(M::INFO, name)?;
+        let index = param_index(<M as Model<f64>>::info(self), name)?;
         Ok(<M as Model<f64>>::param(self, index))
     }
 
     fn set_param(&mut self, name: &str, value: f64) -> Result<(), UnknownParameter> {
-        let index = param_index(M::INFO, name)?;
-        M::INFO.parameters[index].check(value).map_err(UnknownParameter::OutOfRange)?;
+        let info = <M as Model<f64>>::info(self);
+        let index = param_index(info, name)?;
+        info.parameters[index].check(value).map_err(UnknownParameter::OutOfRange)?;
         <M as Model<f64>>::set_param(self, index, value);
         Ok(())
     }
@@ -198,6 +199,10 @@ struct Observed<'a, M> {
 
 impl<M: Model<f64>> Model<f64> for Observed<'_, M> {
     const INFO: &'static ModelInfo = M::INFO;
+
+    fn info(&self) -> &'static ModelInfo {
+        self.model.info()
+    }
 
     fn accelerations(&self, t: f64, q: &[f64], qd: &[f64], u: &[f64], ud: &[f64], qdd: &mut [f64]) -> Status {
         let calls = self.calls.get().wrapping_add(1);
@@ -286,6 +291,18 @@ pub const fn register<M: Model<f64> + Clone + Default + 'static>(description: &'
 pub const fn register_family<M: Family>(description: &'static str) -> ModelEntry {
     ModelEntry {
         info: M::INFO,
+        description,
+        make: make_default::<M>,
+        batch: Some(run_study::<M>),
+        bench: Some(bench_model::<M>),
+    }
+}
+
+/// The entry of a model family whose description is only known at run time (a solver loaded from a
+/// library, see [`crate::build::loaded`]): like [`register_family`], with the description given.
+pub(crate) fn register_loaded<M: Family>(info: &'static ModelInfo, description: &'static str) -> ModelEntry {
+    ModelEntry {
+        info,
         description,
         make: make_default::<M>,
         batch: Some(run_study::<M>),
@@ -482,7 +499,7 @@ where
     M: Model<S> + Clone + Default + Sync,
 {
     let mut model = M::default();
-    for (i, &v) in study.values.iter().enumerate().take(M::INFO.parameters.len()) {
+    for (i, &v) in study.values.iter().enumerate().take(model.info().parameters.len()) {
         model.set_param(i, S::splat(v));
     }
     batch::run(&model, study.vary, study.roads, &study.options, study.progress)

@@ -246,6 +246,13 @@ pub trait Model<S: Scalar = f64> {
     /// What the slices mean.
     const INFO: &'static ModelInfo;
 
+    /// What the slices mean for this value: [`Model::INFO`] unless the model's description is only
+    /// known at run time (a solver loaded from a library), which overrides this. The drivers read
+    /// the description through this method, so they run both kinds.
+    fn info(&self) -> &'static ModelInfo {
+        Self::INFO
+    }
+
     /// Accelerations `qdd` of the generalized coordinates.
     /// Slice lengths: `q`, `qd`, `qdd`: coordinates; `u`, `ud`: inputs.
     fn accelerations(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], qdd: &mut [S]) -> Status;

@@ -48,7 +48,7 @@ impl<S, M, R> Copy for ModelSystem<'_, S, M, R> {}
 impl<'a, S: Scalar, M: Model<S>, R: Road> ModelSystem<'a, S, M, R> {
     /// `roads[i]` drives input `i` of the model (`M::INFO.inputs[i]`).
     pub fn new(model: &'a M, roads: &'a [R]) -> Result<Self, SystemError> {
-        let inputs = M::INFO.inputs.len();
+        let inputs = model.info().inputs.len();
         if inputs > MAX_INPUTS {
             return Err(SystemError::TooManyInputs { inputs });
         }
@@ -90,8 +90,8 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> ModelSystem<'a, S, M, R> {
 
     /// The model's outputs at `(t, x)`, `x = [q, q_dot]`.
     pub fn outputs(&self, t: f64, x: &[S], out: &mut [S]) -> Status {
-        let n = M::INFO.coordinates.len();
-        if x.len() != 2 * n || out.len() != M::INFO.outputs.len() {
+        let n = self.model.info().coordinates.len();
+        if x.len() != 2 * n || out.len() != self.model.info().outputs.len() {
             return Status::NON_FINITE;
         }
         let (q, qd) = x.split_at(n);
@@ -101,11 +101,11 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> ModelSystem<'a, S, M, R> {
 
 impl<S: Scalar, M: Model<S>, R: Road> SecondOrderSystem<S> for ModelSystem<'_, S, M, R> {
     fn coordinates(&self) -> usize {
-        M::INFO.coordinates.len()
+        self.model.info().coordinates.len()
     }
 
     fn accelerations(&self, t: f64, q: &[S], qd: &[S], qdd: &mut [S]) -> Status {
-        let n = M::INFO.coordinates.len();
+        let n = self.model.info().coordinates.len();
         if q.len() != n || qd.len() != n || qdd.len() != n {
             return Status::NON_FINITE;
         }

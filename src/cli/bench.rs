@@ -21,9 +21,9 @@ use super::montecarlo::{parse_metrics, study_roads};
     iso: 1024 samples x 10 s at dt = 1 ms; each sample its own ISO 8608 class C road at 20 m/s; every metric\n\
     --road, --metrics, --samples and --t-end replace the job's own; the report's job description says so.")]
 pub struct Args {
-    /// Model to measure (see `mechgen models`).
-    #[arg(long, value_name = "NAME")]
-    pub model: String,
+    /// The model: `--model NAME` (see `mechgen models`) or `--mech FILE.mech`.
+    #[command(flatten)]
+    pub source: super::source::ModelSource,
     /// The batch job: `step` or `iso`.
     #[arg(long, value_name = "JOB", default_value = "step")]
     pub job: String,
@@ -56,7 +56,7 @@ pub struct Args {
 
 /// Runs `mechgen bench`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let entry = registry::entry(&args.model).map_err(CliError::input)?;
+    let entry = args.source.entry()?;
     let options = BenchOptions { job: job(&entry, args)?, lanes: args.lanes, threads: args.threads, quick: args.quick };
     if let Some(l) = args.lanes.filter(|l| !LANE_WIDTHS.contains(l)) {
         return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {l}")));

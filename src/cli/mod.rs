@@ -6,6 +6,7 @@ use std::fmt;
 use clap::{Parser, Subcommand};
 
 pub mod bench;
+pub mod build;
 pub mod eval;
 pub mod figures;
 pub mod generate;
@@ -23,6 +24,7 @@ mod limits;
 mod output;
 mod plot;
 mod progress;
+mod source;
 mod summary;
 mod units;
 
@@ -54,6 +56,8 @@ pub enum Command {
     Eval(eval::Args),
     /// Emit the Rust solver of a `.mech` declaration.
     Generate(generate::Args),
+    /// Compile a solver into a shared library with a C ABI and write its C header, for another program.
+    Build(build::Args),
     /// Monte-Carlo study: many runs with varied parameters and random roads, in SIMD lanes on every core.
     Montecarlo(montecarlo::Args),
     /// Static equilibrium and modes: natural frequencies, damping ratios and shapes, from the exact Jacobians.
@@ -73,6 +77,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Figures(args) => figures::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Generate(args) => generate::run(&args),
+        Command::Build(args) => build::run(&args),
         Command::Montecarlo(args) => montecarlo::run(&args),
         Command::Modes(args) => modes::run(&args),
         Command::Response(args) => response::run(&args),

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::ArgAction;
-use mechgen::registry::{self, ModelEntry, Study, StudyError};
+use mechgen::registry::{ModelEntry, Study, StudyError};
 use mechgen_runtime::batch::{
     BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, StudyRoads,
     Variation,
@@ -69,9 +69,9 @@ or none; SIGINT and SIGTERM remove them (exit status 130 and 143).";
 #[derive(Debug, clap::Args)]
 #[command(after_help = HELP)]
 pub struct Args {
-    /// Model to study (see `mechgen models`).
-    #[arg(long, value_name = "NAME")]
-    pub model: String,
+    /// The model: `--model NAME` (see `mechgen models`) or `--mech FILE.mech`.
+    #[command(flatten)]
+    pub source: super::source::ModelSource,
     /// Number of samples (at most 1000000).
     #[arg(long, value_name = "N")]
     pub samples: usize,
@@ -121,7 +121,7 @@ pub struct Args {
 
 /// Runs `mechgen montecarlo`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let entry = registry::entry(&args.model).map_err(CliError::input)?;
+    let entry = args.source.entry()?;
     let info = entry.info;
     let mut model = entry.instantiate();
     super::simulate::apply_params(model.as_mut(), &args.params)?;
@@ -190,7 +190,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         csv.write_with(|f| f.write_all(table.as_bytes()))?;
     }
     if let Some(p) = &mut plot_out {
-        plot::save(&histograms(args, &out), p)?;
+        plot::save(&histograms(args, entry.name(), &out), p)?;
     }
     let mut written = vec![summary_out.path().display().to_string()];
     written.extend(csv_out.iter().chain(&plot_out).map(|o| o.path().display().to_string()));
@@ -533,7 +533,7 @@ fn per_sample_csv(entry: &ModelEntry, base: &[f64], variations: &[Variation], se
 /// A histogram of every metric (angles in degrees): the outline of the bars, and the median dashed. A
 /// far tail ([`plot::robust_range`]) is left off the bins and counted in the panel's title; a metric
 /// that is the same for every sample, or that no sample has, is left out and noted under the title.
-fn histograms(args: &Args, out: &BatchOutput) -> Figure {
+fn histograms(args: &Args, model: &str, out: &BatchOutput) -> Figure {
     let mut panels = Vec::new();
     let mut notes = Vec::new();
     for (k, m) in out.metrics.iter().enumerate() {
@@ -596,7 +596,7 @@ fn histograms(args: &Args, out: &BatchOutput) -> Figure {
         4 => 2,
         _ => 3,
     };
-    let title = format!("{}: {} samples, road {}, seed {}", args.model, args.samples, args.road, args.seed);
+    let title = format!("{}: {} samples, road {}, seed {}", model, args.samples, args.road, args.seed);
     let mut figure = Figure::new(title, columns, (560, 380), panels);
     let shown = out.metrics.iter().map(|m| (m.unit(), units::plotted(m.unit()).1));
     figure.notes.extend(units::conversion_note(shown, "the summary and the CSV"));

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::ValueEnum;
-use mechgen::registry::{self, DynModel};
+use mechgen::registry::DynModel;
 use mechgen_runtime::integrate::Dopri5Options;
 use mechgen_runtime::road::{self, BoxedRoad, Road};
 use mechgen_runtime::{Method, ModelInfo, SimError, SimOptions, Trajectory};
@@ -57,7 +57,8 @@ Road specs (--road SPEC; join terms with +, e.g. paper+iso8608:B,speed=15):
 CSV columns: t, the coordinates, their _dot and _ddot, the inputs, the model outputs, then the inputs'
 _dot, each headed `name [unit]` with the model's units (zs [m], zs_dot [m/s], zs_ddot [m/s^2],
 beta [rad]); `mechgen eval --states` reads the file back. The plot shows lengths in mm and angles in
-degrees, as its axes say. The state starts at rest at zero.
+degrees, as its axes say. The state starts at rest at zero unless --initial sets coordinates or
+velocities by name (--initial zs=0.01,zu_dot=-0.2).
 
 Limits: at most 10000000 steps per run (rk4 and euler are checked before the run, dopri5 stops there),
 at most 1e7 recorded points, and at most 64 MiB read from a csv: road file (a regular file or a pipe).
@@ -68,9 +69,9 @@ them (exit status 130 and 143).";
 #[derive(Debug, clap::Args)]
 #[command(after_help = ROAD_HELP)]
 pub struct Args {
-    /// Model to simulate (see `mechgen models`).
-    #[arg(long, value_name = "NAME")]
-    pub model: String,
+    /// The model: `--model NAME` (see `mechgen models`) or `--mech FILE.mech`.
+    #[command(flatten)]
+    pub source: super::source::ModelSource,
     /// Road spec driving the model's input; repeat once per input for models with several.
     #[arg(long = "road", value_name = "SPEC", default_value = "paper")]
     pub roads: Vec<String>,
@@ -95,6 +96,10 @@ pub struct Args {
     /// Set a model parameter (repeatable), e.g. --param ks=30000.
     #[arg(long = "param", short = 'p', value_name = "NAME=VALUE", allow_hyphen_values = true)]
     pub params: Vec<String>,
+    /// Start state by name, coordinates and velocities (`<coordinate>_dot`), e.g. --initial
+    /// zs=0.01,zu_dot=-0.2 (repeatable); the others start at zero.
+    #[arg(long, value_name = "NAME=VALUE,...", allow_hyphen_values = true)]
+    pub initial: Vec<String>,
     /// Spacing of the recorded points (s).
     #[arg(long, value_name = "S", default_value_t = 1e-3, allow_negative_numbers = true)]
     pub output_interval: f64,
@@ -111,7 +116,7 @@ pub struct Args {
 
 /// Runs `mechgen simulate`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let mut model = registry::find(&args.model).map_err(CliError::input)?;
+    let mut model = args.source.entry()?.instantiate();
     apply_params(model.as_mut(), &args.params)?;
     let info = model.info();
     let roads = parse_roads(info, &args.roads)?;
@@ -152,7 +157,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     let mut summary_out = args.summary.as_deref().map(|p| outputs.create("--summary", p)).transpose()?;
 
     let started = Instant::now();
-    let trajectory = run_model(model.as_ref(), &roads, &options)?;
+    let x0 = initial_state(info, &args.initial)?;
+    let trajectory = run_model_from(model.as_ref(), &roads, &x0, &options)?;
     let wall = started.elapsed().as_secs_f64();
     let table = trajectory_table(&trajectory, args.output_interval);
 
@@ -293,11 +299,64 @@ pub fn check_times(t0: f64, t_end: f64, output_interval: f64) -> Result<(), CliE
 
 /// Runs `model` from rest through [`DynModel::simulate_observed`], with a progress bar on a terminal.
 pub fn run_model(model: &dyn DynModel, roads: &[BoxedRoad], options: &SimOptions) -> Result<Trajectory<f64>, CliError> {
+    run_model_from(model, roads, &vec![0.0; 2 * model.info().coordinates.len()], options)
+}
+
+/// The start state `[q, q_dot]` of `--initial NAME=VALUE,...`: coordinates by name, velocities as
+/// `<coordinate>_dot`, zero where not given. An unknown name, a repeated one or a value that is not
+/// a finite number is bad input.
+pub fn initial_state(info: &ModelInfo, items: &[String]) -> Result<Vec<f64>, CliError> {
+    let n = info.coordinates.len();
+    let mut x0 = vec![0.0; 2 * n];
+    let mut seen: Vec<String> = Vec::new();
+    for item in items.iter().flat_map(|i| i.split(',')).map(str::trim).filter(|i| !i.is_empty()) {
+        let Some((name, value)) = item.split_once('=') else {
+            return Err(CliError::Input(format!("--initial `{item}` is not of the form name=value")));
+        };
+        let (name, value) = (name.trim(), value.trim());
+        let index = info.coordinates.iter().position(|c| *c == name).or_else(|| {
+            let base = name.strip_suffix("_dot")?;
+            info.coordinates.iter().position(|c| *c == base).map(|i| n + i)
+        });
+        let Some(index) = index else {
+            let known: Vec<String> = info
+                .coordinates
+                .iter()
+                .map(|c| c.to_string())
+                .chain(info.coordinates.iter().map(|c| format!("{c}_dot")))
+                .collect();
+            return Err(CliError::Input(format!(
+                "--initial: model `{}` has no coordinate or velocity `{name}` (known: {})",
+                info.name,
+                known.join(", ")
+            )));
+        };
+        if seen.iter().any(|s| s == name) {
+            return Err(CliError::Input(format!("--initial: `{name}` is given twice")));
+        }
+        seen.push(name.to_string());
+        let v: f64 =
+            value.parse().map_err(|_| CliError::Input(format!("--initial {name}: `{value}` is not a number")))?;
+        if !v.is_finite() {
+            return Err(CliError::Input(format!("--initial {name}: the value must be finite, got {value}")));
+        }
+        x0[index] = v;
+    }
+    Ok(x0)
+}
+
+/// Runs `model` from `x0 = [q, q_dot]` through [`DynModel::simulate_observed`], with a progress bar on
+/// a terminal.
+pub fn run_model_from(
+    model: &dyn DynModel,
+    roads: &[BoxedRoad],
+    x0: &[f64],
+    options: &SimOptions,
+) -> Result<Trajectory<f64>, CliError> {
     let info = model.info();
     let refs: Vec<&dyn Road> = roads.iter().map(|r| &**r as &dyn Road).collect();
-    let x0 = vec![0.0; 2 * info.coordinates.len()];
     let progress = Progress::new(&format!("simulating {}", info.name), options.t0, options.t_end);
-    let result = model.simulate_observed(&refs, &x0, options, &|t| progress.update(t));
+    let result = model.simulate_observed(&refs, x0, options, &|t| progress.update(t));
     progress.finish();
     result.map_err(|e| sim_error(&e, info))
 }

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use mechgen::registry::{self, DynModel};
+use mechgen::registry::DynModel;
 
 use super::CliError;
 use super::format::{Table, rounded, short, tidy};
@@ -19,9 +19,9 @@ use super::units::{self, ratio};
 #[command(after_help = "Limits: at most 1000000 points (--n). The outputs are written whole once the sweep \
                         is complete, both or neither; SIGINT and SIGTERM remove them (exit status 130 and 143).")]
 pub struct Args {
-    /// Model to sweep (see `mechgen models`).
-    #[arg(long, value_name = "NAME")]
-    pub model: String,
+    /// The model: `--model NAME` (see `mechgen models`) or `--mech FILE.mech`.
+    #[command(flatten)]
+    pub source: super::source::ModelSource,
     /// Wheel travel range LO:HI (m).
     #[arg(long, value_name = "LO:HI", default_value = "-0.1:0.1", allow_hyphen_values = true)]
     pub zu: String,
@@ -41,7 +41,7 @@ pub struct Args {
 
 /// Runs `mechgen sweep`.
 pub fn run(args: &Args) -> Result<(), CliError> {
-    let mut model = registry::find(&args.model).map_err(CliError::input)?;
+    let mut model = args.source.entry()?.instantiate();
     apply_params(model.as_mut(), &args.params)?;
     let (lo, hi) = parse_range(&args.zu)?;
     if args.n < 3 {
@@ -223,7 +223,7 @@ mod tests {
 
     #[test]
     fn the_sweep_figure_leaves_out_constants_and_clips_the_instant_centre() {
-        let exact = registry::find("mcpherson-exact").unwrap();
+        let exact = mechgen::registry::find("mcpherson-exact").unwrap();
         let table = kinematic_sweep(exact.as_ref(), -0.1, 0.1, 201).unwrap();
         let figure = sweep_figure("mcpherson-exact", &table);
         let title = |p: &Panel| p.title.clone().unwrap_or_default();
@@ -249,7 +249,7 @@ mod tests {
 
     #[test]
     fn the_quarter_car_sweep_has_its_outputs_and_no_motion_ratio() {
-        let car = registry::find("quarter-car-linear").unwrap();
+        let car = mechgen::registry::find("quarter-car-linear").unwrap();
         let t = kinematic_sweep(car.as_ref(), -0.1, 0.1, 5).unwrap();
         assert_eq!(t.names, ["zu", "suspension_deflection", "tyre_deflection", "tyre_force"]);
         assert_eq!(t.get("zu").unwrap(), &[-0.1, -0.05, 0.0, 0.05, 0.1]);

@@ -160,7 +160,7 @@ where
         if S::LANES > MAX_LANES {
             return Err(BatchError::TooManyLanes { lanes: S::LANES });
         }
-        let info = M::INFO;
+        let info = model.info();
         if info.coordinates.len() > MAX_STEP_COORDINATES {
             return Err(BatchError::TooManyCoordinates { coordinates: info.coordinates.len() });
         }
@@ -191,7 +191,7 @@ where
 
     /// Runs samples `first..first + out.len()`, writing their results to `out`.
     fn chunk(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
-        let info = M::INFO;
+        let info = self.model.info();
         let (lanes, np, n, m) = (S::LANES, info.parameters.len(), info.coordinates.len(), info.inputs.len());
         let zero = S::splat(0.0);
         let mut scratch = Scratch {
@@ -223,7 +223,7 @@ where
                 let values = &mut scratch.values[lane * np..(lane + 1) * np];
                 values.copy_from_slice(&defaults);
                 (self.params)(if lane < real { base + lane } else { base }, values);
-                let bad = M::INFO.parameters.iter().zip(values.iter()).find_map(|(p, &v)| p.check(v).err());
+                let bad = self.model.info().parameters.iter().zip(values.iter()).find_map(|(p, &v)| p.check(v).err());
                 if let Some(e) = bad {
                     values.copy_from_slice(&defaults);
                     *refusal = Some(e);
@@ -240,7 +240,7 @@ where
             self.vector(&mut model, &roads, real, base, slots, &mut scratch);
             for (lane, slot) in slots.iter_mut().enumerate() {
                 if let Some(e) = refused[lane] {
-                    *slot = Err(SampleFailure::parameter(base + lane, e, 2 * M::INFO.coordinates.len()));
+                    *slot = Err(SampleFailure::parameter(base + lane, e, 2 * self.model.info().coordinates.len()));
                 }
             }
         }
@@ -257,7 +257,7 @@ where
         out: &mut [SampleResult],
         scratch: &mut Scratch<S>,
     ) {
-        let info = M::INFO;
+        let info = model.info();
         let (n, m) = (info.coordinates.len(), info.inputs.len());
         let plan = self.plan;
         let zero = S::splat(0.0);
@@ -391,7 +391,7 @@ where
         scratch: &Scratch<S>,
         acc: Option<&Accumulators<S>>,
     ) {
-        let n2 = 2 * M::INFO.coordinates.len();
+        let n2 = 2 * self.model.info().coordinates.len();
         let plan = self.plan;
         for lane in 0..real {
             out[lane] = match (failure[lane], acc) {
@@ -435,7 +435,7 @@ where
         qdd: &mut [S],
         out: &mut [S],
     ) -> Status {
-        let m = M::INFO.inputs.len();
+        let m = model.info().inputs.len();
         let (u, ud) = (&inputs.u[2][..m], &inputs.ud[2][..m]);
         let mut status = Status::finite(q).union(Status::finite(qd));
         match (self.plan.accelerations(), self.plan.camber) {
@@ -466,7 +466,7 @@ where
         qdd: (&[S], &mut [S]),
         out: &mut [S],
     ) -> Status {
-        let m = M::INFO.inputs.len();
+        let m = model.info().inputs.len();
         let u = [&inputs.u[0][..m], &inputs.u[1][..m], &inputs.u[2][..m]];
         let ud = [&inputs.ud[0][..m], &inputs.ud[1][..m], &inputs.ud[2][..m]];
         let (a0, qdd) = qdd;
@@ -491,7 +491,7 @@ where
         real: usize,
         scratch: &mut Scratch<S>,
     ) -> Option<usize> {
-        let info = M::INFO;
+        let info = model.info();
         let (n, np) = (info.coordinates.len(), info.parameters.len());
         let t_accepted = match stage {
             Stage::Initial => 0.0,
@@ -571,7 +571,7 @@ impl<S: Scalar> VectorState<S> {
     /// end inputs of the step (the next step's start inputs) and the roads.
     fn park<M: Model<S>>(&mut self, model: &mut M, donor: usize, outputs: &mut [S], n: usize, m: usize) {
         let failed = self.failed;
-        for i in 0..M::INFO.parameters.len() {
+        for i in 0..model.info().parameters.len() {
             let mut p = model.param(i);
             copy_lane(&mut p, donor, &failed);
             model.set_param(i, p);

@@ -96,7 +96,7 @@ where
         SystemError::InputCount { expected, found } => SimError::InputCount { expected, found },
         SystemError::TooManyInputs { inputs } => SimError::TooManyInputs { inputs },
     })?;
-    let n = M::INFO.coordinates.len();
+    let n = model.info().coordinates.len();
     if x0.len() != 2 * n {
         return Err(SimError::StateLength { expected: 2 * n, found: x0.len() });
     }
@@ -150,17 +150,18 @@ struct Recorder<'a, S, M, R> {
 
 impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
     fn new(system: ModelSystem<'a, S, M, R>, o: &SimOptions, capacity: usize) -> Self {
+        let info = system.model().info();
         Self {
             system,
-            trajectory: Trajectory::new(M::INFO, capacity),
+            trajectory: Trajectory::new(info, capacity),
             t0: o.t0,
             t_end: o.t_end,
             interval: o.output_interval,
             next: 0,
             finished: false,
-            qdd: vec![S::splat(0.0); M::INFO.coordinates.len()],
-            out: vec![S::splat(0.0); M::INFO.outputs.len()],
-            u: vec![0.0; 2 * M::INFO.inputs.len()],
+            qdd: vec![S::splat(0.0); info.coordinates.len()],
+            out: vec![S::splat(0.0); info.outputs.len()],
+            u: vec![0.0; 2 * info.inputs.len()],
         }
     }
 
@@ -183,7 +184,7 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
 
     /// Records `x` at `t`; on failure, the error names the last accepted step `(t_ok, x_ok)`.
     fn record(&mut self, t: f64, x: &[S], t_ok: f64, x_ok: &[S]) -> Result<(), SimError> {
-        let n = M::INFO.coordinates.len();
+        let n = self.system.model().info().coordinates.len();
         let fail = |status: Status| SimError::ModelFailure { t: t_ok, state: flatten(x_ok), t_eval: t, status };
         let status = SecondOrderSystem::accelerations(&self.system, t, &x[..n], &x[n..], &mut self.qdd);
         if !status.is_ok() {
@@ -193,7 +194,7 @@ impl<'a, S: Scalar, M: Model<S>, R: Road> Recorder<'a, S, M, R> {
         if !status.is_ok() {
             return Err(fail(status));
         }
-        let m = M::INFO.inputs.len();
+        let m = self.system.model().info().inputs.len();
         let (heights, slopes) = self.u.split_at_mut(m);
         self.system.inputs(t, heights, slopes);
         self.trajectory.push(t, x, &self.qdd, &self.out, &self.u);
