@@ -138,7 +138,7 @@ typedef struct mechgen_param_info {
     double hi;
     int32_t lo_open;
     int32_t hi_open;
-} mechgen_param_info;
+} mechgen_param_info_t;
 
 /* The model's description; every pointer is valid while the library is loaded. */
 typedef struct mechgen_model_info {
@@ -154,8 +154,8 @@ typedef struct mechgen_model_info {
     const char *const *outputs;
     const char *const *output_units;
     size_t n_parameters;
-    const mechgen_param_info *parameters;
-} mechgen_model_info;
+    const mechgen_param_info_t *parameters;
+} mechgen_model_info_t;
 
 /* An instance: one parameter set, in double precision. */
 typedef struct mechgen_instance mechgen_instance;
@@ -167,7 +167,7 @@ typedef struct mechgen_batch mechgen_batch;
 uint32_t mechgen_abi_version(void);
 
 /* The model's description (static; never freed by the caller). */
-const mechgen_model_info *mechgen_model_info(void);
+const mechgen_model_info_t *mechgen_model_info(void);
 
 /* A static, NUL-terminated text for any status code (never NULL). */
 const char *mechgen_status_text(int32_t code);

@@ -122,7 +122,7 @@ pub fn code_status(code: i32) -> Status {
     status
 }
 
-/// One parameter as `mechgen_model_info` describes it (C layout: `mechgen_param_info`).
+/// One parameter as `mechgen_model_info` describes it (C layout: `mechgen_param_info_t`).
 #[repr(C)]
 #[derive(Debug)]
 pub struct CParamInfo {
@@ -144,7 +144,7 @@ pub struct CParamInfo {
     pub hi_open: i32,
 }
 
-/// The model's description as `mechgen_model_info` returns it (C layout: `mechgen_model_info`).
+/// The model's description as `mechgen_model_info` returns it (C layout: `mechgen_model_info_t`).
 ///
 /// Every pointer is valid for the life of the loaded library; arrays have the counts beside them.
 #[repr(C)]

@@ -121,6 +121,30 @@ pub fn build_solver(declaration: &str, origin: &str, options: &BuildOptions) -> 
     let rustc = toolchain_version()?;
     let key = cache_key(declaration, &rustc);
     let entry = cache.join("solvers").join(&key);
+    // One build per entry at a time: a second process (or thread) waits here and then finds the
+    // entry complete.
+    let solvers = cache.join("solvers");
+    std::fs::create_dir_all(&solvers)
+        .map_err(|e| BuildError::Io(format!("cannot create the cache directory {}: {e}", solvers.display())))?;
+    let lock_path = solvers.join(format!("{key}.lock"));
+    let lock = std::fs::File::create(&lock_path)
+        .and_then(|f| f.lock().map(|()| f))
+        .map_err(|e| BuildError::Io(format!("cannot lock {}: {e}", lock_path.display())))?;
+    let built = build_locked(declaration, origin, options, &cache, &entry, key);
+    drop(lock);
+    built
+}
+
+/// [`build_solver`] once the entry is locked.
+fn build_locked(
+    declaration: &str,
+    origin: &str,
+    options: &BuildOptions,
+    cache: &Path,
+    entry: &Path,
+    key: String,
+) -> Result<BuiltSolver, BuildError> {
+    let entry = entry.to_path_buf();
     if let Some(stem) = complete_entry(&entry) {
         let library = entry.join(library_name(&stem));
         let solver = load::Solver::open(&library).map_err(BuildError::Load)?;
