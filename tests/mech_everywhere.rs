@@ -74,24 +74,25 @@ fn simulate_and_sweep_through_a_declaration_write_the_shipped_models_files_bit_f
     let dir = workdir();
     let d = dir.path();
     // dopri5 (the default) with its step-size control, a summary and a changed parameter.
-    for (model, mech) in both(
+    let files = both(
         d,
         &["simulate", "--t-end", "17", "--param", "ks=30000"],
         &[("-o", "run.csv"), ("--summary", "summary.json")],
-    ) {
-        assert!(!model.is_empty());
-        assert_eq!(model, mech);
-    }
+    );
+    let (csv, summary) = (&files[0], &files[1]);
+    assert!(csv.0.len() > 100_000);
+    assert!(csv.0 == csv.1, "the CSV files differ");
+    assert_eq!(without_timing(&summary.0), without_timing(&summary.1));
     // The fused RK4 step from a start state given by name.
     for (model, mech) in both(
         d,
         &["simulate", "--t-end", "3", "--dt", "0.001", "--initial", "zs=0.01,zu_dot=-0.2", "--initial", "zu=0.002"],
         &[("-o", "rk4.csv")],
     ) {
-        assert_eq!(model, mech);
+        assert!(model == mech, "the RK4 runs differ");
     }
     for (model, mech) in both(d, &["sweep", "--n", "51"], &[("-o", "sweep.csv")]) {
-        assert_eq!(model, mech);
+        assert_eq!(String::from_utf8(model).unwrap(), String::from_utf8(mech).unwrap());
     }
 }
 
@@ -137,12 +138,12 @@ fn the_start_state_is_the_one_given() {
     assert!(!d.join("x.csv").exists());
 }
 
-/// The summary of a study without its wall time and throughput (the only numbers that differ
-/// between two runs).
+/// A summary without its wall time and throughput (the only numbers that differ between two runs).
 fn without_timing(json: &[u8]) -> serde_json::Value {
     let mut v: serde_json::Value = serde_json::from_slice(json).unwrap();
     let map = v.as_object_mut().unwrap();
-    assert!(map.remove("wall_time_s").is_some() && map.remove("throughput").is_some());
+    assert!(map.remove("wall_time_s").is_some());
+    map.remove("throughput");
     v
 }
 
@@ -174,12 +175,11 @@ fn a_monte_carlo_study_of_a_declaration_is_the_shipped_models_in_every_lane_widt
         );
         let (json, csv) = (&files[0], &files[1]);
         assert_eq!(without_timing(&json.0), without_timing(&json.1), "{lanes} lanes");
-        assert_eq!(csv.0, csv.1, "{lanes} lanes");
+        assert!(csv.0 == csv.1, "{lanes} lanes: the CSV files differ");
         csvs.push(csv.1.clone());
     }
     // 13 samples fill no whole vector of 8: the padded lanes change nothing either.
-    assert_eq!(csvs[0], csvs[1]);
-    assert_eq!(csvs[0], csvs[2]);
+    assert!(csvs[0] == csvs[1] && csvs[0] == csvs[2], "the lane widths differ");
     assert_eq!(String::from_utf8_lossy(&csvs[0]).lines().count(), 14);
 }
 
@@ -222,7 +222,7 @@ fn a_second_build_of_a_declaration_runs_no_cargo_and_writes_the_same_files() {
     assert!(second.contains("; from the cache;"), "{second}");
     assert_eq!((modified(&library), modified(&log)), before);
     for name in ["libmcpherson_paper.so", "mcpherson_paper.h"] {
-        assert_eq!(read(d.join("one").join(name)), read(d.join("two").join(name)), "{name}");
+        assert!(read(d.join("one").join(name)) == read(d.join("two").join(name)), "{name} differs");
     }
     let header = String::from_utf8(read(d.join("two/mcpherson_paper.h"))).unwrap();
     assert!(header.contains("#define MECHGEN_PARAM_ks 2\n") && header.contains("int32_t mechgen_step_rk4("));
