@@ -2,7 +2,7 @@
 //!
 //! A solver crate built as a `cdylib` invokes [`export_c_abi!`] with its emitted `Params` type:
 //!
-//! ```ignore
+//! ```text
 //! mechgen_cabi::export_c_abi!(mcpherson_paper::Params);
 //! ```
 //!
