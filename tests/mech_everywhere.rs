@@ -181,6 +181,47 @@ fn a_monte_carlo_study_of_a_declaration_is_the_shipped_models_in_every_lane_widt
     // 13 samples fill no whole vector of 8: the padded lanes change nothing either.
     assert!(csvs[0] == csvs[1] && csvs[0] == csvs[2], "the lane widths differ");
     assert_eq!(String::from_utf8_lossy(&csvs[0]).lines().count(), 14);
+
+    // A start state given by name: recorded in the summary, the same through both, and not at rest.
+    let files = both(
+        d,
+        &[
+            "montecarlo",
+            "--samples",
+            "5",
+            "--t-end",
+            "1",
+            "--initial",
+            "zs=0.02,zu_dot=0.1",
+            "--metrics",
+            "suspension_travel_max",
+        ],
+        &[("-o", "start.json")],
+    );
+    let (model, mech) = (without_timing(&files[0].0), without_timing(&files[0].1));
+    assert_eq!(model, mech);
+    assert_eq!(model["initial"], serde_json::json!({"zs": 0.02, "zu_dot": 0.1}));
+    ok(
+        d,
+        &[
+            "montecarlo",
+            "--model",
+            "mcpherson-paper",
+            "--samples",
+            "5",
+            "--t-end",
+            "1",
+            "--metrics",
+            "suspension_travel_max",
+            "-o",
+            "rest.json",
+        ],
+    );
+    let rest = without_timing(&read(d.join("rest.json")));
+    assert!(rest.get("initial").is_none());
+    let travel = |v: &serde_json::Value| v["metrics"]["suspension_travel_max"]["max"].as_f64().unwrap();
+    assert!(travel(&model) > travel(&rest) + 0.005, "{} vs {}", travel(&model), travel(&rest));
+    fails(d, &["montecarlo", "--mech", "paper.mech", "--samples", "2", "--initial", "q=1", "-o", "x.json"], "`q`");
 }
 
 #[test]

@@ -16,6 +16,7 @@ use mechgen_runtime::batch::{
 };
 use mechgen_runtime::metrics::WK_MIN_SAMPLE_RATE;
 use mechgen_runtime::road::{self, Iso8608Class, Iso8608Options};
+use mechgen_runtime::{MAX_STEP_COORDINATES, ModelInfo};
 use plotters::style::RGBColor;
 use serde::Serialize;
 
@@ -99,6 +100,10 @@ pub struct Args {
     /// Metrics ignore the start of each run up to this time (s); the Wk filter runs from 0.
     #[arg(long, value_name = "S", default_value_t = 0.0, allow_negative_numbers = true)]
     pub warmup: f64,
+    /// Start state of every sample by name, coordinates and velocities (`<coordinate>_dot`), e.g.
+    /// --initial zs=0.01,zu_dot=-0.2 (repeatable); the others start at zero.
+    #[arg(long, value_name = "NAME=VALUE,...", allow_hyphen_values = true)]
+    pub initial: Vec<String>,
     /// Comma-separated metrics [default: all the model supports].
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     pub metrics: Vec<String>,
@@ -140,6 +145,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {}", args.lanes)));
     }
     let (threads, threads_note) = limits::threads(args.threads);
+    let initial = super::simulate::initial_state(entry.info, &args.initial)?;
     let options = BatchOptions {
         samples: args.samples,
         t_end: args.t_end,
@@ -147,6 +153,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         metrics_from: args.warmup,
         metrics,
         threads,
+        initial: initial_array(&initial)?,
         ..BatchOptions::default()
     };
 
@@ -358,6 +365,32 @@ pub(super) fn parse_metrics(entry: &ModelEntry, names: &[String]) -> Result<Metr
     Ok(set)
 }
 
+/// The start state as the batch options hold it; a model with more coordinates than the batch
+/// engine supports is refused by the engine itself.
+fn initial_array(x0: &[f64]) -> Result<[f64; 2 * MAX_STEP_COORDINATES], CliError> {
+    let mut initial = [0.0; 2 * MAX_STEP_COORDINATES];
+    if x0.len() > initial.len() {
+        return Err(CliError::Input(format!(
+            "the model has {} coordinates; a study supports at most {MAX_STEP_COORDINATES}",
+            x0.len() / 2
+        )));
+    }
+    initial[..x0.len()].copy_from_slice(x0);
+    Ok(initial)
+}
+
+/// The start state of `--initial` (already checked when the study started).
+fn out_initial(args: &Args, info: &ModelInfo) -> Vec<f64> {
+    super::simulate::initial_state(info, &args.initial).unwrap_or_default()
+}
+
+/// The start state by name, the values that are not zero (empty for a start at rest).
+fn initial_by_name(info: &ModelInfo, x0: &[f64]) -> BTreeMap<String, f64> {
+    let names =
+        info.coordinates.iter().map(|c| c.to_string()).chain(info.coordinates.iter().map(|c| format!("{c}_dot")));
+    names.zip(x0).filter(|(_, v)| **v != 0.0).map(|(n, v)| (n, *v)).collect()
+}
+
 /// Everything the summary JSON holds.
 #[derive(Debug, Serialize)]
 struct Summary {
@@ -374,6 +407,9 @@ struct Summary {
     t_end: f64,
     dt: f64,
     warmup: f64,
+    /// The start state, coordinates and velocities that are not zero (absent for a start at rest).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    initial: BTreeMap<String, f64>,
     /// Threads asked for (0: all) and used.
     threads: usize,
     threads_used: usize,
@@ -466,6 +502,7 @@ fn summarize(
         t_end: args.t_end,
         dt: args.dt,
         warmup: args.warmup,
+        initial: initial_by_name(info, &out_initial(args, info)),
         threads: args.threads,
         threads_used: out.threads,
         lanes: out.lanes,

@@ -96,6 +96,8 @@ struct Job<'a, S, M: ?Sized, P: ?Sized, R: ?Sized> {
     t_end: f64,
     /// Metrics start at the first accepted state after this time.
     metrics_from: f64,
+    /// The start state `[q, q_dot]` of every sample (its first `2n` entries).
+    initial: [f64; 2 * MAX_STEP_COORDINATES],
 }
 
 /// The inputs of one step, `[t, t + h/2, t + h]`, and their derivatives.
@@ -186,6 +188,7 @@ where
             t_end: o.t_end,
             // A billionth of a step of slack: the grid point `metrics_from` itself is not counted.
             metrics_from: o.metrics_from + 1e-9 * o.dt,
+            initial: o.initial,
         })
     }
 
@@ -270,6 +273,10 @@ where
             qdd: [zero; MAX_STEP_COORDINATES],
             inputs: Inputs { u: [[zero; MAX_INPUTS]; 3], ud: [[zero; MAX_INPUTS]; 3] },
         };
+        for i in 0..n {
+            v.q[i] = S::splat(self.initial[i]);
+            v.qd[i] = S::splat(self.initial[n + i]);
+        }
         // Lane `l` evaluates the roads of lane `road_of[l]`; padding lanes copy lane 0.
         for lane in 0..real {
             v.road_of[lane] = lane;

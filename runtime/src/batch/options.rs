@@ -33,6 +33,9 @@ pub struct BatchOptions {
     /// Samples per work item (the unit of the fixed work split; a multiple of 8 keeps every SIMD
     /// vector full).
     pub chunk: usize,
+    /// The start state of every sample, `[q, q_dot]` in its first `2n` entries for `n` coordinates
+    /// (zero, at rest, by default).
+    pub initial: [f64; 2 * MAX_STEP_COORDINATES],
 }
 
 impl Default for BatchOptions {
@@ -45,6 +48,7 @@ impl Default for BatchOptions {
             metrics: MetricSet::EMPTY,
             threads: 0,
             chunk: DEFAULT_CHUNK,
+            initial: [0.0; 2 * MAX_STEP_COORDINATES],
         }
     }
 }
