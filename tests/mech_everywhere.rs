@@ -234,7 +234,7 @@ fn bench_measures_a_declaration_as_it_measures_a_shipped_model() {
         serde_json::from_str(&ok(d, &["bench", "--model", "mcpherson-paper", "--quick", "--json"])).unwrap();
     let keys = |v: &serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
     assert_eq!(keys(&mech), keys(&model));
-    for key in ["rhs_ns", "rk4_step_ns", "batch_sample_steps_per_s_1t"] {
+    for key in ["rhs_ns", "rhs_bare_ns", "rk4_step_ns", "batch_sample_steps_per_s_1t"] {
         let v = mech[key].as_f64().unwrap_or_else(|| panic!("{key}: {}", mech[key]));
         assert!(v.is_finite() && v > 0.0, "{key} = {v}");
     }

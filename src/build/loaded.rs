@@ -18,7 +18,9 @@
 use core::ffi::c_void;
 use core::marker::PhantomData;
 use std::cell::RefCell;
+use std::hint::black_box;
 use std::sync::OnceLock;
+use std::time::Duration;
 
 use mechgen_cabi::code_status;
 use mechgen_runtime::{Model, ModelInfo, Scalar, Status};
@@ -307,6 +309,29 @@ impl<S: Scalar, const K: usize> Model<S> for LoadedModel<S, K> {
 
 impl<const K: usize> Family for LoadedModel<f64, K> {
     type At<S: Scalar + Send + Sync> = LoadedModel<S, K>;
+
+    /// ns per call of the library's `mechgen_accelerations` on packed arrays (what a C caller pays),
+    /// over `states` (`[q, qd, u, ud]` each).
+    fn rhs_bare_ns(&self, states: &[f64], budget: Duration) -> Option<f64> {
+        let s = solver::<K>();
+        let (n, m) = (s.info.coordinates.len(), s.info.inputs.len());
+        let width = 2 * (n + m);
+        let count = states.len() / width.max(1);
+        let mut qdd = vec![0.0; n];
+        let handle = self.handle.0;
+        let ns = crate::bench::min_ns_per_op(count, budget, 3, || {
+            let mut acc = 0;
+            for state in black_box(states).chunks_exact(width) {
+                let (x, u) = state.split_at(2 * n);
+                // SAFETY: the arrays hold the lengths passed; the handle is a live instance.
+                acc += unsafe {
+                    (s.api.accelerations)(handle, 0.0, x.as_ptr(), x.len(), u.as_ptr(), u.len(), qdd.as_mut_ptr(), n)
+                };
+            }
+            black_box((acc, &qdd));
+        });
+        Some(ns)
+    }
 }
 
 /// Why a loaded solver cannot become a model.

@@ -163,7 +163,7 @@ fn table(name: &str, r: &BenchReport) -> String {
         (
             "rhs_bare_ns",
             r.rhs_bare_ns.map_or_else(|| "-".to_string(), short),
-            "ns per emitted rhs on arrays, the same states (- for a hand-written model)".to_string(),
+            "ns per emitted rhs on arrays (a loaded solver: its C function), the same states (- for a hand-written model)".to_string(),
         ),
         ("rk4_step_ns", short(r.rk4_step_ns), "ns per fused step_rk4, inputs given, f64".to_string()),
         (
