@@ -40,7 +40,9 @@
 //! ```
 //!
 //! The shipped models (the McPherson models and the double wishbone, docs/double-wishbone.md) live in
-//! [`models`]; the command-line tool `mechgen` simulates them.
+//! [`models`]; the command-line tool `mechgen` simulates them. [`build`] compiles a `.mech` declaration
+//! into a shared library with the C ABI of `mechgen-cabi` (cached), loads it back and runs it as a
+//! model of the registry: what `mechgen build` and every `--mech` option use.
 
 pub use mechgen_codegen as codegen;
 pub use mechgen_generated as models;
