@@ -40,7 +40,9 @@
 //! ```
 //!
 //! The shipped models (the McPherson models and the double wishbone, docs/double-wishbone.md) live in
-//! [`models`]; the command-line tool `mechgen` simulates them.
+//! [`models`]; the command-line tool `mechgen` simulates them. [`build`] compiles a `.mech` declaration
+//! into a shared library with the C ABI of `mechgen-cabi` (cached), loads it back and runs it as a
+//! model of the registry: what `mechgen build` and every `--mech` option use.
 
 // The command line's modules name the crate `mechgen::`, as the binary does.
 extern crate self as mechgen;
@@ -52,6 +54,7 @@ pub use mechgen_runtime as runtime;
 
 pub mod analysis;
 pub mod bench;
+pub mod build;
 /// The command line's implementation, public for the Python bindings (python/), which run the commands'
 /// own code; not a stable API. Its docs were written for a binary and link to its private helpers.
 #[doc(hidden)]

@@ -420,7 +420,8 @@ impl Model {
         let dir = tempfile::tempdir().map_err(input_err)?;
         let output = csv.unwrap_or_else(|| dir.path().join("run.csv"));
         let args = cli::simulate::Args {
-            model: entry.name().to_string(),
+            source: cli::source::ModelSource { model: Some(entry.name().to_string()), mech: None },
+            initial: Vec::new(),
             roads,
             t0,
             t_end,
@@ -452,7 +453,7 @@ impl Model {
         let dir = tempfile::tempdir().map_err(input_err)?;
         let output = csv.unwrap_or_else(|| dir.path().join("sweep.csv"));
         let args = cli::sweep::Args {
-            model: entry.name().to_string(),
+            source: cli::source::ModelSource { model: Some(entry.name().to_string()), mech: None },
             zu: format!("{:?}:{:?}", zu.0, zu.1),
             n,
             params: self.param_args(),
@@ -545,7 +546,8 @@ fn montecarlo(
     let dir = tempfile::tempdir().map_err(input_err)?;
     let output = output.unwrap_or_else(|| dir.path().join("study.json"));
     let args = cli::montecarlo::Args {
-        model,
+        source: cli::source::ModelSource { model: Some(model), mech: None },
+        initial: Vec::new(),
         samples,
         seed,
         vary,

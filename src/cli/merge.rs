@@ -99,7 +99,11 @@ pub fn merge(args: &Args) -> Result<montecarlo::Done, CliError> {
 fn study_args(merged: &Merged, args: &Args) -> montecarlo::Args {
     let s = &merged.study;
     montecarlo::Args {
-        model: s.model.clone(),
+        source: super::source::ModelSource {
+            model: s.mech.is_none().then(|| s.model.clone()),
+            mech: s.mech.as_ref().map(std::path::PathBuf::from),
+        },
+        initial: s.initial.clone(),
         samples: s.samples,
         seed: s.seed,
         vary: s.vary.clone(),

@@ -10,6 +10,7 @@ use std::fmt;
 use clap::{Parser, Subcommand};
 
 pub mod bench;
+pub mod build;
 pub mod eval;
 pub mod figures;
 pub mod fmu;
@@ -31,6 +32,7 @@ mod limits;
 mod output;
 mod plot;
 mod progress;
+pub mod source;
 mod summary;
 mod units;
 
@@ -64,6 +66,8 @@ pub enum Command {
     Generate(generate::Args),
     /// Export a model or a `.mech` declaration as an FMI 2.0 FMU (Co-Simulation and Model Exchange).
     Fmu(fmu::Args),
+    /// Compile a solver into a shared library with a C ABI and write its C header, for another program.
+    Build(build::Args),
     /// Monte-Carlo study: many runs with varied parameters and random roads, in SIMD lanes on every core.
     Montecarlo(montecarlo::Args),
     /// Merge the parts of a sharded Monte-Carlo study into the summary, CSV and plot of the whole study.
@@ -86,6 +90,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Eval(args) => eval::run(&args),
         Command::Generate(args) => generate::run(&args),
         Command::Fmu(args) => fmu::run(&args),
+        Command::Build(args) => build::run(&args),
         Command::Montecarlo(args) => montecarlo::run(&args),
         Command::Merge(args) => merge::run(&args),
         Command::Modes(args) => modes::run(&args),

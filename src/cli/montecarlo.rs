@@ -10,13 +10,14 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::ArgAction;
-use mechgen::registry::{self, ModelEntry, Study, StudyError};
+use mechgen::registry::{ModelEntry, Study, StudyError};
 use mechgen_runtime::batch::{
     BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, StudyRoads,
     Variation,
 };
 use mechgen_runtime::metrics::WK_MIN_SAMPLE_RATE;
 use mechgen_runtime::road::{self, Iso8608Class, Iso8608Options};
+use mechgen_runtime::{MAX_STEP_COORDINATES, ModelInfo};
 use plotters::style::RGBColor;
 use serde::Serialize;
 
@@ -71,9 +72,9 @@ or none; SIGINT and SIGTERM remove them (exit status 130 and 143).";
 #[derive(Debug, clap::Args)]
 #[command(after_help = HELP)]
 pub struct Args {
-    /// Model to study (see `mechgen models`).
-    #[arg(long, value_name = "NAME")]
-    pub model: String,
+    /// The model: `--model NAME` (see `mechgen models`) or `--mech FILE.mech`.
+    #[command(flatten)]
+    pub source: super::source::ModelSource,
     /// Number of samples (at most 1000000).
     #[arg(long, value_name = "N")]
     pub samples: usize,
@@ -101,6 +102,10 @@ pub struct Args {
     /// Metrics ignore the start of each run up to this time (s); the Wk filter runs from 0.
     #[arg(long, value_name = "S", default_value_t = 0.0, allow_negative_numbers = true)]
     pub warmup: f64,
+    /// Start state of every sample by name, coordinates and velocities (`<coordinate>_dot`), e.g.
+    /// --initial zs=0.01,zu_dot=-0.2 (repeatable); the others start at zero.
+    #[arg(long, value_name = "NAME=VALUE,...", allow_hyphen_values = true)]
+    pub initial: Vec<String>,
     /// Comma-separated metrics [default: all the model supports].
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     pub metrics: Vec<String>,
@@ -226,7 +231,7 @@ pub(super) struct Setup {
 impl Setup {
     /// Checks the study of `args` (everything but the outputs).
     pub(super) fn new(args: &Args) -> Result<Self, CliError> {
-        let entry = registry::entry(&args.model).map_err(CliError::input)?;
+        let entry = args.source.entry()?;
         let info = entry.info;
         let mut model = entry.instantiate();
         super::simulate::apply_params(model.as_mut(), &args.params)?;
@@ -245,6 +250,7 @@ impl Setup {
             return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {}", args.lanes)));
         }
         let (threads, threads_note) = limits::threads(args.threads);
+        let initial = super::simulate::initial_state(entry.info, &args.initial)?;
         let options = BatchOptions {
             samples: args.samples,
             t_end: args.t_end,
@@ -252,6 +258,7 @@ impl Setup {
             metrics_from: args.warmup,
             metrics,
             threads,
+            initial: initial_array(&initial)?,
             ..BatchOptions::default()
         };
         Ok(Self { entry, values, variations, roads, speed, options, threads_note })
@@ -261,6 +268,8 @@ impl Setup {
     pub(super) fn fingerprint(&self, args: &Args) -> Fingerprint {
         Fingerprint {
             model: self.entry.info.name.to_string(),
+            mech: args.source.mech.as_ref().map(|p| p.display().to_string()),
+            initial: args.initial.clone(),
             samples: args.samples,
             seed: args.seed,
             vary: args.vary.clone(),
@@ -336,7 +345,7 @@ pub(super) fn write_outputs<'o>(
         csv.write_with(|f| f.write_all(table.as_bytes()))?;
     }
     if let Some(p) = plot_out {
-        plot::save(&histograms(args, out), p)?;
+        plot::save(&histograms(args, setup.entry.name(), out), p)?;
     }
     Ok(summary)
 }
@@ -479,6 +488,32 @@ pub(super) fn parse_metrics(entry: &ModelEntry, names: &[String]) -> Result<Metr
     Ok(set)
 }
 
+/// The start state as the batch options hold it; a model with more coordinates than the batch
+/// engine supports is refused by the engine itself.
+fn initial_array(x0: &[f64]) -> Result<[f64; 2 * MAX_STEP_COORDINATES], CliError> {
+    let mut initial = [0.0; 2 * MAX_STEP_COORDINATES];
+    if x0.len() > initial.len() {
+        return Err(CliError::Input(format!(
+            "the model has {} coordinates; a study supports at most {MAX_STEP_COORDINATES}",
+            x0.len() / 2
+        )));
+    }
+    initial[..x0.len()].copy_from_slice(x0);
+    Ok(initial)
+}
+
+/// The start state of `--initial` (already checked when the study started).
+fn out_initial(args: &Args, info: &ModelInfo) -> Vec<f64> {
+    super::simulate::initial_state(info, &args.initial).unwrap_or_default()
+}
+
+/// The start state by name, the values that are not zero (empty for a start at rest).
+fn initial_by_name(info: &ModelInfo, x0: &[f64]) -> BTreeMap<String, f64> {
+    let names =
+        info.coordinates.iter().map(|c| c.to_string()).chain(info.coordinates.iter().map(|c| format!("{c}_dot")));
+    names.zip(x0).filter(|(_, v)| **v != 0.0).map(|(n, v)| (n, *v)).collect()
+}
+
 /// Everything the summary JSON holds.
 #[derive(Debug, Serialize)]
 pub(super) struct Summary {
@@ -495,6 +530,9 @@ pub(super) struct Summary {
     t_end: f64,
     dt: f64,
     warmup: f64,
+    /// The start state, coordinates and velocities that are not zero (absent for a start at rest).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    initial: BTreeMap<String, f64>,
     /// Threads asked for (0: all) and used.
     threads: usize,
     threads_used: usize,
@@ -587,6 +625,7 @@ fn summarize(
         t_end: args.t_end,
         dt: args.dt,
         warmup: args.warmup,
+        initial: initial_by_name(info, &out_initial(args, info)),
         threads: args.threads,
         threads_used: out.threads,
         lanes: out.lanes,
@@ -654,7 +693,7 @@ fn per_sample_csv(entry: &ModelEntry, base: &[f64], variations: &[Variation], se
 /// A histogram of every metric (angles in degrees): the outline of the bars, and the median dashed. A
 /// far tail ([`plot::robust_range`]) is left off the bins and counted in the panel's title; a metric
 /// that is the same for every sample, or that no sample has, is left out and noted under the title.
-fn histograms(args: &Args, out: &BatchOutput) -> Figure {
+fn histograms(args: &Args, model: &str, out: &BatchOutput) -> Figure {
     let mut panels = Vec::new();
     let mut notes = Vec::new();
     for (k, m) in out.metrics.iter().enumerate() {
@@ -717,7 +756,7 @@ fn histograms(args: &Args, out: &BatchOutput) -> Figure {
         4 => 2,
         _ => 3,
     };
-    let title = format!("{}: {} samples, road {}, seed {}", args.model, args.samples, args.road, args.seed);
+    let title = format!("{}: {} samples, road {}, seed {}", model, args.samples, args.road, args.seed);
     let mut figure = Figure::new(title, columns, (560, 380), panels);
     let shown = out.metrics.iter().map(|m| (m.unit(), units::plotted(m.unit()).1));
     figure.notes.extend(units::conversion_note(shown, "the summary and the CSV"));

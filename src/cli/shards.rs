@@ -85,6 +85,10 @@ impl FromStr for Shard {
 pub struct Fingerprint {
     /// Model name.
     pub model: String,
+    /// `--mech`, the declaration the model was built from (read again by the merge), if any.
+    pub mech: Option<String>,
+    /// `--initial` specs (empty: at rest).
+    pub initial: Vec<String>,
     /// Samples of the whole study.
     pub samples: usize,
     /// Study seed.
