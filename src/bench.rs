@@ -18,10 +18,11 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use mechgen_runtime::batch::{
-    self, BatchError, BatchOptions, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, StudyRoads, Variation,
+    self, BatchError, BatchOptions, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, SimdPath, StudyRoads,
+    Variation,
 };
 use mechgen_runtime::road::{self, BoxedRoad, Iso8608, Iso8608Class, Iso8608Options, Road};
-use mechgen_runtime::{MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo, Scalar};
+use mechgen_runtime::{Lanes4, Lanes8, MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo, Scalar};
 use wide::{f64x4, f64x8};
 
 use crate::registry::{Family, LANE_WIDTHS, Study, run_study};
@@ -125,6 +126,8 @@ pub struct BenchOptions {
     pub lanes: Option<usize>,
     /// Threads of the all-core batch (0: every core).
     pub threads: usize,
+    /// The instruction set of the batches and of the lane step (`None`: the widest the CPU has).
+    pub simd: Option<SimdPath>,
     /// A small version of every measurement (for tests: well under a second; the figures mean little).
     pub quick: bool,
 }
@@ -153,6 +156,8 @@ pub struct BenchReport {
     pub lanes: usize,
     /// Threads of the all-core batch.
     pub threads: usize,
+    /// The instruction set the batches and the lane step ran on.
+    pub simd: SimdPath,
     /// Sample-steps per second of the lane probe for each of [`LANE_WIDTHS`] (one thread, 64 samples
     /// of 2 s of the job), when the lanes were probed.
     pub probe: Option<[f64; 3]>,
@@ -206,7 +211,8 @@ pub(crate) fn min_ns_per_op(per_pass: usize, budget: Duration, min_passes: usize
 
 /// ns per RK4 step of one `S` (one sample per lane) over `steps` steps from rest, every lane on the
 /// same road: its values read from a table made before the clock starts when `given`, evaluated in the
-/// loop otherwise.
+/// loop otherwise. The loop runs in the copy compiled for `simd` (which the CPU must have), as a
+/// batch's time loop does.
 #[allow(clippy::too_many_arguments)]
 fn step_ns<S: Scalar, M: Model<S>>(
     model: &M,
@@ -216,32 +222,79 @@ fn step_ns<S: Scalar, M: Model<S>>(
     budget: Duration,
     road: &dyn Road,
     given: bool,
+    simd: SimdPath,
 ) -> f64 {
-    let n = M::INFO.coordinates.len();
     let table: Vec<(S, S)> = if given {
         (0..=2 * steps).map(|k| road.eval(k as f64 * 0.5 * dt)).map(|(z, dz)| (S::splat(z), S::splat(dz))).collect()
     } else {
         Vec::new()
     };
-    let zero = S::splat(0.0);
+    let pass = StepPass { model, m, steps, dt, road, table: if given { Some(&table[..]) } else { None } };
     min_ns_per_op(steps, budget, 3, || {
+        black_box(pass.run_on(simd));
+    })
+}
+
+/// One timed pass of [`step_ns`].
+struct StepPass<'a, S, M> {
+    model: &'a M,
+    m: usize,
+    steps: usize,
+    dt: f64,
+    road: &'a dyn Road,
+    table: Option<&'a [(S, S)]>,
+}
+
+impl<S: Scalar, M: Model<S>> StepPass<'_, S, M> {
+    /// [`run`](Self::run) in the copy compiled for `simd`.
+    #[allow(unsafe_code)]
+    fn run_on(&self, simd: SimdPath) -> bool {
+        match simd {
+            // SAFETY: the CPU has AVX2 (`SimdPath::is_available`, the guard).
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx2 if simd.is_available() => unsafe { self.run_avx2() },
+            // SAFETY: the CPU has AVX-512F (`SimdPath::is_available`, the guard).
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx512 if simd.is_available() => unsafe { self.run_avx512() },
+            // `bench_model` refuses a path the CPU lacks; the portable copy runs everywhere.
+            _ => self.run(),
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_avx2(&self) -> bool {
+        self.run()
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn run_avx512(&self) -> bool {
+        self.run()
+    }
+
+    /// The steps from rest; whether every status was OK.
+    #[inline(always)]
+    fn run(&self) -> bool {
+        let (m, steps, dt) = (self.m, self.steps, self.dt);
+        let n = M::INFO.coordinates.len();
+        let zero = S::splat(0.0);
         let mut q = [zero; MAX_STEP_COORDINATES];
         let mut qd = [zero; MAX_STEP_COORDINATES];
         let mut u = [[zero; MAX_INPUTS]; 3];
         let mut ud = [[zero; MAX_INPUTS]; 3];
-        let model = black_box(model);
-        let table = black_box(&table[..]);
+        let model = black_box(self.model);
+        let table = black_box(self.table);
         // Every input sees the road (the shipped models have one); the end inputs of a step are the
         // start inputs of the next, as in a batch.
         let set = |u: &mut [S], ud: &mut [S], (z, dz): (S, S)| {
             u[..m].fill(z);
             ud[..m].fill(dz);
         };
-        let at = |k: usize| {
-            if given {
-                table[k]
-            } else {
-                let (z, dz) = road.eval(k as f64 * 0.5 * dt);
+        let at = |k: usize| match table {
+            Some(table) => table[k],
+            None => {
+                let (z, dz) = self.road.eval(k as f64 * 0.5 * dt);
                 (S::splat(z), S::splat(dz))
             }
         };
@@ -262,17 +315,27 @@ fn step_ns<S: Scalar, M: Model<S>>(
             );
             ok &= status.is_ok();
         }
-        black_box((q, qd, ok));
-    })
+        black_box((q, qd));
+        ok
+    }
 }
 
 /// ns per fused RK4 step of one vector of `lanes` samples (inputs given), in the family's model at
-/// that width.
-fn lane_step_ns<F: Family>(lanes: usize, m: usize, steps: usize, dt: f64, budget: Duration, road: &dyn Road) -> f64 {
+/// that width and in the scalar type a batch on `simd` uses.
+fn lane_step_ns<F: Family>(
+    lanes: usize,
+    simd: SimdPath,
+    (m, steps, dt): (usize, usize, f64),
+    budget: Duration,
+    road: &dyn Road,
+) -> f64 {
+    let portable = simd == SimdPath::Portable;
     match lanes {
-        4 => step_ns(&F::At::<f64x4>::default(), m, steps, dt, budget, road, true),
-        8 => step_ns(&F::At::<f64x8>::default(), m, steps, dt, budget, road, true),
-        _ => step_ns(&F::At::<f64>::default(), m, steps, dt, budget, road, true),
+        4 if portable => step_ns(&F::At::<f64x4>::default(), m, steps, dt, budget, road, true, simd),
+        4 => step_ns(&F::At::<Lanes4>::default(), m, steps, dt, budget, road, true, simd),
+        8 if portable => step_ns(&F::At::<f64x8>::default(), m, steps, dt, budget, road, true, simd),
+        8 => step_ns(&F::At::<Lanes8>::default(), m, steps, dt, budget, road, true, simd),
+        _ => step_ns(&F::At::<f64>::default(), m, steps, dt, budget, road, true, simd),
     }
 }
 
@@ -307,8 +370,14 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
 
     // One scalar sample of the job: the fused step with the inputs given, then with the road.
     let steps = if quick { 1000 } else { 10_000 };
-    let rk4_step_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), true);
-    let rk4_step_road_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), false);
+    let portable = SimdPath::Portable;
+    let rk4_step_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), true, portable);
+    let rk4_step_road_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), false, portable);
+    let simd = options.simd.unwrap_or_else(SimdPath::best);
+    if !simd.is_available() {
+        let available = SimdPath::available().map(SimdPath::name).collect::<Vec<_>>().join(", ");
+        return Err(BatchError::SimdUnavailable { path: simd, available });
+    }
 
     let values: Vec<f64> = (0..info.parameters.len()).map(|i| Model::<f64>::param(&model, i)).collect();
     let vary = |sample: usize, v: &mut [f64]| Variation::apply(&job.variations, job.seed, sample, v);
@@ -319,6 +388,7 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
         metrics: job.metrics,
         threads: 1,
         chunk: 64,
+        simd: Some(simd),
         ..BatchOptions::default()
     };
     let run = |options: BatchOptions, lanes: usize| -> Result<(f64, usize), BatchError> {
@@ -344,7 +414,7 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
             (LANE_WIDTHS[best], Some(probe))
         }
     };
-    let rk4_step_lanes_ns = lane_step_ns::<F>(lanes, m, steps, job.dt, budget, job.road.as_ref());
+    let rk4_step_lanes_ns = lane_step_ns::<F>(lanes, simd, (m, steps, job.dt), budget, job.road.as_ref());
     let (batch_sample_steps_per_s_1t, _) = run(base, lanes)?;
     let (batch_sample_steps_per_s, threads) = run(BatchOptions { threads: options.threads, ..base }, lanes)?;
     Ok(BenchReport {
@@ -357,6 +427,7 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
         batch_sample_steps_per_s,
         lanes,
         threads,
+        simd,
         probe,
         job: (job.name.clone(), job.description.clone()),
         batch: (base.samples, base.steps()),

@@ -36,10 +36,10 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use mechgen_generated::{double_wishbone, mcpherson_exact, mcpherson_paper, mcpherson_variant};
-use mechgen_runtime::batch::{self, BatchError, BatchOptions, BatchOutput, StudyRoads};
+use mechgen_runtime::batch::{self, BatchError, BatchOptions, BatchOutput, SimdPath, StudyRoads};
 use mechgen_runtime::models::QuarterCar;
 use mechgen_runtime::road::Road;
-use mechgen_runtime::{Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory};
+use mechgen_runtime::{Lanes4, Lanes8, Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory};
 use wide::{f64x4, f64x8};
 
 use crate::bench::{BenchOptions, BenchReport, bench_model};
@@ -466,10 +466,17 @@ impl fmt::Debug for Study<'_> {
 }
 
 pub(crate) fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, BatchError> {
+    // The portable path computes in `wide`'s types, fixed to the build's SSE2 registers; the AVX
+    // paths in `Lanes`, which the compiler widens to the registers of the copy the batch runs.
+    let simd = study.options.simd.unwrap_or_else(SimdPath::best);
+    let study = &Study { options: BatchOptions { simd: Some(simd), ..study.options }, ..*study };
+    let portable = simd == SimdPath::Portable;
     match study.lanes {
         1 => run_study_in::<f64, F::At<f64>>(study),
-        4 => run_study_in::<f64x4, F::At<f64x4>>(study),
-        8 => run_study_in::<f64x8, F::At<f64x8>>(study),
+        4 if portable => run_study_in::<f64x4, F::At<f64x4>>(study),
+        4 => run_study_in::<Lanes4, F::At<Lanes4>>(study),
+        8 if portable => run_study_in::<f64x8, F::At<f64x8>>(study),
+        8 => run_study_in::<Lanes8, F::At<Lanes8>>(study),
         lanes => {
             Err(BatchError::InvalidOption { name: "lanes", value: lanes as f64, requirement: "must be 1, 4 or 8" })
         }

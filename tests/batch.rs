@@ -9,12 +9,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use mechgen::models::{mcpherson_exact, mcpherson_paper};
 use mechgen_runtime::batch::{
     self, BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, SampleRoads,
-    Variation,
+    SimdPath, Variation,
 };
 use mechgen_runtime::metrics::{MaxAbs, Rms, WkFilter};
 use mechgen_runtime::models::QuarterCar;
 use mechgen_runtime::road::{Iso8608Class, Iso8608Options, Road, Sine};
-use mechgen_runtime::{Method, Model, Scalar, SimOptions, Status, simulate};
+use mechgen_runtime::{Lanes4, Lanes8, Method, Model, Scalar, SimOptions, Status, simulate};
 use wide::{f64x4, f64x8};
 
 const SEED: u64 = 2026;
@@ -236,6 +236,64 @@ impl Complex for mechgen_runtime::models::Phasor {
     fn phasor_complex(&self) -> (f64, f64) {
         (self.amplitude * self.phase.cos(), self.amplitude * self.phase.sin())
     }
+}
+
+#[test]
+fn every_simd_path_gives_the_same_bits() {
+    // Each path this CPU has, forced, in both lane types (`wide`'s and `Lanes`, which the AVX copies
+    // widen to 256- and 512-bit registers), against the portable f64 run. Sample 4 of the paper study
+    // gets a tyre stiffness of -3.1e9 N/m, which makes its wheel diverge at sqrt(3.1e9 / 42.3) = 8600 /s
+    // and its state leave the model's domain within a few tenths of a second, so the per-lane diagnosis
+    // and the parking of its lane run on every path too.
+    let kt = mcpherson_paper::INFO.param_index("kt").unwrap();
+    let vary = variations::<mcpherson_paper::Params>();
+    let apply = |i: usize, v: &mut [f64]| {
+        Variation::apply(&vary, SEED, i, v);
+        if i == 4 {
+            v[kt] = -3.1e9;
+        }
+    };
+    let paper = |o: &BatchOptions, lanes: usize, plain: bool| -> BatchOutput {
+        let r = roads();
+        match (lanes, plain) {
+            (4, false) => batch::run(&mcpherson_paper::Params::<f64x4>::default(), &apply, &r, o, None),
+            (4, true) => batch::run(&mcpherson_paper::Params::<Lanes4>::default(), &apply, &r, o, None),
+            (8, false) => batch::run(&mcpherson_paper::Params::<f64x8>::default(), &apply, &r, o, None),
+            (8, true) => batch::run(&mcpherson_paper::Params::<Lanes8>::default(), &apply, &r, o, None),
+            _ => batch::run(&mcpherson_paper::Params::<f64>::default(), &apply, &r, o, None),
+        }
+        .unwrap()
+    };
+    let base = BatchOptions { simd: Some(SimdPath::Portable), chunk: 13, ..options(21, 0.6, MetricSet::ALL) };
+    let reference = paper(&base, 1, false);
+    let failed: Vec<_> = reference.failures().map(|f| (f.sample, f.parameter.is_none(), f.t > 0.0)).collect();
+    assert_eq!(failed, vec![(4, true, true)], "sample 4 fails in its run, not at its start");
+    let expected = bits(&reference);
+    let exact_vary = variations::<mcpherson_exact::Params>();
+    let exact_base = BatchOptions { simd: Some(SimdPath::Portable), ..options(11, 0.2, MetricSet::ALL) };
+    let exact_expected = bits(&study::<f64, mcpherson_exact::Params<f64>>(&exact_base, &exact_vary));
+    let mut ran = Vec::new();
+    for path in SimdPath::ALL {
+        let o = BatchOptions { simd: Some(path), ..base };
+        if !path.is_available() {
+            let e = batch::run(&mcpherson_paper::Params::<f64x4>::default(), &apply, &roads(), &o, None).unwrap_err();
+            assert!(matches!(e, BatchError::SimdUnavailable { path: p, .. } if p == path), "{e}");
+            continue;
+        }
+        ran.push(path);
+        for (lanes, plain) in [(1, false), (4, false), (4, true), (8, false), (8, true)] {
+            let out = paper(&o, lanes, plain);
+            assert_eq!((out.lanes, out.simd), (lanes, path));
+            assert_eq!(bits(&out), expected, "paper, {path}, {lanes} lanes (plain arrays: {plain})");
+        }
+        let o = BatchOptions { simd: Some(path), threads: 2, chunk: 3, ..exact_base };
+        assert_eq!(bits(&study::<Lanes4, mcpherson_exact::Params<Lanes4>>(&o, &exact_vary)), exact_expected);
+        assert_eq!(bits(&study::<Lanes8, mcpherson_exact::Params<Lanes8>>(&o, &exact_vary)), exact_expected);
+        assert_eq!(bits(&study::<f64x8, mcpherson_exact::Params<f64x8>>(&o, &exact_vary)), exact_expected);
+    }
+    // Which paths this machine checked (visible with --nocapture).
+    println!("SIMD paths checked: {ran:?}");
+    assert_eq!(ran[0], SimdPath::Portable);
 }
 
 #[test]

@@ -44,6 +44,8 @@ mod model;
 pub mod models;
 pub mod road;
 mod scalar;
+#[cfg(feature = "std")]
+mod scalar_lanes;
 mod scalar_wide;
 #[cfg(feature = "std")]
 mod simulate;
@@ -53,6 +55,8 @@ pub mod testing;
 pub use integrate::IntegrateError;
 pub use model::{MAX_STEP_COORDINATES, Model, ModelInfo, ParamInfo, ParamOutOfRange, ParamRange, Status};
 pub use scalar::Scalar;
+#[cfg(feature = "std")]
+pub use scalar_lanes::{Lanes, Lanes4, Lanes8};
 #[cfg(feature = "std")]
 pub use simulate::{Method, SimError, SimOptions, Trajectory, simulate};
 pub use system::{MAX_INPUTS, ModelSystem, SystemError};

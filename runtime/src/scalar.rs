@@ -81,9 +81,16 @@ impl Scalar for f64 {
     fn lane(self, _index: usize) -> f64 {
         self
     }
+    /// The correctly rounded square root. With `std` it is `f64::sqrt` (`llvm.sqrt`, a `sqrtsd`
+    /// or `vsqrtsd` in the encoding of the code around it); `libm::sqrt` (without `std`, the same
+    /// value) is an inline-assembly legacy-SSE `sqrtsd`, which in code compiled for AVX meets the
+    /// dirty upper halves of the vector registers and pays a transition penalty on every call.
     #[inline(always)]
     fn sqrt(self) -> Self {
-        libm::sqrt(self)
+        #[cfg(feature = "std")]
+        return f64::sqrt(self);
+        #[cfg(not(feature = "std"))]
+        return libm::sqrt(self);
     }
     #[inline(always)]
     fn recip(self) -> Self {

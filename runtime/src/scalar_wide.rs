@@ -125,7 +125,7 @@ impl_scalar_wide!(f64x4, 4);
 impl_scalar_wide!(f64x8, 8);
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Arguments that cover signs, zero, tiny and large magnitudes and the special values.
@@ -191,7 +191,8 @@ mod tests {
         }
     }
 
-    fn check_all<T: Scalar>(make: impl Fn(&[f64]) -> T + Copy) {
+    /// Checks every operation of `T` against `f64` lane by lane (used by the other lane types too).
+    pub(crate) fn check_all<T: Scalar>(make: impl Fn(&[f64]) -> T + Copy) {
         check_unary("sqrt", make, T::sqrt, f64::sqrt);
         check_unary("recip", make, T::recip, <f64 as Scalar>::recip);
         check_unary("sin", make, T::sin, <f64 as Scalar>::sin);

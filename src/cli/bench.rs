@@ -11,7 +11,7 @@ use mechgen::runtime::road::{self, Iso8608};
 use super::CliError;
 use super::format::short;
 use super::limits::{MAX_SAMPLES, MAX_STEPS, MAX_WORK};
-use super::montecarlo::{parse_metrics, study_roads};
+use super::montecarlo::{parse_metrics, parse_simd, study_roads};
 
 /// Arguments of `mechgen bench`.
 #[derive(Debug, clap::Args)]
@@ -45,8 +45,12 @@ pub struct Args {
     /// Threads of the all-core batch (default: every core).
     #[arg(long, value_name = "T", default_value_t = 0)]
     pub threads: usize,
+    /// Instruction set of the batches and the lane step: auto (the widest this CPU has), portable,
+    /// avx2 or avx512.
+    #[arg(long, value_name = "PATH", default_value = "auto")]
+    pub simd: String,
     /// Print one JSON object (rhs_ns, rhs_bare_ns, rk4_step_ns, rk4_step_road_ns, rk4_step_lanes_ns,
-    /// engine_overhead, batch_sample_steps_per_s_1t, batch_sample_steps_per_s, lanes, threads, job).
+    /// engine_overhead, batch_sample_steps_per_s_1t, batch_sample_steps_per_s, lanes, threads, simd, job).
     #[arg(long)]
     pub json: bool,
     /// Tiny workloads (for tests; the figures mean little).
@@ -57,7 +61,9 @@ pub struct Args {
 /// Runs `mechgen bench`.
 pub fn run(args: &Args) -> Result<(), CliError> {
     let entry = registry::entry(&args.model).map_err(CliError::input)?;
-    let options = BenchOptions { job: job(&entry, args)?, lanes: args.lanes, threads: args.threads, quick: args.quick };
+    let simd = parse_simd(&args.simd)?;
+    let options =
+        BenchOptions { job: job(&entry, args)?, lanes: args.lanes, threads: args.threads, simd, quick: args.quick };
     if let Some(l) = args.lanes.filter(|l| !LANE_WIDTHS.contains(l)) {
         return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {l}")));
     }
@@ -143,6 +149,7 @@ fn json(r: &BenchReport) -> String {
         "batch_sample_steps_per_s": r.batch_sample_steps_per_s,
         "lanes": r.lanes,
         "threads": r.threads,
+        "simd": r.simd.name(),
         "job": {"name": r.job.0, "description": r.job.1, "samples": r.batch.0, "steps_per_sample": r.batch.1},
     })
     .to_string()
@@ -191,6 +198,7 @@ fn table(name: &str, r: &BenchReport) -> String {
             "batch time per sample-step / fused step time per sample at the same lanes - 1 (1 thread)".to_string(),
         ),
         ("lanes", String::new(), probe),
+        ("simd", r.simd.name().to_string(), "instruction set of the batches and of the lane step".to_string()),
         ("job", r.job.0.clone(), r.job.1.clone()),
     ];
     let width = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);

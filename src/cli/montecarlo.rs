@@ -11,8 +11,8 @@ use std::time::Instant;
 use clap::ArgAction;
 use mechgen::registry::{self, ModelEntry, Study, StudyError};
 use mechgen_runtime::batch::{
-    BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, StudyRoads,
-    Variation,
+    BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, SimdPath,
+    StudyRoads, UnknownSimdPath, Variation,
 };
 use mechgen_runtime::metrics::WK_MIN_SAMPLE_RATE;
 use mechgen_runtime::road::{self, Iso8608Class, Iso8608Options};
@@ -108,6 +108,10 @@ pub struct Args {
     /// Lanes per SIMD vector: 1, 4 or 8 (the results are the same; only the speed differs).
     #[arg(long, value_name = "L", default_value_t = DEFAULT_LANES)]
     pub lanes: usize,
+    /// Instruction set of the batch loop: auto (the widest this CPU has), portable, avx2 or avx512
+    /// (the results are the same; only the speed differs).
+    #[arg(long, value_name = "PATH", default_value = "auto")]
+    pub simd: String,
     /// Where to write the summary (JSON).
     #[arg(short, long, value_name = "SUMMARY.json")]
     pub output: PathBuf,
@@ -117,6 +121,22 @@ pub struct Args {
     /// Also plot histograms of the metrics (.png or .svg).
     #[arg(long, value_name = "HIST.png")]
     pub plot: Option<PathBuf>,
+}
+
+/// `--simd`: `auto` (`None`, the widest path the CPU has) or a path this CPU can run.
+pub(crate) fn parse_simd(name: &str) -> Result<Option<SimdPath>, CliError> {
+    if name == "auto" {
+        return Ok(None);
+    }
+    let path: SimdPath = name.parse().map_err(|e: UnknownSimdPath| CliError::Input(format!("--simd: {e}")))?;
+    if !path.is_available() {
+        let available: Vec<&str> = SimdPath::available().map(SimdPath::name).collect();
+        return Err(CliError::Input(format!(
+            "--simd {path}: this CPU cannot run it (it can run: auto, {})",
+            available.join(", ")
+        )));
+    }
+    Ok(Some(path))
 }
 
 /// Runs `mechgen montecarlo`.
@@ -139,6 +159,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     if ![1, 4, 8].contains(&args.lanes) {
         return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {}", args.lanes)));
     }
+    let simd = parse_simd(&args.simd)?;
     let (threads, threads_note) = limits::threads(args.threads);
     let options = BatchOptions {
         samples: args.samples,
@@ -147,6 +168,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         metrics_from: args.warmup,
         metrics,
         threads,
+        simd,
         ..BatchOptions::default()
     };
 
@@ -198,7 +220,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
 
     let failures = out.failure_count();
     super::say(&format!(
-        "{}: {} samples x {} steps in {:.3} s ({} samples/s, {} sample-steps/s; {} lanes, {} threads), \
+        "{}: {} samples x {} steps in {:.3} s ({} samples/s, {} sample-steps/s; {} lanes, {} threads, {}), \
          {} failed; wrote {}",
         info.name,
         args.samples,
@@ -208,6 +230,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         short(summary.throughput.sample_steps_per_s),
         out.lanes,
         out.threads,
+        out.simd,
         failures,
         written.join(", ")
     ));

@@ -11,6 +11,7 @@ use super::options::{BatchError, BatchOptions, MAX_LANES, MAX_STEPS};
 use super::output::{BatchOutput, SampleFailure, SampleResult};
 use super::plan::Plan;
 use super::roads::SampleRoads;
+use super::simd::SimdPath;
 use crate::metrics::{MaxAbs, Rms, WkFilter};
 use crate::model::{MAX_STEP_COORDINATES, Model, ParamOutOfRange, Status};
 use crate::road::Road;
@@ -39,12 +40,17 @@ where
     P: Fn(usize, &mut [f64]) + Sync + ?Sized,
     R: SampleRoads + ?Sized,
 {
+    let simd = options.simd.unwrap_or_else(SimdPath::best);
+    if !simd.is_available() {
+        let available = SimdPath::available().map(SimdPath::name).collect::<Vec<_>>().join(", ");
+        return Err(BatchError::SimdUnavailable { path: simd, available });
+    }
     let job = Job::new(model, params, roads, options)?;
     let mut samples = vec![Ok(SampleMetrics::NONE); options.samples];
     let done = AtomicUsize::new(0);
     let chunk = options.chunk;
     let work = |(c, out): (usize, &mut [SampleResult])| {
-        let result = job.chunk(c * chunk, out);
+        let result = job.chunk_on(simd, c * chunk, out);
         let finished = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
         if let Some(report) = progress {
             report(finished);
@@ -61,7 +67,7 @@ where
     };
     // The first error in chunk order, whatever order the threads met them in.
     outcome.into_iter().collect::<Result<(), BatchError>>()?;
-    Ok(BatchOutput { metrics: options.metrics, samples, steps: options.steps(), lanes: S::LANES, threads })
+    Ok(BatchOutput { metrics: options.metrics, samples, steps: options.steps(), lanes: S::LANES, threads, simd })
 }
 
 /// The thread pool of `threads` threads (0: one per core), built on first use and kept for the
@@ -189,7 +195,42 @@ where
         })
     }
 
-    /// Runs samples `first..first + out.len()`, writing their results to `out`.
+    /// [`chunk`](Self::chunk) in the copy compiled for `path`, which the caller has checked the CPU
+    /// can run ([`SimdPath::is_available`]).
+    #[allow(unsafe_code)]
+    fn chunk_on(&self, path: SimdPath, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
+        debug_assert!(path.is_available());
+        match path {
+            SimdPath::Portable => self.chunk(first, out),
+            // SAFETY: `run` refuses a path that `SimdPath::is_available` denies, and that is
+            // `is_x86_feature_detected!` of the features these copies are compiled for.
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx2 => unsafe { self.chunk_avx2(first, out) },
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx512 => unsafe { self.chunk_avx512(first, out) },
+            #[cfg(not(target_arch = "x86_64"))]
+            SimdPath::Avx2 | SimdPath::Avx512 => self.chunk(first, out),
+        }
+    }
+
+    /// [`chunk`](Self::chunk) compiled for AVX2: the time loop and the model's step are inlined here.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn chunk_avx2(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
+        self.chunk(first, out)
+    }
+
+    /// [`chunk`](Self::chunk) compiled for AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn chunk_avx512(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
+        self.chunk(first, out)
+    }
+
+    /// Runs samples `first..first + out.len()`, writing their results to `out`. Always inlined, so
+    /// that each of the `chunk_*` copies compiles the whole time loop for its instruction set.
+    #[inline(always)]
     fn chunk(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
         let info = M::INFO;
         let (lanes, np, n, m) = (S::LANES, info.parameters.len(), info.coordinates.len(), info.inputs.len());
@@ -248,6 +289,7 @@ where
     }
 
     /// Runs one vector of `real` samples (the other lanes are padding) from sample `base` on.
+    #[inline(always)]
     fn vector(
         &self,
         model: &mut M,
@@ -275,7 +317,9 @@ where
             v.road_of[lane] = lane;
             v.failed[lane] = false;
         }
-        gather(roads, &v.road_of, m, 0.0, &mut v.inputs, 2);
+        // Roads shared by every sample are evaluated once for all lanes.
+        let shared = self.roads.shared();
+        gather(roads, &v.road_of, shared, m, 0.0, &mut v.inputs, 2);
 
         // The initial state: its accelerations and outputs give the reference values.
         let status = self.evaluate(model, 0.0, &v.q[..n], &v.qd[..n], &v.inputs, &mut v.qdd[..n], &mut scratch.outputs);
@@ -300,18 +344,24 @@ where
             camber: Rms::new(),
         };
         let mut wk = self.wk;
+        let (mut q0, mut qd0, mut qdd0) = (v.q, v.qd, v.qdd);
         for k in 0..self.steps {
             let t = k as f64 * self.dt;
             let last = k + 1 == self.steps;
             let t1 = if last { self.t_end } else { (k + 1) as f64 * self.dt };
             let h = if last { t1 - t } else { self.dt };
             // The previous step's end inputs are this step's start inputs.
-            v.inputs.u[0] = v.inputs.u[2];
-            v.inputs.ud[0] = v.inputs.ud[2];
-            gather(roads, &v.road_of, m, t + 0.5 * h, &mut v.inputs, 1);
-            gather(roads, &v.road_of, m, t1, &mut v.inputs, 2);
-            // The accelerations at the accepted state are the next step's first stage.
-            let (q0, qd0, qdd0) = (v.q, v.qd, v.qdd);
+            // Only the model's entries are copied: the arrays are sized for the largest model.
+            let Inputs { u: [u0, _, u1], ud: [ud0, _, ud1] } = &mut v.inputs;
+            u0[..m].copy_from_slice(&u1[..m]);
+            ud0[..m].copy_from_slice(&ud1[..m]);
+            gather(roads, &v.road_of, shared, m, t + 0.5 * h, &mut v.inputs, 1);
+            gather(roads, &v.road_of, shared, m, t1, &mut v.inputs, 2);
+            // The accepted state, kept for a per-lane re-run should the step fail. The accelerations
+            // at the accepted state are the next step's first stage.
+            q0[..n].copy_from_slice(&v.q[..n]);
+            qd0[..n].copy_from_slice(&v.qd[..n]);
+            qdd0[..n].copy_from_slice(&v.qdd[..n]);
             let status = self.advance(
                 model,
                 t,
@@ -590,16 +640,26 @@ impl<S: Scalar> VectorState<S> {
     }
 }
 
-/// Evaluates every lane's roads at `t` into slot `slot` of `inputs`.
+/// Evaluates every lane's roads at `t` into slot `slot` of `inputs`; once for all lanes when every
+/// sample has the same roads (`shared`).
 #[inline(always)]
 fn gather<S: Scalar, R: Road>(
     roads: &[R],
     road_of: &[usize; MAX_LANES],
+    shared: bool,
     m: usize,
     t: f64,
     inputs: &mut Inputs<S>,
     slot: usize,
 ) {
+    if shared {
+        for (input, road) in roads.iter().take(m).enumerate() {
+            let (z, dz) = road.eval(t);
+            inputs.u[slot][input] = S::splat(z);
+            inputs.ud[slot][input] = S::splat(dz);
+        }
+        return;
+    }
     for input in 0..m {
         let mut z = [0.0; MAX_LANES];
         let mut dz = [0.0; MAX_LANES];

@@ -88,6 +88,7 @@ mod output;
 mod plan;
 mod roads;
 mod sampling;
+mod simd;
 
 pub use engine::run;
 pub use metric::{Metric, MetricSet, SampleMetrics};
@@ -95,3 +96,4 @@ pub use options::{BatchError, BatchOptions, DEFAULT_CHUNK, MAX_LANES};
 pub use output::{BatchOutput, SampleFailure, SampleResult};
 pub use roads::{Iso8608Roads, SameRoad, SampleRoads, Shifted, StudyRoad, StudyRoads};
 pub use sampling::{Distribution, ROAD_STREAM, SampleRng, Variation, sample_seed};
+pub use simd::{SimdPath, UnknownSimdPath};

@@ -1,6 +1,7 @@
 //! What a batch is asked to do, its limits, and why it can refuse to run.
 
 use super::metric::{Metric, MetricSet};
+use super::simd::SimdPath;
 use crate::metrics::MetricsError;
 use crate::model::MAX_STEP_COORDINATES;
 use crate::road::InvalidRoad;
@@ -33,6 +34,9 @@ pub struct BatchOptions {
     /// Samples per work item (the unit of the fixed work split; a multiple of 8 keeps every SIMD
     /// vector full).
     pub chunk: usize,
+    /// The instruction set of the time loop ([`SimdPath`]); `None` takes the widest the CPU has. The
+    /// results are the same on every path.
+    pub simd: Option<SimdPath>,
 }
 
 impl Default for BatchOptions {
@@ -45,6 +49,7 @@ impl Default for BatchOptions {
             metrics: MetricSet::EMPTY,
             threads: 0,
             chunk: DEFAULT_CHUNK,
+            simd: None,
         }
     }
 }
@@ -109,6 +114,14 @@ pub enum BatchError {
     TooManyLanes {
         /// Lanes of the scalar.
         lanes: usize,
+    },
+    /// The SIMD path asked for is not one this CPU can run.
+    #[error("this CPU cannot run the {path} SIMD path (it can run: {available})")]
+    SimdUnavailable {
+        /// The path asked for.
+        path: SimdPath,
+        /// The paths the CPU can run, comma-separated.
+        available: String,
     },
     /// The thread pool could not be built.
     #[error("cannot start the thread pool: {0}")]

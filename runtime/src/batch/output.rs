@@ -3,6 +3,7 @@
 use core::fmt;
 
 use super::metric::{Metric, MetricSet, SampleMetrics};
+use super::simd::SimdPath;
 use crate::metrics::Stats;
 use crate::model::{ParamOutOfRange, Status};
 
@@ -76,6 +77,8 @@ pub struct BatchOutput {
     pub lanes: usize,
     /// Threads it ran on.
     pub threads: usize,
+    /// The instruction set its time loop ran on.
+    pub simd: SimdPath,
 }
 
 impl BatchOutput {

@@ -13,6 +13,12 @@ pub trait SampleRoads: Sync {
 
     /// The road driving input `input` of sample `sample`.
     fn road(&self, sample: usize, input: usize) -> Result<Self::Road<'_>, InvalidRoad>;
+
+    /// True when every sample has the same roads (input by input), so that a batch may evaluate
+    /// them once for all its lanes. The default, false, is always correct.
+    fn shared(&self) -> bool {
+        false
+    }
 }
 
 /// A fresh ISO 8608 realisation for every sample and input: `options` with the seed
@@ -94,6 +100,10 @@ impl<R: Road + Sync> SampleRoads for SameRoad<R> {
     fn road(&self, _sample: usize, _input: usize) -> Result<&R, InvalidRoad> {
         Ok(&self.0)
     }
+
+    fn shared(&self) -> bool {
+        true
+    }
 }
 
 /// The roads of a study chosen at run time: random ISO 8608 per sample, or one road for all.
@@ -139,5 +149,9 @@ impl SampleRoads for StudyRoads {
             Self::Iso8608(r) => r.road(sample, input).map(StudyRoad::Iso8608),
             Self::Same(r) => r.road(sample, input).map(StudyRoad::Same),
         }
+    }
+
+    fn shared(&self) -> bool {
+        matches!(self, Self::Same(_))
     }
 }
