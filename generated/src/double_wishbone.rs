@@ -435,7 +435,7 @@ pub mod double_wishbone {
         pub ud: [S; 1],
     }
     /// The pose: fitted polynomial of degree 10 then 1 Newton step(s), certified at generation time over zu - zs in [-0.12, 0.12] (2049 points) to 7.0e-15 relative to each entry's range. The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
-    #[inline(always)]
+    #[inline]
     pub fn solve_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         q: &[S; 2],
@@ -921,7 +921,7 @@ pub mod double_wishbone {
     /// Accelerations at a given pose, with a status: `SINGULAR` when the pose does not satisfy
     /// the constraints or is singular, or a mass-matrix pivot is not positive; `NON_FINITE` when
     /// a result is not finite.
-    #[inline(always)]
+    #[inline]
     pub fn rhs_at_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -1277,7 +1277,7 @@ pub mod double_wishbone {
         (qdd, status)
     }
     /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved from the Taylor start.
-    #[inline(always)]
+    #[inline]
     pub fn rhs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -1290,7 +1290,7 @@ pub mod double_wishbone {
         rhs_at_pose(p, t, q, qd, u, ud, &pose)
     }
     /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
-    #[inline(always)]
+    #[inline]
     fn pose_for_rhs<S: ::mechgen_runtime::Scalar>(p: &Params<S>, q: &[S; 2]) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
@@ -2815,7 +2815,7 @@ pub mod double_wishbone {
     /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `SINGULAR` when the
     /// pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
     /// state is outside the declared domain.
-    #[inline(always)]
+    #[inline]
     pub fn outputs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -2828,7 +2828,7 @@ pub mod double_wishbone {
         outputs_at_pose(p, t, q, qd, u, ud, &pose)
     }
     /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
-    #[inline(always)]
+    #[inline]
     pub fn outputs_at_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -3185,7 +3185,7 @@ pub mod double_wishbone {
     }
     /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
     /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
-    #[inline(always)]
+    #[inline]
     pub fn step_rk4<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -3201,7 +3201,7 @@ pub mod double_wishbone {
     /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
     /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
     /// result, one `rhs` cheaper; the status is the union of the three stages computed.
-    #[inline(always)]
+    #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn step_rk4_from<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -3240,7 +3240,6 @@ pub mod double_wishbone {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
-        #[inline(always)]
         fn accelerations(
             &self,
             t: S,
@@ -3264,7 +3263,6 @@ pub mod double_wishbone {
             status
         }
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4(
             &self,
             t: S,
@@ -3294,7 +3292,6 @@ pub mod double_wishbone {
             status
         }
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4_from(
             &self,
             t: S,
@@ -3328,7 +3325,6 @@ pub mod double_wishbone {
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
-        #[inline(always)]
         fn outputs(
             &self,
             t: S,
@@ -3353,7 +3349,6 @@ pub mod double_wishbone {
         }
         /// One pose solve for both (slices shorter than the model's dimensions give
         /// `NON_FINITE`).
-        #[inline(always)]
         fn accelerations_and_outputs(
             &self,
             t: S,

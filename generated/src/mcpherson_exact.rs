@@ -463,7 +463,7 @@ pub mod mcpherson_exact {
         pub ud: [S; 1],
     }
     /// The pose: fitted polynomial of degree 12 then 2 Newton step(s), certified at generation time over zu - zs in [-0.2, 0.2] (2049 points) to 1.4e-15 relative to each entry's range. The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
-    #[inline(always)]
+    #[inline]
     pub fn solve_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         q: &[S; 2],
@@ -1151,7 +1151,7 @@ pub mod mcpherson_exact {
     /// Accelerations at a given pose, with a status: `SINGULAR` when the pose does not satisfy
     /// the constraints or is singular, or a mass-matrix pivot is not positive; `NON_FINITE` when
     /// a result is not finite.
-    #[inline(always)]
+    #[inline]
     pub fn rhs_at_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -1514,7 +1514,7 @@ pub mod mcpherson_exact {
         (qdd, status)
     }
     /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved from the Taylor start.
-    #[inline(always)]
+    #[inline]
     pub fn rhs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -1527,7 +1527,7 @@ pub mod mcpherson_exact {
         rhs_at_pose(p, t, q, qd, u, ud, &pose)
     }
     /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
-    #[inline(always)]
+    #[inline]
     fn pose_for_rhs<S: ::mechgen_runtime::Scalar>(p: &Params<S>, q: &[S; 2]) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
@@ -3250,7 +3250,7 @@ pub mod mcpherson_exact {
     /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `SINGULAR` when the
     /// pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
     /// state is outside the declared domain.
-    #[inline(always)]
+    #[inline]
     pub fn outputs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -3263,7 +3263,7 @@ pub mod mcpherson_exact {
         outputs_at_pose(p, t, q, qd, u, ud, &pose)
     }
     /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
-    #[inline(always)]
+    #[inline]
     pub fn outputs_at_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -3681,7 +3681,7 @@ pub mod mcpherson_exact {
     }
     /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
     /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
-    #[inline(always)]
+    #[inline]
     pub fn step_rk4<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -3697,7 +3697,7 @@ pub mod mcpherson_exact {
     /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
     /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
     /// result, one `rhs` cheaper; the status is the union of the three stages computed.
-    #[inline(always)]
+    #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn step_rk4_from<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -3736,7 +3736,6 @@ pub mod mcpherson_exact {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
-        #[inline(always)]
         fn accelerations(
             &self,
             t: S,
@@ -3760,7 +3759,6 @@ pub mod mcpherson_exact {
             status
         }
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4(
             &self,
             t: S,
@@ -3790,7 +3788,6 @@ pub mod mcpherson_exact {
             status
         }
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4_from(
             &self,
             t: S,
@@ -3824,7 +3821,6 @@ pub mod mcpherson_exact {
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
-        #[inline(always)]
         fn outputs(
             &self,
             t: S,
@@ -3849,7 +3845,6 @@ pub mod mcpherson_exact {
         }
         /// One pose solve for both (slices shorter than the model's dimensions give
         /// `NON_FINITE`).
-        #[inline(always)]
         fn accelerations_and_outputs(
             &self,
             t: S,

@@ -461,7 +461,7 @@ pub mod mcpherson_paper {
     }
     /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)` and a status: `SINGULAR` when a pivot of the
     /// mass matrix is not positive, `NON_FINITE` when a result is not finite.
-    #[inline(always)]
+    #[inline]
     pub fn rhs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -669,7 +669,7 @@ pub mod mcpherson_paper {
     }
     /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `NON_FINITE` when a
     /// value is not finite, `OUT_OF_DOMAIN` when the state is outside the declared domain.
-    #[inline(always)]
+    #[inline]
     pub fn outputs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -751,7 +751,7 @@ pub mod mcpherson_paper {
     }
     /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
     /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
-    #[inline(always)]
+    #[inline]
     pub fn step_rk4<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -767,7 +767,7 @@ pub mod mcpherson_paper {
     /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
     /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
     /// result, one `rhs` cheaper; the status is the union of the three stages computed.
-    #[inline(always)]
+    #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn step_rk4_from<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -806,7 +806,6 @@ pub mod mcpherson_paper {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
-        #[inline(always)]
         fn accelerations(
             &self,
             t: S,
@@ -830,7 +829,6 @@ pub mod mcpherson_paper {
             status
         }
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4(
             &self,
             t: S,
@@ -860,7 +858,6 @@ pub mod mcpherson_paper {
             status
         }
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4_from(
             &self,
             t: S,
@@ -894,7 +891,6 @@ pub mod mcpherson_paper {
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
-        #[inline(always)]
         fn outputs(
             &self,
             t: S,

@@ -451,7 +451,7 @@ pub mod mcpherson_variant {
         pub ud: [S; 1],
     }
     /// The pose: fitted polynomial of degree 20 then 1 Newton step(s), certified at generation time over zu - zs in [-0.2, 0.2] (2049 points) to 2.4e-15 relative to each entry's range. The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
-    #[inline(always)]
+    #[inline]
     pub fn solve_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         q: &[S; 2],
@@ -1060,7 +1060,7 @@ pub mod mcpherson_variant {
     /// Accelerations at a given pose, with a status: `SINGULAR` when the pose does not satisfy
     /// the constraints or is singular, or a mass-matrix pivot is not positive; `NON_FINITE` when
     /// a result is not finite.
-    #[inline(always)]
+    #[inline]
     pub fn rhs_at_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -1425,7 +1425,7 @@ pub mod mcpherson_variant {
         (qdd, status)
     }
     /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved from the Taylor start.
-    #[inline(always)]
+    #[inline]
     pub fn rhs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -1438,7 +1438,7 @@ pub mod mcpherson_variant {
         rhs_at_pose(p, t, q, qd, u, ud, &pose)
     }
     /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
-    #[inline(always)]
+    #[inline]
     fn pose_for_rhs<S: ::mechgen_runtime::Scalar>(p: &Params<S>, q: &[S; 2]) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
@@ -3083,7 +3083,7 @@ pub mod mcpherson_variant {
     /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `SINGULAR` when the
     /// pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
     /// state is outside the declared domain.
-    #[inline(always)]
+    #[inline]
     pub fn outputs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -3096,7 +3096,7 @@ pub mod mcpherson_variant {
         outputs_at_pose(p, t, q, qd, u, ud, &pose)
     }
     /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
-    #[inline(always)]
+    #[inline]
     pub fn outputs_at_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -3472,7 +3472,7 @@ pub mod mcpherson_variant {
     }
     /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
     /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
-    #[inline(always)]
+    #[inline]
     pub fn step_rk4<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -3488,7 +3488,7 @@ pub mod mcpherson_variant {
     /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
     /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
     /// result, one `rhs` cheaper; the status is the union of the three stages computed.
-    #[inline(always)]
+    #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn step_rk4_from<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -3527,7 +3527,6 @@ pub mod mcpherson_variant {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
-        #[inline(always)]
         fn accelerations(
             &self,
             t: S,
@@ -3551,7 +3550,6 @@ pub mod mcpherson_variant {
             status
         }
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4(
             &self,
             t: S,
@@ -3581,7 +3579,6 @@ pub mod mcpherson_variant {
             status
         }
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4_from(
             &self,
             t: S,
@@ -3615,7 +3612,6 @@ pub mod mcpherson_variant {
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
-        #[inline(always)]
         fn outputs(
             &self,
             t: S,
@@ -3640,7 +3636,6 @@ pub mod mcpherson_variant {
         }
         /// One pose solve for both (slices shorter than the model's dimensions give
         /// `NON_FINITE`).
-        #[inline(always)]
         fn accelerations_and_outputs(
             &self,
             t: S,

@@ -28,7 +28,7 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
             quote! {
                 /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)` and a status: `SINGULAR` when a pivot of the
                 /// mass matrix is not positive, `NON_FINITE` when a result is not finite.
-                #[inline(always)]
+                #[inline]
                 pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
                     #rhs_core
                 }
@@ -58,7 +58,7 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
         None => quote! {
             /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `NON_FINITE` when a
             /// value is not finite, `OUT_OF_DOMAIN` when the state is outside the declared domain.
-            #[inline(always)]
+            #[inline]
             pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
                 #out_core
             }
@@ -71,14 +71,14 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
                 /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `SINGULAR` when the
                 /// pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
                 /// state is outside the declared domain.
-                #[inline(always)]
+                #[inline]
                 pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
                     let pose = solve_pose(p, q);
                     outputs_at_pose(p, t, q, qd, u, ud, &pose)
                 }
 
                 /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
-                #[inline(always)]
+                #[inline]
                 pub fn outputs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #nout_l], #rt::Status) {
                     #out_core
                 }
@@ -251,7 +251,7 @@ fn pose_functions(
     );
     Ok(quote! {
         #[doc = #cold_doc]
-        #[inline(always)]
+        #[inline]
         pub fn solve_pose<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
             #cold_body
             [#(#cold_outs),*]
@@ -267,20 +267,20 @@ fn pose_functions(
         /// Accelerations at a given pose, with a status: `SINGULAR` when the pose does not satisfy
         /// the constraints or is singular, or a mass-matrix pivot is not positive; `NON_FINITE` when
         /// a result is not finite.
-        #[inline(always)]
+        #[inline]
         pub fn rhs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #n_l], #rt::Status) {
             #rhs_core
         }
 
         /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved from the Taylor start.
-        #[inline(always)]
+        #[inline]
         pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
             let pose = pose_for_rhs(p, q);
             rhs_at_pose(p, t, q, qd, u, ud, &pose)
         }
 
         /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
-        #[inline(always)]
+        #[inline]
         fn pose_for_rhs<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
             #cold_rhs_body
             [#(#pose_rhs_vals),*]
@@ -298,17 +298,14 @@ fn pose_functions(
     })
 }
 
-/// The fused RK4 step and its variant with the first stage given. These, the right-hand sides and the
-/// outputs they call are `#[inline(always)]`: a batch compiles its time loop in copies for AVX2 and
-/// AVX-512 (`#[target_feature]`), and only what is inlined into a copy is compiled for its
-/// instruction set; a right-hand side left out of line would run the baseline's SSE2 code.
+/// The fused RK4 step and its variant with the first stage given.
 fn step_functions(cx: &Ctx<'_>) -> TokenStream {
     let (rt, s) = (cx.rt, cx.s);
     let n_l = &cx.n_l;
     quote! {
         /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
         /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
-        #[inline(always)]
+        #[inline]
         pub fn step_rk4<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>) -> #rt::Status {
             let (a1, s1) = rhs(p, t, &x.q, &x.qd, &u0.u, &u0.ud);
             step_rk4_from(p, t, dt, x, u0, u_half, u1, &a1).union(s1)
@@ -317,7 +314,7 @@ fn step_functions(cx: &Ctx<'_>) -> TokenStream {
         /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
         /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
         /// result, one `rhs` cheaper; the status is the union of the three stages computed.
-        #[inline(always)]
+        #[inline]
         #[allow(clippy::too_many_arguments)]
         pub fn step_rk4_from<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>, a1: &[#s; #n_l]) -> #rt::Status {
             let half = dt * <#s as #rt::Scalar>::splat(0.5f64);

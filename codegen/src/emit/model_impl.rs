@@ -25,7 +25,6 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         Some(_) => quote! {
             /// One pose solve for both (slices shorter than the model's dimensions give
             /// `NON_FINITE`).
-            #[inline(always)]
             fn accelerations_and_outputs(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s], out: &mut [#s]) -> #rt::Status {
                 let (Some(q), Some(qd), Some(u), Some(ud), Some(qdd), Some(out)) = (
                     q.first_chunk::<#n_l>(),
@@ -51,7 +50,6 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
 
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
-        #[inline(always)]
         fn accelerations(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s]) -> #rt::Status {
             let (Some(q), Some(qd), Some(u), Some(ud), Some(qdd)) = (
                 q.first_chunk::<#n_l>(),
@@ -68,7 +66,6 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         }
 
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3]) -> #rt::Status {
             let mut x = State { q: [#(#qi),*], qd: [#(#qdi),*] };
             let [u0, u_half, u1] = u;
@@ -83,7 +80,6 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         }
 
         #[allow(unused_variables)]
-        #[inline(always)]
         fn step_rk4_from(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3], a0: &[#s]) -> #rt::Status {
             let Some(a1) = a0.first_chunk::<#n_l>() else {
                 return #rt::Status::NON_FINITE;
@@ -101,7 +97,6 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         }
 
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
-        #[inline(always)]
         fn outputs(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
             let (Some(q), Some(qd), Some(u), Some(ud), Some(out)) = (
                 q.first_chunk::<#n_l>(),
