@@ -598,6 +598,9 @@ fn montecarlo_writes_the_summary_the_samples_and_the_histograms() {
         &montecarlo(&[&vary[..], &["--threads", "1", "--lanes", "1", "-o", "one.json", "--csv", "one.csv"]].concat()),
     );
     assert_eq!(std::fs::read(d.join("one.csv")).unwrap(), std::fs::read(d.join("mc.csv")).unwrap());
+    // And on the portable SIMD path (the default is the widest this CPU has).
+    ok(d, &montecarlo(&[&vary[..], &["--simd", "portable", "-o", "sse.json", "--csv", "sse.csv"]].concat()));
+    assert_eq!(std::fs::read(d.join("sse.csv")).unwrap(), std::fs::read(d.join("mc.csv")).unwrap());
 }
 
 #[test]
@@ -611,6 +614,7 @@ fn montecarlo_bad_input_is_one_line_with_status_2() {
     fails(d, 2, &montecarlo(&["--vary", "ms=uniform(480,400)", o[0], o[1]]), "lo <= hi", &[]);
     fails(d, 2, &montecarlo(&["--road", "iso8608:C,seed=2", o[0], o[1]]), "seed comes from --seed", &[]);
     fails(d, 2, &montecarlo(&["--metrics", "camber", o[0], o[1]]), "unknown metric `camber`", &[]);
+    fails(d, 2, &montecarlo(&["--simd", "sse9", o[0], o[1]]), "unknown SIMD path `sse9`", &[]);
     let qc =
         ["montecarlo", "--model", "quarter-car-linear", "--samples", "4", "--metrics", "camber_rms", "-o", "x.json"];
     fails(d, 2, &qc, "needs an output `beta`", &[]);
@@ -660,6 +664,7 @@ fn bench_json_is_one_object_with_the_figures_and_the_job() {
             "rk4_step_lanes_ns",
             "rk4_step_ns",
             "rk4_step_road_ns",
+            "simd",
             "threads"
         ]
     );
@@ -686,6 +691,7 @@ fn bench_json_is_one_object_with_the_figures_and_the_job() {
     fails(d, 2, &["bench", "--model", "nope"], "unknown model `nope`", &[]);
     fails(d, 2, &["bench", "--model", "mcpherson-paper", "--job", "ramp"], "known: step, iso", &[]);
     fails(d, 2, &["bench", "--model", "mcpherson-paper", "--lanes", "3"], "--lanes must be 1, 4 or 8", &[]);
+    fails(d, 2, &["bench", "--model", "mcpherson-paper", "--simd", "neon"], "unknown SIMD path `neon`", &[]);
     fails(d, 2, &["bench", "--model", "mcpherson-paper", "--threads", "100000"], "cores", &[]);
     fails(d, 2, &["bench", "--model", "mcpherson-paper", "--samples", "0"], "--samples must be", &[]);
     fails(d, 2, &["bench", "--model", "mcpherson-paper", "--t-end", "-1"], "--t-end must be positive", &[]);
