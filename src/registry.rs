@@ -36,10 +36,12 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use mechgen_generated::{double_wishbone, mcpherson_exact, mcpherson_paper, mcpherson_variant};
-use mechgen_runtime::batch::{self, BatchError, BatchOptions, BatchOutput, SampleRoads, StudyRoad, StudyRoads};
+use mechgen_runtime::batch::{
+    self, BatchError, BatchOptions, BatchOutput, SampleRoads, SimdPath, StudyRoad, StudyRoads,
+};
 use mechgen_runtime::models::QuarterCar;
 use mechgen_runtime::road::{InvalidRoad, Road};
-use mechgen_runtime::{Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory};
+use mechgen_runtime::{Lanes4, Lanes8, Model, ModelInfo, Scalar, SimError, SimOptions, Status, Trajectory};
 use wide::{f64x4, f64x8};
 
 use crate::bench::{BenchOptions, BenchReport, bench_model};
@@ -515,10 +517,17 @@ pub(crate) fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, Bat
 
 /// [`run_study`] of the samples `first..` of a study (see [`ModelEntry::run_samples_from`]).
 pub(crate) fn run_study_from<F: Family>(study: &Study<'_>, first: usize) -> Result<BatchOutput, BatchError> {
+    // The portable path computes in `wide`'s types, fixed to the build's SSE2 registers; the AVX
+    // paths in `Lanes`, which the compiler widens to the registers of the copy the batch runs.
+    let simd = study.options.simd.unwrap_or_else(SimdPath::best);
+    let study = &Study { options: BatchOptions { simd: Some(simd), ..study.options }, ..*study };
+    let portable = simd == SimdPath::Portable;
     match study.lanes {
         1 => run_study_in::<f64, F::At<f64>>(study, first),
-        4 => run_study_in::<f64x4, F::At<f64x4>>(study, first),
-        8 => run_study_in::<f64x8, F::At<f64x8>>(study, first),
+        4 if portable => run_study_in::<f64x4, F::At<f64x4>>(study, first),
+        4 => run_study_in::<Lanes4, F::At<Lanes4>>(study, first),
+        8 if portable => run_study_in::<f64x8, F::At<f64x8>>(study, first),
+        8 => run_study_in::<Lanes8, F::At<Lanes8>>(study, first),
         lanes => {
             Err(BatchError::InvalidOption { name: "lanes", value: lanes as f64, requirement: "must be 1, 4 or 8" })
         }

@@ -119,6 +119,7 @@ fn study_args(merged: &Merged, args: &Args) -> montecarlo::Args {
         output: args.output.clone(),
         csv: args.csv.clone(),
         plot: args.plot.clone(),
+        simd: "auto".to_string(),
         shard: None,
     }
 }

@@ -12,8 +12,8 @@ use std::time::Instant;
 use clap::ArgAction;
 use mechgen::registry::{ModelEntry, Study, StudyError};
 use mechgen_runtime::batch::{
-    BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, StudyRoads,
-    Variation,
+    BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, SimdPath,
+    StudyRoads, UnknownSimdPath, Variation,
 };
 use mechgen_runtime::metrics::WK_MIN_SAMPLE_RATE;
 use mechgen_runtime::road::{self, Iso8608Class, Iso8608Options};
@@ -115,6 +115,10 @@ pub struct Args {
     /// Lanes per SIMD vector: 1, 4 or 8 (the results are the same; only the speed differs).
     #[arg(long, value_name = "L", default_value_t = DEFAULT_LANES)]
     pub lanes: usize,
+    /// Instruction set of the batch loop: auto (the widest this CPU has), portable, avx2 or avx512
+    /// (the results are the same; only the speed differs).
+    #[arg(long, value_name = "PATH", default_value = "auto")]
+    pub simd: String,
     /// Where to write the summary (JSON).
     #[arg(short, long, value_name = "SUMMARY.json")]
     pub output: PathBuf,
@@ -139,6 +143,22 @@ pub struct Done {
     /// `None` when every sample finished. A shard's failures are left to the merge: a shard that ran
     /// is never an error, so a job array does not retry it.
     pub failed: Option<CliError>,
+}
+
+/// `--simd`: `auto` (`None`, the widest path the CPU has) or a path this CPU can run.
+pub(crate) fn parse_simd(name: &str) -> Result<Option<SimdPath>, CliError> {
+    if name == "auto" {
+        return Ok(None);
+    }
+    let path: SimdPath = name.parse().map_err(|e: UnknownSimdPath| CliError::Input(format!("--simd: {e}")))?;
+    if !path.is_available() {
+        let available: Vec<&str> = SimdPath::available().map(SimdPath::name).collect();
+        return Err(CliError::Input(format!(
+            "--simd {path}: this CPU cannot run it (it can run: auto, {})",
+            available.join(", ")
+        )));
+    }
+    Ok(Some(path))
 }
 
 /// Runs `mechgen montecarlo`.
@@ -180,13 +200,14 @@ pub fn study(args: &Args) -> Result<Done, CliError> {
             None => format!("{}: {samples} samples", setup.entry.info.name),
         };
         format!(
-            "{what} x {} steps in {wall:.3} s ({} samples/s, {} sample-steps/s; {} lanes, {} threads), {failures} \
-             failed; wrote {}",
+            "{what} x {} steps in {wall:.3} s ({} samples/s, {} sample-steps/s; {} lanes, {} threads, {}), \
+             {failures} failed; wrote {}",
             out.steps,
             short(samples as f64 / wall.max(1e-9)),
             short(steps_per_s),
             out.lanes,
             out.threads,
+            out.simd,
             written.join(", ")
         )
     };
@@ -197,6 +218,7 @@ pub fn study(args: &Args) -> Result<Done, CliError> {
             lanes: out.lanes,
             steps_per_sample: out.steps,
             wall_time_s: wall,
+            simd: out.simd.name().to_string(),
         };
         let text = shards::part_text(&setup.fingerprint(args), s, range.clone(), &out, run);
         summary_out.write_with(|f| f.write_all(text.as_bytes()))?;
@@ -249,6 +271,7 @@ impl Setup {
         if ![1, 4, 8].contains(&args.lanes) {
             return Err(CliError::Input(format!("--lanes must be 1, 4 or 8, got {}", args.lanes)));
         }
+        let simd = parse_simd(&args.simd)?;
         let (threads, threads_note) = limits::threads(args.threads);
         let initial = super::simulate::initial_state(entry.info, &args.initial)?;
         let options = BatchOptions {
@@ -259,6 +282,7 @@ impl Setup {
             metrics,
             threads,
             initial: initial_array(&initial)?,
+            simd,
             ..BatchOptions::default()
         };
         Ok(Self { entry, values, variations, roads, speed, options, threads_note })

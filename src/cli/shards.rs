@@ -19,7 +19,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use mechgen_runtime::batch::{BatchOutput, Metric, MetricSet, SampleFailure, SampleMetrics, SampleResult};
+use mechgen_runtime::batch::{BatchOutput, Metric, MetricSet, SampleFailure, SampleMetrics, SampleResult, SimdPath};
 use mechgen_runtime::{ModelInfo, ParamOutOfRange, Status};
 use serde::de::{self, Deserializer, Visitor};
 use serde::ser::Serializer;
@@ -143,6 +143,8 @@ pub struct RunRecord {
     pub steps_per_sample: u64,
     /// Wall-clock time of the shard's batch (s).
     pub wall_time_s: f64,
+    /// The instruction set of the time loop (`--simd`; the results are the same on every path).
+    pub simd: String,
 }
 
 /// The samples a part holds.
@@ -440,7 +442,8 @@ pub fn merge(parts: Vec<(PathBuf, Part)>) -> Result<Merged, CliError> {
         let (many, are) = if missing.len() == 1 { ("shard", "is") } else { ("shards", "are") };
         return Err(CliError::Input(format!("{many} {} of the study {are} missing", missing.join(", "))));
     }
-    let mut run = RunRecord { threads: 0, threads_used: 0, lanes: 0, steps_per_sample: 0, wall_time_s: 0.0 };
+    let mut run =
+        RunRecord { threads: 0, threads_used: 0, lanes: 0, steps_per_sample: 0, wall_time_s: 0.0, simd: String::new() };
     let mut samples = Vec::with_capacity(study.samples);
     for (i, (_, part)) in slots.into_iter().flatten().enumerate() {
         run.threads = if i == 0 || run.threads == part.run.threads { part.run.threads } else { 0 };
@@ -448,6 +451,9 @@ pub fn merge(parts: Vec<(PathBuf, Part)>) -> Result<Merged, CliError> {
         run.lanes = run.lanes.max(part.run.lanes);
         run.steps_per_sample = part.run.steps_per_sample;
         run.wall_time_s += part.run.wall_time_s;
+        if i == 0 {
+            run.simd.clone_from(&part.run.simd);
+        }
         samples.extend(part.results);
     }
     Ok(Merged { study, run, samples })
@@ -477,6 +483,7 @@ impl Merged {
             steps: self.run.steps_per_sample,
             lanes: self.run.lanes,
             threads: self.run.threads_used,
+            simd: self.run.simd.parse().unwrap_or(SimdPath::Portable),
         })
     }
 }

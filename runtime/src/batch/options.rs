@@ -1,6 +1,7 @@
 //! What a batch is asked to do, its limits, and why it can refuse to run.
 
 use super::metric::{Metric, MetricSet};
+use super::simd::SimdPath;
 use crate::metrics::MetricsError;
 use crate::model::MAX_STEP_COORDINATES;
 use crate::road::InvalidRoad;
@@ -36,6 +37,9 @@ pub struct BatchOptions {
     /// The start state of every sample, `[q, q_dot]` in its first `2n` entries for `n` coordinates
     /// (zero, at rest, by default).
     pub initial: [f64; 2 * MAX_STEP_COORDINATES],
+    /// The instruction set of the time loop ([`SimdPath`]); `None` takes the widest the CPU has. The
+    /// results are the same on every path.
+    pub simd: Option<SimdPath>,
 }
 
 impl Default for BatchOptions {
@@ -49,6 +53,7 @@ impl Default for BatchOptions {
             threads: 0,
             chunk: DEFAULT_CHUNK,
             initial: [0.0; 2 * MAX_STEP_COORDINATES],
+            simd: None,
         }
     }
 }
@@ -113,6 +118,14 @@ pub enum BatchError {
     TooManyLanes {
         /// Lanes of the scalar.
         lanes: usize,
+    },
+    /// The SIMD path asked for is not one this CPU can run.
+    #[error("this CPU cannot run the {path} SIMD path (it can run: {available})")]
+    SimdUnavailable {
+        /// The path asked for.
+        path: SimdPath,
+        /// The paths the CPU can run, comma-separated.
+        available: String,
     },
     /// The thread pool could not be built.
     #[error("cannot start the thread pool: {0}")]
