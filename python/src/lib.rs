@@ -560,6 +560,7 @@ fn montecarlo(
         metrics,
         threads,
         lanes,
+        simd: "auto".to_string(),
         output: output.clone(),
         csv,
         plot,
