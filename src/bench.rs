@@ -257,25 +257,28 @@ impl<S: Scalar, M: Model<S>> StepPass<'_, S, M> {
             #[cfg(target_arch = "x86_64")]
             SimdPath::Avx512 if simd.is_available() => unsafe { self.run_avx512() },
             // `bench_model` refuses a path the CPU lacks; the portable copy runs everywhere.
-            _ => self.run(),
+            _ => self.run::<false>(),
         }
     }
 
+    /// The AVX2 copy; a lane type that widens has the model's step inlined, as in a batch.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn run_avx2(&self) -> bool {
-        self.run()
+        if S::WIDENS && M::INLINE_STEP { self.run::<true>() } else { self.run::<false>() }
     }
 
+    /// The AVX-512F copy, as [`run_avx2`](Self::run_avx2).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn run_avx512(&self) -> bool {
-        self.run()
+        if S::WIDENS && M::INLINE_STEP { self.run::<true>() } else { self.run::<false>() }
     }
 
-    /// The steps from rest; whether every status was OK.
+    /// The steps from rest; whether every status was OK. `INLINE`: the model's step through
+    /// `Model::step_rk4_inline` (compiled into the caller's instruction set).
     #[inline(always)]
-    fn run(&self) -> bool {
+    fn run<const INLINE: bool>(&self) -> bool {
         let (m, steps, dt) = (self.m, self.steps, self.dt);
         let n = self.model.info().coordinates.len();
         let zero = S::splat(0.0);
@@ -305,14 +308,12 @@ impl<S: Scalar, M: Model<S>> StepPass<'_, S, M> {
             (u[0], ud[0]) = (u[2], ud[2]);
             set(&mut u[1], &mut ud[1], at(2 * k + 1));
             set(&mut u[2], &mut ud[2], at(2 * k + 2));
-            let status = model.step_rk4(
-                t,
-                S::splat(dt),
-                &mut q[..n],
-                &mut qd[..n],
-                [&u[0][..m], &u[1][..m], &u[2][..m]],
-                [&ud[0][..m], &ud[1][..m], &ud[2][..m]],
-            );
+            let (u, ud) = ([&u[0][..m], &u[1][..m], &u[2][..m]], [&ud[0][..m], &ud[1][..m], &ud[2][..m]]);
+            let status = if INLINE {
+                model.step_rk4_inline(t, S::splat(dt), &mut q[..n], &mut qd[..n], u, ud)
+            } else {
+                model.step_rk4(t, S::splat(dt), &mut q[..n], &mut qd[..n], u, ud)
+            };
             ok &= status.is_ok();
         }
         black_box((q, qd));
@@ -373,7 +374,7 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
     let portable = SimdPath::Portable;
     let rk4_step_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), true, portable);
     let rk4_step_road_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), false, portable);
-    let simd = options.simd.unwrap_or_else(SimdPath::best);
+    let simd = options.simd.unwrap_or_else(|| SimdPath::auto(<F as Model<f64>>::INLINE_STEP));
     if !simd.is_available() {
         let available = SimdPath::available().map(SimdPath::name).collect::<Vec<_>>().join(", ");
         return Err(BatchError::SimdUnavailable { path: simd, available });

@@ -519,7 +519,7 @@ pub(crate) fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, Bat
 pub(crate) fn run_study_from<F: Family>(study: &Study<'_>, first: usize) -> Result<BatchOutput, BatchError> {
     // The portable path computes in `wide`'s types, fixed to the build's SSE2 registers; the AVX
     // paths in `Lanes`, which the compiler widens to the registers of the copy the batch runs.
-    let simd = study.options.simd.unwrap_or_else(SimdPath::best);
+    let simd = study.options.simd.unwrap_or_else(|| SimdPath::auto(<F as Model<f64>>::INLINE_STEP));
     let study = &Study { options: BatchOptions { simd: Some(simd), ..study.options }, ..*study };
     let portable = simd == SimdPath::Portable;
     match study.lanes {

@@ -3485,7 +3485,7 @@ pub mod mcpherson_variant {
     }
     /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
     /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
-    #[inline]
+    #[inline(always)]
     pub fn step_rk4<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
         t: S,
@@ -3501,7 +3501,7 @@ pub mod mcpherson_variant {
     /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
     /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
     /// result, one `rhs` cheaper; the status is the union of the three stages computed.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn step_rk4_from<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -3518,29 +3518,44 @@ pub mod mcpherson_variant {
         let q0 = x.q;
         let v0 = x.qd;
         let a1 = *a1;
-        let q2: [S; 2] = ::core::array::from_fn(|i| q0[i] + half * v0[i]);
-        let v2: [S; 2] = ::core::array::from_fn(|i| v0[i] + half * a1[i]);
+        let q2: [S; 2] = [q0[0] + half * v0[0], q0[1] + half * v0[1]];
+        let v2: [S; 2] = [v0[0] + half * a1[0], v0[1] + half * a1[1]];
         let (a2, s2) = rhs(p, t + half, &q2, &v2, &u_half.u, &u_half.ud);
-        let q3: [S; 2] = ::core::array::from_fn(|i| q0[i] + half * v2[i]);
-        let v3: [S; 2] = ::core::array::from_fn(|i| v0[i] + half * a2[i]);
+        let q3: [S; 2] = [q0[0] + half * v2[0], q0[1] + half * v2[1]];
+        let v3: [S; 2] = [v0[0] + half * a2[0], v0[1] + half * a2[1]];
         let (a3, s3) = rhs(p, t + half, &q3, &v3, &u_half.u, &u_half.ud);
-        let q4: [S; 2] = ::core::array::from_fn(|i| q0[i] + dt * v3[i]);
-        let v4: [S; 2] = ::core::array::from_fn(|i| v0[i] + dt * a3[i]);
+        let q4: [S; 2] = [q0[0] + dt * v3[0], q0[1] + dt * v3[1]];
+        let v4: [S; 2] = [v0[0] + dt * a3[0], v0[1] + dt * a3[1]];
         let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
         let two = <S as ::mechgen_runtime::Scalar>::splat(2.0f64);
-        x.q = ::core::array::from_fn(|i| {
-            q0[i] + sixth * (v0[i] + two * (v2[i] + v3[i]) + v4[i])
-        });
-        x.qd = ::core::array::from_fn(|i| {
-            v0[i] + sixth * (a1[i] + two * (a2[i] + a3[i]) + a4[i])
-        });
+        x.q = [
+            q0[0] + sixth * (v0[0] + two * (v2[0] + v3[0]) + v4[0]),
+            q0[1] + sixth * (v0[1] + two * (v2[1] + v3[1]) + v4[1]),
+        ];
+        x.qd = [
+            v0[0] + sixth * (a1[0] + two * (a2[0] + a3[0]) + a4[0]),
+            v0[1] + sixth * (a1[1] + two * (a2[1] + a3[1]) + a4[1]),
+        ];
         s2.union(s3).union(s4)
     }
     impl<S: ::mechgen_runtime::Scalar> ::mechgen_runtime::Model<S> for Params<S> {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;
+        const INLINE_STEP: bool = false;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
         fn accelerations(
+            &self,
+            t: S,
+            q: &[S],
+            qd: &[S],
+            u: &[S],
+            ud: &[S],
+            qdd: &mut [S],
+        ) -> ::mechgen_runtime::Status {
+            self.accelerations_inline(t, q, qd, u, ud, qdd)
+        }
+        #[inline(always)]
+        fn accelerations_inline(
             &self,
             t: S,
             q: &[S],
@@ -3565,6 +3580,18 @@ pub mod mcpherson_variant {
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
         fn step_rk4(
+            &self,
+            t: S,
+            dt: S,
+            q: &mut [S],
+            qd: &mut [S],
+            u: [&[S]; 3],
+            ud: [&[S]; 3],
+        ) -> ::mechgen_runtime::Status {
+            self.step_rk4_inline(t, dt, q, qd, u, ud)
+        }
+        #[inline(always)]
+        fn step_rk4_inline(
             &self,
             t: S,
             dt: S,
@@ -3604,6 +3631,19 @@ pub mod mcpherson_variant {
             ud: [&[S]; 3],
             a0: &[S],
         ) -> ::mechgen_runtime::Status {
+            self.step_rk4_from_inline(t, dt, q, qd, u, ud, a0)
+        }
+        #[inline(always)]
+        fn step_rk4_from_inline(
+            &self,
+            t: S,
+            dt: S,
+            q: &mut [S],
+            qd: &mut [S],
+            u: [&[S]; 3],
+            ud: [&[S]; 3],
+            a0: &[S],
+        ) -> ::mechgen_runtime::Status {
             let input = |u: &[S], ud: &[S]| Some(Input {
                 u: *u.first_chunk::<1>()?,
                 ud: *ud.first_chunk::<1>()?,
@@ -3634,6 +3674,18 @@ pub mod mcpherson_variant {
             ud: &[S],
             out: &mut [S],
         ) -> ::mechgen_runtime::Status {
+            self.outputs_inline(t, q, qd, u, ud, out)
+        }
+        #[inline(always)]
+        fn outputs_inline(
+            &self,
+            t: S,
+            q: &[S],
+            qd: &[S],
+            u: &[S],
+            ud: &[S],
+            out: &mut [S],
+        ) -> ::mechgen_runtime::Status {
             let (Some(q), Some(qd), Some(u), Some(ud), Some(out)) = (
                 q.first_chunk::<2>(),
                 qd.first_chunk::<2>(),
@@ -3650,6 +3702,19 @@ pub mod mcpherson_variant {
         /// One pose solve for both (slices shorter than the model's dimensions give
         /// `NON_FINITE`).
         fn accelerations_and_outputs(
+            &self,
+            t: S,
+            q: &[S],
+            qd: &[S],
+            u: &[S],
+            ud: &[S],
+            qdd: &mut [S],
+            out: &mut [S],
+        ) -> ::mechgen_runtime::Status {
+            self.accelerations_and_outputs_inline(t, q, qd, u, ud, qdd, out)
+        }
+        #[inline(always)]
+        fn accelerations_and_outputs_inline(
             &self,
             t: S,
             q: &[S],

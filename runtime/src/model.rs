@@ -246,6 +246,13 @@ pub trait Model<S: Scalar = f64> {
     /// What the slices mean.
     const INFO: &'static ModelInfo;
 
+    /// Whether the batch engine's AVX2 and AVX-512 time loops inline this model's whole step (its
+    /// `*_inline` methods), compiling it for their registers. Emitted solvers set it for models small
+    /// enough to compile fast that way; the default, false, keeps the model out of line, and a batch
+    /// on the widest path the CPU has then runs the portable path instead, which is faster for it.
+    #[doc(hidden)]
+    const INLINE_STEP: bool = false;
+
     /// What the slices mean for this value: [`Model::INFO`] unless the model's description is only
     /// known at run time (a solver loaded from a library), which overrides this. The drivers read
     /// the description through this method, so they run both kinds.
@@ -306,6 +313,65 @@ pub trait Model<S: Scalar = f64> {
     #[allow(clippy::too_many_arguments)]
     fn step_rk4_from(&self, t: S, dt: S, q: &mut [S], qd: &mut [S], u: [&[S]; 3], ud: [&[S]; 3], a0: &[S]) -> Status {
         rk4_by_stages(self, t, dt, q, qd, u, ud, Some(a0))
+    }
+
+    /// [`Model::accelerations`], always inlined into its caller. The batch engine calls the
+    /// `*_inline` methods from its time loops compiled for AVX2 and AVX-512, so that the model's
+    /// arithmetic is compiled for the copy's registers (a function that is not inlined keeps the
+    /// instruction set of the build). The numbers are those of the plain method; emitted solvers
+    /// implement the plain method by this one, and the defaults here call the plain methods.
+    #[doc(hidden)]
+    #[inline(always)]
+    fn accelerations_inline(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], qdd: &mut [S]) -> Status {
+        self.accelerations(t, q, qd, u, ud, qdd)
+    }
+
+    /// [`Model::outputs`], always inlined (see [`Model::accelerations_inline`]).
+    #[doc(hidden)]
+    #[inline(always)]
+    fn outputs_inline(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], out: &mut [S]) -> Status {
+        self.outputs(t, q, qd, u, ud, out)
+    }
+
+    /// [`Model::accelerations_and_outputs`], always inlined (see [`Model::accelerations_inline`]).
+    #[doc(hidden)]
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn accelerations_and_outputs_inline(
+        &self,
+        t: S,
+        q: &[S],
+        qd: &[S],
+        u: &[S],
+        ud: &[S],
+        qdd: &mut [S],
+        out: &mut [S],
+    ) -> Status {
+        self.accelerations_inline(t, q, qd, u, ud, qdd).union(self.outputs_inline(t, q, qd, u, ud, out))
+    }
+
+    /// [`Model::step_rk4`], always inlined (see [`Model::accelerations_inline`]).
+    #[doc(hidden)]
+    #[inline(always)]
+    fn step_rk4_inline(&self, t: S, dt: S, q: &mut [S], qd: &mut [S], u: [&[S]; 3], ud: [&[S]; 3]) -> Status {
+        self.step_rk4(t, dt, q, qd, u, ud)
+    }
+
+    /// [`Model::step_rk4_from`], always inlined (see [`Model::accelerations_inline`]).
+    #[doc(hidden)]
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn step_rk4_from_inline(
+        &self,
+        t: S,
+        dt: S,
+        q: &mut [S],
+        qd: &mut [S],
+        u: [&[S]; 3],
+        ud: [&[S]; 3],
+        a0: &[S],
+    ) -> Status {
+        self.step_rk4_from(t, dt, q, qd, u, ud, a0)
     }
 
     /// The exact Jacobian of the accelerations at a state, row-major: row `i` is `q̈_i`, the columns

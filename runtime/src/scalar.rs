@@ -25,6 +25,14 @@ pub trait Scalar:
     /// Number of `f64` lanes in one value.
     const LANES: usize;
 
+    /// Whether the compiler may widen this type's operations to the registers of the function they
+    /// are compiled in: true for [`Lanes`](crate::Lanes), whose operations are loops over an array;
+    /// false for `f64` and for `wide`'s types, whose representation is fixed when the crate is
+    /// compiled. The batch engine compiles its AVX2 and AVX-512 time loops, with the model inlined,
+    /// only for types that widen; the others run the build's own code.
+    #[doc(hidden)]
+    const WIDENS: bool = false;
+
     /// The value with every lane equal to `value`.
     fn splat(value: f64) -> Self;
     /// The value whose lane `i` is `values[i]`; lanes past the end of `values` are NaN (as

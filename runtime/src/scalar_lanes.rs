@@ -37,14 +37,27 @@ impl<const N: usize> Default for Lanes<N> {
 }
 
 impl<const N: usize> Lanes<N> {
+    // Plain loops over the lanes, not `core::array::from_fn`: that calls its closure through
+    // `try_from_fn`, which the compiler may leave out of line in a long function (one call per lane,
+    // in the build's instruction set) instead of one vector instruction.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        Self(core::array::from_fn(|i| f(self.0[i])))
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = f(self.0[i]);
+        }
+        Self(out)
     }
 
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        Self(core::array::from_fn(|i| f(self.0[i], other.0[i])))
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = f(self.0[i], other.0[i]);
+        }
+        Self(out)
     }
 }
 
@@ -81,6 +94,7 @@ impl<const N: usize> Neg for Lanes<N> {
 
 impl<const N: usize> Scalar for Lanes<N> {
     const LANES: usize = N;
+    const WIDENS: bool = true;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
@@ -159,8 +173,13 @@ impl<const N: usize> Scalar for Lanes<N> {
         self.zip(other, libm::fmax)
     }
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     fn select_lt(self, other: Self, if_true: Self, if_false: Self) -> Self {
-        Self(core::array::from_fn(|i| if self.0[i] < other.0[i] { if_true.0[i] } else { if_false.0[i] }))
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = if self.0[i] < other.0[i] { if_true.0[i] } else { if_false.0[i] };
+        }
+        Self(out)
     }
     /// True when every lane is finite; all lanes are tested, without an early exit, so that the
     /// test is one vector comparison.

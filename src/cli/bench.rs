@@ -45,8 +45,8 @@ pub struct Args {
     /// Threads of the all-core batch (default: every core).
     #[arg(long, value_name = "T", default_value_t = 0)]
     pub threads: usize,
-    /// Instruction set of the batches and the lane step: auto (the widest this CPU has), portable,
-    /// avx2 or avx512.
+    /// Instruction set of the batches and the lane step: auto (the widest this CPU has for a model
+    /// small enough to be inlined into the wide loops, else portable), portable, avx2 or avx512.
     #[arg(long, value_name = "PATH", default_value = "auto")]
     pub simd: String,
     /// Print one JSON object (rhs_ns, rhs_bare_ns, rk4_step_ns, rk4_step_road_ns, rk4_step_lanes_ns,

@@ -2,7 +2,7 @@
 //! `solve_pose`, `solve_pose_from`, `rhs_at_pose`, `rhs_warm`), `mass_matrix`, `outputs` (and
 //! `outputs_at_pose`), `dependents`, `jacobians` ([`super::linear`]) and the fused RK4 steps.
 
-use proc_macro2::TokenStream;
+use proc_macro2::{Literal, TokenStream};
 use quote::quote;
 
 use super::EmitError;
@@ -21,6 +21,7 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
     let (rt, s, opts) = (cx.rt, cx.s, cx.opts);
     let (n_l, nu_l, nout_l, ndep_l) = (&cx.n_l, &cx.nu_l, &cx.nout_l, &cx.ndep_l);
     let n = cx.lay.n;
+    let hot_inline = &cx.hot_inline;
     let rhs_core = rhs_core(cx, rhs)?;
     let (prelude, rhs_fns) = match &c.pose {
         None => (
@@ -28,7 +29,7 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
             quote! {
                 /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)` and a status: `SINGULAR` when a pivot of the
                 /// mass matrix is not positive, `NON_FINITE` when a result is not finite.
-                #[inline]
+                #hot_inline
                 pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
                     #rhs_core
                 }
@@ -60,7 +61,7 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
             /// The declared outputs, in the order of `OUTPUT_NAMES`, and a status: `NON_FINITE` when a
             /// value is not finite, `OUT_OF_DOMAIN` when the state is outside the declared domain.
             #(#[doc = #out_docs])*
-            #[inline]
+            #hot_inline
             pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
                 #out_core
             }
@@ -74,14 +75,14 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
                 /// pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
                 /// state is outside the declared domain.
                 #(#[doc = #out_docs])*
-                #[inline]
+                #hot_inline
                 pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
                     let pose = solve_pose(p, q);
                     outputs_at_pose(p, t, q, qd, u, ud, &pose)
                 }
 
                 /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
-                #[inline]
+                #hot_inline
                 pub fn outputs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #nout_l], #rt::Status) {
                     #out_core
                 }
@@ -215,6 +216,7 @@ fn pose_functions(
     let (c, lay) = (cx.c, cx.lay);
     let (rt, s, opts) = (cx.rt, cx.s, cx.opts);
     let (n_l, nu_l) = (&cx.n_l, &cx.nu_l);
+    let hot_inline = &cx.hot_inline;
     let nd = lit(lay.d);
     let mut cold_bind: Vec<TokenStream> = cx.qi.clone();
     cold_bind.extend(cx.pnames.iter().map(|p| quote!(p.#p)));
@@ -275,7 +277,7 @@ fn pose_functions(
     );
     Ok(quote! {
         #[doc = #cold_doc]
-        #[inline]
+        #hot_inline
         pub fn solve_pose<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
             #cold_body
             [#(#cold_outs),*]
@@ -291,20 +293,20 @@ fn pose_functions(
         /// Accelerations at a given pose, with a status: `SINGULAR` when the pose does not satisfy
         /// the constraints or is singular, or a mass-matrix pivot is not positive; `NON_FINITE` when
         /// a result is not finite.
-        #[inline]
+        #hot_inline
         pub fn rhs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #n_l], #rt::Status) {
             #rhs_core
         }
 
         #[doc = #rhs_doc]
-        #[inline]
+        #hot_inline
         pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
             let pose = pose_for_rhs(p, q);
             rhs_at_pose(p, t, q, qd, u, ud, &pose)
         }
 
         /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
-        #[inline]
+        #hot_inline
         fn pose_for_rhs<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
             #cold_rhs_body
             [#(#pose_rhs_vals),*]
@@ -326,10 +328,25 @@ fn pose_functions(
 fn step_functions(cx: &Ctx<'_>) -> TokenStream {
     let (rt, s) = (cx.rt, cx.s);
     let n_l = &cx.n_l;
+    // Each stage's arrays entry by entry, as literals: `core::array::from_fn` calls its closure
+    // through `try_from_fn`, which the compiler leaves out of line in a long function, so that the
+    // entries of a wide lane type were computed by a call each in the baseline instruction set.
+    let each = |f: &dyn Fn(&Literal) -> TokenStream| {
+        let items = (0..cx.lay.n).map(|i| f(&lit(i)));
+        quote!([#(#items),*])
+    };
+    let q2 = each(&|i| quote!(q0[#i] + half * v0[#i]));
+    let v2 = each(&|i| quote!(v0[#i] + half * a1[#i]));
+    let q3 = each(&|i| quote!(q0[#i] + half * v2[#i]));
+    let v3 = each(&|i| quote!(v0[#i] + half * a2[#i]));
+    let q4 = each(&|i| quote!(q0[#i] + dt * v3[#i]));
+    let v4 = each(&|i| quote!(v0[#i] + dt * a3[#i]));
+    let q_end = each(&|i| quote!(q0[#i] + sixth * (v0[#i] + two * (v2[#i] + v3[#i]) + v4[#i])));
+    let v_end = each(&|i| quote!(v0[#i] + sixth * (a1[#i] + two * (a2[#i] + a3[#i]) + a4[#i])));
     quote! {
         /// One classic Runge–Kutta step of size `dt` from `t`, in place, with the inputs at `t`,
         /// `t + dt/2` and `t + dt`. Flat and branch-free; the status is the union of the four stages'.
-        #[inline]
+        #[inline(always)]
         pub fn step_rk4<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>) -> #rt::Status {
             let (a1, s1) = rhs(p, t, &x.q, &x.qd, &u0.u, &u0.ud);
             step_rk4_from(p, t, dt, x, u0, u_half, u1, &a1).union(s1)
@@ -338,7 +355,7 @@ fn step_functions(cx: &Ctx<'_>) -> TokenStream {
         /// `step_rk4` with the first stage given: `a1` must be `rhs` at `(t, x, u0)` (the
         /// accelerations a driver evaluated at the end of the previous step). Bit for bit the same
         /// result, one `rhs` cheaper; the status is the union of the three stages computed.
-        #[inline]
+        #[inline(always)]
         #[allow(clippy::too_many_arguments)]
         pub fn step_rk4_from<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>, a1: &[#s; #n_l]) -> #rt::Status {
             let half = dt * <#s as #rt::Scalar>::splat(0.5f64);
@@ -346,18 +363,18 @@ fn step_functions(cx: &Ctx<'_>) -> TokenStream {
             let q0 = x.q;
             let v0 = x.qd;
             let a1 = *a1;
-            let q2: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + half * v0[i]);
-            let v2: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + half * a1[i]);
+            let q2: [#s; #n_l] = #q2;
+            let v2: [#s; #n_l] = #v2;
             let (a2, s2) = rhs(p, t + half, &q2, &v2, &u_half.u, &u_half.ud);
-            let q3: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + half * v2[i]);
-            let v3: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + half * a2[i]);
+            let q3: [#s; #n_l] = #q3;
+            let v3: [#s; #n_l] = #v3;
             let (a3, s3) = rhs(p, t + half, &q3, &v3, &u_half.u, &u_half.ud);
-            let q4: [#s; #n_l] = ::core::array::from_fn(|i| q0[i] + dt * v3[i]);
-            let v4: [#s; #n_l] = ::core::array::from_fn(|i| v0[i] + dt * a3[i]);
+            let q4: [#s; #n_l] = #q4;
+            let v4: [#s; #n_l] = #v4;
             let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
             let two = <#s as #rt::Scalar>::splat(2.0f64);
-            x.q = ::core::array::from_fn(|i| q0[i] + sixth * (v0[i] + two * (v2[i] + v3[i]) + v4[i]));
-            x.qd = ::core::array::from_fn(|i| v0[i] + sixth * (a1[i] + two * (a2[i] + a3[i]) + a4[i]));
+            x.q = #q_end;
+            x.qd = #v_end;
             s2.union(s3).union(s4)
         }
     }

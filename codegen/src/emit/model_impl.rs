@@ -23,6 +23,11 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
             /// One pose solve for both (slices shorter than the model's dimensions give
             /// `NON_FINITE`).
             fn accelerations_and_outputs(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s], out: &mut [#s]) -> #rt::Status {
+                self.accelerations_and_outputs_inline(t, q, qd, u, ud, qdd, out)
+            }
+
+            #[inline(always)]
+            fn accelerations_and_outputs_inline(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s], out: &mut [#s]) -> #rt::Status {
                 let (Some(q), Some(qd), Some(u), Some(ud), Some(qdd), Some(out)) = (
                     q.first_chunk::<#n_l>(),
                     qd.first_chunk::<#n_l>(),
@@ -42,12 +47,19 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
             }
         },
     };
+    let fused = cx.fused;
     Ok(quote! {
         const INFO: &'static #rt::ModelInfo = &INFO;
+        const INLINE_STEP: bool = #fused;
 
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
         fn accelerations(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s]) -> #rt::Status {
+            self.accelerations_inline(t, q, qd, u, ud, qdd)
+        }
+
+        #[inline(always)]
+        fn accelerations_inline(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s]) -> #rt::Status {
             let (Some(q), Some(qd), Some(u), Some(ud), Some(qdd)) = (
                 q.first_chunk::<#n_l>(),
                 qd.first_chunk::<#n_l>(),
@@ -65,6 +77,11 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
         fn step_rk4(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3]) -> #rt::Status {
+            self.step_rk4_inline(t, dt, q, qd, u, ud)
+        }
+
+        #[inline(always)]
+        fn step_rk4_inline(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3]) -> #rt::Status {
             let input = |u: &[#s], ud: &[#s]| Some(Input { u: *u.first_chunk::<#nu_l>()?, ud: *ud.first_chunk::<#nu_l>()? });
             let (Some(q), Some(qd), Some(i0), Some(i_half), Some(i1)) = (
                 q.first_chunk_mut::<#n_l>(),
@@ -85,6 +102,11 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
         fn step_rk4_from(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3], a0: &[#s]) -> #rt::Status {
+            self.step_rk4_from_inline(t, dt, q, qd, u, ud, a0)
+        }
+
+        #[inline(always)]
+        fn step_rk4_from_inline(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3], a0: &[#s]) -> #rt::Status {
             let input = |u: &[#s], ud: &[#s]| Some(Input { u: *u.first_chunk::<#nu_l>()?, ud: *ud.first_chunk::<#nu_l>()? });
             let (Some(q), Some(qd), Some(i0), Some(i_half), Some(i1), Some(a1)) = (
                 q.first_chunk_mut::<#n_l>(),
@@ -105,6 +127,11 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
 
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
         fn outputs(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
+            self.outputs_inline(t, q, qd, u, ud, out)
+        }
+
+        #[inline(always)]
+        fn outputs_inline(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
             let (Some(q), Some(qd), Some(u), Some(ud), Some(out)) = (
                 q.first_chunk::<#n_l>(),
                 qd.first_chunk::<#n_l>(),

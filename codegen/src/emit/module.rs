@@ -48,7 +48,22 @@ pub(super) struct Ctx<'c> {
     pub qi: Vec<TokenStream>,
     /// The parameters' field names.
     pub pnames: Vec<Ident>,
+    /// Whether the model is small enough for the batch engine's AVX loops to inline its whole step
+    /// (see [`FUSE_LIMIT`]).
+    pub fused: bool,
+    /// The inline attribute of the functions on the step's path: `#[inline(always)]` for a fused
+    /// model, `#[inline]` otherwise.
+    pub hot_inline: TokenStream,
 }
+
+/// The most operations (`rhs`, counted as [`Ssa::op_count`] does) of a model whose step the batch
+/// engine inlines whole into its AVX2 and AVX-512 time loops. A model without a pose solve and at most
+/// this many operations is "fused": its step's functions are always inlined, so that a loop compiled
+/// for wider registers compiles the model for them too. A larger model keeps its functions out of line:
+/// inlined four times into one loop, the McPherson model with the exact kinematics (about 300
+/// operations and a pose solve) took rustc 9 minutes for one instance and overflowed its stack for
+/// the sixteen a registry has, where compiled as a function of its own it takes seconds.
+pub const FUSE_LIMIT: usize = 300;
 
 impl<'c> Ctx<'c> {
     fn new(c: &'c Compiled, opts: &'c EmitOptions) -> Result<Ctx<'c>, EmitError> {
@@ -66,6 +81,9 @@ impl<'c> Ctx<'c> {
             bindings.push(quote!(p.groupings[#k]));
         }
         let pnames = c.mechanism.params.iter().map(|p| ident(&p.name)).collect::<Result<_, _>>()?;
+        let ops = functions::rhs_list(c).op_count();
+        let fused = c.pose.is_none() && ops.add + ops.mul + ops.div + ops.sqrt + ops.trig + ops.other <= FUSE_LIMIT;
+        let hot_inline = if fused { quote!(#[inline(always)]) } else { quote!(#[inline]) };
         Ok(Ctx {
             c,
             opts,
@@ -79,6 +97,8 @@ impl<'c> Ctx<'c> {
             bindings,
             qi: entries("q", n),
             pnames,
+            fused,
+            hot_inline,
         })
     }
 }

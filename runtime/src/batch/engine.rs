@@ -104,6 +104,36 @@ struct Job<'a, S, M: ?Sized, P: ?Sized, R: ?Sized> {
     metrics_from: f64,
     /// The start state `[q, q_dot]` of every sample (its first `2n` entries).
     initial: [f64; 2 * MAX_STEP_COORDINATES],
+    /// When every sample has the same roads: their heights and rates at every time the time loop
+    /// asks for (see [`road_table`]), input after input, so that no step evaluates a road.
+    table: Option<Vec<(f64, f64)>>,
+}
+
+/// The most entries of a shared road's table (2^21 times 16 bytes, 32 MB, per input: a million
+/// steps); a longer run evaluates its roads at every step instead.
+const MAX_TABLE: usize = 1 << 21;
+
+/// The times of step `k` of `steps` of size `dt` to `t_end`: its start `t`, its size `h` and its end
+/// `t1` (the last step ends exactly at `t_end`). The time loop and the road table both use it, so
+/// a table entry is the road at exactly the time the loop would evaluate it.
+#[inline(always)]
+fn step_times(k: u64, steps: u64, dt: f64, t_end: f64) -> (f64, f64, f64) {
+    let t = k as f64 * dt;
+    let last = k + 1 == steps;
+    let t1 = if last { t_end } else { (k + 1) as f64 * dt };
+    let h = if last { t1 - t } else { dt };
+    (t, h, t1)
+}
+
+/// The heights and rates of `road` at the times of the time loop: entry 0 at `t = 0`, entries
+/// `2k + 1` and `2k + 2` at the middle and the end of step `k`.
+fn road_table<R: Road>(road: &R, steps: u64, dt: f64, t_end: f64, out: &mut Vec<(f64, f64)>) {
+    out.push(road.eval(0.0));
+    for k in 0..steps {
+        let (t, h, t1) = step_times(k, steps, dt, t_end);
+        out.push(road.eval(t + 0.5 * h));
+        out.push(road.eval(t1));
+    }
 }
 
 /// The inputs of one step, `[t, t + h/2, t + h]`, and their derivatives.
@@ -178,9 +208,16 @@ where
         let plan = Plan::resolve(info, o.metrics)?;
         let wk = if plan.weighted { Some(WkFilter::new(o.dt).map_err(BatchError::Weighting)?) } else { None };
         // A bad road option fails for every sample alike: report it before starting the threads.
+        let m = info.inputs.len();
+        let entries = 2 * o.steps() as usize + 1;
+        let mut table = (roads.shared() && entries.saturating_mul(m) <= MAX_TABLE && m > 0)
+            .then(|| Vec::with_capacity(entries * m));
         if o.samples > 0 {
-            for input in 0..info.inputs.len() {
-                roads.road(0, input).map_err(|source| BatchError::Road { sample: 0, source })?;
+            for input in 0..m {
+                let road = roads.road(0, input).map_err(|source| BatchError::Road { sample: 0, source })?;
+                if let Some(table) = &mut table {
+                    road_table(&road, o.steps(), o.dt, o.t_end, table);
+                }
             }
         }
         Ok(Self {
@@ -195,6 +232,7 @@ where
             // A billionth of a step of slack: the grid point `metrics_from` itself is not counted.
             metrics_from: o.metrics_from + 1e-9 * o.dt,
             initial: o.initial,
+            table,
         })
     }
 
@@ -204,7 +242,7 @@ where
     fn chunk_on(&self, path: SimdPath, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
         debug_assert!(path.is_available());
         match path {
-            SimdPath::Portable => self.chunk(first, out),
+            SimdPath::Portable => self.chunk::<false>(first, out),
             // SAFETY: `run` refuses a path that `SimdPath::is_available` denies, and that is
             // `is_x86_feature_detected!` of the features these copies are compiled for.
             #[cfg(target_arch = "x86_64")]
@@ -213,28 +251,32 @@ where
             #[cfg(target_arch = "x86_64")]
             SimdPath::Avx512 => unsafe { self.chunk_avx512(first, out) },
             #[cfg(not(target_arch = "x86_64"))]
-            SimdPath::Avx2 | SimdPath::Avx512 => self.chunk(first, out),
+            SimdPath::Avx2 | SimdPath::Avx512 => self.chunk::<false>(first, out),
         }
     }
 
-    /// [`chunk`](Self::chunk) compiled for AVX2: the time loop and the model's step are inlined here.
+    /// [`chunk`](Self::chunk) compiled for AVX2. For a lane type that widens ([`Scalar::WIDENS`]) and a
+    /// model that allows it ([`Model::INLINE_STEP`]) the model's step and evaluations are inlined here
+    /// too (its `*_inline` methods), so that they are compiled for 256-bit registers; otherwise the
+    /// model stays out of line (in the build's instruction set), which spares compiling it again.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn chunk_avx2(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
-        self.chunk(first, out)
+        if S::WIDENS && M::INLINE_STEP { self.chunk::<true>(first, out) } else { self.chunk::<false>(first, out) }
     }
 
-    /// [`chunk`](Self::chunk) compiled for AVX-512F.
+    /// [`chunk`](Self::chunk) compiled for AVX-512F, as [`chunk_avx2`](Self::chunk_avx2).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn chunk_avx512(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
-        self.chunk(first, out)
+        if S::WIDENS && M::INLINE_STEP { self.chunk::<true>(first, out) } else { self.chunk::<false>(first, out) }
     }
 
     /// Runs samples `first..first + out.len()`, writing their results to `out`. Always inlined, so
-    /// that each of the `chunk_*` copies compiles the whole time loop for its instruction set.
+    /// that each of the `chunk_*` copies compiles the whole time loop for its instruction set;
+    /// `INLINE`: the model's methods are the always-inlined ones.
     #[inline(always)]
-    fn chunk(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
+    fn chunk<const INLINE: bool>(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
         let info = self.model.info();
         let (lanes, np, n, m) = (S::LANES, info.parameters.len(), info.coordinates.len(), info.inputs.len());
         let zero = S::splat(0.0);
@@ -281,7 +323,7 @@ where
                 }
                 model.set_param(i, S::from_lanes(&column[..lanes]));
             }
-            self.vector(&mut model, &roads, real, base, slots, &mut scratch);
+            self.vector::<INLINE>(&mut model, &roads, real, base, slots, &mut scratch);
             for (lane, slot) in slots.iter_mut().enumerate() {
                 if let Some(e) = refused[lane] {
                     *slot = Err(SampleFailure::parameter(base + lane, e, 2 * self.model.info().coordinates.len()));
@@ -293,7 +335,7 @@ where
 
     /// Runs one vector of `real` samples (the other lanes are padding) from sample `base` on.
     #[inline(always)]
-    fn vector(
+    fn vector<const INLINE: bool>(
         &self,
         model: &mut M,
         roads: &[R::Road<'_>],
@@ -324,12 +366,16 @@ where
             v.road_of[lane] = lane;
             v.failed[lane] = false;
         }
-        // Roads shared by every sample are evaluated once for all lanes.
-        let shared = self.roads.shared();
-        gather(roads, &v.road_of, shared, m, 0.0, &mut v.inputs, 2);
+        // Roads shared by every sample are looked up in their table, or evaluated once for all lanes.
+        let source = match &self.table {
+            Some(table) => Source::Table(table, table.len() / m.max(1)),
+            None if self.roads.shared() => Source::Shared,
+            None => Source::PerLane,
+        };
+        gather(roads, &v.road_of, source, m, (0.0, 0), &mut v.inputs, 2);
 
         // The initial state: its accelerations and outputs give the reference values.
-        let status = self.evaluate(model, 0.0, &v.q[..n], &v.qd[..n], &v.inputs, &mut v.qdd[..n], &mut scratch.outputs);
+        let status = self.evaluate::<INLINE>(model, 0.0, &v.q[..n], &v.qd[..n], &v.inputs, &mut v.qdd[..n], &mut scratch.outputs);
         if !status.is_ok() {
             let (q0, qd0, qdd0) = (v.q, v.qd, v.qdd);
             let Some(donor) = self.diagnose(model, Stage::Initial, [&q0, &qd0, &qdd0], status, &mut v, real, scratch)
@@ -353,23 +399,21 @@ where
         let mut wk = self.wk;
         let (mut q0, mut qd0, mut qdd0) = (v.q, v.qd, v.qdd);
         for k in 0..self.steps {
-            let t = k as f64 * self.dt;
-            let last = k + 1 == self.steps;
-            let t1 = if last { self.t_end } else { (k + 1) as f64 * self.dt };
-            let h = if last { t1 - t } else { self.dt };
+            let (t, h, t1) = step_times(k, self.steps, self.dt, self.t_end);
             // The previous step's end inputs are this step's start inputs.
             // Only the model's entries are copied: the arrays are sized for the largest model.
             let Inputs { u: [u0, _, u1], ud: [ud0, _, ud1] } = &mut v.inputs;
             u0[..m].copy_from_slice(&u1[..m]);
             ud0[..m].copy_from_slice(&ud1[..m]);
-            gather(roads, &v.road_of, shared, m, t + 0.5 * h, &mut v.inputs, 1);
-            gather(roads, &v.road_of, shared, m, t1, &mut v.inputs, 2);
+            let j = 2 * k as usize;
+            gather(roads, &v.road_of, source, m, (t + 0.5 * h, j + 1), &mut v.inputs, 1);
+            gather(roads, &v.road_of, source, m, (t1, j + 2), &mut v.inputs, 2);
             // The accepted state, kept for a per-lane re-run should the step fail. The accelerations
             // at the accepted state are the next step's first stage.
             q0[..n].copy_from_slice(&v.q[..n]);
             qd0[..n].copy_from_slice(&v.qd[..n]);
             qdd0[..n].copy_from_slice(&v.qdd[..n]);
-            let status = self.advance(
+            let status = self.advance::<INLINE>(
                 model,
                 t,
                 h,
@@ -482,7 +526,7 @@ where
     /// Accelerations and outputs (as far as the metrics need them) at an accepted state.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn evaluate(
+    fn evaluate<const INLINE: bool>(
         &self,
         model: &M,
         t: f64,
@@ -497,8 +541,13 @@ where
         let mut status = Status::finite(q).union(Status::finite(qd));
         match (self.plan.accelerations(), self.plan.camber) {
             // Both at one state: a model with a pose solve solves it once.
+            (true, true) if INLINE => {
+                status = status.union(model.accelerations_and_outputs_inline(S::splat(t), q, qd, u, ud, qdd, out))
+            }
             (true, true) => status = status.union(model.accelerations_and_outputs(S::splat(t), q, qd, u, ud, qdd, out)),
+            (true, false) if INLINE => status = status.union(model.accelerations_inline(S::splat(t), q, qd, u, ud, qdd)),
             (true, false) => status = status.union(model.accelerations(S::splat(t), q, qd, u, ud, qdd)),
+            (false, true) if INLINE => status = status.union(model.outputs_inline(S::splat(t), q, qd, u, ud, out)),
             (false, true) => status = status.union(model.outputs(S::splat(t), q, qd, u, ud, out)),
             (false, false) => {}
         }
@@ -511,7 +560,7 @@ where
     /// stage ([`Model::step_rk4_from`], the same numbers one evaluation cheaper).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn advance(
+    fn advance<const INLINE: bool>(
         &self,
         model: &M,
         t: f64,
@@ -527,12 +576,14 @@ where
         let u = [&inputs.u[0][..m], &inputs.u[1][..m], &inputs.u[2][..m]];
         let ud = [&inputs.ud[0][..m], &inputs.ud[1][..m], &inputs.ud[2][..m]];
         let (a0, qdd) = qdd;
-        let status = if self.plan.accelerations() {
-            model.step_rk4_from(S::splat(t), S::splat(h), q, qd, u, ud, a0)
-        } else {
-            model.step_rk4(S::splat(t), S::splat(h), q, qd, u, ud)
+        let (t, h) = (S::splat(t), S::splat(h));
+        let status = match (self.plan.accelerations(), INLINE) {
+            (true, true) => model.step_rk4_from_inline(t, h, q, qd, u, ud, a0),
+            (true, false) => model.step_rk4_from(t, h, q, qd, u, ud, a0),
+            (false, true) => model.step_rk4_inline(t, h, q, qd, u, ud),
+            (false, false) => model.step_rk4(t, h, q, qd, u, ud),
         };
-        status.union(self.evaluate(model, t1, q, qd, inputs, qdd, out))
+        status.union(self.evaluate::<INLINE>(model, t1, q, qd, inputs, qdd, out))
     }
 
     /// Finds the live lanes that fail `stage` by re-running it for each on its own, records them, and
@@ -580,8 +631,8 @@ where
             let qdd_start = qdd0.map(splat);
             let mut qdd = [S::splat(0.0); MAX_STEP_COORDINATES];
             let status = match stage {
-                Stage::Initial => self.evaluate(&single, 0.0, &q[..n], &qd[..n], &inputs, &mut qdd[..n], lane_outputs),
-                Stage::Step { t, h, t1 } => self.advance(
+                Stage::Initial => self.evaluate::<false>(&single, 0.0, &q[..n], &qd[..n], &inputs, &mut qdd[..n], lane_outputs),
+                Stage::Step { t, h, t1 } => self.advance::<false>(
                     &single,
                     t,
                     h,
@@ -647,25 +698,47 @@ impl<S: Scalar> VectorState<S> {
     }
 }
 
-/// Evaluates every lane's roads at `t` into slot `slot` of `inputs`; once for all lanes when every
-/// sample has the same roads (`shared`).
+/// Where the time loop takes its inputs from.
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    /// Every sample has the same roads, tabulated: the table (input after input) and its length per
+    /// input.
+    Table(&'a [(f64, f64)], usize),
+    /// Every sample has the same roads, evaluated once for all lanes.
+    Shared,
+    /// Each lane evaluates its own sample's roads.
+    PerLane,
+}
+
+/// Every lane's roads at `t`, which is entry `j` of a road table, into slot `slot` of `inputs`.
 #[inline(always)]
 fn gather<S: Scalar, R: Road>(
     roads: &[R],
     road_of: &[usize; MAX_LANES],
-    shared: bool,
+    source: Source<'_>,
     m: usize,
-    t: f64,
+    (t, j): (f64, usize),
     inputs: &mut Inputs<S>,
     slot: usize,
 ) {
-    if shared {
-        for (input, road) in roads.iter().take(m).enumerate() {
-            let (z, dz) = road.eval(t);
-            inputs.u[slot][input] = S::splat(z);
-            inputs.ud[slot][input] = S::splat(dz);
+    match source {
+        Source::Table(table, len) => {
+            for input in 0..m {
+                let (z, dz) = table[input * len + j];
+                inputs.u[slot][input] = S::splat(z);
+                inputs.ud[slot][input] = S::splat(dz);
+            }
+            return;
         }
-        return;
+        Source::Shared => {
+            for (input, road) in roads.iter().take(m).enumerate() {
+                let (z, dz) = road.eval(t);
+                inputs.u[slot][input] = S::splat(z);
+                inputs.ud[slot][input] = S::splat(dz);
+            }
+            return;
+        }
+        Source::PerLane => {}
     }
     for input in 0..m {
         let mut z = [0.0; MAX_LANES];

@@ -54,6 +54,13 @@ impl SimdPath {
         Self::ALL.into_iter().rev().find(|p| p.is_available()).unwrap_or(Self::Portable)
     }
 
+    /// The path `auto` means for a model: the widest this CPU has when the model's step is inlined
+    /// into the wide loops ([`Model::INLINE_STEP`](crate::Model::INLINE_STEP)), else the portable
+    /// one (a model out of line runs faster in the portable path's lane types).
+    pub fn auto(inline_step: bool) -> Self {
+        if inline_step { Self::best() } else { Self::Portable }
+    }
+
     /// The paths this CPU can run, narrowest first.
     pub fn available() -> impl Iterator<Item = SimdPath> {
         Self::ALL.into_iter().filter(|p| p.is_available())
