@@ -375,7 +375,15 @@ where
         gather(roads, &v.road_of, source, m, (0.0, 0), &mut v.inputs, 2);
 
         // The initial state: its accelerations and outputs give the reference values.
-        let status = self.evaluate::<INLINE>(model, 0.0, &v.q[..n], &v.qd[..n], &v.inputs, &mut v.qdd[..n], &mut scratch.outputs);
+        let status = self.evaluate::<INLINE>(
+            model,
+            0.0,
+            &v.q[..n],
+            &v.qd[..n],
+            &v.inputs,
+            &mut v.qdd[..n],
+            &mut scratch.outputs,
+        );
         if !status.is_ok() {
             let (q0, qd0, qdd0) = (v.q, v.qd, v.qdd);
             let Some(donor) = self.diagnose(model, Stage::Initial, [&q0, &qd0, &qdd0], status, &mut v, real, scratch)
@@ -545,7 +553,9 @@ where
                 status = status.union(model.accelerations_and_outputs_inline(S::splat(t), q, qd, u, ud, qdd, out))
             }
             (true, true) => status = status.union(model.accelerations_and_outputs(S::splat(t), q, qd, u, ud, qdd, out)),
-            (true, false) if INLINE => status = status.union(model.accelerations_inline(S::splat(t), q, qd, u, ud, qdd)),
+            (true, false) if INLINE => {
+                status = status.union(model.accelerations_inline(S::splat(t), q, qd, u, ud, qdd))
+            }
             (true, false) => status = status.union(model.accelerations(S::splat(t), q, qd, u, ud, qdd)),
             (false, true) if INLINE => status = status.union(model.outputs_inline(S::splat(t), q, qd, u, ud, out)),
             (false, true) => status = status.union(model.outputs(S::splat(t), q, qd, u, ud, out)),
@@ -631,7 +641,9 @@ where
             let qdd_start = qdd0.map(splat);
             let mut qdd = [S::splat(0.0); MAX_STEP_COORDINATES];
             let status = match stage {
-                Stage::Initial => self.evaluate::<false>(&single, 0.0, &q[..n], &qd[..n], &inputs, &mut qdd[..n], lane_outputs),
+                Stage::Initial => {
+                    self.evaluate::<false>(&single, 0.0, &q[..n], &qd[..n], &inputs, &mut qdd[..n], lane_outputs)
+                }
                 Stage::Step { t, h, t1 } => self.advance::<false>(
                     &single,
                     t,

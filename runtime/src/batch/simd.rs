@@ -99,5 +99,8 @@ mod tests {
         assert!(SimdPath::Portable.is_available());
         assert!(SimdPath::best().is_available());
         assert_eq!(SimdPath::available().next(), Some(SimdPath::Portable));
+        // `auto` is the widest path only for a model inlined into the wide loops.
+        assert_eq!(SimdPath::auto(true), SimdPath::best());
+        assert_eq!(SimdPath::auto(false), SimdPath::Portable);
     }
 }
