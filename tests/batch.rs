@@ -9,11 +9,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use mechgen::models::{mcpherson_exact, mcpherson_paper};
 use mechgen_runtime::batch::{
     self, BatchError, BatchOptions, BatchOutput, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, SampleRoads,
-    SimdPath, Variation,
+    Shifted, SimdPath, Variation,
 };
 use mechgen_runtime::metrics::{MaxAbs, Rms, WkFilter};
 use mechgen_runtime::models::QuarterCar;
-use mechgen_runtime::road::{Iso8608Class, Iso8608Options, Road, Sine};
+use mechgen_runtime::road::{Iso8608, Iso8608Class, Iso8608Options, Road, Sine};
 use mechgen_runtime::{Lanes4, Lanes8, Method, Model, Scalar, SimOptions, Status, simulate};
 use wide::{f64x4, f64x8};
 
@@ -106,10 +106,11 @@ fn samples_differ_and_a_seed_reproduces_them() {
     let bigger = study::<f64, mcpherson_paper::Params<f64>>(&BatchOptions { samples: 20, ..o }, &vary);
     assert_eq!(bits(&a)[..], bits(&bigger)[..8]);
     let r = roads();
-    assert_ne!(r.road(0, 0).unwrap().inner().grid_heights(), r.road(1, 0).unwrap().inner().grid_heights());
-    assert_eq!(r.road(3, 0).unwrap().inner().grid_heights(), roads().road(3, 0).unwrap().inner().grid_heights());
+    let heights = |road: Shifted<Iso8608>| road.inner().grid_heights().collect::<Vec<_>>();
+    assert_ne!(heights(r.road(0, 0).unwrap()), heights(r.road(1, 0).unwrap()));
+    assert_eq!(heights(r.road(3, 0).unwrap()), heights(roads().road(3, 0).unwrap()));
     let other = Iso8608Roads { seed: SEED + 1, ..r };
-    assert_ne!(r.road(3, 0).unwrap().inner().grid_heights(), other.road(3, 0).unwrap().inner().grid_heights());
+    assert_ne!(heights(r.road(3, 0).unwrap()), heights(other.road(3, 0).unwrap()));
     // Each realisation is shifted to start at height 0, where the run starts at rest.
     let road = r.road(3, 0).unwrap();
     assert!(road.offset().abs() > 1e-4 && road.eval(0.0).0 == 0.0, "offset {}", road.offset());

@@ -483,7 +483,7 @@ pub(super) fn study_roads(spec: &str, speed: Option<f64>, t_end: f64, seed: u64)
         let roads = Iso8608Roads { options, seed };
         let first = mechgen_runtime::road::Iso8608::new(roads.options_of(0, 0)).map_err(|e| bad(e.to_string()))?;
         let study = StudyRoads::Iso8608(roads);
-        return Ok(RoadSetup { roads: study, speed: Some(options.speed), grid: first.grid_heights().len() });
+        return Ok(RoadSetup { roads: study, speed: Some(options.speed), grid: first.grid_points() });
     }
     if speed.is_some() {
         return Err(bad("--speed applies to iso8608 roads only (give other roads their speed in the spec)".into()));
