@@ -134,8 +134,8 @@ pub struct Iso8608 {
     /// and half the curvature times its square `z'' dx^2 / 2`, the first three coefficients of the
     /// cell's quintic in the position `s` in the cell.
     grid: Vec<[f64; 3]>,
-    /// Spectral lines: index `k` (frequency `k / length`), amplitude, phase.
-    lines: Vec<(usize, f64, f64)>,
+    /// Spectral lines: index `k` (frequency `k / length`), amplitude, phase in units of 2^-53 turns.
+    lines: Vec<(usize, f64, u64)>,
 }
 
 impl Iso8608 {
@@ -179,7 +179,7 @@ impl Iso8608 {
         let mut rng = ChaCha8Rng::seed_from_u64(o.seed);
         let dn = 1.0 / o.length;
         let reference = o.class.reference_psd();
-        let lines: Vec<(usize, f64, f64)> = (k_min..=k_max)
+        let lines: Vec<(usize, f64, u64)> = (k_min..=k_max)
             .map(|k| {
                 let n = k as f64 * dn;
                 // Gd(n) = Gd(n0) (n / n0)^-w, with the usual w = 2 without a call to `pow`.
@@ -190,9 +190,8 @@ impl Iso8608 {
                     libm::pow(n / N0, -o.waviness)
                 };
                 let amplitude = (2.0 * reference * shape * dn).sqrt();
-                // The top 53 bits as a uniform number in [0, 1).
-                let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-                (k, amplitude, TAU * u)
+                // The top 53 bits: a phase uniform in [0, 2 pi) in units of 2 pi 2^-53.
+                (k, amplitude, rng.next_u64() >> 11)
             })
             .collect();
         if lines.iter().any(|&(_, amplitude, _)| !amplitude.is_finite()) {
@@ -264,9 +263,9 @@ impl Iso8608 {
     /// The exact sum of cosines at distance `x`, without interpolation (slow: one term per line).
     pub fn exact_at_distance(&self, x: f64) -> (f64, f64) {
         let dn = 1.0 / self.options.length;
-        self.lines.iter().fold((0.0, 0.0), |(z, dz), &(k, a, phi)| {
+        self.lines.iter().fold((0.0, 0.0), |(z, dz), &(k, a, phase)| {
             let w = TAU * k as f64 * dn;
-            let (s, c) = libm::sincos(w * x + phi);
+            let (s, c) = libm::sincos(w * x + phase as f64 * PHASE_UNIT);
             (z + a * c, dz - a * w * s)
         })
     }
@@ -313,10 +312,10 @@ fn fft_size(need: usize) -> usize {
 /// also real, comes from an inverse FFT of half the length (see [`add_half_length_line`]). The
 /// buffers, the scratch space, the plans and the twiddles are the thread's, kept from one road to the
 /// next.
-fn synthesise(points: usize, dn: f64, dx: f64, lines: &[(usize, f64, f64)]) -> Vec<[f64; 3]> {
+fn synthesise(points: usize, dn: f64, dx: f64, lines: &[(usize, f64, u64)]) -> Vec<[f64; 3]> {
     WORKSPACE.with(|cell| {
         let mut w = cell.borrow_mut();
-        let Workspace { planner, plans, packed, half, scratch } = &mut *w;
+        let Workspace { planner, plans, turns, packed, half, scratch } = &mut *w;
         let plan = plan_of(plans, planner, points);
         let zero = Complex::new(0.0, 0.0);
         packed.clear();
@@ -328,11 +327,11 @@ fn synthesise(points: usize, dn: f64, dx: f64, lines: &[(usize, f64, f64)]) -> V
         if scratch.len() < need {
             scratch.resize(need, zero);
         }
-        for &(k, a, phi) in lines {
+        for &(k, a, phase) in lines {
             // The slope and curvature come out times dx and dx^2 / 2 (the grid's scaling) when w is
             // taken per cell instead of per metre.
             let w = TAU * k as f64 * dn * dx;
-            let c = Complex::from_polar(0.5 * a, phi);
+            let c = turn(turns, phase) * (0.5 * a);
             // Z + i DZ: at k, c + i (i w c) = (1 - w) c; at points - k, c* + i (i w c)* = (1 + w) c*.
             packed[k] += c * (1.0 - w);
             packed[points - k] += c.conj() * (1.0 + w);
@@ -348,6 +347,24 @@ fn synthesise(points: usize, dn: f64, dx: f64, lines: &[(usize, f64, f64)]) -> V
         grid.push(grid[0]);
         grid
     })
+}
+
+/// Radians per unit of the lines' phases: `2 pi 2^-53`.
+const PHASE_UNIT: f64 = TAU / (1u64 << 53) as f64;
+
+/// Bits of a phase that index the table of [`turn`].
+const TURN_BITS: u32 = 8;
+
+/// `e^{2 pi i phase / 2^53}` for `phase < 2^53`, without a `sincos` per line: `table[j] = e^{2 pi i j /
+/// 256}` for the top 8 bits times a Taylor series for the rest, an angle below `2 pi / 256`, to the
+/// 6th order in the cosine and the 7th in the sine (truncation below 4e-18).
+fn turn(table: &[Complex<f64>], phase: u64) -> Complex<f64> {
+    let top = (phase >> (53 - TURN_BITS)) as usize;
+    let theta = (phase & ((1 << (53 - TURN_BITS)) - 1)) as f64 * PHASE_UNIT;
+    let t2 = theta * theta;
+    let cos = 1.0 - t2 * (1.0 / 2.0 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0)));
+    let sin = theta * (1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 * (1.0 / 5040.0))));
+    table[top] * Complex::new(cos, sin)
 }
 
 /// Adds a line of a real signal of even length `n` to the spectrum `half` (length `n / 2`) whose
@@ -409,6 +426,8 @@ const KEPT_PLANS: usize = 4;
 struct Workspace {
     planner: FftPlanner<f64>,
     plans: Vec<Plan>,
+    /// The table of [`turn`].
+    turns: Vec<Complex<f64>>,
     packed: Vec<Complex<f64>>,
     half: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
@@ -416,9 +435,16 @@ struct Workspace {
 
 impl Workspace {
     fn new() -> Self {
+        let turns = (0..1usize << TURN_BITS)
+            .map(|j| {
+                let (s, c) = libm::sincos(TAU * j as f64 / (1 << TURN_BITS) as f64);
+                Complex::new(c, s)
+            })
+            .collect();
         Self {
             planner: FftPlanner::new(),
             plans: Vec::new(),
+            turns,
             packed: Vec::new(),
             half: Vec::new(),
             scratch: Vec::new(),
@@ -680,6 +706,18 @@ mod tests {
                 })
                 .fold(0.0, f64::max);
             assert!(worst < 1e-12 * scale, "n = {n}: {worst} against {scale}");
+        }
+    }
+
+    #[test]
+    fn phasors_from_the_table_are_those_of_sincos() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8608);
+        let table = Workspace::new().turns;
+        let ends = [0, 1, (1 << 45) - 1, 1 << 45, (1 << 53) - 1];
+        for phase in ends.into_iter().chain((0..10_000).map(|_| rng.next_u64() >> 11)) {
+            let (s, c) = libm::sincos(phase as f64 * PHASE_UNIT);
+            let t = turn(&table, phase);
+            assert!((t.re - c).abs() < 1e-15 && (t.im - s).abs() < 1e-15, "phase {phase}: {t} vs {c} + {s} i");
         }
     }
 
