@@ -360,8 +360,8 @@ const LIMITS: &[Limit] = &[
     Limit {
         help: MC,
         stated: "samples x (steps + the grid points of each sample's ISO 8608 road",
-        past: &[MC, "--model", "quarter-car-linear", "--samples", "1000000", "--t-end", "1.809", "-o", "x.json"],
-        error: "(1809 steps + 8192 road grid points) is 1.0001e10 units of work",
+        past: &[MC, "--model", "quarter-car-linear", "--samples", "1000000", "--t-end", "5.393", "-o", "x.json"],
+        error: "(5393 steps + 4608 road grid points) is 1.0001e10 units of work",
         at: None,
     },
     Limit {
