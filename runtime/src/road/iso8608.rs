@@ -284,8 +284,9 @@ fn wrapped(cell: i64, points: usize, per_point: f64) -> usize {
 }
 
 /// The smallest even number at least `need` with no prime factor above 5: the sizes rustfft transforms
-/// with its fastest butterflies, dense enough that the grid is at most 8 % above what it needs (4608
-/// points for the 4528 of 200 m of class C, where the next power of two is 8192).
+/// with its fastest butterflies, dense enough that the grid is at most 12 % above what it needs from
+/// 64 points up and 7 % from 1000 up (4608 points for the 4528 of 200 m of class C, where the next
+/// power of two is 8192).
 fn fft_size(need: usize) -> usize {
     let mut best = usize::MAX;
     let mut p5 = 1;
