@@ -621,7 +621,7 @@ mod tests {
         // factors are all 2, 3 or 5.
         let smooth = |mut m: usize| {
             for p in [2, 3, 5] {
-                while m % p == 0 {
+                while m.is_multiple_of(p) {
                     m /= p;
                 }
             }
