@@ -31,8 +31,8 @@ use synthesis::{PHASE_UNIT, fft_size, synthesise};
 pub const N0: f64 = 0.1;
 
 /// Largest number of grid points of a synthesised profile (2^22: 100 MB of grid, and 170 MB of
-/// synthesis buffers while it is made). It is a size [`fft_size`] may return, so no grid that needs at most as many
-/// points is rounded up past it.
+/// synthesis buffers while it is made). [`fft_size`] may return it, so a grid that needs at most as
+/// many points is never rounded up past it.
 const MAX_GRID: usize = 1 << 22;
 
 /// Smallest number of grid points.
@@ -108,9 +108,9 @@ impl Iso8608Options {
     }
 }
 
-/// Largest distance from the origin (in grid cells) that [`Iso8608::at_distance`] tells apart; beyond it the
-/// profile is held at its value there (2^50 cells, 5e13 m for 200 m of class C). Below it the wrap onto
-/// the period is exact (see `at_distance`).
+/// Largest distance from the origin (in grid cells) that [`Iso8608::at_distance`] tells apart; beyond
+/// it the profile is held at its value there (2^50 cells, 5e13 m for 200 m of class C). Below it the
+/// wrap onto the period is exact (see [`wrapped`]).
 const FARTHEST_CELL: f64 = (1u64 << 50) as f64;
 
 /// A synthesised ISO 8608 profile (see the module docs).
@@ -230,7 +230,8 @@ impl Iso8608 {
         self.grid[..self.points].iter().map(|g| g[0])
     }
 
-    /// Height (m) and slope (m/m) at distance `x` (m).
+    /// Height (m) and slope (m/m) at distance `x` (m). Beyond 2^50 grid cells from the origin (5e13 m
+    /// for 200 m of class C) the profile is held at its value there; NaN where `x` is not finite.
     pub fn at_distance(&self, x: f64) -> (f64, f64) {
         if !x.is_finite() {
             return (f64::NAN, f64::NAN);
