@@ -3252,6 +3252,7 @@ pub mod double_wishbone {
         const INLINE_STEP: bool = false;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
+        #[inline]
         fn accelerations(
             &self,
             t: S,
@@ -3288,6 +3289,7 @@ pub mod double_wishbone {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4(
             &self,
             t: S,
@@ -3330,6 +3332,7 @@ pub mod double_wishbone {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4_from(
             &self,
             t: S,
@@ -3374,6 +3377,7 @@ pub mod double_wishbone {
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        #[inline]
         fn outputs(
             &self,
             t: S,
@@ -3410,6 +3414,7 @@ pub mod double_wishbone {
         }
         /// One pose solve for both (slices shorter than the model's dimensions give
         /// `NON_FINITE`).
+        #[inline]
         fn accelerations_and_outputs(
             &self,
             t: S,

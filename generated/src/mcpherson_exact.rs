@@ -3754,6 +3754,7 @@ pub mod mcpherson_exact {
         const INLINE_STEP: bool = false;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
+        #[inline]
         fn accelerations(
             &self,
             t: S,
@@ -3790,6 +3791,7 @@ pub mod mcpherson_exact {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4(
             &self,
             t: S,
@@ -3832,6 +3834,7 @@ pub mod mcpherson_exact {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4_from(
             &self,
             t: S,
@@ -3876,6 +3879,7 @@ pub mod mcpherson_exact {
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        #[inline]
         fn outputs(
             &self,
             t: S,
@@ -3912,6 +3916,7 @@ pub mod mcpherson_exact {
         }
         /// One pose solve for both (slices shorter than the model's dimensions give
         /// `NON_FINITE`).
+        #[inline]
         fn accelerations_and_outputs(
             &self,
             t: S,

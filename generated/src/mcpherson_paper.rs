@@ -816,6 +816,7 @@ pub mod mcpherson_paper {
         const INLINE_STEP: bool = true;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
+        #[inline]
         fn accelerations(
             &self,
             t: S,
@@ -852,6 +853,7 @@ pub mod mcpherson_paper {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4(
             &self,
             t: S,
@@ -894,6 +896,7 @@ pub mod mcpherson_paper {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4_from(
             &self,
             t: S,
@@ -938,6 +941,7 @@ pub mod mcpherson_paper {
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        #[inline]
         fn outputs(
             &self,
             t: S,

@@ -3543,6 +3543,7 @@ pub mod mcpherson_variant {
         const INLINE_STEP: bool = false;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
+        #[inline]
         fn accelerations(
             &self,
             t: S,
@@ -3579,6 +3580,7 @@ pub mod mcpherson_variant {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4(
             &self,
             t: S,
@@ -3621,6 +3623,7 @@ pub mod mcpherson_variant {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4_from(
             &self,
             t: S,
@@ -3665,6 +3668,7 @@ pub mod mcpherson_variant {
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        #[inline]
         fn outputs(
             &self,
             t: S,
@@ -3701,6 +3705,7 @@ pub mod mcpherson_variant {
         }
         /// One pose solve for both (slices shorter than the model's dimensions give
         /// `NON_FINITE`).
+        #[inline]
         fn accelerations_and_outputs(
             &self,
             t: S,

@@ -391,6 +391,7 @@ pub mod oscillator {
         const INLINE_STEP: bool = true;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
+        #[inline]
         fn accelerations(
             &self,
             t: S,
@@ -427,6 +428,7 @@ pub mod oscillator {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4(
             &self,
             t: S,
@@ -469,6 +471,7 @@ pub mod oscillator {
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4_from(
             &self,
             t: S,
@@ -513,6 +516,7 @@ pub mod oscillator {
             status
         }
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        #[inline]
         fn outputs(
             &self,
             t: S,

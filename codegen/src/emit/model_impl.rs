@@ -22,6 +22,7 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         Some(_) => quote! {
             /// One pose solve for both (slices shorter than the model's dimensions give
             /// `NON_FINITE`).
+            #[inline]
             fn accelerations_and_outputs(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s], out: &mut [#s]) -> #rt::Status {
                 self.accelerations_and_outputs_inline(t, q, qd, u, ud, qdd, out)
             }
@@ -54,6 +55,7 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
 
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
+        #[inline]
         fn accelerations(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], qdd: &mut [#s]) -> #rt::Status {
             self.accelerations_inline(t, q, qd, u, ud, qdd)
         }
@@ -76,6 +78,7 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
 
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3]) -> #rt::Status {
             self.step_rk4_inline(t, dt, q, qd, u, ud)
         }
@@ -101,6 +104,7 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
 
         /// Slices shorter than the model's dimensions give `NON_FINITE` and leave the state as it is
         /// (no panic).
+        #[inline]
         fn step_rk4_from(&self, t: #s, dt: #s, q: &mut [#s], qd: &mut [#s], u: [&[#s]; 3], ud: [&[#s]; 3], a0: &[#s]) -> #rt::Status {
             self.step_rk4_from_inline(t, dt, q, qd, u, ud, a0)
         }
@@ -126,6 +130,7 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         }
 
         /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        #[inline]
         fn outputs(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
             self.outputs_inline(t, q, qd, u, ud, out)
         }
