@@ -62,8 +62,8 @@ Every run starts at rest at zero; --warmup 2 leaves the start-up out of the metr
 Limits: at most 1000000 samples, 10000000 steps per sample (--t-end / --dt) and 1e10 units of work
 per study: samples x (steps + the grid points of each sample's ISO 8608 road, 4608 for 200 m of
 class C), since synthesising a road costs at most about as much per grid point as a step;
---threads beyond the cores of the machine is capped to them (with a note); at most 64 MiB read from
-a csv: road file.
+--threads beyond the cores of the machine is capped to them (with a note);
+at most 64 MiB read from a csv: road file.
 
 Exit status 1 when some samples failed (numerically, or a parameter draw outside its range); the outputs
 are still written and list them. The outputs are written whole when the study is complete, all of them
