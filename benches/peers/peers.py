@@ -82,11 +82,18 @@ def write_csv(path, header, rows):
 
 
 def read_csv(path):
+    """The numeric columns of a CSV by bare name; `mechgen eval`'s `status` column must say `ok`."""
     with open(path, newline="") as fh:
         rd = csv.reader(fh)
         header = next(rd)
-        rows = [[float(v) for v in r] for r in rd]
-    return header, rows
+        keep = [i for i, name in enumerate(header) if name != "status"]
+        rows = []
+        for r in rd:
+            if "status" in header and r[header.index("status")] != "ok":
+                raise SystemExit(f"{path}: a row's status is {r[header.index('status')]!r}")
+            rows.append([float(r[i]) for i in keep])
+    # `mechgen eval` writes each column's unit after its name: `zs_ddot [m/s^2]`.
+    return [header[i].split(" [")[0] for i in keep], rows
 
 
 # --------------------------------------------------------------------------------------------------
