@@ -17,6 +17,7 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
         cx.c.mechanism.params.iter().map(|p| quote::format_ident!("set_{}", p.name)).collect();
     let indices: Vec<Literal> = (0..pnames.len()).map(lit).collect();
     let jacobian_impl = jacobian_impl(cx);
+    let evaluation = evaluation_impl(cx);
     let acc_out_impl = match &cx.c.pose {
         None => quote!(),
         Some(_) => quote! {
@@ -52,6 +53,55 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
     Ok(quote! {
         const INFO: &'static #rt::ModelInfo = &INFO;
         const INLINE_STEP: bool = #fused;
+
+        #evaluation
+
+        #acc_out_impl
+
+        fn dependent_names(&self) -> &'static [&'static str] {
+            &DEPENDENT_NAMES
+        }
+
+        /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
+        fn dependents(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
+            let (Some(q), Some(qd), Some(u), Some(ud), Some(out)) = (
+                q.first_chunk::<#n_l>(),
+                qd.first_chunk::<#n_l>(),
+                u.first_chunk::<#nu_l>(),
+                ud.first_chunk::<#nu_l>(),
+                out.first_chunk_mut::<#ndep_l>(),
+            ) else {
+                return #rt::Status::NON_FINITE;
+            };
+            let (d, status) = dependents(self, t, q, qd, u, ud);
+            *out = d;
+            status
+        }
+
+        #jacobian_impl
+
+        fn param(&self, index: usize) -> #s {
+            match index {
+                #(#indices => self.#pnames,)*
+                _ => <#s as #rt::Scalar>::splat(f64::NAN),
+            }
+        }
+
+        fn set_param(&mut self, index: usize, value: #s) {
+            match index {
+                #(#indices => self.#setters(value),)*
+                _ => {}
+            }
+        }
+    })
+}
+
+/// `accelerations`, the two fused steps and `outputs`, each a plain method delegating to its
+/// always-inlined `*_inline` twin, which checks the slices once and calls the array functions.
+fn evaluation_impl(cx: &Ctx<'_>) -> TokenStream {
+    let (rt, s) = (cx.rt, cx.s);
+    let (n_l, nu_l, nout_l) = (&cx.n_l, &cx.nu_l, &cx.nout_l);
+    quote! {
 
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
@@ -151,44 +201,7 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
             status
         }
 
-        #acc_out_impl
-
-        fn dependent_names(&self) -> &'static [&'static str] {
-            &DEPENDENT_NAMES
-        }
-
-        /// Slices shorter than the model's dimensions give `NON_FINITE` (no panic).
-        fn dependents(&self, t: #s, q: &[#s], qd: &[#s], u: &[#s], ud: &[#s], out: &mut [#s]) -> #rt::Status {
-            let (Some(q), Some(qd), Some(u), Some(ud), Some(out)) = (
-                q.first_chunk::<#n_l>(),
-                qd.first_chunk::<#n_l>(),
-                u.first_chunk::<#nu_l>(),
-                ud.first_chunk::<#nu_l>(),
-                out.first_chunk_mut::<#ndep_l>(),
-            ) else {
-                return #rt::Status::NON_FINITE;
-            };
-            let (d, status) = dependents(self, t, q, qd, u, ud);
-            *out = d;
-            status
-        }
-
-        #jacobian_impl
-
-        fn param(&self, index: usize) -> #s {
-            match index {
-                #(#indices => self.#pnames,)*
-                _ => <#s as #rt::Scalar>::splat(f64::NAN),
-            }
-        }
-
-        fn set_param(&mut self, index: usize, value: #s) {
-            match index {
-                #(#indices => self.#setters(value),)*
-                _ => {}
-            }
-        }
-    })
+    }
 }
 
 /// `Model::jacobian` through the emitted `jacobians`, row-major.

@@ -82,6 +82,7 @@
 //! failed rather than risk a silent NaN.
 
 mod engine;
+mod inputs;
 mod metric;
 mod options;
 mod output;
