@@ -330,7 +330,8 @@ fn lane_step_ns<F: Family>(
     budget: Duration,
     road: &dyn Road,
 ) -> f64 {
-    let portable = simd == SimdPath::Portable;
+    // As the registry's studies choose (`registry::run_study_from`).
+    let portable = simd == SimdPath::Portable || !<F as Model<f64>>::INLINE_STEP;
     match lanes {
         4 if portable => step_ns(&F::At::<f64x4>::default(), m, steps, dt, budget, road, true, simd),
         4 => step_ns(&F::At::<Lanes4>::default(), m, steps, dt, budget, road, true, simd),
@@ -338,6 +339,28 @@ fn lane_step_ns<F: Family>(
         8 => step_ns(&F::At::<Lanes8>::default(), m, steps, dt, budget, road, true, simd),
         _ => step_ns(&F::At::<f64>::default(), m, steps, dt, budget, road, true, simd),
     }
+}
+
+/// ns per `Model::accelerations` over slices of the flat `states` (`[q, qd, u, ud]` each).
+pub(crate) fn rhs_ns_on_slices<M: Model<f64>>(
+    model: &M,
+    states: &[f64],
+    (n, m): (usize, usize),
+    budget: Duration,
+) -> f64 {
+    min_ns_per_op(states.len() / (2 * (n + m)), budget, 3, || {
+        let mut qdd = [0.0; MAX_STEP_COORDINATES];
+        let mut acc = 0.0;
+        let model = black_box(model);
+        for s in black_box(states).chunks_exact(2 * (n + m)) {
+            let (q, rest) = s.split_at(n);
+            let (qd, rest) = rest.split_at(n);
+            let (u, ud) = rest.split_at(m);
+            let status = model.accelerations(0.0, q, qd, u, ud, &mut qdd[..n]);
+            acc += qdd[0] + f64::from(status.is_ok());
+        }
+        black_box(acc);
+    })
 }
 
 /// Measures model family `F` on `options`' job.
@@ -352,22 +375,13 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
 
     // rhs: Model::accelerations, then the emitted rhs on arrays, over 4096 fixed states.
     let states = bench_states(n, m, 4096);
-    let width = 2 * (n + m);
     let budget = Duration::from_millis(if quick { 20 } else { 1000 });
-    let rhs_ns = min_ns_per_op(4096, budget, 3, || {
-        let mut qdd = [0.0; MAX_STEP_COORDINATES];
-        let mut acc = 0.0;
-        let model = black_box(&model);
-        for s in black_box(&states[..]).chunks_exact(width) {
-            let (q, rest) = s.split_at(n);
-            let (qd, rest) = rest.split_at(n);
-            let (u, ud) = rest.split_at(m);
-            let status = Model::<f64>::accelerations(model, 0.0, q, qd, u, ud, &mut qdd[..n]);
-            acc += qdd[0] + f64::from(status.is_ok());
-        }
-        black_box(acc);
-    });
-    let rhs_bare_ns = model.rhs_bare_ns(&states, budget);
+    // An emitted solver measures both calls on the same arrays; a hand-written model through
+    // slices of the flat states.
+    let (rhs_ns, rhs_bare_ns) = match model.rhs_ns_and_bare(&states, budget) {
+        Some((through_trait, bare)) => (through_trait, Some(bare)),
+        None => (rhs_ns_on_slices(&model, &states, (n, m), budget), None),
+    };
 
     // One scalar sample of the job: the fused step with the inputs given, then with the road.
     let steps = if quick { 1000 } else { 10_000 };

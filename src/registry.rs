@@ -412,9 +412,11 @@ pub trait Family: Model<f64> + Clone + Default + Send + Sync + 'static {
     /// The same model computing in scalar `S` (one parameter set per lane).
     type At<S: Scalar + Send + Sync>: Model<S> + Clone + Default + Send + Sync;
 
-    /// ns per call of the emitted `rhs` on arrays over `states` (`[q, qd, u, ud]` each), the minimum
-    /// over passes within `budget`; `None` for a hand-written model without one.
-    fn rhs_bare_ns(&self, states: &[f64], budget: Duration) -> Option<f64> {
+    /// ns per call of `Model::accelerations` and of the emitted `rhs`, both on the same arrays over
+    /// `states` (`[q, qd, u, ud]` each, laid out before the clock starts, so that the two loops differ
+    /// only in the call), the minimum over passes within `budget` each; `None` for a hand-written
+    /// model without an emitted `rhs`.
+    fn rhs_ns_and_bare(&self, states: &[f64], budget: Duration) -> Option<(f64, f64)> {
         let _ = (states, budget);
         None
     }
@@ -426,7 +428,7 @@ macro_rules! family {
         impl Family for $module::Params<f64> {
             type At<S: Scalar + Send + Sync> = $module::Params<S>;
 
-            fn rhs_bare_ns(&self, states: &[f64], budget: Duration) -> Option<f64> {
+            fn rhs_ns_and_bare(&self, states: &[f64], budget: Duration) -> Option<(f64, f64)> {
                 // The states as the emitted arrays, built before the clock starts.
                 let mut prepared: Vec<($module::State<f64>, $module::Input<f64>)> = Vec::new();
                 let (n, m) = ($module::State::<f64>::default().q.len(), $module::Input::<f64>::default().u.len());
@@ -438,7 +440,17 @@ macro_rules! family {
                     i.ud.copy_from_slice(&s[2 * n + m..]);
                     prepared.push((x, i));
                 }
-                let ns = crate::bench::min_ns_per_op(prepared.len(), budget, 3, || {
+                let through_trait = crate::bench::min_ns_per_op(prepared.len(), budget, 3, || {
+                    let p = black_box(self);
+                    let mut acc = 0.0;
+                    let mut qdd = $module::State::<f64>::default().q;
+                    for (x, i) in black_box(&prepared[..]) {
+                        let status = Model::<f64>::accelerations(p, 0.0, &x.q, &x.qd, &i.u, &i.ud, &mut qdd);
+                        acc += qdd[0] + f64::from(status.is_ok());
+                    }
+                    black_box(acc);
+                });
+                let bare = crate::bench::min_ns_per_op(prepared.len(), budget, 3, || {
                     let p = black_box(self);
                     let mut acc = 0.0;
                     for (x, i) in black_box(&prepared[..]) {
@@ -447,7 +459,7 @@ macro_rules! family {
                     }
                     black_box(acc);
                 });
-                Some(ns)
+                Some((through_trait, bare))
             }
         }
     };
@@ -518,10 +530,13 @@ pub(crate) fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, Bat
 /// [`run_study`] of the samples `first..` of a study (see [`ModelEntry::run_samples_from`]).
 pub(crate) fn run_study_from<F: Family>(study: &Study<'_>, first: usize) -> Result<BatchOutput, BatchError> {
     // The portable path computes in `wide`'s types, fixed to the build's SSE2 registers; the AVX
-    // paths in `Lanes`, which the compiler widens to the registers of the copy the batch runs.
-    let simd = study.options.simd.unwrap_or_else(|| SimdPath::auto(<F as Model<f64>>::INLINE_STEP));
+    // paths in `Lanes4`/`Lanes8`, AVX registers, for a model whose step is inlined into the AVX loops.
+    // A model out of line is compiled for the baseline, where each `Lanes` operation would be a call:
+    // it keeps `wide`'s types on every path.
+    let inline = <F as Model<f64>>::INLINE_STEP;
+    let simd = study.options.simd.unwrap_or_else(|| SimdPath::auto(inline));
     let study = &Study { options: BatchOptions { simd: Some(simd), ..study.options }, ..*study };
-    let portable = simd == SimdPath::Portable;
+    let portable = simd == SimdPath::Portable || !inline;
     match study.lanes {
         1 => run_study_in::<f64, F::At<f64>>(study, first),
         4 if portable => run_study_in::<f64x4, F::At<f64x4>>(study, first),

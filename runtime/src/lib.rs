@@ -56,7 +56,7 @@ pub use integrate::IntegrateError;
 pub use model::{MAX_STEP_COORDINATES, Model, ModelInfo, ParamInfo, ParamOutOfRange, ParamRange, Status};
 pub use scalar::Scalar;
 #[cfg(feature = "std")]
-pub use scalar_lanes::{Lanes, Lanes4, Lanes8};
+pub use scalar_lanes::{Lanes4, Lanes8};
 #[cfg(feature = "std")]
 pub use simulate::{Method, SimError, SimOptions, Trajectory, simulate};
 pub use system::{MAX_INPUTS, ModelSystem, SystemError};

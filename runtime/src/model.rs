@@ -178,43 +178,31 @@ impl Status {
             (false, false, false) => "unknown failure",
         }
     }
-    /// `SINGULAR` unless `|pivot| > tolerance` in every lane.
-    #[inline]
+    /// `SINGULAR` unless `|pivot| > tolerance` in every lane. (These checks are always inlined: in a
+    /// batch's AVX loop their lane types compile to one compare each.)
+    #[inline(always)]
     pub fn pivot<S: Scalar>(pivot: S, tolerance: f64) -> Status {
-        let flag = pivot.abs().select_lt(S::splat(tolerance), S::splat(1.0), S::splat(0.0));
-        let mut any = false;
-        for lane in 0..S::LANES {
-            any |= flag.lane(lane) != 0.0;
-        }
-        if any { Status::SINGULAR } else { Status::OK }
+        if pivot.abs().any_lt(S::splat(tolerance)) { Status::SINGULAR } else { Status::OK }
     }
     /// `SINGULAR` unless every pivot is positive in every lane (a NaN pivot is not positive).
-    #[inline]
+    #[inline(always)]
     pub fn positive<S: Scalar>(pivots: &[S]) -> Status {
-        let mut bad = false;
+        let mut all = true;
         for p in pivots {
-            let flag = S::splat(0.0).select_lt(*p, S::splat(0.0), S::splat(1.0));
-            for lane in 0..S::LANES {
-                bad |= flag.lane(lane) != 0.0;
-            }
+            all &= S::splat(0.0).all_lt(*p);
         }
-        if bad { Status::SINGULAR } else { Status::OK }
+        if all { Status::OK } else { Status::SINGULAR }
     }
 
     /// `SINGULAR` unless `|residual| <= tolerance` in every lane (a pose that Newton's method did not
     /// find: a toggle, or a start too far from the solution; a NaN residual fails too).
-    #[inline]
+    #[inline(always)]
     pub fn small<S: Scalar>(residual: S, tolerance: f64) -> Status {
-        let flag = S::splat(tolerance).select_lt(residual.abs(), S::splat(1.0), S::splat(0.0));
-        let mut any = false;
-        for lane in 0..S::LANES {
-            any |= flag.lane(lane) != 0.0 || !residual.lane(lane).is_finite();
-        }
-        if any { Status::SINGULAR } else { Status::OK }
+        if S::splat(tolerance).any_lt(residual.abs()) || !residual.all_finite() { Status::SINGULAR } else { Status::OK }
     }
 
     /// `OUT_OF_DOMAIN` unless `lo <= value <= hi` in every lane (a NaN value is outside).
-    #[inline]
+    #[inline(always)]
     pub fn within<S: Scalar>(value: S, lo: f64, hi: f64) -> Status {
         let mut out = false;
         for lane in 0..S::LANES {
@@ -225,9 +213,13 @@ impl Status {
     }
 
     /// `NON_FINITE` unless every value is finite in every lane.
-    #[inline]
+    #[inline(always)]
     pub fn finite<S: Scalar>(values: &[S]) -> Status {
-        if values.iter().all(|v| v.all_finite()) { Status::OK } else { Status::NON_FINITE }
+        let mut all = true;
+        for v in values {
+            all &= v.all_finite();
+        }
+        if all { Status::OK } else { Status::NON_FINITE }
     }
 }
 

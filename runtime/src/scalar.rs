@@ -25,11 +25,11 @@ pub trait Scalar:
     /// Number of `f64` lanes in one value.
     const LANES: usize;
 
-    /// Whether the compiler may widen this type's operations to the registers of the function they
-    /// are compiled in: true for [`Lanes`](crate::Lanes), whose operations are loops over an array;
-    /// false for `f64` and for `wide`'s types, whose representation is fixed when the crate is
-    /// compiled. The batch engine compiles its AVX2 and AVX-512 time loops, with the model inlined,
-    /// only for types that widen; the others run the build's own code.
+    /// Whether this type's operations become the wide instructions of the function they are
+    /// inlined into: true for [`Lanes4`](crate::Lanes4) and [`Lanes8`](crate::Lanes8) (AVX
+    /// registers); false for `f64` and for `wide`'s types, whose representation is fixed when the
+    /// crate is compiled. The batch engine compiles its AVX2 and AVX-512 time loops, with the model
+    /// inlined, only for types that widen; the others run the build's own code.
     #[doc(hidden)]
     const WIDENS: bool = false;
 
@@ -72,6 +72,24 @@ pub trait Scalar:
     fn select_lt(self, other: Self, if_true: Self, if_false: Self) -> Self;
     /// True when every lane is finite.
     fn all_finite(self) -> bool;
+    /// True when `self < other` in at least one lane (false in a lane where either is NaN).
+    #[inline(always)]
+    fn any_lt(self, other: Self) -> bool {
+        let mut any = false;
+        for lane in 0..Self::LANES {
+            any |= self.lane(lane) < other.lane(lane);
+        }
+        any
+    }
+    /// True when `self < other` in every lane (false in a lane where either is NaN).
+    #[inline(always)]
+    fn all_lt(self, other: Self) -> bool {
+        let mut all = true;
+        for lane in 0..Self::LANES {
+            all &= self.lane(lane) < other.lane(lane);
+        }
+        all
+    }
 }
 
 impl Scalar for f64 {
@@ -155,5 +173,13 @@ impl Scalar for f64 {
     #[inline(always)]
     fn all_finite(self) -> bool {
         self.is_finite()
+    }
+    #[inline(always)]
+    fn any_lt(self, other: Self) -> bool {
+        self < other
+    }
+    #[inline(always)]
+    fn all_lt(self, other: Self) -> bool {
+        self < other
     }
 }

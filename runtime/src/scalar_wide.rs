@@ -278,6 +278,16 @@ pub(crate) mod tests {
             let expected = args.iter().all(|a| a.is_finite());
             assert_eq!(make(&args).all_finite(), expected, "all_finite({args:?})");
         }
+        // any_lt / all_lt: the lane-wise `<` (false where either is NaN), reduced by any / all.
+        for shift in 0..VALUES.len() {
+            for start in 0..VALUES.len() {
+                let a: Vec<f64> = (0..T::LANES).map(|i| VALUES[(start + i) % VALUES.len()]).collect();
+                let b: Vec<f64> = (0..T::LANES).map(|i| VALUES[(start + shift + 2 * i) % VALUES.len()]).collect();
+                let lt: Vec<bool> = a.iter().zip(&b).map(|(x, y)| x < y).collect();
+                assert_eq!(make(&a).any_lt(make(&b)), lt.iter().any(|&l| l), "any_lt({a:?}, {b:?})");
+                assert_eq!(make(&a).all_lt(make(&b)), lt.iter().all(|&l| l), "all_lt({a:?}, {b:?})");
+            }
+        }
     }
 
     #[test]

@@ -310,9 +310,9 @@ impl<S: Scalar, const K: usize> Model<S> for LoadedModel<S, K> {
 impl<const K: usize> Family for LoadedModel<f64, K> {
     type At<S: Scalar + Send + Sync> = LoadedModel<S, K>;
 
-    /// ns per call of the library's `mechgen_accelerations` on packed arrays (what a C caller pays),
-    /// over `states` (`[q, qd, u, ud]` each).
-    fn rhs_bare_ns(&self, states: &[f64], budget: Duration) -> Option<f64> {
+    /// ns per `Model::accelerations` over slices of `states` (`[q, qd, u, ud]` each), and per call
+    /// of the library's `mechgen_accelerations` on packed arrays (what a C caller pays).
+    fn rhs_ns_and_bare(&self, states: &[f64], budget: Duration) -> Option<(f64, f64)> {
         let s = solver::<K>();
         let (n, m) = (s.info.coordinates.len(), s.info.inputs.len());
         let width = 2 * (n + m);
@@ -330,7 +330,7 @@ impl<const K: usize> Family for LoadedModel<f64, K> {
             }
             black_box((acc, &qdd));
         });
-        Some(ns)
+        Some((crate::bench::rhs_ns_on_slices(self, states, (n, m), budget), ns))
     }
 }
 

@@ -4,10 +4,11 @@
 //! The batch engine's loop over a chunk of samples is compiled three times: for the baseline, for AVX2
 //! and for AVX-512F (`#[target_feature]` copies, with the model's step inlined into each), and the
 //! copy is chosen when the batch starts from what the CPU reports (`is_x86_feature_detected!`). The
-//! wider copies pay with a lane type whose operations the compiler is free to widen,
-//! [`Lanes`](crate::Lanes) (the registry's studies use it on those paths); `wide`'s types are fixed to
-//! the baseline's SSE2 registers when the crate is compiled. Every path computes the same IEEE
-//! operations in the same order on every lane, so the results are bit for bit the same on all of them.
+//! wider copies pay with lane types that are AVX registers, [`Lanes4`](crate::Lanes4) and
+//! [`Lanes8`](crate::Lanes8) (the registry's studies use them on those paths for models whose step is
+//! inlined); `wide`'s types are fixed to the baseline's SSE2 registers when the crate is compiled.
+//! Every path computes the same IEEE operations in the same order on every lane, so the results are
+//! bit for bit the same on all of them.
 
 use core::fmt;
 use core::str::FromStr;

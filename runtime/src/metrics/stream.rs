@@ -20,7 +20,7 @@ impl<S: Scalar> Rms<S> {
     }
 
     /// Adds one sample (per lane).
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, x: S) {
         self.sum_squares += x * x;
         self.count += 1;
@@ -69,7 +69,7 @@ impl<S: Scalar> MaxAbs<S> {
     }
 
     /// Adds one sample (per lane).
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, x: S) {
         let a = x.abs();
         // Every comparison with NaN is false. `a < max ? max : a` is the larger of the two, or `a` when

@@ -168,7 +168,7 @@ impl<S: Scalar> WkFilter<S> {
     }
 
     /// Filters one sample (per lane) and returns the weighted sample.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, x: S) -> S {
         let mut y = x;
         for (c, s) in self.coefficients.iter().zip(self.state.iter_mut()) {
@@ -217,7 +217,7 @@ impl<S: Scalar> WeightedRms<S> {
 
     /// Adds one unweighted sample (per lane) and returns its weighted value, for peak or crest-factor
     /// metrics on the same weighted signal.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, x: S) -> S {
         let y = self.filter.push(x);
         self.rms.push(y);
