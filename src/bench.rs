@@ -148,9 +148,9 @@ pub struct BenchReport {
     /// ns per fused step of one vector at the batches' lane width (one sample per lane, inputs given):
     /// the model's share of a batch step, against which the engine's overhead is measured.
     pub rk4_step_lanes_ns: f64,
-    /// Sample-steps per second of the job on one thread.
+    /// Sample-steps per second of the job on one thread (the best of three runs).
     pub batch_sample_steps_per_s_1t: f64,
-    /// Sample-steps per second of the job on every thread.
+    /// Sample-steps per second of the job on every thread (the best of three runs).
     pub batch_sample_steps_per_s: f64,
     /// The lane width the batches ran in.
     pub lanes: usize,
@@ -363,6 +363,9 @@ pub(crate) fn rhs_ns_on_slices<M: Model<f64>>(
     })
 }
 
+/// Runs of each batch figure, of which the fastest is reported.
+const BATCH_RUNS: usize = 3;
+
 /// Measures model family `F` on `options`' job.
 pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchReport, BatchError> {
     let (quick, job) = (options.quick, &options.job);
@@ -430,8 +433,15 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
         }
     };
     let rk4_step_lanes_ns = lane_step_ns::<F>(lanes, simd, (m, steps, job.dt), budget, job.road.as_ref());
-    let (batch_sample_steps_per_s_1t, _) = run(base, lanes)?;
-    let (batch_sample_steps_per_s, threads) = run(BatchOptions { threads: options.threads, ..base }, lanes)?;
+    // The best of three runs each (one when quick), one thread and all threads alternated, so that
+    // both see the same spells of a shared machine's load; a batch is seconds, not a loop of calls,
+    // so the best run stands for the least disturbed one, as the minimum does for the ns figures.
+    let (mut batch_sample_steps_per_s_1t, mut batch_sample_steps_per_s, mut threads) = (0.0_f64, 0.0_f64, 1);
+    for _ in 0..if quick { 1 } else { BATCH_RUNS } {
+        batch_sample_steps_per_s_1t = batch_sample_steps_per_s_1t.max(run(base, lanes)?.0);
+        let (rate, used) = run(BatchOptions { threads: options.threads, ..base }, lanes)?;
+        (batch_sample_steps_per_s, threads) = (batch_sample_steps_per_s.max(rate), used);
+    }
     Ok(BenchReport {
         rhs_ns,
         rhs_bare_ns,

@@ -181,7 +181,7 @@ fn table(name: &str, r: &BenchReport) -> String {
         (
             "batch_sample_steps_per_s_1t",
             short(r.batch_sample_steps_per_s_1t),
-            format!("{samples} samples x {steps} steps, {} lanes, 1 thread", r.lanes),
+            format!("{samples} samples x {steps} steps, {} lanes, 1 thread, best of 3 runs", r.lanes),
         ),
         (
             "batch_sample_steps_per_s",
