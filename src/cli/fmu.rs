@@ -18,7 +18,8 @@ use super::output::{self, Outputs};
     default). Co-Simulation integrates with RK4 in sub-steps of at most --step and takes the inputs' \
     first derivatives through fmi2SetRealInputDerivatives. See docs/fmu.md.\n\n\
     The library is compiled by cargo against the mechgen sources this CLI was built from, in \
-    $MECHGEN_CACHE/fmu (else ~/.cache/mechgen/fmu); the first build takes minutes, later ones seconds.")]
+    fmu/ of the cache mechgen build uses ($MECHGEN_CACHE, else $XDG_CACHE_HOME/mechgen, else \
+    ~/.cache/mechgen); the first build takes minutes, later ones seconds.")]
 pub struct Args {
     /// A shipped model (see `mechgen models`).
     #[arg(long, value_name = "NAME", required_unless_present = "mech", conflicts_with = "mech")]

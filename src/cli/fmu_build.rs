@@ -1,7 +1,7 @@
 //! The shared library of an FMU, compiled by cargo: a small cargo project written in the cache
-//! (`$MECHGEN_CACHE/fmu/<key>/`, else `~/.cache/mechgen/fmu/<key>/`) with path dependencies on the
-//! mechgen crates this CLI was built from, a `cdylib` carrying the model and
-//! [`mechgen_fmi::export_fmi2!`], and a binary that prints the model identifier and the
+//! (`fmu/<key>/` in `$MECHGEN_CACHE`, else `$XDG_CACHE_HOME/mechgen`, else `~/.cache/mechgen`, as for
+//! `mechgen build`) with path dependencies on the mechgen crates this CLI was built from, a `cdylib`
+//! carrying the model and [`mechgen_fmi::export_fmi2!`], and a binary that prints the model identifier and the
 //! modelDescription.xml the same code describes. Every project shares one target directory, so the
 //! mechgen crates compile once; a second build of the same model and options is a cargo no-op.
 //!
@@ -41,15 +41,10 @@ pub struct Built {
 /// The repository the CLI was built from: the path dependencies of the generated project.
 const REPO: &str = env!("CARGO_MANIFEST_DIR");
 
-/// The cache directory: `$MECHGEN_CACHE`, else `$HOME/.cache/mechgen`.
+/// The cache directory, the one `mechgen build` uses ([`crate::build::default_cache_dir`]).
 fn cache_root() -> Result<PathBuf, CliError> {
-    if let Some(dir) = std::env::var_os("MECHGEN_CACHE").filter(|d| !d.is_empty()) {
-        return Ok(PathBuf::from(dir));
-    }
-    match std::env::var_os("HOME").filter(|d| !d.is_empty()) {
-        Some(home) => Ok(PathBuf::from(home).join(".cache").join("mechgen")),
-        None => Err(CliError::input("no cache directory: set MECHGEN_CACHE (or HOME)")),
-    }
+    crate::build::default_cache_dir()
+        .ok_or_else(|| CliError::input("no cache directory: set MECHGEN_CACHE (or XDG_CACHE_HOME, or HOME)"))
 }
 
 /// A TOML basic string.
