@@ -22,7 +22,7 @@ use mechgen_runtime::batch::{
     Variation,
 };
 use mechgen_runtime::road::{self, BoxedRoad, Iso8608, Iso8608Class, Iso8608Options, Road};
-use mechgen_runtime::{Lanes4, Lanes8, MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo, Scalar};
+use mechgen_runtime::{MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo, Scalar};
 use wide::{f64x4, f64x8};
 
 use crate::registry::{Family, LANE_WIDTHS, Study, run_study};
@@ -330,13 +330,13 @@ fn lane_step_ns<F: Family>(
     budget: Duration,
     road: &dyn Road,
 ) -> f64 {
-    // As the registry's studies choose (`registry::run_study_from`).
-    let portable = simd == SimdPath::Portable || !<F as Model<f64>>::INLINE_STEP;
+    // The lane types the registry's studies run in (`registry::run_study_from`).
+    let portable = simd == SimdPath::Portable;
     match lanes {
         4 if portable => step_ns(&F::At::<f64x4>::default(), m, steps, dt, budget, road, true, simd),
-        4 => step_ns(&F::At::<Lanes4>::default(), m, steps, dt, budget, road, true, simd),
+        4 => step_ns(&F::At::<F::Avx4>::default(), m, steps, dt, budget, road, true, simd),
         8 if portable => step_ns(&F::At::<f64x8>::default(), m, steps, dt, budget, road, true, simd),
-        8 => step_ns(&F::At::<Lanes8>::default(), m, steps, dt, budget, road, true, simd),
+        8 => step_ns(&F::At::<F::Avx8>::default(), m, steps, dt, budget, road, true, simd),
         _ => step_ns(&F::At::<f64>::default(), m, steps, dt, budget, road, true, simd),
     }
 }

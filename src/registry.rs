@@ -411,6 +411,13 @@ impl std::error::Error for UnknownParameter {}
 pub trait Family: Model<f64> + Clone + Default + Send + Sync + 'static {
     /// The same model computing in scalar `S` (one parameter set per lane).
     type At<S: Scalar + Send + Sync>: Model<S> + Clone + Default + Send + Sync;
+    /// The four- and eight-lane types of the AVX paths: `Lanes4`/`Lanes8` (AVX registers) for a
+    /// model whose step is inlined into the AVX loops (`Model::INLINE_STEP`), else `wide`'s. A model
+    /// out of line is compiled for the baseline, where each `Lanes` operation would be a call; named
+    /// here rather than chosen at run time, the types a model never runs in are not compiled for it.
+    type Avx4: Scalar + Send + Sync;
+    /// See [`Avx4`](Self::Avx4).
+    type Avx8: Scalar + Send + Sync;
 
     /// ns per call of `Model::accelerations` and of the emitted `rhs`, both on the same arrays over
     /// `states` (`[q, qd, u, ud]` each, laid out before the clock starts, so that the two loops differ
@@ -424,9 +431,17 @@ pub trait Family: Model<f64> + Clone + Default + Send + Sync + 'static {
 
 /// The [`Family`] of an emitted solver's module: its `Params` at every scalar and its bare `rhs`.
 macro_rules! family {
-    ($module:ident) => {
+    ($module:ident, $four:ty, $eight:ty) => {
+        // The AVX lane types must be `Lanes` exactly when the model's step is inlined.
+        const _: () = assert!(
+            <$four as Scalar>::WIDENS == <$module::Params<f64> as Model<f64>>::INLINE_STEP
+                && <$eight as Scalar>::WIDENS == <$module::Params<f64> as Model<f64>>::INLINE_STEP
+        );
+
         impl Family for $module::Params<f64> {
             type At<S: Scalar + Send + Sync> = $module::Params<S>;
+            type Avx4 = $four;
+            type Avx8 = $eight;
 
             fn rhs_ns_and_bare(&self, states: &[f64], budget: Duration) -> Option<(f64, f64)> {
                 // The states as the emitted arrays, built before the clock starts.
@@ -465,13 +480,17 @@ macro_rules! family {
     };
 }
 
-family!(mcpherson_exact);
-family!(mcpherson_variant);
-family!(mcpherson_paper);
-family!(double_wishbone);
+family!(mcpherson_exact, f64x4, f64x8);
+family!(mcpherson_variant, f64x4, f64x8);
+family!(mcpherson_paper, Lanes4, Lanes8);
+family!(double_wishbone, f64x4, f64x8);
+
+const _: () = assert!(!<QuarterCar<f64> as Model<f64>>::INLINE_STEP);
 
 impl Family for QuarterCar<f64> {
     type At<S: Scalar + Send + Sync> = QuarterCar<S>;
+    type Avx4 = f64x4;
+    type Avx8 = f64x8;
 }
 
 /// Why a study or a benchmark through the registry did not run.
@@ -530,19 +549,17 @@ pub(crate) fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, Bat
 /// [`run_study`] of the samples `first..` of a study (see [`ModelEntry::run_samples_from`]).
 pub(crate) fn run_study_from<F: Family>(study: &Study<'_>, first: usize) -> Result<BatchOutput, BatchError> {
     // The portable path computes in `wide`'s types, fixed to the build's SSE2 registers; the AVX
-    // paths in `Lanes4`/`Lanes8`, AVX registers, for a model whose step is inlined into the AVX loops.
-    // A model out of line is compiled for the baseline, where each `Lanes` operation would be a call:
-    // it keeps `wide`'s types on every path.
-    let inline = <F as Model<f64>>::INLINE_STEP;
-    let simd = study.options.simd.unwrap_or_else(|| SimdPath::auto(inline));
+    // paths in the family's AVX lane types (`Family::Avx4`: `Lanes` for a model inlined into the
+    // AVX loops, else `wide`'s again).
+    let simd = study.options.simd.unwrap_or_else(|| SimdPath::auto(<F as Model<f64>>::INLINE_STEP));
     let study = &Study { options: BatchOptions { simd: Some(simd), ..study.options }, ..*study };
-    let portable = simd == SimdPath::Portable || !inline;
+    let portable = simd == SimdPath::Portable;
     match study.lanes {
         1 => run_study_in::<f64, F::At<f64>>(study, first),
         4 if portable => run_study_in::<f64x4, F::At<f64x4>>(study, first),
-        4 => run_study_in::<Lanes4, F::At<Lanes4>>(study, first),
+        4 => run_study_in::<F::Avx4, F::At<F::Avx4>>(study, first),
         8 if portable => run_study_in::<f64x8, F::At<f64x8>>(study, first),
-        8 => run_study_in::<Lanes8, F::At<Lanes8>>(study, first),
+        8 => run_study_in::<F::Avx8, F::At<F::Avx8>>(study, first),
         lanes => {
             Err(BatchError::InvalidOption { name: "lanes", value: lanes as f64, requirement: "must be 1, 4 or 8" })
         }

@@ -24,6 +24,7 @@ use std::time::Duration;
 
 use mechgen_cabi::code_status;
 use mechgen_runtime::{Model, ModelInfo, Scalar, Status};
+use wide::{f64x4, f64x8};
 
 use super::load::Solver;
 use crate::registry::{Family, ModelEntry};
@@ -309,6 +310,9 @@ impl<S: Scalar, const K: usize> Model<S> for LoadedModel<S, K> {
 
 impl<const K: usize> Family for LoadedModel<f64, K> {
     type At<S: Scalar + Send + Sync> = LoadedModel<S, K>;
+    // The solver computes in its library, through the C ABI: the lanes only carry the values.
+    type Avx4 = f64x4;
+    type Avx8 = f64x8;
 
     /// ns per `Model::accelerations` over slices of `states` (`[q, qd, u, ud]` each), and per call
     /// of the library's `mechgen_accelerations` on packed arrays (what a C caller pays).
