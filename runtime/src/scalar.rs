@@ -92,6 +92,17 @@ pub trait Scalar:
     }
 }
 
+/// `values` as `N` lanes: lanes past the end of `values` are NaN, extra values are ignored (what
+/// [`Scalar::from_lanes`] promises, for the lane types built from arrays).
+#[inline(always)]
+pub(crate) fn nan_padded<const N: usize>(values: &[f64]) -> [f64; N] {
+    let mut lanes = [f64::NAN; N];
+    for (lane, &v) in lanes.iter_mut().zip(values) {
+        *lane = v;
+    }
+    lanes
+}
+
 impl Scalar for f64 {
     const LANES: usize = 1;
 

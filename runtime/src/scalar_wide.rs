@@ -32,11 +32,7 @@ macro_rules! impl_scalar_wide {
             }
             #[inline(always)]
             fn from_lanes(values: &[f64]) -> Self {
-                let mut lanes = [f64::NAN; $n];
-                for (lane, &v) in lanes.iter_mut().zip(values) {
-                    *lane = v;
-                }
-                Self::from(lanes)
+                Self::from(crate::scalar::nan_padded::<$n>(values))
             }
             /// Lane `index`; an index past the last lane gives NaN rather than a panic.
             #[inline(always)]

@@ -1,8 +1,8 @@
 //! The shared library of an FMU, compiled by cargo: a small cargo project written in the cache
 //! (`fmu/<key>/` in `$MECHGEN_CACHE`, else `$XDG_CACHE_HOME/mechgen`, else `~/.cache/mechgen`, as for
 //! `mechgen build`) with path dependencies on the mechgen crates this CLI was built from, a `cdylib`
-//! carrying the model and [`mechgen_fmi::export_fmi2!`], and a binary that prints the model identifier and the
-//! modelDescription.xml the same code describes. Every project shares one target directory, so the
+//! carrying the model and [`mechgen_fmi::export_fmi2!`], and a binary that prints the model
+//! identifier and the modelDescription.xml the same code describes. Every project shares one target directory, so the
 //! mechgen crates compile once; a second build of the same model and options is a cargo no-op.
 //!
 //! Kept in this one file so that it can give way to a general build machinery for loadable solvers.

@@ -87,11 +87,7 @@ impl<const N: usize> Scalar for Lanes<N> {
     }
     #[inline(always)]
     fn from_lanes(values: &[f64]) -> Self {
-        let mut lanes = [f64::NAN; N];
-        for (lane, &v) in lanes.iter_mut().zip(values) {
-            *lane = v;
-        }
-        Self(lanes)
+        Self(crate::scalar::nan_padded(values))
     }
     /// Lane `index`; an index past the last lane gives NaN rather than a panic.
     #[inline(always)]

@@ -17,7 +17,7 @@ use core::fmt;
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 use core::sync::atomic::{AtomicBool, Ordering};
 
-use crate::scalar::Scalar;
+use crate::scalar::{Scalar, nan_padded};
 
 /// Four `f64` lanes in one AVX register. Creating one panics on a CPU without AVX.
 #[derive(Clone, Copy)]
@@ -217,11 +217,7 @@ impl Scalar for Lanes4 {
     }
     #[inline(always)]
     fn from_lanes(values: &[f64]) -> Self {
-        let mut lanes = [f64::NAN; 4];
-        for (lane, &v) in lanes.iter_mut().zip(values) {
-            *lane = v;
-        }
-        Self::from_array(lanes)
+        Self::from_array(nan_padded(values))
     }
     /// Lane `index`; an index past the last lane gives NaN rather than a panic.
     #[inline(always)]
@@ -310,9 +306,28 @@ impl Scalar for Lanes4 {
     }
 }
 
+/// `Lanes8` methods that are the `Lanes4` method on each half.
+macro_rules! halves {
+    (unary: $($f:ident),+) => {$(
+        #[inline(always)]
+        fn $f(self) -> Self {
+            Self(self.0.$f(), self.1.$f())
+        }
+    )+};
+    (binary: $($f:ident),+) => {$(
+        #[inline(always)]
+        fn $f(self, other: Self) -> Self {
+            Self(self.0.$f(other.0), self.1.$f(other.1))
+        }
+    )+};
+}
+
 impl Scalar for Lanes8 {
     const LANES: usize = 8;
     const WIDENS: bool = true;
+
+    halves!(unary: sqrt, recip, sin, cos, tan, exp, ln, abs);
+    halves!(binary: atan2, min, max);
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
@@ -321,8 +336,8 @@ impl Scalar for Lanes8 {
     }
     #[inline(always)]
     fn from_lanes(values: &[f64]) -> Self {
-        let (low, high) = values.split_at(values.len().min(4));
-        Self(Lanes4::from_lanes(low), Lanes4::from_lanes(high))
+        let [a, b, c, d, e, f, g, h] = nan_padded(values);
+        Self(Lanes4::from_array([a, b, c, d]), Lanes4::from_array([e, f, g, h]))
     }
     /// Lane `index`; an index past the last lane gives NaN rather than a panic.
     #[inline(always)]
@@ -330,57 +345,13 @@ impl Scalar for Lanes8 {
         if index < 4 { self.0.lane(index) } else { self.1.lane(index - 4) }
     }
     #[inline(always)]
-    fn sqrt(self) -> Self {
-        Self(self.0.sqrt(), self.1.sqrt())
-    }
-    #[inline(always)]
-    fn recip(self) -> Self {
-        Self(self.0.recip(), self.1.recip())
-    }
-    #[inline(always)]
-    fn sin(self) -> Self {
-        Self(self.0.sin(), self.1.sin())
-    }
-    #[inline(always)]
-    fn cos(self) -> Self {
-        Self(self.0.cos(), self.1.cos())
-    }
-    #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
         let ((s0, c0), (s1, c1)) = (self.0.sin_cos(), self.1.sin_cos());
         (Self(s0, s1), Self(c0, c1))
     }
     #[inline(always)]
-    fn tan(self) -> Self {
-        Self(self.0.tan(), self.1.tan())
-    }
-    #[inline(always)]
-    fn atan2(self, x: Self) -> Self {
-        Self(self.0.atan2(x.0), self.1.atan2(x.1))
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        Self(self.0.exp(), self.1.exp())
-    }
-    #[inline(always)]
-    fn ln(self) -> Self {
-        Self(self.0.ln(), self.1.ln())
-    }
-    #[inline(always)]
     fn powf(self, exponent: f64) -> Self {
         Self(self.0.powf(exponent), self.1.powf(exponent))
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        Self(self.0.abs(), self.1.abs())
-    }
-    #[inline(always)]
-    fn min(self, other: Self) -> Self {
-        Self(self.0.min(other.0), self.1.min(other.1))
-    }
-    #[inline(always)]
-    fn max(self, other: Self) -> Self {
-        Self(self.0.max(other.0), self.1.max(other.1))
     }
     #[inline(always)]
     fn select_lt(self, other: Self, if_true: Self, if_false: Self) -> Self {
