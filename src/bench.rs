@@ -17,12 +17,13 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+use mechgen_runtime::batch::kernel::{Avx2Calls, Inlined, Kernel, Plain};
 use mechgen_runtime::batch::{
     self, BatchError, BatchOptions, Distribution, Iso8608Roads, Metric, MetricSet, SameRoad, SimdPath, StudyRoads,
     Variation,
 };
 use mechgen_runtime::road::{self, BoxedRoad, Iso8608, Iso8608Class, Iso8608Options, Road};
-use mechgen_runtime::{MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo, Scalar};
+use mechgen_runtime::{MAX_INPUTS, MAX_STEP_COORDINATES, Model, ModelInfo, Rk4Stages, Scalar};
 use wide::{f64x4, f64x8};
 
 use crate::registry::{Family, LANE_WIDTHS, Study, run_study};
@@ -257,28 +258,36 @@ impl<S: Scalar, M: Model<S>> StepPass<'_, S, M> {
             #[cfg(target_arch = "x86_64")]
             SimdPath::Avx512 if simd.is_available() => unsafe { self.run_avx512() },
             // `bench_model` refuses a path the CPU lacks; the portable copy runs everywhere.
-            _ => self.run::<false>(),
+            _ => self.run(Plain),
         }
     }
 
-    /// The AVX2 copy; a lane type that widens has the model's step inlined, as in a batch.
+    /// The AVX2 copy; a lane type that widens has the model compiled for AVX2, as in a batch.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn run_avx2(&self) -> bool {
-        if S::WIDENS && M::INLINE_STEP { self.run::<true>() } else { self.run::<false>() }
+        match Avx2Calls::detect() {
+            _ if S::WIDENS && M::INLINE_STEP => self.run(Inlined),
+            Some(calls) if S::WIDENS => self.run(calls),
+            _ => self.run(Plain),
+        }
     }
 
     /// The AVX-512F copy, as [`run_avx2`](Self::run_avx2).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn run_avx512(&self) -> bool {
-        if S::WIDENS && M::INLINE_STEP { self.run::<true>() } else { self.run::<false>() }
+        match Avx2Calls::detect() {
+            _ if S::WIDENS && M::INLINE_STEP => self.run(Inlined),
+            Some(calls) if S::WIDENS => self.run(calls),
+            _ => self.run(Plain),
+        }
     }
 
-    /// The steps from rest; whether every status was OK. `INLINE`: the model's step through
-    /// `Model::step_rk4_inline` (compiled into the caller's instruction set).
+    /// The steps from rest; whether every status was OK. `kernel` calls the model as a batch's
+    /// time loop on the same path does.
     #[inline(always)]
-    fn run<const INLINE: bool>(&self) -> bool {
+    fn run<K: Kernel>(&self, kernel: K) -> bool {
         let (m, steps, dt) = (self.m, self.steps, self.dt);
         let n = self.model.info().coordinates.len();
         let zero = S::splat(0.0);
@@ -303,17 +312,14 @@ impl<S: Scalar, M: Model<S>> StepPass<'_, S, M> {
         };
         set(&mut u[2], &mut ud[2], at(0));
         let mut ok = true;
+        let mut stages = Rk4Stages::new();
         for k in 0..steps {
             let t = S::splat(k as f64 * dt);
             (u[0], ud[0]) = (u[2], ud[2]);
             set(&mut u[1], &mut ud[1], at(2 * k + 1));
             set(&mut u[2], &mut ud[2], at(2 * k + 2));
             let (u, ud) = ([&u[0][..m], &u[1][..m], &u[2][..m]], [&ud[0][..m], &ud[1][..m], &ud[2][..m]]);
-            let status = if INLINE {
-                model.step_rk4_inline(t, S::splat(dt), &mut q[..n], &mut qd[..n], u, ud)
-            } else {
-                model.step_rk4(t, S::splat(dt), &mut q[..n], &mut qd[..n], u, ud)
-            };
+            let status = kernel.step_rk4(model, &mut stages, t, S::splat(dt), &mut q[..n], &mut qd[..n], u, ud, None);
             ok &= status.is_ok();
         }
         black_box((q, qd));
@@ -391,7 +397,7 @@ pub(crate) fn bench_model<F: Family>(options: &BenchOptions) -> Result<BenchRepo
     let portable = SimdPath::Portable;
     let rk4_step_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), true, portable);
     let rk4_step_road_ns = step_ns::<f64, F>(&model, m, steps, job.dt, budget, job.road.as_ref(), false, portable);
-    let simd = options.simd.unwrap_or_else(|| SimdPath::auto(<F as Model<f64>>::INLINE_STEP));
+    let simd = options.simd.unwrap_or_else(|| SimdPath::auto(<F::Avx8 as Scalar>::WIDENS));
     if !simd.is_available() {
         let available = SimdPath::available().map(SimdPath::name).collect::<Vec<_>>().join(", ");
         return Err(BatchError::SimdUnavailable { path: simd, available });

@@ -411,10 +411,11 @@ impl std::error::Error for UnknownParameter {}
 pub trait Family: Model<f64> + Clone + Default + Send + Sync + 'static {
     /// The same model computing in scalar `S` (one parameter set per lane).
     type At<S: Scalar + Send + Sync>: Model<S> + Clone + Default + Send + Sync;
-    /// The four- and eight-lane types of the AVX paths: `Lanes4`/`Lanes8` (AVX registers) for a
-    /// model whose step is inlined into the AVX loops (`Model::INLINE_STEP`), else `wide`'s. A model
-    /// out of line is compiled for the baseline, where each `Lanes` operation would be a call; named
-    /// here rather than chosen at run time, the types a model never runs in are not compiled for it.
+    /// The four- and eight-lane types of the AVX paths: `Lanes4`/`Lanes8` (AVX registers) for an
+    /// emitted solver, whose evaluations the AVX loops compile for those registers (inlined whole,
+    /// or each in a function of its own: `batch::kernel`), else `wide`'s (a hand-written model's
+    /// methods are compiled for the baseline only, where each `Lanes` operation would be a call).
+    /// `auto` picks the AVX paths only for a family whose types widen.
     type Avx4: Scalar + Send + Sync;
     /// See [`Avx4`](Self::Avx4).
     type Avx8: Scalar + Send + Sync;
@@ -432,12 +433,6 @@ pub trait Family: Model<f64> + Clone + Default + Send + Sync + 'static {
 /// The [`Family`] of an emitted solver's module: its `Params` at every scalar and its bare `rhs`.
 macro_rules! family {
     ($module:ident, $four:ty, $eight:ty) => {
-        // The AVX lane types must be `Lanes` exactly when the model's step is inlined.
-        const _: () = assert!(
-            <$four as Scalar>::WIDENS == <$module::Params<f64> as Model<f64>>::INLINE_STEP
-                && <$eight as Scalar>::WIDENS == <$module::Params<f64> as Model<f64>>::INLINE_STEP
-        );
-
         impl Family for $module::Params<f64> {
             type At<S: Scalar + Send + Sync> = $module::Params<S>;
             type Avx4 = $four;
@@ -480,12 +475,10 @@ macro_rules! family {
     };
 }
 
-family!(mcpherson_exact, f64x4, f64x8);
-family!(mcpherson_variant, f64x4, f64x8);
+family!(mcpherson_exact, Lanes4, Lanes8);
+family!(mcpherson_variant, Lanes4, Lanes8);
 family!(mcpherson_paper, Lanes4, Lanes8);
-family!(double_wishbone, f64x4, f64x8);
-
-const _: () = assert!(!<QuarterCar<f64> as Model<f64>>::INLINE_STEP);
+family!(double_wishbone, Lanes4, Lanes8);
 
 impl Family for QuarterCar<f64> {
     type At<S: Scalar + Send + Sync> = QuarterCar<S>;
@@ -551,7 +544,7 @@ pub(crate) fn run_study_from<F: Family>(study: &Study<'_>, first: usize) -> Resu
     // The portable path computes in `wide`'s types, fixed to the build's SSE2 registers; the AVX
     // paths in the family's AVX lane types (`Family::Avx4`: `Lanes` for a model inlined into the
     // AVX loops, else `wide`'s again).
-    let simd = study.options.simd.unwrap_or_else(|| SimdPath::auto(<F as Model<f64>>::INLINE_STEP));
+    let simd = study.options.simd.unwrap_or_else(|| SimdPath::auto(<F::Avx8 as Scalar>::WIDENS));
     let study = &Study { options: BatchOptions { simd: Some(simd), ..study.options }, ..*study };
     let portable = simd == SimdPath::Portable;
     match study.lanes {

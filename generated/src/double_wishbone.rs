@@ -391,11 +391,11 @@ pub mod double_wishbone {
             let R: S = self.R;
             let IC: S = self.IC;
             let k8: S = -IC;
-            let k9: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * mu;
+            let k9: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * mu;
             let k10: S = -mu;
             let k11: S = -R;
-            let k12: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * bs;
-            let k13: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * ks;
+            let k12: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * bs;
+            let k13: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * ks;
             let k14: S = -IC;
             let k15: S = -R;
             self.groupings = [
@@ -442,32 +442,35 @@ pub mod double_wishbone {
     ) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
-        let t11: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * zu;
-        let t13: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * zs;
-        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * zu;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * zu;
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zu;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zs;
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zu;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zu;
         let t17: S = zu - zs;
         let t18: S = t17 * t17;
         let t22: S = t18 * t17;
-        let t23: S = <S as ::mechgen_runtime::Scalar>::splat(0.366695356652f64) * t22;
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.366695356652f64)
+            * t22;
         let t24: S = t18 * t18;
         let t26: S = t24 * t17;
-        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(3.37884633824f64) * t26;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.37884633824f64) * t26;
         let t28: S = t22 * t22;
         let t30: S = t28 * t17;
-        let t31: S = <S as ::mechgen_runtime::Scalar>::splat(29.1560796972f64) * t30;
+        let t31: S = ::mechgen_runtime::Scalar::splat_like(q[0], 29.1560796972f64) * t30;
         let t32: S = t24 * t24;
         let t34: S = t32 * t17;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(548.662837777f64) * t34;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 548.662837777f64) * t34;
         let t36: S = t26 * t26;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.0226354752946f64) * zu;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.0226354752946f64) * zs;
-        let t40: S = <S as ::mechgen_runtime::Scalar>::splat(1.42258208468f64) * t18;
-        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(3.19285277521f64) * t24;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(17.2259903694f64) * t28;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(121.105651738f64) * t32;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(2015.95858138f64) * t36;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.46f64) + t37;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0226354752946f64)
+            * zu;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0226354752946f64)
+            * zs;
+        let t40: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.42258208468f64) * t18;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.19285277521f64) * t24;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.2259903694f64) * t28;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 121.105651738f64) * t32;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2015.95858138f64) * t36;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.46f64) + t37;
         let t50: S = t23 + t27;
         let t51: S = t31 + t35;
         let t52: S = t49 + t50;
@@ -478,18 +481,20 @@ pub mod double_wishbone {
         let t57: S = t54 + t55;
         let t58: S = t57 + t56;
         let __start_YC: S = t53 - t58;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(3.20066139327f64) * t26;
-        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(63.571128646f64) * t30;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(1692.28683699f64) * t34;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(0.494621360045f64) * zs;
-        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(0.494621360045f64) * zu;
-        let t71: S = <S as ::mechgen_runtime::Scalar>::splat(1.25576747289f64) * t18;
-        let t73: S = <S as ::mechgen_runtime::Scalar>::splat(0.805080611659f64) * t22;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(6.09624222173f64) * t24;
-        let t77: S = <S as ::mechgen_runtime::Scalar>::splat(40.8812712925f64) * t28;
-        let t79: S = <S as ::mechgen_runtime::Scalar>::splat(321.885784828f64) * t32;
-        let t81: S = <S as ::mechgen_runtime::Scalar>::splat(6393.66436785f64) * t36;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.20066139327f64) * t26;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(q[0], 63.571128646f64) * t30;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1692.28683699f64) * t34;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.494621360045f64) * zs;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.494621360045f64) * zu;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.25576747289f64) * t18;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.805080611659f64)
+            * t22;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6.09624222173f64) * t24;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 40.8812712925f64) * t28;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(q[0], 321.885784828f64) * t32;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6393.66436785f64) * t36;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
             0.0000000000000000913068446459f64,
         ) + t68;
         let t83: S = t62 + t64;
@@ -502,20 +507,32 @@ pub mod double_wishbone {
         let t90: S = t88 + t81;
         let t91: S = t89 + t90;
         let __start_sin_beta: S = t85 - t91;
-        let t95: S = <S as ::mechgen_runtime::Scalar>::splat(0.00000000274945201348f64)
-            * zs;
-        let t96: S = <S as ::mechgen_runtime::Scalar>::splat(0.00000000274945201348f64)
-            * zu;
-        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(0.122325230371f64) * t18;
-        let t100: S = <S as ::mechgen_runtime::Scalar>::splat(0.621125506471f64) * t22;
-        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(1.19404961539f64) * t24;
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(4.10391471192f64) * t26;
-        let t106: S = <S as ::mechgen_runtime::Scalar>::splat(6.78079613904f64) * t28;
-        let t108: S = <S as ::mechgen_runtime::Scalar>::splat(22.069915918f64) * t30;
-        let t110: S = <S as ::mechgen_runtime::Scalar>::splat(32.9512702749f64) * t32;
-        let t112: S = <S as ::mechgen_runtime::Scalar>::splat(128.176725071f64) * t34;
-        let t114: S = <S as ::mechgen_runtime::Scalar>::splat(268.913495292f64) * t36;
-        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t95;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.00000000274945201348f64,
+        ) * zs;
+        let t96: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.00000000274945201348f64,
+        ) * zu;
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.122325230371f64)
+            * t18;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.621125506471f64)
+            * t22;
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.19404961539f64)
+            * t24;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4.10391471192f64)
+            * t26;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6.78079613904f64)
+            * t28;
+        let t108: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.069915918f64) * t30;
+        let t110: S = ::mechgen_runtime::Scalar::splat_like(q[0], 32.9512702749f64)
+            * t32;
+        let t112: S = ::mechgen_runtime::Scalar::splat_like(q[0], 128.176725071f64)
+            * t34;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(q[0], 268.913495292f64)
+            * t36;
+        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t95;
         let t116: S = t96 + t98;
         let t117: S = t100 + t102;
         let t118: S = t104 + t106;
@@ -526,89 +543,332 @@ pub mod double_wishbone {
         let t123: S = t121 + t122;
         let t124: S = t123 + t120;
         let __start_cos_beta: S = t115 - t124;
-        let t126: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64)
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
             * __start_sin_beta;
-        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64)
+        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
             * __start_cos_beta;
-        let t128: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64)
+        let t128: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
             * __start_sin_beta;
         let t129: S = t127 + t128;
         let t130: S = __start_YC - t129;
         let t131: S = t130 * t130;
-        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64)
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
             * __start_cos_beta;
-        let t133: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t126;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t126;
         let t134: S = t133 + zu;
         let t135: S = t132 + zs;
         let t136: S = t134 - t135;
         let t137: S = t136 * t136;
         let t139: S = t137 + t131;
-        let t140: S = t139 - <S as ::mechgen_runtime::Scalar>::splat(0.14185f64);
-        let t141: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t142: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64)
+        let t140: S = t139 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.14185f64);
+        let t141: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64)
             * __start_cos_beta;
-        let t143: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64)
+        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
             * __start_sin_beta;
         let t144: S = t142 + t143;
         let t145: S = t141 - t144;
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.0509f64)
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
             * __start_sin_beta;
-        let t147: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * __start_YC;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * zs;
-        let t149: S = <S as ::mechgen_runtime::Scalar>::splat(0.017f64) + t146;
+        let t147: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * __start_YC;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zs;
+        let t149: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.017f64) + t146;
         let t150: S = t149 + t11;
         let t151: S = t147 + t148;
         let t152: S = t150 - t151;
-        let t153: S = <S as ::mechgen_runtime::Scalar>::splat(0.0509f64)
+        let t153: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
             * __start_cos_beta;
-        let t155: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * __start_YC;
+        let t155: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * __start_YC;
         let t156: S = t153 + t13;
-        let t157: S = <S as ::mechgen_runtime::Scalar>::splat(0.027f64) + t155;
+        let t157: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.027f64) + t155;
         let t158: S = t157 + t14;
         let t159: S = t156 - t158;
-        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64)
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
             * __start_sin_beta;
-        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64)
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
             * __start_cos_beta;
         let t163: S = __start_YC + t160;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) + t132;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.056f64) + t132;
         let t165: S = t163 - t164;
         let t166: S = t165 * t165;
         let t168: S = t161 + t128;
         let t169: S = t168 + zu;
-        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(0.148f64) + zs;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.148f64) + zs;
         let t171: S = t169 - t170;
         let t172: S = t171 * t171;
         let t174: S = t172 + t166;
-        let t175: S = t174 - <S as ::mechgen_runtime::Scalar>::splat(0.07265f64);
-        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64)
+        let t175: S = t174 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.07265f64);
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64)
             * __start_sin_beta;
-        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64)
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
             * __start_cos_beta;
         let t179: S = t141 + t176;
-        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.112f64) + t178;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.112f64) + t178;
         let t181: S = t179 - t180;
-        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * __start_YC;
-        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.0909f64)
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * __start_YC;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
             * __start_sin_beta;
         let t185: S = t182 + t183;
         let t186: S = t185 + t14;
-        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(0.05844f64) + t13;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05844f64) + t13;
         let t188: S = t186 - t187;
-        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.0909f64)
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
             * __start_cos_beta;
-        let t191: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * zs;
+        let t191: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zs;
         let t192: S = t189 + t16;
-        let t193: S = <S as ::mechgen_runtime::Scalar>::splat(0.03372f64) + t147;
+        let t193: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.03372f64) + t147;
         let t194: S = t193 + t191;
         let t195: S = t192 - t194;
         let t196: S = __start_sin_beta * __start_sin_beta;
         let t197: S = __start_cos_beta * __start_cos_beta;
         let t198: S = t197 + t196;
-        let t199: S = t198 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t200: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t199: S = t198 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t200: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
         let t201: S = t200 * t188;
-        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t203: S = t202 * t195;
+        let t204: S = t201 - t203;
+        let t205: S = t145 * t204;
+        let t206: S = t181 * t152;
+        let t207: S = t181 * t159;
+        let t208: S = t202 * t207;
+        let t209: S = t200 * t206;
+        let t210: S = t208 + t205;
+        let t211: S = t210 - t209;
+        let t212: S = t200 * t152;
+        let t213: S = t202 * t159;
+        let t214: S = t212 - t213;
+        let t215: S = t195 * t152;
+        let t216: S = t188 * t159;
+        let t217: S = t215 - t216;
+        let t218: S = ::mechgen_runtime::Scalar::recip(t211);
+        let t219: S = t140 * t204;
+        let t220: S = t175 * t214;
+        let t221: S = t199 * t217;
+        let t222: S = t221 + t219;
+        let t223: S = t222 - t220;
+        let t224: S = t218 * t223;
+        let t225: S = __start_YC - t224;
+        let t226: S = t195 * t145;
+        let t227: S = t226 - t207;
+        let t228: S = t188 * t145;
+        let t229: S = t228 - t206;
+        let t230: S = t140 * t181;
+        let t231: S = t175 * t145;
+        let t232: S = t200 * t231;
+        let t233: S = t199 * t227;
+        let t234: S = t200 * t230;
+        let t235: S = t234 + t233;
+        let t236: S = t232 - t235;
+        let t237: S = t236 * t218;
+        let t238: S = __start_sin_beta - t237;
+        let t239: S = t202 * t230;
+        let t240: S = t199 * t229;
+        let t241: S = t202 * t231;
+        let t242: S = t239 + t240;
+        let t243: S = t242 - t241;
+        let t244: S = t218 * t243;
+        let t245: S = __start_cos_beta - t244;
+        let t246: S = ::mechgen_runtime::Scalar::atan2(t238, t245);
+        [t225, t246, t238, t245]
+    }
+    /// `solve_pose`, always inlined (the same statements: the plain function keeps the compiler's
+    /// choice of inlining for the scalar and portable paths).
+    #[inline(always)]
+    fn solve_pose_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        q: &[S; 2],
+    ) -> [S; 4] {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zu;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zs;
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zu;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zu;
+        let t17: S = zu - zs;
+        let t18: S = t17 * t17;
+        let t22: S = t18 * t17;
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.366695356652f64)
+            * t22;
+        let t24: S = t18 * t18;
+        let t26: S = t24 * t17;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.37884633824f64) * t26;
+        let t28: S = t22 * t22;
+        let t30: S = t28 * t17;
+        let t31: S = ::mechgen_runtime::Scalar::splat_like(q[0], 29.1560796972f64) * t30;
+        let t32: S = t24 * t24;
+        let t34: S = t32 * t17;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 548.662837777f64) * t34;
+        let t36: S = t26 * t26;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0226354752946f64)
+            * zu;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0226354752946f64)
+            * zs;
+        let t40: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.42258208468f64) * t18;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.19285277521f64) * t24;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.2259903694f64) * t28;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 121.105651738f64) * t32;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2015.95858138f64) * t36;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.46f64) + t37;
+        let t50: S = t23 + t27;
+        let t51: S = t31 + t35;
+        let t52: S = t49 + t50;
+        let t53: S = t52 + t51;
+        let t54: S = t38 + t40;
+        let t55: S = t42 + t44;
+        let t56: S = t46 + t48;
+        let t57: S = t54 + t55;
+        let t58: S = t57 + t56;
+        let __start_YC: S = t53 - t58;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.20066139327f64) * t26;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(q[0], 63.571128646f64) * t30;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1692.28683699f64) * t34;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.494621360045f64) * zs;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.494621360045f64) * zu;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.25576747289f64) * t18;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.805080611659f64)
+            * t22;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6.09624222173f64) * t24;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 40.8812712925f64) * t28;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(q[0], 321.885784828f64) * t32;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6393.66436785f64) * t36;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000000000000913068446459f64,
+        ) + t68;
+        let t83: S = t62 + t64;
+        let t84: S = t82 + t83;
+        let t85: S = t84 + t66;
+        let t86: S = t69 + t71;
+        let t87: S = t73 + t75;
+        let t88: S = t77 + t79;
+        let t89: S = t86 + t87;
+        let t90: S = t88 + t81;
+        let t91: S = t89 + t90;
+        let __start_sin_beta: S = t85 - t91;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.00000000274945201348f64,
+        ) * zs;
+        let t96: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.00000000274945201348f64,
+        ) * zu;
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.122325230371f64)
+            * t18;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.621125506471f64)
+            * t22;
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.19404961539f64)
+            * t24;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4.10391471192f64)
+            * t26;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6.78079613904f64)
+            * t28;
+        let t108: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.069915918f64) * t30;
+        let t110: S = ::mechgen_runtime::Scalar::splat_like(q[0], 32.9512702749f64)
+            * t32;
+        let t112: S = ::mechgen_runtime::Scalar::splat_like(q[0], 128.176725071f64)
+            * t34;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(q[0], 268.913495292f64)
+            * t36;
+        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t95;
+        let t116: S = t96 + t98;
+        let t117: S = t100 + t102;
+        let t118: S = t104 + t106;
+        let t119: S = t108 + t110;
+        let t120: S = t112 + t114;
+        let t121: S = t116 + t117;
+        let t122: S = t118 + t119;
+        let t123: S = t121 + t122;
+        let t124: S = t123 + t120;
+        let __start_cos_beta: S = t115 - t124;
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
+            * __start_sin_beta;
+        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
+            * __start_cos_beta;
+        let t128: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
+            * __start_sin_beta;
+        let t129: S = t127 + t128;
+        let t130: S = __start_YC - t129;
+        let t131: S = t130 * t130;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
+            * __start_cos_beta;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t126;
+        let t134: S = t133 + zu;
+        let t135: S = t132 + zs;
+        let t136: S = t134 - t135;
+        let t137: S = t136 * t136;
+        let t139: S = t137 + t131;
+        let t140: S = t139 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.14185f64);
+        let t141: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64)
+            * __start_cos_beta;
+        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
+            * __start_sin_beta;
+        let t144: S = t142 + t143;
+        let t145: S = t141 - t144;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
+            * __start_sin_beta;
+        let t147: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * __start_YC;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zs;
+        let t149: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.017f64) + t146;
+        let t150: S = t149 + t11;
+        let t151: S = t147 + t148;
+        let t152: S = t150 - t151;
+        let t153: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
+            * __start_cos_beta;
+        let t155: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * __start_YC;
+        let t156: S = t153 + t13;
+        let t157: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.027f64) + t155;
+        let t158: S = t157 + t14;
+        let t159: S = t156 - t158;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
+            * __start_sin_beta;
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
+            * __start_cos_beta;
+        let t163: S = __start_YC + t160;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.056f64) + t132;
+        let t165: S = t163 - t164;
+        let t166: S = t165 * t165;
+        let t168: S = t161 + t128;
+        let t169: S = t168 + zu;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.148f64) + zs;
+        let t171: S = t169 - t170;
+        let t172: S = t171 * t171;
+        let t174: S = t172 + t166;
+        let t175: S = t174 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.07265f64);
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64)
+            * __start_sin_beta;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
+            * __start_cos_beta;
+        let t179: S = t141 + t176;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.112f64) + t178;
+        let t181: S = t179 - t180;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * __start_YC;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
+            * __start_sin_beta;
+        let t185: S = t182 + t183;
+        let t186: S = t185 + t14;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05844f64) + t13;
+        let t188: S = t186 - t187;
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
+            * __start_cos_beta;
+        let t191: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zs;
+        let t192: S = t189 + t16;
+        let t193: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.03372f64) + t147;
+        let t194: S = t193 + t191;
+        let t195: S = t192 - t194;
+        let t196: S = __start_sin_beta * __start_sin_beta;
+        let t197: S = __start_cos_beta * __start_cos_beta;
+        let t198: S = t197 + t196;
+        let t199: S = t198 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t200: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t201: S = t200 * t188;
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
         let t203: S = t202 * t195;
         let t204: S = t201 - t203;
         let t205: S = t145 * t204;
@@ -667,89 +927,95 @@ pub mod double_wishbone {
         let __start_YC: S = guess[0];
         let __start_sin_beta: S = guess[2];
         let __start_cos_beta: S = guess[3];
-        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * zu;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * zs;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * zu;
-        let t19: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * zu;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64)
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zu;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zs;
+        let t17: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zu;
+        let t19: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zu;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
             * __start_sin_beta;
-        let t21: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64)
+        let t21: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
             * __start_cos_beta;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64)
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
             * __start_sin_beta;
         let t23: S = t21 + t22;
         let t24: S = __start_YC - t23;
         let t25: S = t24 * t24;
-        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64)
+        let t26: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
             * __start_cos_beta;
-        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t20;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t20;
         let t28: S = t27 + zu;
         let t29: S = t26 + zs;
         let t30: S = t28 - t29;
         let t31: S = t30 * t30;
         let t33: S = t31 + t25;
-        let t34: S = t33 - <S as ::mechgen_runtime::Scalar>::splat(0.14185f64);
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t36: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * __start_cos_beta;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * __start_sin_beta;
+        let t34: S = t33 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.14185f64);
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64)
+            * __start_cos_beta;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
+            * __start_sin_beta;
         let t38: S = t36 + t37;
         let t39: S = t35 - t38;
-        let t40: S = <S as ::mechgen_runtime::Scalar>::splat(0.0509f64)
+        let t40: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
             * __start_sin_beta;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * __start_YC;
-        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * zs;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.017f64) + t40;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * __start_YC;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zs;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.017f64) + t40;
         let t44: S = t43 + t14;
         let t45: S = t41 + t42;
         let t46: S = t44 - t45;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.0509f64)
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
             * __start_cos_beta;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * __start_YC;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * __start_YC;
         let t50: S = t47 + t16;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(0.027f64) + t49;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.027f64) + t49;
         let t52: S = t51 + t17;
         let t53: S = t50 - t52;
-        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64)
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
             * __start_sin_beta;
-        let t55: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64)
+        let t55: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
             * __start_cos_beta;
         let t57: S = __start_YC + t54;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) + t26;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.056f64) + t26;
         let t59: S = t57 - t58;
         let t60: S = t59 * t59;
         let t62: S = t55 + t22;
         let t63: S = t62 + zu;
-        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(0.148f64) + zs;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.148f64) + zs;
         let t65: S = t63 - t64;
         let t66: S = t65 * t65;
         let t68: S = t66 + t60;
-        let t69: S = t68 - <S as ::mechgen_runtime::Scalar>::splat(0.07265f64);
-        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * __start_sin_beta;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * __start_cos_beta;
+        let t69: S = t68 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.07265f64);
+        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64)
+            * __start_sin_beta;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
+            * __start_cos_beta;
         let t73: S = t35 + t70;
-        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(0.112f64) + t72;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.112f64) + t72;
         let t75: S = t73 - t74;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * __start_YC;
-        let t77: S = <S as ::mechgen_runtime::Scalar>::splat(0.0909f64)
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * __start_YC;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
             * __start_sin_beta;
         let t79: S = t76 + t77;
         let t80: S = t79 + t17;
-        let t81: S = <S as ::mechgen_runtime::Scalar>::splat(0.05844f64) + t16;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05844f64) + t16;
         let t82: S = t80 - t81;
-        let t83: S = <S as ::mechgen_runtime::Scalar>::splat(0.0909f64)
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
             * __start_cos_beta;
-        let t85: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * zs;
+        let t85: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zs;
         let t86: S = t83 + t19;
-        let t87: S = <S as ::mechgen_runtime::Scalar>::splat(0.03372f64) + t41;
+        let t87: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.03372f64) + t41;
         let t88: S = t87 + t85;
         let t89: S = t86 - t88;
         let t90: S = __start_sin_beta * __start_sin_beta;
         let t91: S = __start_cos_beta * __start_cos_beta;
         let t93: S = t91 + t90;
-        let t94: S = t93 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t95: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t94: S = t93 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
         let t96: S = t95 * t82;
-        let t97: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t97: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
         let t98: S = t97 * t89;
         let t99: S = t96 - t98;
         let t100: S = t39 * t99;
@@ -793,51 +1059,51 @@ pub mod double_wishbone {
         let t138: S = t137 - t136;
         let t139: S = t113 * t138;
         let __warm_cos_beta_1: S = __start_cos_beta - t139;
-        let t141: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64)
+        let t141: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
             * __warm_sin_beta_1;
-        let t142: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64)
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
             * __warm_cos_beta_1;
-        let t143: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64)
+        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
             * __warm_sin_beta_1;
         let t144: S = t142 + t143;
         let t145: S = __warm_YC_1 - t144;
         let t146: S = t145 * t145;
-        let t147: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64)
+        let t147: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
             * __warm_cos_beta_1;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t141;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t141;
         let t149: S = t148 + zu;
         let t150: S = t147 + zs;
         let t151: S = t149 - t150;
         let t152: S = t151 * t151;
         let t153: S = t152 + t146;
-        let t154: S = t153 - <S as ::mechgen_runtime::Scalar>::splat(0.14185f64);
-        let t155: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_YC_1;
-        let t156: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64)
+        let t154: S = t153 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.14185f64);
+        let t155: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __warm_YC_1;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64)
             * __warm_cos_beta_1;
-        let t157: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64)
+        let t157: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
             * __warm_sin_beta_1;
         let t158: S = t156 + t157;
         let t159: S = t155 - t158;
-        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.0509f64)
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
             * __warm_sin_beta_1;
-        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * __warm_YC_1;
-        let t162: S = <S as ::mechgen_runtime::Scalar>::splat(0.017f64) + t160;
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * __warm_YC_1;
+        let t162: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.017f64) + t160;
         let t163: S = t162 + t14;
         let t164: S = t161 + t42;
         let t165: S = t163 - t164;
-        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.0509f64)
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
             * __warm_cos_beta_1;
-        let t167: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * __warm_YC_1;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * __warm_YC_1;
         let t168: S = t166 + t16;
-        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(0.027f64) + t167;
+        let t169: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.027f64) + t167;
         let t170: S = t169 + t17;
         let t171: S = t168 - t170;
-        let t172: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64)
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
             * __warm_sin_beta_1;
-        let t173: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64)
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
             * __warm_cos_beta_1;
         let t174: S = __warm_YC_1 + t172;
-        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) + t147;
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.056f64) + t147;
         let t176: S = t174 - t175;
         let t177: S = t176 * t176;
         let t178: S = t173 + t143;
@@ -845,33 +1111,35 @@ pub mod double_wishbone {
         let t180: S = t179 - t64;
         let t181: S = t180 * t180;
         let t182: S = t181 + t177;
-        let t183: S = t182 - <S as ::mechgen_runtime::Scalar>::splat(0.07265f64);
-        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64)
+        let t183: S = t182 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.07265f64);
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64)
             * __warm_sin_beta_1;
-        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64)
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
             * __warm_cos_beta_1;
         let t186: S = t155 + t184;
-        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(0.112f64) + t185;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.112f64) + t185;
         let t188: S = t186 - t187;
-        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * __warm_YC_1;
-        let t190: S = <S as ::mechgen_runtime::Scalar>::splat(0.0909f64)
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * __warm_YC_1;
+        let t190: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
             * __warm_sin_beta_1;
         let t191: S = t189 + t190;
         let t192: S = t191 + t17;
         let t193: S = t192 - t81;
-        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.0909f64)
+        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
             * __warm_cos_beta_1;
         let t195: S = t194 + t19;
-        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(0.03372f64) + t161;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.03372f64) + t161;
         let t197: S = t196 + t85;
         let t198: S = t195 - t197;
         let t199: S = __warm_sin_beta_1 * __warm_sin_beta_1;
         let t200: S = __warm_cos_beta_1 * __warm_cos_beta_1;
         let t201: S = t200 + t199;
-        let t202: S = t201 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_cos_beta_1;
+        let t202: S = t201 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t203: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __warm_cos_beta_1;
         let t204: S = t203 * t193;
-        let t205: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_sin_beta_1;
+        let t205: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __warm_sin_beta_1;
         let t206: S = t205 * t198;
         let t207: S = t204 - t206;
         let t208: S = t159 * t207;
@@ -955,59 +1223,59 @@ pub mod double_wishbone {
         let k13: S = p.groupings[13];
         let k14: S = p.groupings[14];
         let k15: S = p.groupings[15];
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * cos_beta;
-        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * sin_beta;
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * cos_beta;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * sin_beta;
         let t31: S = t28 + t30;
         let YB: S = YC - t31;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * sin_beta;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * sin_beta;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * cos_beta;
-        let t36: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * cos_beta;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + zu;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * sin_beta;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * sin_beta;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * cos_beta;
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + zu;
         let t38: S = ZC + t33;
         let t39: S = zs + t36;
         let t40: S = t38 - t39;
         let t42: S = YC + t34;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) + t36;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.056f64) + t36;
         let t44: S = t42 - t43;
         let t46: S = zu + t35;
         let t47: S = t46 + t30;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(0.148f64) + zs;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(t, 0.148f64) + zs;
         let t49: S = t47 - t48;
         let t50: S = t33 - t36;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YB;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YB;
         let t52: S = t51 * t50;
-        let t53: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t40;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t40;
         let t54: S = t53 * t31;
         let t55: S = t54 + t52;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t60: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * sin_beta;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * cos_beta;
-        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(0.2f64) + t58;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * sin_beta;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * cos_beta;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2f64) + t58;
         let t64: S = t63 + t60;
         let t65: S = t61 + t62;
         let t66: S = t64 - t65;
         let t68: S = t35 + t30;
-        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t44;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t44;
         let t70: S = t69 * t68;
         let t71: S = t36 - t34;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t49;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t49;
         let t73: S = t72 * t71;
         let t74: S = t73 + t70;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * cos_beta;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * sin_beta;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * cos_beta;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * sin_beta;
         let t78: S = t58 + t75;
         let t79: S = t78 + t76;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.296f64) + t61;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(t, 0.296f64) + t61;
         let t81: S = t79 - t80;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t83: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * cos_beta;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * cos_beta;
         let t84: S = t83 + t76;
         let t85: S = t82 - t84;
-        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * sin_beta;
+        let t86: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * sin_beta;
         let t88: S = t82 + t86;
-        let t89: S = <S as ::mechgen_runtime::Scalar>::splat(0.112f64) + t62;
+        let t89: S = ::mechgen_runtime::Scalar::splat_like(t, 0.112f64) + t62;
         let t90: S = t88 - t89;
         let t91: S = t85 * t74;
         let t92: S = t90 * t55;
@@ -1031,13 +1299,13 @@ pub mod double_wishbone {
         let t110: S = t109 * dbeta_dzu;
         let M_zs_zu: S = t110 + t108;
         let t113: S = dYC_dzu * dYC_dzu;
-        let t114: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t113;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t113;
         let t115: S = dbeta_dzu * dbeta_dzu;
-        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t114;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t114;
         let t117: S = k9 * t116;
         let t118: S = IC * t115;
         let M_zu_zu: S = t118 + t117;
-        let ZK: S = <S as ::mechgen_runtime::Scalar>::splat(0.47f64) + zs;
+        let ZK: S = ::mechgen_runtime::Scalar::splat_like(t, 0.47f64) + zs;
         let ZB: S = t38 - t36;
         let t125: S = dYC_dzs * zs_dot;
         let t126: S = dYC_dzu * zu_dot;
@@ -1045,89 +1313,90 @@ pub mod double_wishbone {
         let t128: S = dbeta_dzs * zs_dot;
         let t129: S = dbeta_dzu * zu_dot;
         let beta_dot: S = t128 + t129;
-        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) * YB;
-        let t133: S = <S as ::mechgen_runtime::Scalar>::splat(0.24f64) - t132;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * YB;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(t, 0.24f64) - t132;
         let t134: S = t133 * t133;
-        let t136: S = <S as ::mechgen_runtime::Scalar>::splat(0.3f64) * zs;
-        let t137: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) * ZB;
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3f64) * zs;
+        let t137: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * ZB;
         let t138: S = t136 + t137;
         let t139: S = ZK - t138;
         let t140: S = t139 * t139;
         let t141: S = t134 + t140;
         let t142: S = ::mechgen_runtime::Scalar::sqrt(t141);
-        let l: S = t142 - <S as ::mechgen_runtime::Scalar>::splat(0.4950116160253212f64);
+        let l: S = t142
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.4950116160253212f64);
         let t144: S = R * sin_beta;
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.46f64) + t144;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(t, 0.46f64) + t144;
         let Ytl: S = YC - t146;
-        let t149: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0945f64) * dbeta_dzu;
+        let t149: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * dbeta_dzu;
         let t150: S = t149 * cos_beta;
-        let t152: S = <S as ::mechgen_runtime::Scalar>::splat(-0.7f64) * dYC_dzu;
-        let t154: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0595f64) * dbeta_dzu;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * dYC_dzu;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * dbeta_dzu;
         let t155: S = t154 * sin_beta;
         let t156: S = t152 + t155;
         let t157: S = t150 - t156;
-        let t158: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t133;
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t133;
         let t159: S = t158 * t157;
         let t160: S = t154 * cos_beta;
         let t161: S = t149 * sin_beta;
         let t162: S = t160 + t161;
-        let t163: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) - t162;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t163;
+        let t163: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) - t162;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t163;
         let t165: S = t164 * t139;
         let t166: S = t159 + t165;
         let t167: S = ::mechgen_runtime::Scalar::recip(t142);
-        let t168: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zs_dot;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zs_dot;
         let t169: S = t166 * t167;
         let t170: S = t168 * t169;
-        let t172: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0945f64) * t103;
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * t103;
         let t173: S = t172 * cos_beta;
-        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(-0.7f64) * t98;
-        let t177: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0595f64) * t103;
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * t98;
+        let t177: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * t103;
         let t178: S = t177 * sin_beta;
         let t179: S = t175 + t178;
         let t180: S = t173 - t179;
         let t181: S = t158 * t180;
         let t182: S = t177 * cos_beta;
         let t183: S = t172 * sin_beta;
-        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) + t182;
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) + t182;
         let t185: S = t184 + t183;
-        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t185;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t185;
         let t188: S = t187 * t139;
         let t189: S = t188 + t181;
-        let t190: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zu_dot;
+        let t190: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zu_dot;
         let t191: S = t189 * t167;
         let t192: S = t190 * t191;
         let l_dot: S = t170 + t192;
         let t194: S = t60 - t62;
         let t195: S = t50 * t50;
-        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t195;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t195;
         let t197: S = t51 * t31;
         let t198: S = t36 - t33;
         let t199: S = t31 * t31;
-        let t200: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t199;
+        let t200: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t199;
         let t201: S = t53 * t198;
         let t202: S = t201 + t197;
         let t203: S = t196 + t200;
         let t204: S = t202 + t203;
         let t205: S = t75 + t76;
         let t206: S = t68 * t68;
-        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t206;
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t206;
         let t208: S = t69 * t71;
         let t209: S = -t68;
         let t210: S = t71 * t71;
-        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t210;
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t210;
         let t212: S = t72 * t209;
         let t213: S = t212 + t208;
         let t214: S = t211 + t207;
         let t215: S = t213 + t214;
         let t216: S = t62 - t86;
         let t217: S = t115 * t204;
-        let t219: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t98;
+        let t219: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t98;
         let t220: S = dbeta_dzu * t194;
         let t221: S = t219 * t220;
-        let t223: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t103;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t103;
         let t224: S = t223 * t84;
-        let t225: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t221;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t221;
         let t226: S = t114 + t224;
         let t227: S = t225 + t226;
         let t228: S = t227 + t217;
@@ -1135,7 +1404,7 @@ pub mod double_wishbone {
         let t230: S = dbeta_dzu * t205;
         let t231: S = t219 * t230;
         let t232: S = t223 * t216;
-        let t233: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t231;
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t231;
         let t234: S = t114 + t232;
         let t235: S = t233 + t234;
         let t236: S = t235 + t229;
@@ -1197,7 +1466,7 @@ pub mod double_wishbone {
         let Zt: S = zu - zr;
         let Zt_dot: S = zu_dot - zr_dot;
         let t294: S = t219 * t249;
-        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC_dot;
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC_dot;
         let t296: S = t295 * d2YC_dzu_dzu;
         let t297: S = t294 - t296;
         let t298: S = k9 * t297;
@@ -1256,15 +1525,372 @@ pub mod double_wishbone {
         let t351: S = sin_beta * sin_beta;
         let t352: S = cos_beta * cos_beta;
         let t354: S = t352 + t351;
-        let t355: S = t354 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t355: S = t354 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t356: S = YB * YB;
         let t357: S = t40 * t40;
         let t359: S = t357 + t356;
-        let t360: S = t359 - <S as ::mechgen_runtime::Scalar>::splat(0.14185f64);
+        let t360: S = t359 - ::mechgen_runtime::Scalar::splat_like(t, 0.14185f64);
         let t361: S = t44 * t44;
         let t362: S = t49 * t49;
         let t364: S = t362 + t361;
-        let t365: S = t364 - <S as ::mechgen_runtime::Scalar>::splat(0.07265f64);
+        let t365: S = t364 - ::mechgen_runtime::Scalar::splat_like(t, 0.07265f64);
+        let t366: S = zu - zs;
+        let qdd = [t346, t350];
+        let status = ::mechgen_runtime::Status::positive(&[det_M])
+            .union(::mechgen_runtime::Status::pivot(det_Phi_x, 0.0000000001276936f64))
+            .union(::mechgen_runtime::Status::small(t355, 0.000000000001f64))
+            .union(::mechgen_runtime::Status::small(t360, 0.000000001f64))
+            .union(::mechgen_runtime::Status::small(t365, 0.000000001f64))
+            .union(::mechgen_runtime::Status::within(t366, -0.12f64, 0.12f64))
+            .union(::mechgen_runtime::Status::finite(&qdd));
+        (qdd, status)
+    }
+    /// `rhs_at_pose`, always inlined.
+    #[inline(always)]
+    fn rhs_at_pose_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+        pose: &[S; 4],
+    ) -> ([S; 2], ::mechgen_runtime::Status) {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let zs_dot: S = qd[0];
+        let zu_dot: S = qd[1];
+        let zr: S = u[0];
+        let zr_dot: S = ud[0];
+        let YC: S = pose[0];
+        let sin_beta: S = pose[2];
+        let cos_beta: S = pose[3];
+        let ms: S = p.groupings[0];
+        let mu: S = p.groupings[1];
+        let kt: S = p.groupings[3];
+        let ktl: S = p.groupings[4];
+        let bt: S = p.groupings[5];
+        let R: S = p.groupings[6];
+        let IC: S = p.groupings[7];
+        let k8: S = p.groupings[8];
+        let k9: S = p.groupings[9];
+        let k10: S = p.groupings[10];
+        let k11: S = p.groupings[11];
+        let k12: S = p.groupings[12];
+        let k13: S = p.groupings[13];
+        let k14: S = p.groupings[14];
+        let k15: S = p.groupings[15];
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * cos_beta;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * sin_beta;
+        let t31: S = t28 + t30;
+        let YB: S = YC - t31;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * sin_beta;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * sin_beta;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * cos_beta;
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + zu;
+        let t38: S = ZC + t33;
+        let t39: S = zs + t36;
+        let t40: S = t38 - t39;
+        let t42: S = YC + t34;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.056f64) + t36;
+        let t44: S = t42 - t43;
+        let t46: S = zu + t35;
+        let t47: S = t46 + t30;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(t, 0.148f64) + zs;
+        let t49: S = t47 - t48;
+        let t50: S = t33 - t36;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YB;
+        let t52: S = t51 * t50;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t40;
+        let t54: S = t53 * t31;
+        let t55: S = t54 + t52;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * sin_beta;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * cos_beta;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2f64) + t58;
+        let t64: S = t63 + t60;
+        let t65: S = t61 + t62;
+        let t66: S = t64 - t65;
+        let t68: S = t35 + t30;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t44;
+        let t70: S = t69 * t68;
+        let t71: S = t36 - t34;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t49;
+        let t73: S = t72 * t71;
+        let t74: S = t73 + t70;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * cos_beta;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * sin_beta;
+        let t78: S = t58 + t75;
+        let t79: S = t78 + t76;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(t, 0.296f64) + t61;
+        let t81: S = t79 - t80;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * cos_beta;
+        let t84: S = t83 + t76;
+        let t85: S = t82 - t84;
+        let t86: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * sin_beta;
+        let t88: S = t82 + t86;
+        let t89: S = ::mechgen_runtime::Scalar::splat_like(t, 0.112f64) + t62;
+        let t90: S = t88 - t89;
+        let t91: S = t85 * t74;
+        let t92: S = t90 * t55;
+        let det_Phi_x: S = t91 - t92;
+        let t94: S = ::mechgen_runtime::Scalar::recip(det_Phi_x);
+        let t95: S = t66 * t74;
+        let t96: S = t81 * t55;
+        let t97: S = t95 - t96;
+        let t98: S = t94 * t97;
+        let dYC_dzu: S = -t98;
+        let t100: S = t90 * t66;
+        let t101: S = t81 * t85;
+        let t102: S = t101 - t100;
+        let t103: S = t94 * t102;
+        let dbeta_dzu: S = -t103;
+        let dYC_dzs: S = -dYC_dzu;
+        let dbeta_dzs: S = -dbeta_dzu;
+        let t107: S = dYC_dzs * dYC_dzu;
+        let t108: S = t107 * mu;
+        let t109: S = k8 * dbeta_dzu;
+        let t110: S = t109 * dbeta_dzu;
+        let M_zs_zu: S = t110 + t108;
+        let t113: S = dYC_dzu * dYC_dzu;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t113;
+        let t115: S = dbeta_dzu * dbeta_dzu;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t114;
+        let t117: S = k9 * t116;
+        let t118: S = IC * t115;
+        let M_zu_zu: S = t118 + t117;
+        let ZK: S = ::mechgen_runtime::Scalar::splat_like(t, 0.47f64) + zs;
+        let ZB: S = t38 - t36;
+        let t125: S = dYC_dzs * zs_dot;
+        let t126: S = dYC_dzu * zu_dot;
+        let YC_dot: S = t125 + t126;
+        let t128: S = dbeta_dzs * zs_dot;
+        let t129: S = dbeta_dzu * zu_dot;
+        let beta_dot: S = t128 + t129;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * YB;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(t, 0.24f64) - t132;
+        let t134: S = t133 * t133;
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3f64) * zs;
+        let t137: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * ZB;
+        let t138: S = t136 + t137;
+        let t139: S = ZK - t138;
+        let t140: S = t139 * t139;
+        let t141: S = t134 + t140;
+        let t142: S = ::mechgen_runtime::Scalar::sqrt(t141);
+        let l: S = t142
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.4950116160253212f64);
+        let t144: S = R * sin_beta;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(t, 0.46f64) + t144;
+        let Ytl: S = YC - t146;
+        let t149: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * dbeta_dzu;
+        let t150: S = t149 * cos_beta;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * dYC_dzu;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * dbeta_dzu;
+        let t155: S = t154 * sin_beta;
+        let t156: S = t152 + t155;
+        let t157: S = t150 - t156;
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t133;
+        let t159: S = t158 * t157;
+        let t160: S = t154 * cos_beta;
+        let t161: S = t149 * sin_beta;
+        let t162: S = t160 + t161;
+        let t163: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) - t162;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t163;
+        let t165: S = t164 * t139;
+        let t166: S = t159 + t165;
+        let t167: S = ::mechgen_runtime::Scalar::recip(t142);
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zs_dot;
+        let t169: S = t166 * t167;
+        let t170: S = t168 * t169;
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * t103;
+        let t173: S = t172 * cos_beta;
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * t98;
+        let t177: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * t103;
+        let t178: S = t177 * sin_beta;
+        let t179: S = t175 + t178;
+        let t180: S = t173 - t179;
+        let t181: S = t158 * t180;
+        let t182: S = t177 * cos_beta;
+        let t183: S = t172 * sin_beta;
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) + t182;
+        let t185: S = t184 + t183;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t185;
+        let t188: S = t187 * t139;
+        let t189: S = t188 + t181;
+        let t190: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zu_dot;
+        let t191: S = t189 * t167;
+        let t192: S = t190 * t191;
+        let l_dot: S = t170 + t192;
+        let t194: S = t60 - t62;
+        let t195: S = t50 * t50;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t195;
+        let t197: S = t51 * t31;
+        let t198: S = t36 - t33;
+        let t199: S = t31 * t31;
+        let t200: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t199;
+        let t201: S = t53 * t198;
+        let t202: S = t201 + t197;
+        let t203: S = t196 + t200;
+        let t204: S = t202 + t203;
+        let t205: S = t75 + t76;
+        let t206: S = t68 * t68;
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t206;
+        let t208: S = t69 * t71;
+        let t209: S = -t68;
+        let t210: S = t71 * t71;
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t210;
+        let t212: S = t72 * t209;
+        let t213: S = t212 + t208;
+        let t214: S = t211 + t207;
+        let t215: S = t213 + t214;
+        let t216: S = t62 - t86;
+        let t217: S = t115 * t204;
+        let t219: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t98;
+        let t220: S = dbeta_dzu * t194;
+        let t221: S = t219 * t220;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t103;
+        let t224: S = t223 * t84;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t221;
+        let t226: S = t114 + t224;
+        let t227: S = t225 + t226;
+        let t228: S = t227 + t217;
+        let t229: S = t115 * t215;
+        let t230: S = dbeta_dzu * t205;
+        let t231: S = t219 * t230;
+        let t232: S = t223 * t216;
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t231;
+        let t234: S = t114 + t232;
+        let t235: S = t233 + t234;
+        let t236: S = t235 + t229;
+        let t237: S = t228 * t74;
+        let t238: S = t236 * t55;
+        let t239: S = t237 - t238;
+        let t240: S = t94 * t239;
+        let d2YC_dzu_dzu: S = -t240;
+        let t242: S = t90 * t228;
+        let t243: S = t236 * t85;
+        let t244: S = t243 - t242;
+        let t245: S = t94 * t244;
+        let d2beta_dzu_dzu: S = -t245;
+        let t247: S = d2YC_dzu_dzu * zs_dot;
+        let t248: S = d2YC_dzu_dzu * zu_dot;
+        let t249: S = t247 - t248;
+        let t250: S = d2beta_dzu_dzu * zs_dot;
+        let t251: S = d2beta_dzu_dzu * zu_dot;
+        let t252: S = t250 - t251;
+        let t253: S = k10 * dYC_dzu;
+        let t254: S = t253 * t249;
+        let t255: S = YC_dot * d2YC_dzu_dzu;
+        let t256: S = t255 * mu;
+        let t257: S = t109 * t252;
+        let t258: S = IC * beta_dot;
+        let t259: S = t258 * d2beta_dzu_dzu;
+        let t260: S = t259 + t257;
+        let t261: S = t256 + t254;
+        let t262: S = t260 + t261;
+        let t263: S = zs_dot * t262;
+        let t264: S = t248 - t247;
+        let t265: S = t251 - t250;
+        let t266: S = t253 * t264;
+        let t267: S = t109 * t265;
+        let t268: S = t267 + t266;
+        let t269: S = t259 + t256;
+        let t270: S = t268 - t269;
+        let t271: S = zu_dot * t270;
+        let t272: S = k11 * dbeta_dzu;
+        let t273: S = t272 * cos_beta;
+        let t274: S = dYC_dzs - t273;
+        let t275: S = l_dot * t166;
+        let t276: S = k12 * t275;
+        let t277: S = t276 * t167;
+        let t278: S = t258 * t252;
+        let t279: S = YC_dot * mu;
+        let t280: S = t279 * t249;
+        let t281: S = Ytl * ktl;
+        let t282: S = t281 * t274;
+        let t283: S = l * t166;
+        let t284: S = k13 * t283;
+        let t285: S = t284 * t167;
+        let t286: S = t282 + t277;
+        let t287: S = t285 + t263;
+        let t288: S = t286 + t287;
+        let t289: S = t288 + t271;
+        let t290: S = t278 + t280;
+        let h_zs: S = t289 - t290;
+        let Zt: S = zu - zr;
+        let Zt_dot: S = zu_dot - zr_dot;
+        let t294: S = t219 * t249;
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC_dot;
+        let t296: S = t295 * d2YC_dzu_dzu;
+        let t297: S = t294 - t296;
+        let t298: S = k9 * t297;
+        let t299: S = k14 * t103;
+        let t300: S = t299 * t252;
+        let t301: S = t300 + t298;
+        let t302: S = t301 - t259;
+        let t303: S = zs_dot * t302;
+        let t304: S = t219 * t264;
+        let t305: S = t296 + t304;
+        let t306: S = k9 * t305;
+        let t307: S = t299 * t265;
+        let t308: S = t259 + t307;
+        let t309: S = t308 + t306;
+        let t310: S = zu_dot * t309;
+        let t311: S = k15 * t103;
+        let t312: S = t311 * cos_beta;
+        let t313: S = dYC_dzu - t312;
+        let t314: S = l_dot * t189;
+        let t315: S = k12 * t314;
+        let t316: S = t315 * t167;
+        let t317: S = Zt_dot * bt;
+        let t318: S = t258 * t265;
+        let t319: S = t279 * t264;
+        let t320: S = t281 * t313;
+        let t321: S = Zt * kt;
+        let t322: S = l * t189;
+        let t323: S = k13 * t322;
+        let t324: S = t323 * t167;
+        let t325: S = t320 + t321;
+        let t326: S = t317 + t316;
+        let t327: S = t324 + t303;
+        let t328: S = t325 + t326;
+        let t329: S = t327 + t310;
+        let t330: S = t328 + t329;
+        let t331: S = t318 + t319;
+        let h_zu: S = t330 - t331;
+        let t333: S = M_zu_zu * h_zs;
+        let t334: S = M_zs_zu * h_zu;
+        let t335: S = t334 - t333;
+        let t336: S = dYC_dzs * dYC_dzs;
+        let t337: S = t336 * mu;
+        let t338: S = dbeta_dzs * dbeta_dzs;
+        let t339: S = IC * t338;
+        let t340: S = t339 + t337;
+        let M_zs_zs: S = t340 + ms;
+        let t342: S = M_zs_zu * M_zs_zu;
+        let t343: S = M_zs_zs * M_zu_zu;
+        let det_M: S = t343 - t342;
+        let t345: S = ::mechgen_runtime::Scalar::recip(det_M);
+        let t346: S = t345 * t335;
+        let t347: S = M_zs_zu * h_zs;
+        let t348: S = M_zs_zs * h_zu;
+        let t349: S = t347 - t348;
+        let t350: S = t345 * t349;
+        let t351: S = sin_beta * sin_beta;
+        let t352: S = cos_beta * cos_beta;
+        let t354: S = t352 + t351;
+        let t355: S = t354 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
+        let t356: S = YB * YB;
+        let t357: S = t40 * t40;
+        let t359: S = t357 + t356;
+        let t360: S = t359 - ::mechgen_runtime::Scalar::splat_like(t, 0.14185f64);
+        let t361: S = t44 * t44;
+        let t362: S = t49 * t49;
+        let t364: S = t362 + t361;
+        let t365: S = t364 - ::mechgen_runtime::Scalar::splat_like(t, 0.07265f64);
         let t366: S = zu - zs;
         let qdd = [t346, t350];
         let status = ::mechgen_runtime::Status::positive(&[det_M])
@@ -1289,37 +1915,53 @@ pub mod double_wishbone {
         let pose = pose_for_rhs(p, q);
         rhs_at_pose(p, t, q, qd, u, ud, &pose)
     }
+    /// `rhs`, always inlined whole (for `Model::accelerations_inline`).
+    #[inline(always)]
+    fn rhs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 2], ::mechgen_runtime::Status) {
+        let pose = pose_for_rhs_inline(p, q);
+        rhs_at_pose_inline(p, t, q, qd, u, ud, &pose)
+    }
     /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
     #[inline]
     fn pose_for_rhs<S: ::mechgen_runtime::Scalar>(p: &Params<S>, q: &[S; 2]) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
-        let t11: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * zu;
-        let t13: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * zs;
-        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * zu;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * zu;
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zu;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zs;
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zu;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zu;
         let t17: S = zu - zs;
         let t18: S = t17 * t17;
         let t22: S = t18 * t17;
-        let t23: S = <S as ::mechgen_runtime::Scalar>::splat(0.366695356652f64) * t22;
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.366695356652f64)
+            * t22;
         let t24: S = t18 * t18;
         let t26: S = t24 * t17;
-        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(3.37884633824f64) * t26;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.37884633824f64) * t26;
         let t28: S = t22 * t22;
         let t30: S = t28 * t17;
-        let t31: S = <S as ::mechgen_runtime::Scalar>::splat(29.1560796972f64) * t30;
+        let t31: S = ::mechgen_runtime::Scalar::splat_like(q[0], 29.1560796972f64) * t30;
         let t32: S = t24 * t24;
         let t34: S = t32 * t17;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(548.662837777f64) * t34;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 548.662837777f64) * t34;
         let t36: S = t26 * t26;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.0226354752946f64) * zu;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.0226354752946f64) * zs;
-        let t40: S = <S as ::mechgen_runtime::Scalar>::splat(1.42258208468f64) * t18;
-        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(3.19285277521f64) * t24;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(17.2259903694f64) * t28;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(121.105651738f64) * t32;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(2015.95858138f64) * t36;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.46f64) + t37;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0226354752946f64)
+            * zu;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0226354752946f64)
+            * zs;
+        let t40: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.42258208468f64) * t18;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.19285277521f64) * t24;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.2259903694f64) * t28;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 121.105651738f64) * t32;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2015.95858138f64) * t36;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.46f64) + t37;
         let t50: S = t23 + t27;
         let t51: S = t31 + t35;
         let t52: S = t49 + t50;
@@ -1330,18 +1972,20 @@ pub mod double_wishbone {
         let t57: S = t54 + t55;
         let t58: S = t57 + t56;
         let __start_YC: S = t53 - t58;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(3.20066139327f64) * t26;
-        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(63.571128646f64) * t30;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(1692.28683699f64) * t34;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(0.494621360045f64) * zs;
-        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(0.494621360045f64) * zu;
-        let t71: S = <S as ::mechgen_runtime::Scalar>::splat(1.25576747289f64) * t18;
-        let t73: S = <S as ::mechgen_runtime::Scalar>::splat(0.805080611659f64) * t22;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(6.09624222173f64) * t24;
-        let t77: S = <S as ::mechgen_runtime::Scalar>::splat(40.8812712925f64) * t28;
-        let t79: S = <S as ::mechgen_runtime::Scalar>::splat(321.885784828f64) * t32;
-        let t81: S = <S as ::mechgen_runtime::Scalar>::splat(6393.66436785f64) * t36;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.20066139327f64) * t26;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(q[0], 63.571128646f64) * t30;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1692.28683699f64) * t34;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.494621360045f64) * zs;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.494621360045f64) * zu;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.25576747289f64) * t18;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.805080611659f64)
+            * t22;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6.09624222173f64) * t24;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 40.8812712925f64) * t28;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(q[0], 321.885784828f64) * t32;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6393.66436785f64) * t36;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
             0.0000000000000000913068446459f64,
         ) + t68;
         let t83: S = t62 + t64;
@@ -1354,20 +1998,32 @@ pub mod double_wishbone {
         let t90: S = t88 + t81;
         let t91: S = t89 + t90;
         let __start_sin_beta: S = t85 - t91;
-        let t95: S = <S as ::mechgen_runtime::Scalar>::splat(0.00000000274945201348f64)
-            * zs;
-        let t96: S = <S as ::mechgen_runtime::Scalar>::splat(0.00000000274945201348f64)
-            * zu;
-        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(0.122325230371f64) * t18;
-        let t100: S = <S as ::mechgen_runtime::Scalar>::splat(0.621125506471f64) * t22;
-        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(1.19404961539f64) * t24;
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(4.10391471192f64) * t26;
-        let t106: S = <S as ::mechgen_runtime::Scalar>::splat(6.78079613904f64) * t28;
-        let t108: S = <S as ::mechgen_runtime::Scalar>::splat(22.069915918f64) * t30;
-        let t110: S = <S as ::mechgen_runtime::Scalar>::splat(32.9512702749f64) * t32;
-        let t112: S = <S as ::mechgen_runtime::Scalar>::splat(128.176725071f64) * t34;
-        let t114: S = <S as ::mechgen_runtime::Scalar>::splat(268.913495292f64) * t36;
-        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t95;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.00000000274945201348f64,
+        ) * zs;
+        let t96: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.00000000274945201348f64,
+        ) * zu;
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.122325230371f64)
+            * t18;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.621125506471f64)
+            * t22;
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.19404961539f64)
+            * t24;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4.10391471192f64)
+            * t26;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6.78079613904f64)
+            * t28;
+        let t108: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.069915918f64) * t30;
+        let t110: S = ::mechgen_runtime::Scalar::splat_like(q[0], 32.9512702749f64)
+            * t32;
+        let t112: S = ::mechgen_runtime::Scalar::splat_like(q[0], 128.176725071f64)
+            * t34;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(q[0], 268.913495292f64)
+            * t36;
+        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t95;
         let t116: S = t96 + t98;
         let t117: S = t100 + t102;
         let t118: S = t104 + t106;
@@ -1378,89 +2034,91 @@ pub mod double_wishbone {
         let t123: S = t121 + t122;
         let t124: S = t123 + t120;
         let __start_cos_beta: S = t115 - t124;
-        let t126: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64)
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
             * __start_sin_beta;
-        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64)
+        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
             * __start_cos_beta;
-        let t128: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64)
+        let t128: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
             * __start_sin_beta;
         let t129: S = t127 + t128;
         let t130: S = __start_YC - t129;
         let t131: S = t130 * t130;
-        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64)
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
             * __start_cos_beta;
-        let t133: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t126;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t126;
         let t134: S = t133 + zu;
         let t135: S = t132 + zs;
         let t136: S = t134 - t135;
         let t137: S = t136 * t136;
         let t139: S = t137 + t131;
-        let t140: S = t139 - <S as ::mechgen_runtime::Scalar>::splat(0.14185f64);
-        let t141: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t142: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64)
+        let t140: S = t139 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.14185f64);
+        let t141: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64)
             * __start_cos_beta;
-        let t143: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64)
+        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
             * __start_sin_beta;
         let t144: S = t142 + t143;
         let t145: S = t141 - t144;
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.0509f64)
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
             * __start_sin_beta;
-        let t147: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * __start_YC;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * zs;
-        let t149: S = <S as ::mechgen_runtime::Scalar>::splat(0.017f64) + t146;
+        let t147: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * __start_YC;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zs;
+        let t149: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.017f64) + t146;
         let t150: S = t149 + t11;
         let t151: S = t147 + t148;
         let t152: S = t150 - t151;
-        let t153: S = <S as ::mechgen_runtime::Scalar>::splat(0.0509f64)
+        let t153: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
             * __start_cos_beta;
-        let t155: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * __start_YC;
+        let t155: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * __start_YC;
         let t156: S = t153 + t13;
-        let t157: S = <S as ::mechgen_runtime::Scalar>::splat(0.027f64) + t155;
+        let t157: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.027f64) + t155;
         let t158: S = t157 + t14;
         let t159: S = t156 - t158;
-        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64)
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
             * __start_sin_beta;
-        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64)
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
             * __start_cos_beta;
         let t163: S = __start_YC + t160;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) + t132;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.056f64) + t132;
         let t165: S = t163 - t164;
         let t166: S = t165 * t165;
         let t168: S = t161 + t128;
         let t169: S = t168 + zu;
-        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(0.148f64) + zs;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.148f64) + zs;
         let t171: S = t169 - t170;
         let t172: S = t171 * t171;
         let t174: S = t172 + t166;
-        let t175: S = t174 - <S as ::mechgen_runtime::Scalar>::splat(0.07265f64);
-        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64)
+        let t175: S = t174 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.07265f64);
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64)
             * __start_sin_beta;
-        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64)
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
             * __start_cos_beta;
         let t179: S = t141 + t176;
-        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.112f64) + t178;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.112f64) + t178;
         let t181: S = t179 - t180;
-        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * __start_YC;
-        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.0909f64)
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * __start_YC;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
             * __start_sin_beta;
         let t185: S = t182 + t183;
         let t186: S = t185 + t14;
-        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(0.05844f64) + t13;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05844f64) + t13;
         let t188: S = t186 - t187;
-        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.0909f64)
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
             * __start_cos_beta;
-        let t191: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * zs;
+        let t191: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zs;
         let t192: S = t189 + t16;
-        let t193: S = <S as ::mechgen_runtime::Scalar>::splat(0.03372f64) + t147;
+        let t193: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.03372f64) + t147;
         let t194: S = t193 + t191;
         let t195: S = t192 - t194;
         let t196: S = __start_sin_beta * __start_sin_beta;
         let t197: S = __start_cos_beta * __start_cos_beta;
         let t198: S = t197 + t196;
-        let t199: S = t198 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t200: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t199: S = t198 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t200: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
         let t201: S = t200 * t188;
-        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
         let t203: S = t202 * t195;
         let t204: S = t201 - t203;
         let t205: S = t145 * t204;
@@ -1504,7 +2162,246 @@ pub mod double_wishbone {
         let t243: S = t242 - t241;
         let t244: S = t218 * t243;
         let t245: S = __start_cos_beta - t244;
-        [t225, <S as ::mechgen_runtime::Scalar>::splat(0.0f64), t238, t245]
+        [t225, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t238, t245]
+    }
+    /// `pose_for_rhs`, always inlined.
+    #[inline(always)]
+    fn pose_for_rhs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        q: &[S; 2],
+    ) -> [S; 4] {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zu;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zs;
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * zu;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zu;
+        let t17: S = zu - zs;
+        let t18: S = t17 * t17;
+        let t22: S = t18 * t17;
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.366695356652f64)
+            * t22;
+        let t24: S = t18 * t18;
+        let t26: S = t24 * t17;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.37884633824f64) * t26;
+        let t28: S = t22 * t22;
+        let t30: S = t28 * t17;
+        let t31: S = ::mechgen_runtime::Scalar::splat_like(q[0], 29.1560796972f64) * t30;
+        let t32: S = t24 * t24;
+        let t34: S = t32 * t17;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 548.662837777f64) * t34;
+        let t36: S = t26 * t26;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0226354752946f64)
+            * zu;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0226354752946f64)
+            * zs;
+        let t40: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.42258208468f64) * t18;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.19285277521f64) * t24;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.2259903694f64) * t28;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 121.105651738f64) * t32;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2015.95858138f64) * t36;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.46f64) + t37;
+        let t50: S = t23 + t27;
+        let t51: S = t31 + t35;
+        let t52: S = t49 + t50;
+        let t53: S = t52 + t51;
+        let t54: S = t38 + t40;
+        let t55: S = t42 + t44;
+        let t56: S = t46 + t48;
+        let t57: S = t54 + t55;
+        let t58: S = t57 + t56;
+        let __start_YC: S = t53 - t58;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.20066139327f64) * t26;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(q[0], 63.571128646f64) * t30;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1692.28683699f64) * t34;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.494621360045f64) * zs;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.494621360045f64) * zu;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.25576747289f64) * t18;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.805080611659f64)
+            * t22;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6.09624222173f64) * t24;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 40.8812712925f64) * t28;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(q[0], 321.885784828f64) * t32;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6393.66436785f64) * t36;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000000000000913068446459f64,
+        ) + t68;
+        let t83: S = t62 + t64;
+        let t84: S = t82 + t83;
+        let t85: S = t84 + t66;
+        let t86: S = t69 + t71;
+        let t87: S = t73 + t75;
+        let t88: S = t77 + t79;
+        let t89: S = t86 + t87;
+        let t90: S = t88 + t81;
+        let t91: S = t89 + t90;
+        let __start_sin_beta: S = t85 - t91;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.00000000274945201348f64,
+        ) * zs;
+        let t96: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.00000000274945201348f64,
+        ) * zu;
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.122325230371f64)
+            * t18;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.621125506471f64)
+            * t22;
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.19404961539f64)
+            * t24;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4.10391471192f64)
+            * t26;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6.78079613904f64)
+            * t28;
+        let t108: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.069915918f64) * t30;
+        let t110: S = ::mechgen_runtime::Scalar::splat_like(q[0], 32.9512702749f64)
+            * t32;
+        let t112: S = ::mechgen_runtime::Scalar::splat_like(q[0], 128.176725071f64)
+            * t34;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(q[0], 268.913495292f64)
+            * t36;
+        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t95;
+        let t116: S = t96 + t98;
+        let t117: S = t100 + t102;
+        let t118: S = t104 + t106;
+        let t119: S = t108 + t110;
+        let t120: S = t112 + t114;
+        let t121: S = t116 + t117;
+        let t122: S = t118 + t119;
+        let t123: S = t121 + t122;
+        let t124: S = t123 + t120;
+        let __start_cos_beta: S = t115 - t124;
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
+            * __start_sin_beta;
+        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.085f64)
+            * __start_cos_beta;
+        let t128: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
+            * __start_sin_beta;
+        let t129: S = t127 + t128;
+        let t130: S = __start_YC - t129;
+        let t131: S = t130 * t130;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.135f64)
+            * __start_cos_beta;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t126;
+        let t134: S = t133 + zu;
+        let t135: S = t132 + zs;
+        let t136: S = t134 - t135;
+        let t137: S = t136 * t136;
+        let t139: S = t137 + t131;
+        let t140: S = t139 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.14185f64);
+        let t141: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64)
+            * __start_cos_beta;
+        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
+            * __start_sin_beta;
+        let t144: S = t142 + t143;
+        let t145: S = t141 - t144;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
+            * __start_sin_beta;
+        let t147: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64) * __start_YC;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * zs;
+        let t149: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.017f64) + t146;
+        let t150: S = t149 + t11;
+        let t151: S = t147 + t148;
+        let t152: S = t150 - t151;
+        let t153: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0509f64)
+            * __start_cos_beta;
+        let t155: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.17f64) * __start_YC;
+        let t156: S = t153 + t13;
+        let t157: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.027f64) + t155;
+        let t158: S = t157 + t14;
+        let t159: S = t156 - t158;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
+            * __start_sin_beta;
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.165f64)
+            * __start_cos_beta;
+        let t163: S = __start_YC + t160;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.056f64) + t132;
+        let t165: S = t163 - t164;
+        let t166: S = t165 * t165;
+        let t168: S = t161 + t128;
+        let t169: S = t168 + zu;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.148f64) + zs;
+        let t171: S = t169 - t170;
+        let t172: S = t171 * t171;
+        let t174: S = t172 + t166;
+        let t175: S = t174 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.07265f64);
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64)
+            * __start_sin_beta;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.27f64)
+            * __start_cos_beta;
+        let t179: S = t141 + t176;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.112f64) + t178;
+        let t181: S = t179 - t180;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * __start_YC;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
+            * __start_sin_beta;
+        let t185: S = t182 + t183;
+        let t186: S = t185 + t14;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05844f64) + t13;
+        let t188: S = t186 - t187;
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0909f64)
+            * __start_cos_beta;
+        let t191: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.33f64) * zs;
+        let t192: S = t189 + t16;
+        let t193: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.03372f64) + t147;
+        let t194: S = t193 + t191;
+        let t195: S = t192 - t194;
+        let t196: S = __start_sin_beta * __start_sin_beta;
+        let t197: S = __start_cos_beta * __start_cos_beta;
+        let t198: S = t197 + t196;
+        let t199: S = t198 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t200: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t201: S = t200 * t188;
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t203: S = t202 * t195;
+        let t204: S = t201 - t203;
+        let t205: S = t145 * t204;
+        let t206: S = t181 * t152;
+        let t207: S = t181 * t159;
+        let t208: S = t202 * t207;
+        let t209: S = t200 * t206;
+        let t210: S = t208 + t205;
+        let t211: S = t210 - t209;
+        let t212: S = t200 * t152;
+        let t213: S = t202 * t159;
+        let t214: S = t212 - t213;
+        let t215: S = t195 * t152;
+        let t216: S = t188 * t159;
+        let t217: S = t215 - t216;
+        let t218: S = ::mechgen_runtime::Scalar::recip(t211);
+        let t219: S = t140 * t204;
+        let t220: S = t175 * t214;
+        let t221: S = t199 * t217;
+        let t222: S = t221 + t219;
+        let t223: S = t222 - t220;
+        let t224: S = t218 * t223;
+        let t225: S = __start_YC - t224;
+        let t226: S = t195 * t145;
+        let t227: S = t226 - t207;
+        let t228: S = t188 * t145;
+        let t229: S = t228 - t206;
+        let t230: S = t140 * t181;
+        let t231: S = t175 * t145;
+        let t232: S = t200 * t231;
+        let t233: S = t199 * t227;
+        let t234: S = t200 * t230;
+        let t235: S = t234 + t233;
+        let t236: S = t232 - t235;
+        let t237: S = t236 * t218;
+        let t238: S = __start_sin_beta - t237;
+        let t239: S = t202 * t230;
+        let t240: S = t199 * t229;
+        let t241: S = t202 * t231;
+        let t242: S = t239 + t240;
+        let t243: S = t242 - t241;
+        let t244: S = t218 * t243;
+        let t245: S = __start_cos_beta - t244;
+        [t225, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t238, t245]
     }
     /// Accelerations with a warm-started pose: `pose` holds the previous pose and receives the
     /// new one. Newton converges quadratically, so the guess must be close (a previous stage or
@@ -1568,61 +2465,61 @@ pub mod double_wishbone {
         let bt: S = p.bt;
         let R: S = p.R;
         let IC: S = p.IC;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * cos_beta;
-        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * sin_beta;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * cos_beta;
+        let t26: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * sin_beta;
         let t27: S = t24 + t26;
         let YB: S = YC - t27;
-        let ZK: S = <S as ::mechgen_runtime::Scalar>::splat(0.47f64) + zs;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + zu;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * sin_beta;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * cos_beta;
+        let ZK: S = ::mechgen_runtime::Scalar::splat_like(t, 0.47f64) + zs;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + zu;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * sin_beta;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * cos_beta;
         let t34: S = ZC + t32;
         let ZB: S = t34 - t33;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * sin_beta;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * cos_beta;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * sin_beta;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * cos_beta;
         let t39: S = zs + t33;
         let t40: S = t34 - t39;
         let t42: S = YC + t37;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) + t33;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.056f64) + t33;
         let t44: S = t42 - t43;
         let t46: S = zu + t38;
         let t47: S = t46 + t26;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(0.148f64) + zs;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(t, 0.148f64) + zs;
         let t49: S = t47 - t48;
         let t50: S = t32 - t33;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YB;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YB;
         let t52: S = t51 * t50;
-        let t53: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t40;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t40;
         let t54: S = t53 * t27;
         let t55: S = t54 + t52;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t60: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * sin_beta;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * cos_beta;
-        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(0.2f64) + t58;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * sin_beta;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * cos_beta;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2f64) + t58;
         let t64: S = t63 + t60;
         let t65: S = t61 + t62;
         let t66: S = t64 - t65;
         let t68: S = t38 + t26;
-        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t44;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t44;
         let t70: S = t69 * t68;
         let t71: S = t33 - t37;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t49;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t49;
         let t73: S = t72 * t71;
         let t74: S = t73 + t70;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * cos_beta;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * sin_beta;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * cos_beta;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * sin_beta;
         let t78: S = t58 + t75;
         let t79: S = t78 + t76;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.296f64) + t61;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(t, 0.296f64) + t61;
         let t81: S = t79 - t80;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t83: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * cos_beta;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * cos_beta;
         let t84: S = t83 + t76;
         let t85: S = t82 - t84;
-        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * sin_beta;
+        let t86: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * sin_beta;
         let t88: S = t82 + t86;
-        let t89: S = <S as ::mechgen_runtime::Scalar>::splat(0.112f64) + t62;
+        let t89: S = ::mechgen_runtime::Scalar::splat_like(t, 0.112f64) + t62;
         let t90: S = t88 - t89;
         let t91: S = t85 * t74;
         let t92: S = t90 * t55;
@@ -1646,93 +2543,94 @@ pub mod double_wishbone {
         let t110: S = dbeta_dzs * zs_dot;
         let t111: S = dbeta_dzu * zu_dot;
         let beta_dot: S = t110 + t111;
-        let t114: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) * YB;
-        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(0.24f64) - t114;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * YB;
+        let t115: S = ::mechgen_runtime::Scalar::splat_like(t, 0.24f64) - t114;
         let t116: S = t115 * t115;
-        let t118: S = <S as ::mechgen_runtime::Scalar>::splat(0.3f64) * zs;
-        let t119: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) * ZB;
+        let t118: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3f64) * zs;
+        let t119: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * ZB;
         let t120: S = t118 + t119;
         let t121: S = ZK - t120;
         let t122: S = t121 * t121;
         let t123: S = t116 + t122;
         let t124: S = ::mechgen_runtime::Scalar::sqrt(t123);
-        let l: S = t124 - <S as ::mechgen_runtime::Scalar>::splat(0.4950116160253212f64);
+        let l: S = t124
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.4950116160253212f64);
         let t126: S = R * sin_beta;
-        let t128: S = <S as ::mechgen_runtime::Scalar>::splat(0.46f64) + t126;
+        let t128: S = ::mechgen_runtime::Scalar::splat_like(t, 0.46f64) + t126;
         let Ytl: S = YC - t128;
-        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0945f64) * dbeta_dzu;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * dbeta_dzu;
         let t133: S = t132 * cos_beta;
-        let t135: S = <S as ::mechgen_runtime::Scalar>::splat(-0.7f64) * dYC_dzu;
-        let t138: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0595f64) * dbeta_dzu;
+        let t135: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * dYC_dzu;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * dbeta_dzu;
         let t139: S = t138 * sin_beta;
         let t140: S = t135 + t139;
         let t141: S = t133 - t140;
-        let t142: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t115;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t115;
         let t143: S = t142 * t141;
         let t144: S = t138 * cos_beta;
         let t145: S = t132 * sin_beta;
         let t146: S = t144 + t145;
-        let t147: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) - t146;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t147;
+        let t147: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) - t146;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t147;
         let t149: S = t148 * t121;
         let t150: S = t143 + t149;
         let t151: S = ::mechgen_runtime::Scalar::recip(t124);
-        let t152: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zs_dot;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zs_dot;
         let t153: S = t150 * t151;
         let t154: S = t152 * t153;
-        let t156: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0945f64) * t107;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * t107;
         let t157: S = t156 * cos_beta;
-        let t159: S = <S as ::mechgen_runtime::Scalar>::splat(-0.7f64) * t98;
-        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0595f64) * t107;
+        let t159: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * t98;
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * t107;
         let t162: S = t161 * sin_beta;
         let t163: S = t159 + t162;
         let t164: S = t157 - t163;
         let t165: S = t142 * t164;
         let t166: S = t161 * cos_beta;
         let t167: S = t156 * sin_beta;
-        let t168: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) + t166;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) + t166;
         let t169: S = t168 + t167;
         let t170: S = -t169;
-        let t172: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t169;
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t169;
         let t173: S = t172 * t121;
         let t174: S = t173 + t165;
-        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zu_dot;
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zu_dot;
         let t176: S = t174 * t151;
         let t177: S = t175 * t176;
         let l_dot: S = t154 + t177;
         let t179: S = t60 - t62;
         let t180: S = t50 * t50;
-        let t181: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t180;
+        let t181: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t180;
         let t182: S = t51 * t27;
         let t183: S = t33 - t32;
         let t184: S = t27 * t27;
-        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t184;
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t184;
         let t186: S = t53 * t183;
         let t187: S = t186 + t182;
         let t188: S = t181 + t185;
         let t189: S = t187 + t188;
         let t190: S = t75 + t76;
         let t191: S = t68 * t68;
-        let t192: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t191;
+        let t192: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t191;
         let t193: S = t69 * t71;
         let t194: S = -t68;
         let t195: S = t71 * t71;
-        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t195;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t195;
         let t197: S = t72 * t194;
         let t198: S = t197 + t193;
         let t199: S = t196 + t192;
         let t200: S = t198 + t199;
         let t201: S = t62 - t86;
         let t202: S = dYC_dzu * dYC_dzu;
-        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t202;
+        let t203: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t202;
         let t204: S = dbeta_dzu * dbeta_dzu;
         let t205: S = t204 * t189;
-        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t98;
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t98;
         let t208: S = dbeta_dzu * t179;
         let t209: S = t207 * t208;
-        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t107;
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t107;
         let t212: S = t211 * t84;
-        let t213: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t209;
+        let t213: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t209;
         let t214: S = t203 + t212;
         let t215: S = t213 + t214;
         let t216: S = t215 + t205;
@@ -1740,7 +2638,7 @@ pub mod double_wishbone {
         let t218: S = dbeta_dzu * t190;
         let t219: S = t207 * t218;
         let t220: S = t211 * t201;
-        let t221: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t219;
+        let t221: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t219;
         let t222: S = t203 + t220;
         let t223: S = t221 + t222;
         let t224: S = t223 + t217;
@@ -1754,9 +2652,9 @@ pub mod double_wishbone {
         let t232: S = t231 - t230;
         let t233: S = t94 * t232;
         let d2beta_dzu_dzu: S = -t233;
-        let t236: S = <S as ::mechgen_runtime::Scalar>::splat(-0.085f64) * dbeta_dzu;
+        let t236: S = ::mechgen_runtime::Scalar::splat_like(t, -0.085f64) * dbeta_dzu;
         let t237: S = t236 * sin_beta;
-        let t239: S = <S as ::mechgen_runtime::Scalar>::splat(-0.135f64) * dbeta_dzu;
+        let t239: S = ::mechgen_runtime::Scalar::splat_like(t, -0.135f64) * dbeta_dzu;
         let t240: S = t239 * cos_beta;
         let t241: S = dYC_dzs + t237;
         let t242: S = t241 - t240;
@@ -1765,7 +2663,7 @@ pub mod double_wishbone {
         let t245: S = t243 + t244;
         let t246: S = t123 * t124;
         let t247: S = ::mechgen_runtime::Scalar::recip(t246);
-        let t249: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0945f64) * t233;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * t233;
         let t250: S = t249 * cos_beta;
         let t251: S = d2YC_dzu_dzu * zs_dot;
         let t252: S = d2YC_dzu_dzu * zu_dot;
@@ -1792,8 +2690,8 @@ pub mod double_wishbone {
         let t273: S = IC * dbeta_dzs;
         let t274: S = t273 * dbeta_dzu;
         let M_zs_zu: S = t274 + t272;
-        let t276: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t203;
-        let t277: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * mu;
+        let t276: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t203;
+        let t277: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * mu;
         let t278: S = t277 * t276;
         let t279: S = IC * t204;
         let M_zu_zu: S = t279 + t278;
@@ -1814,7 +2712,7 @@ pub mod double_wishbone {
         let t295: S = t287 + t284;
         let t296: S = t294 - t295;
         let t297: S = zu_dot * t296;
-        let t298: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * bs;
+        let t298: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * bs;
         let t299: S = l_dot * t150;
         let t300: S = t298 * t299;
         let t301: S = t300 * t151;
@@ -1823,7 +2721,7 @@ pub mod double_wishbone {
         let t304: S = t303 * t253;
         let t305: S = Ytl * ktl;
         let t306: S = t305 * t262;
-        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * ks;
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * ks;
         let t308: S = l * t150;
         let t309: S = t307 * t308;
         let t310: S = t309 * t151;
@@ -1836,7 +2734,7 @@ pub mod double_wishbone {
         let Zt: S = zu - zr;
         let Zt_dot: S = zu_dot - zr_dot;
         let t319: S = t207 * t253;
-        let t320: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC_dot;
+        let t320: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC_dot;
         let t321: S = t320 * d2YC_dzu_dzu;
         let t322: S = t319 - t321;
         let t323: S = t277 * t322;
@@ -1890,25 +2788,25 @@ pub mod double_wishbone {
         let t371: S = t369 - t370;
         let t372: S = dYC_dzu * mu;
         let t373: S = d2beta_dzu_dzu * dbeta_dzu;
-        let t374: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * IC;
+        let t374: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * IC;
         let t375: S = t374 * t373;
-        let t377: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t228;
+        let t377: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t228;
         let t378: S = t377 * t372;
         let t379: S = t375 + t378;
         let t380: S = -t379;
-        let t382: S = <S as ::mechgen_runtime::Scalar>::splat(-0.7f64) * t228;
-        let t384: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0595f64) * t233;
+        let t382: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * t228;
+        let t384: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * t233;
         let t385: S = t384 * sin_beta;
-        let t386: S = <S as ::mechgen_runtime::Scalar>::splat(0.0595f64) * t259;
+        let t386: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0595f64) * t259;
         let t387: S = t386 * cos_beta;
-        let t388: S = <S as ::mechgen_runtime::Scalar>::splat(0.0945f64) * t259;
+        let t388: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0945f64) * t259;
         let t389: S = t388 * sin_beta;
         let t390: S = t382 + t385;
         let t391: S = t387 + t389;
         let t392: S = t390 + t391;
         let t393: S = t250 - t392;
         let t394: S = t141 * t141;
-        let t395: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t394;
+        let t395: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t394;
         let t396: S = t142 * t393;
         let t397: S = t386 * sin_beta;
         let t398: S = t384 * cos_beta;
@@ -1917,10 +2815,10 @@ pub mod double_wishbone {
         let t401: S = t398 + t399;
         let t402: S = t401 + t400;
         let t403: S = t397 - t402;
-        let t404: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t121;
+        let t404: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t121;
         let t405: S = t404 * t403;
         let t406: S = t147 * t147;
-        let t407: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t406;
+        let t407: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t406;
         let t408: S = t396 + t407;
         let t409: S = t405 + t395;
         let t410: S = t408 + t409;
@@ -1935,7 +2833,7 @@ pub mod double_wishbone {
         let t419: S = t250 + t417;
         let t420: S = t419 + t418;
         let t421: S = t390 - t420;
-        let t422: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t141;
+        let t422: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t141;
         let t423: S = t422 * t164;
         let t424: S = t142 * t421;
         let t425: S = t138 * t415;
@@ -1950,54 +2848,54 @@ pub mod double_wishbone {
         let t434: S = t433 * t151;
         let t435: S = t175 * t434;
         let t436: S = t174 * t150;
-        let t438: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * zs_dot;
+        let t438: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * zs_dot;
         let t439: S = t438 * t414;
-        let t440: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * zu_dot;
+        let t440: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * zu_dot;
         let t441: S = t440 * t436;
         let t442: S = t441 * t247;
         let t443: S = t412 + t435;
         let t444: S = t439 + t442;
         let t445: S = t443 - t444;
-        let t447: S = <S as ::mechgen_runtime::Scalar>::splat(-0.165f64) * dbeta_dzu;
+        let t447: S = ::mechgen_runtime::Scalar::splat_like(t, -0.165f64) * dbeta_dzu;
         let t448: S = t447 * cos_beta;
-        let t450: S = t245 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t450: S = t245 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t451: S = dYC_dzs + t448;
         let t452: S = t451 + t244;
         let t453: S = t447 * sin_beta;
-        let t454: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t453;
+        let t454: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t453;
         let t455: S = t240 - t454;
-        let t456: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t242;
+        let t456: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t242;
         let t457: S = t456 * t50;
         let t458: S = t51 * t245;
         let t459: S = t240 - t237;
-        let t460: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t450;
+        let t460: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t450;
         let t461: S = t460 * t27;
         let t462: S = t53 * t459;
         let t463: S = t461 + t462;
         let t464: S = t458 + t457;
         let t465: S = t463 + t464;
-        let t467: S = <S as ::mechgen_runtime::Scalar>::splat(-0.27f64) * dbeta_dzu;
+        let t467: S = ::mechgen_runtime::Scalar::splat_like(t, -0.27f64) * dbeta_dzu;
         let t468: S = t467 * sin_beta;
-        let t470: S = <S as ::mechgen_runtime::Scalar>::splat(-0.17f64) * dbeta_dzu;
+        let t470: S = ::mechgen_runtime::Scalar::splat_like(t, -0.17f64) * dbeta_dzu;
         let t471: S = t470 * cos_beta;
         let t472: S = t240 - t453;
-        let t473: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t452;
+        let t473: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t452;
         let t474: S = t473 * t68;
         let t475: S = t69 * t472;
         let t476: S = t448 + t244;
         let t477: S = -t476;
-        let t478: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t455;
+        let t478: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t455;
         let t479: S = t478 * t71;
         let t480: S = t72 * t477;
         let t481: S = t479 + t480;
         let t482: S = t475 + t474;
         let t483: S = t481 + t482;
         let t484: S = t467 * cos_beta;
-        let t486: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * dYC_dzu;
+        let t486: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * dYC_dzu;
         let t487: S = t470 * sin_beta;
         let t488: S = t486 + t487;
         let t489: S = t488 - t484;
-        let t491: S = <S as ::mechgen_runtime::Scalar>::splat(-0.33f64) * dbeta_dzu;
+        let t491: S = ::mechgen_runtime::Scalar::splat_like(t, -0.33f64) * dbeta_dzu;
         let t492: S = t491 * cos_beta;
         let t493: S = t486 + t492;
         let t494: S = t493 + t468;
@@ -2011,12 +2909,12 @@ pub mod double_wishbone {
         let t502: S = det_Phi_x * det_Phi_x;
         let t503: S = ::mechgen_runtime::Scalar::recip(t502);
         let t504: S = t471 + t468;
-        let t506: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t245;
+        let t506: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t245;
         let t507: S = t506 * t50;
         let t508: S = t456 * t27;
         let t509: S = t51 * t459;
         let t510: S = -t245;
-        let t511: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t459;
+        let t511: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t459;
         let t512: S = t511 * t27;
         let t513: S = t460 * t183;
         let t514: S = t53 * t510;
@@ -2028,12 +2926,12 @@ pub mod double_wishbone {
         let t520: S = t484 - t487;
         let t521: S = t491 * sin_beta;
         let t522: S = t484 - t521;
-        let t523: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t472;
+        let t523: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t472;
         let t524: S = t523 * t68;
         let t525: S = t473 * t71;
         let t526: S = t69 * t477;
         let t527: S = t453 - t240;
-        let t529: S = <S as ::mechgen_runtime::Scalar>::splat(-4f64) * t476;
+        let t529: S = ::mechgen_runtime::Scalar::splat_like(t, -4f64) * t476;
         let t530: S = t529 * t71;
         let t531: S = t478 * t194;
         let t532: S = t72 * t527;
@@ -2050,10 +2948,10 @@ pub mod double_wishbone {
         let t543: S = dbeta_dzu * t504;
         let t544: S = t207 * t543;
         let t545: S = t211 * t520;
-        let t547: S = <S as ::mechgen_runtime::Scalar>::splat(-4f64) * t228;
+        let t547: S = ::mechgen_runtime::Scalar::splat_like(t, -4f64) * t228;
         let t548: S = t547 * dYC_dzu;
         let t549: S = t377 * t208;
-        let t551: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t233;
+        let t551: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t233;
         let t552: S = t551 * t542;
         let t553: S = t551 * t540;
         let t554: S = t551 * t84;
@@ -2163,14 +3061,14 @@ pub mod double_wishbone {
         let t658: S = ktl * t657;
         let t659: S = t305 * t643;
         let t660: S = t151 * t151;
-        let t661: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * ks;
+        let t661: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * ks;
         let t662: S = t413 * t660;
         let t663: S = t661 * t662;
         let t664: S = l * t410;
         let t665: S = t307 * t664;
         let t666: S = t665 * t151;
         let t667: S = l * t413;
-        let t668: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * bs;
+        let t668: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * bs;
         let t669: S = t668 * t650;
         let t670: S = t669 * t247;
         let t671: S = t661 * t667;
@@ -2264,7 +3162,7 @@ pub mod double_wishbone {
         let t759: S = t758 + t756;
         let t760: S = M_zu_zu * t759;
         let t761: S = M_zs_zs * t380;
-        let t762: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * M_zs_zu;
+        let t762: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * M_zs_zu;
         let t763: S = t762 * t371;
         let t764: S = t761 + t760;
         let t765: S = t764 - t763;
@@ -2274,25 +3172,25 @@ pub mod double_wishbone {
         let t769: S = t768 * t357;
         let t770: S = t361 * t755;
         let t771: S = t770 - t769;
-        let t773: S = <S as ::mechgen_runtime::Scalar>::splat(-0.085f64) * t107;
+        let t773: S = ::mechgen_runtime::Scalar::splat_like(t, -0.085f64) * t107;
         let t774: S = t773 * sin_beta;
-        let t776: S = <S as ::mechgen_runtime::Scalar>::splat(-0.135f64) * t107;
+        let t776: S = ::mechgen_runtime::Scalar::splat_like(t, -0.135f64) * t107;
         let t777: S = t776 * cos_beta;
         let t778: S = dYC_dzu + t774;
         let t779: S = t778 - t777;
         let t780: S = t773 * cos_beta;
         let t781: S = t776 * sin_beta;
-        let t782: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t780;
+        let t782: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t780;
         let t783: S = t782 + t781;
-        let t784: S = <S as ::mechgen_runtime::Scalar>::splat(0.0595f64) * t204;
+        let t784: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0595f64) * t204;
         let t785: S = t784 * cos_beta;
-        let t786: S = <S as ::mechgen_runtime::Scalar>::splat(0.0945f64) * t204;
+        let t786: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0945f64) * t204;
         let t787: S = t786 * sin_beta;
         let t788: S = t785 + t787;
         let t789: S = t390 + t788;
         let t790: S = t250 - t789;
         let t791: S = t164 * t164;
-        let t792: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t791;
+        let t792: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t791;
         let t793: S = t142 * t790;
         let t794: S = t784 * sin_beta;
         let t795: S = t786 * cos_beta;
@@ -2300,7 +3198,7 @@ pub mod double_wishbone {
         let t797: S = t794 - t796;
         let t798: S = t404 * t797;
         let t799: S = t170 * t170;
-        let t800: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t799;
+        let t800: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t799;
         let t801: S = t800 + t793;
         let t802: S = t798 + t792;
         let t803: S = t801 + t802;
@@ -2316,35 +3214,35 @@ pub mod double_wishbone {
         let t813: S = t806 + t808;
         let t814: S = t811 + t812;
         let t815: S = t813 - t814;
-        let t817: S = <S as ::mechgen_runtime::Scalar>::splat(-0.165f64) * t107;
+        let t817: S = ::mechgen_runtime::Scalar::splat_like(t, -0.165f64) * t107;
         let t818: S = t817 * cos_beta;
         let t819: S = dYC_dzu + t818;
         let t820: S = t819 + t781;
         let t821: S = t817 * sin_beta;
-        let t822: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t777;
+        let t822: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t777;
         let t823: S = t822 - t821;
         let t824: S = t780 + t781;
-        let t825: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t779;
+        let t825: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t779;
         let t826: S = t825 * t50;
         let t827: S = t51 * t824;
         let t828: S = t777 - t774;
-        let t829: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t783;
+        let t829: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t783;
         let t830: S = t829 * t27;
         let t831: S = t53 * t828;
         let t832: S = t831 + t830;
         let t833: S = t827 + t826;
         let t834: S = t832 + t833;
-        let t836: S = <S as ::mechgen_runtime::Scalar>::splat(-0.27f64) * t107;
+        let t836: S = ::mechgen_runtime::Scalar::splat_like(t, -0.27f64) * t107;
         let t837: S = t836 * sin_beta;
-        let t839: S = <S as ::mechgen_runtime::Scalar>::splat(-0.17f64) * t107;
+        let t839: S = ::mechgen_runtime::Scalar::splat_like(t, -0.17f64) * t107;
         let t840: S = t839 * cos_beta;
         let t841: S = t777 - t821;
-        let t842: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t820;
+        let t842: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t820;
         let t843: S = t842 * t68;
         let t844: S = t69 * t841;
         let t845: S = t818 + t781;
         let t846: S = -t845;
-        let t847: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t823;
+        let t847: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t823;
         let t848: S = t847 * t71;
         let t849: S = t72 * t846;
         let t850: S = t849 + t844;
@@ -2354,7 +3252,7 @@ pub mod double_wishbone {
         let t854: S = t839 * sin_beta;
         let t855: S = t207 + t854;
         let t856: S = t855 - t853;
-        let t858: S = <S as ::mechgen_runtime::Scalar>::splat(-0.33f64) * t107;
+        let t858: S = ::mechgen_runtime::Scalar::splat_like(t, -0.33f64) * t107;
         let t859: S = t858 * cos_beta;
         let t860: S = t207 + t859;
         let t861: S = t860 + t837;
@@ -2366,12 +3264,12 @@ pub mod double_wishbone {
         let t867: S = t865 + t864;
         let t868: S = t866 - t867;
         let t869: S = t840 + t837;
-        let t870: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t824;
+        let t870: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t824;
         let t871: S = t870 * t50;
         let t872: S = t825 * t27;
         let t873: S = t51 * t828;
         let t874: S = -t824;
-        let t875: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t828;
+        let t875: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t828;
         let t876: S = t875 * t27;
         let t877: S = t829 * t183;
         let t878: S = t53 * t874;
@@ -2383,12 +3281,12 @@ pub mod double_wishbone {
         let t884: S = t853 - t854;
         let t885: S = t858 * sin_beta;
         let t886: S = t853 - t885;
-        let t887: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t841;
+        let t887: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t841;
         let t888: S = t887 * t68;
         let t889: S = t842 * t71;
         let t890: S = t69 * t846;
         let t891: S = t821 - t777;
-        let t893: S = <S as ::mechgen_runtime::Scalar>::splat(-4f64) * t845;
+        let t893: S = ::mechgen_runtime::Scalar::splat_like(t, -4f64) * t845;
         let t894: S = t893 * t71;
         let t895: S = t847 * t194;
         let t896: S = t72 * t891;
@@ -2660,15 +3558,15 @@ pub mod double_wishbone {
         let t1162: S = sin_beta * sin_beta;
         let t1163: S = cos_beta * cos_beta;
         let t1164: S = t1163 + t1162;
-        let t1165: S = t1164 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t1165: S = t1164 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t1166: S = YB * YB;
         let t1167: S = t40 * t40;
         let t1169: S = t1167 + t1166;
-        let t1170: S = t1169 - <S as ::mechgen_runtime::Scalar>::splat(0.14185f64);
+        let t1170: S = t1169 - ::mechgen_runtime::Scalar::splat_like(t, 0.14185f64);
         let t1171: S = t44 * t44;
         let t1172: S = t49 * t49;
         let t1174: S = t1172 + t1171;
-        let t1175: S = t1174 - <S as ::mechgen_runtime::Scalar>::splat(0.07265f64);
+        let t1175: S = t1174 - ::mechgen_runtime::Scalar::splat_like(t, 0.07265f64);
         let t1176: S = zu - zs;
         let values = [
             t771,
@@ -2722,59 +3620,59 @@ pub mod double_wishbone {
         let IC: S = p.groupings[7];
         let k8: S = p.groupings[8];
         let k9: S = p.groupings[9];
-        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * cos_beta;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * sin_beta;
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * cos_beta;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * sin_beta;
         let t17: S = t14 + t16;
         let YB: S = YC - t17;
-        let t19: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * sin_beta;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * sin_beta;
-        let t21: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * cos_beta;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * cos_beta;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + zu;
+        let t19: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * sin_beta;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * sin_beta;
+        let t21: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * cos_beta;
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + zu;
         let t24: S = ZC + t19;
         let t25: S = zs + t22;
         let t26: S = t24 - t25;
         let t28: S = YC + t20;
-        let t29: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) + t22;
+        let t29: S = ::mechgen_runtime::Scalar::splat_like(t, 0.056f64) + t22;
         let t30: S = t28 - t29;
         let t32: S = zu + t21;
         let t33: S = t32 + t16;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.148f64) + zs;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.148f64) + zs;
         let t35: S = t33 - t34;
         let t36: S = t19 - t22;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YB;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YB;
         let t38: S = t37 * t36;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t26;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t26;
         let t40: S = t39 * t17;
         let t41: S = t40 + t38;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * sin_beta;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * cos_beta;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.2f64) + t44;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * sin_beta;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * cos_beta;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2f64) + t44;
         let t50: S = t49 + t46;
         let t51: S = t47 + t48;
         let t52: S = t50 - t51;
         let t54: S = t21 + t16;
-        let t55: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t30;
+        let t55: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t30;
         let t56: S = t55 * t54;
         let t57: S = t22 - t20;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t35;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t35;
         let t59: S = t58 * t57;
         let t60: S = t59 + t56;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * cos_beta;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * sin_beta;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * cos_beta;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * sin_beta;
         let t64: S = t44 + t61;
         let t65: S = t64 + t62;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(0.296f64) + t47;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(t, 0.296f64) + t47;
         let t67: S = t65 - t66;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * cos_beta;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * cos_beta;
         let t70: S = t69 + t62;
         let t71: S = t68 - t70;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * sin_beta;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * sin_beta;
         let t74: S = t68 + t72;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(0.112f64) + t48;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(t, 0.112f64) + t48;
         let t76: S = t74 - t75;
         let t77: S = t71 * t60;
         let t78: S = t76 * t41;
@@ -2798,9 +3696,9 @@ pub mod double_wishbone {
         let t96: S = t95 * dbeta_dzu;
         let M_zs_zu: S = t96 + t94;
         let t98: S = dYC_dzu * dYC_dzu;
-        let t99: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t98;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t98;
         let t100: S = dbeta_dzu * dbeta_dzu;
-        let t101: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t99;
+        let t101: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t99;
         let t102: S = k9 * t101;
         let t103: S = IC * t100;
         let M_zu_zu: S = t103 + t102;
@@ -2836,6 +3734,19 @@ pub mod double_wishbone {
         let pose = solve_pose(p, q);
         outputs_at_pose(p, t, q, qd, u, ud, &pose)
     }
+    /// `outputs`, always inlined whole (for `Model::outputs_inline`).
+    #[inline(always)]
+    fn outputs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 7], ::mechgen_runtime::Status) {
+        let pose = solve_pose_inline(p, q);
+        outputs_at_pose_inline(p, t, q, qd, u, ud, &pose)
+    }
     /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
     #[inline]
     pub fn outputs_at_pose<S: ::mechgen_runtime::Scalar>(
@@ -2855,59 +3766,59 @@ pub mod double_wishbone {
         let cos_beta: S = pose[3];
         let ks: S = p.groupings[2];
         let R: S = p.groupings[6];
-        let t12: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * cos_beta;
-        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * sin_beta;
+        let t12: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * cos_beta;
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * sin_beta;
         let t15: S = t12 + t14;
         let YB: S = YC - t15;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * sin_beta;
-        let t18: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * sin_beta;
-        let t19: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * cos_beta;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * cos_beta;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + zu;
+        let t17: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * sin_beta;
+        let t18: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * sin_beta;
+        let t19: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * cos_beta;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + zu;
         let t22: S = ZC + t17;
         let t23: S = zs + t20;
         let t24: S = t22 - t23;
         let t26: S = YC + t18;
-        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) + t20;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(t, 0.056f64) + t20;
         let t28: S = t26 - t27;
         let t30: S = zu + t19;
         let t31: S = t30 + t14;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.148f64) + zs;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.148f64) + zs;
         let t33: S = t31 - t32;
         let t34: S = t17 - t20;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YB;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YB;
         let t36: S = t35 * t34;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t24;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t24;
         let t38: S = t37 * t15;
         let t39: S = t38 + t36;
-        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * sin_beta;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * cos_beta;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.2f64) + t42;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * sin_beta;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * cos_beta;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2f64) + t42;
         let t48: S = t47 + t44;
         let t49: S = t45 + t46;
         let t50: S = t48 - t49;
         let t52: S = t19 + t14;
-        let t53: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t28;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t28;
         let t54: S = t53 * t52;
         let t55: S = t20 - t18;
-        let t56: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t33;
+        let t56: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t33;
         let t57: S = t56 * t55;
         let t58: S = t57 + t54;
-        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * cos_beta;
-        let t60: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * sin_beta;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * cos_beta;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * sin_beta;
         let t62: S = t42 + t59;
         let t63: S = t62 + t60;
-        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(0.296f64) + t45;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(t, 0.296f64) + t45;
         let t65: S = t63 - t64;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * cos_beta;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * cos_beta;
         let t68: S = t67 + t60;
         let t69: S = t66 - t68;
-        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * sin_beta;
+        let t70: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * sin_beta;
         let t72: S = t66 + t70;
-        let t73: S = <S as ::mechgen_runtime::Scalar>::splat(0.112f64) + t46;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(t, 0.112f64) + t46;
         let t74: S = t72 - t73;
         let t75: S = t69 * t58;
         let t76: S = t74 * t39;
@@ -2924,72 +3835,73 @@ pub mod double_wishbone {
         let t87: S = t78 * t86;
         let dbeta_dzu: S = -t87;
         let t90: S = dYC_dzu * dYC_dzu;
-        let t91: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t90;
+        let t91: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t90;
         let t92: S = dbeta_dzu * dbeta_dzu;
-        let ZK: S = <S as ::mechgen_runtime::Scalar>::splat(0.47f64) + zs;
+        let ZK: S = ::mechgen_runtime::Scalar::splat_like(t, 0.47f64) + zs;
         let ZB: S = t22 - t20;
-        let t99: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) * YB;
-        let t100: S = <S as ::mechgen_runtime::Scalar>::splat(0.24f64) - t99;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * YB;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(t, 0.24f64) - t99;
         let t101: S = t100 * t100;
-        let t103: S = <S as ::mechgen_runtime::Scalar>::splat(0.3f64) * zs;
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) * ZB;
+        let t103: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3f64) * zs;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * ZB;
         let t105: S = t103 + t104;
         let t106: S = ZK - t105;
         let t107: S = t106 * t106;
         let t108: S = t101 + t107;
         let t109: S = ::mechgen_runtime::Scalar::sqrt(t108);
-        let l: S = t109 - <S as ::mechgen_runtime::Scalar>::splat(0.4950116160253212f64);
+        let l: S = t109
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.4950116160253212f64);
         let t111: S = R * sin_beta;
-        let t113: S = <S as ::mechgen_runtime::Scalar>::splat(0.46f64) + t111;
+        let t113: S = ::mechgen_runtime::Scalar::splat_like(t, 0.46f64) + t111;
         let Ytl: S = YC - t113;
-        let t117: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t100;
+        let t117: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t100;
         let t118: S = ::mechgen_runtime::Scalar::recip(t109);
-        let t120: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0945f64) * t87;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * t87;
         let t121: S = t120 * cos_beta;
-        let t123: S = <S as ::mechgen_runtime::Scalar>::splat(-0.7f64) * t82;
-        let t125: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0595f64) * t87;
+        let t123: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * t82;
+        let t125: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * t87;
         let t126: S = t125 * sin_beta;
         let t127: S = t123 + t126;
         let t128: S = t121 - t127;
         let t129: S = t117 * t128;
         let t130: S = t125 * cos_beta;
         let t131: S = t120 * sin_beta;
-        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(0.7f64) + t130;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) + t130;
         let t133: S = t132 + t131;
         let t134: S = -t133;
-        let t136: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t133;
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t133;
         let t137: S = t136 * t106;
         let t138: S = t137 + t129;
         let t139: S = t44 - t46;
         let t140: S = t34 * t34;
-        let t141: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t140;
+        let t141: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t140;
         let t142: S = t35 * t15;
         let t143: S = t20 - t17;
         let t144: S = t15 * t15;
-        let t145: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t144;
+        let t145: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t144;
         let t146: S = t37 * t143;
         let t147: S = t146 + t142;
         let t148: S = t141 + t145;
         let t149: S = t147 + t148;
         let t150: S = t59 + t60;
         let t151: S = t52 * t52;
-        let t152: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t151;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t151;
         let t153: S = t53 * t55;
         let t154: S = -t52;
         let t155: S = t55 * t55;
-        let t156: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t155;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t155;
         let t157: S = t56 * t154;
         let t158: S = t157 + t153;
         let t159: S = t156 + t152;
         let t160: S = t158 + t159;
         let t161: S = t46 - t70;
         let t162: S = t92 * t149;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t82;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t82;
         let t165: S = dbeta_dzu * t139;
         let t166: S = t164 * t165;
-        let t168: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t87;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t87;
         let t169: S = t168 * t68;
-        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t166;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t166;
         let t171: S = t91 + t169;
         let t172: S = t170 + t171;
         let t173: S = t172 + t162;
@@ -2997,7 +3909,7 @@ pub mod double_wishbone {
         let t175: S = dbeta_dzu * t150;
         let t176: S = t164 * t175;
         let t177: S = t168 * t161;
-        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t176;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t176;
         let t179: S = t91 + t177;
         let t180: S = t178 + t179;
         let t181: S = t180 + t174;
@@ -3012,62 +3924,62 @@ pub mod double_wishbone {
         let t190: S = sin_beta * sin_beta;
         let t191: S = cos_beta * cos_beta;
         let t193: S = t191 + t190;
-        let t194: S = t193 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t194: S = t193 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t195: S = YB * YB;
         let t196: S = t24 * t24;
         let t198: S = t196 + t195;
-        let t199: S = t198 - <S as ::mechgen_runtime::Scalar>::splat(0.14185f64);
+        let t199: S = t198 - ::mechgen_runtime::Scalar::splat_like(t, 0.14185f64);
         let t200: S = t28 * t28;
         let t201: S = t33 * t33;
         let t203: S = t201 + t200;
-        let t204: S = t203 - <S as ::mechgen_runtime::Scalar>::splat(0.07265f64);
-        let t205: S = YC - <S as ::mechgen_runtime::Scalar>::splat(0.46f64);
+        let t204: S = t203 - ::mechgen_runtime::Scalar::splat_like(t, 0.07265f64);
+        let t205: S = YC - ::mechgen_runtime::Scalar::splat_like(t, 0.46f64);
         let uZ: S = ZB - zs;
         let t207: S = R * cos_beta;
         let ZCP: S = ZC - t207;
         let t209: S = zs - ZCP;
         let t210: S = ZC + t19;
         let ZE: S = t210 + t14;
-        let ZD: S = <S as ::mechgen_runtime::Scalar>::splat(0.248f64) + zs;
+        let ZD: S = ::mechgen_runtime::Scalar::splat_like(t, 0.248f64) + zs;
         let wZ: S = ZE - ZD;
         let t215: S = YB * wZ;
         let YE: S = t26 - t20;
-        let wY: S = YE - <S as ::mechgen_runtime::Scalar>::splat(0.056f64);
+        let wY: S = YE - ::mechgen_runtime::Scalar::splat_like(t, 0.056f64);
         let t218: S = uZ * wY;
         let arms_cross: S = t215 - t218;
         let t220: S = arms_cross * t209;
         let t221: S = ZD - zs;
         let t222: S = wY * t221;
-        let t223: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) * wZ;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(t, 0.056f64) * wZ;
         let t_ic: S = t223 - t222;
         let t225: S = t_ic * uZ;
         let t226: S = t220 + t225;
         let YCP: S = YC - t111;
         let t228: S = t_ic * YB;
-        let t230: S = <S as ::mechgen_runtime::Scalar>::splat(0.31f64) + YCP;
+        let t230: S = ::mechgen_runtime::Scalar::splat_like(t, 0.31f64) + YCP;
         let t231: S = -t230;
         let t232: S = YCP * arms_cross;
         let t233: S = t228 - t232;
         let t234: S = t231 * t226;
         let t235: S = t234 / t233;
-        let t236: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t138;
+        let t236: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t138;
         let __d0: S = t236 * t118;
         let t238: S = t108 * t109;
-        let t240: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0945f64) * t189;
+        let t240: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * t189;
         let t241: S = t240 * cos_beta;
-        let t243: S = <S as ::mechgen_runtime::Scalar>::splat(-0.7f64) * t185;
-        let t245: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0595f64) * t189;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * t185;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * t189;
         let t246: S = t245 * sin_beta;
-        let t247: S = <S as ::mechgen_runtime::Scalar>::splat(0.0595f64) * t92;
+        let t247: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0595f64) * t92;
         let t248: S = t247 * cos_beta;
-        let t249: S = <S as ::mechgen_runtime::Scalar>::splat(0.0945f64) * t92;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0945f64) * t92;
         let t250: S = t249 * sin_beta;
         let t251: S = t243 + t246;
         let t252: S = t248 + t250;
         let t253: S = t251 + t252;
         let t254: S = t241 - t253;
         let t255: S = t128 * t128;
-        let t256: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t255;
+        let t256: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t255;
         let t257: S = t117 * t254;
         let t258: S = t247 * sin_beta;
         let t259: S = t245 * cos_beta;
@@ -3076,22 +3988,293 @@ pub mod double_wishbone {
         let t262: S = t259 + t260;
         let t263: S = t262 + t261;
         let t264: S = t258 - t263;
-        let t265: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t106;
+        let t265: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t106;
         let t266: S = t265 * t264;
         let t267: S = t134 * t134;
-        let t268: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t267;
+        let t268: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t267;
         let t269: S = t268 + t257;
         let t270: S = t266 + t256;
         let t271: S = t269 + t270;
-        let t272: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t271;
+        let t272: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t271;
         let t273: S = t272 * t118;
         let t274: S = t138 * t138;
-        let t276: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * t274;
+        let t276: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * t274;
         let t277: S = t276 / t238;
         let t278: S = t273 - t277;
         let t279: S = ks * l;
         let t280: S = t279 * t278;
-        let t281: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * __d0;
+        let t281: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * __d0;
+        let t282: S = ks * t138;
+        let t283: S = t281 * t282;
+        let t284: S = t283 * t118;
+        let __d2: S = t284 + t280;
+        let t286: S = zu - zs;
+        let values = [beta, Ytl, t205, t235, l, __d0, __d2];
+        let status = ::mechgen_runtime::Status::finite(&values)
+            .union(::mechgen_runtime::Status::pivot(det_Phi_x, 0.0000000001276936f64))
+            .union(::mechgen_runtime::Status::small(t194, 0.000000000001f64))
+            .union(::mechgen_runtime::Status::small(t199, 0.000000001f64))
+            .union(::mechgen_runtime::Status::small(t204, 0.000000001f64))
+            .union(::mechgen_runtime::Status::within(t286, -0.12f64, 0.12f64));
+        (values, status)
+    }
+    /// `outputs_at_pose`, always inlined.
+    #[inline(always)]
+    fn outputs_at_pose_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+        pose: &[S; 4],
+    ) -> ([S; 7], ::mechgen_runtime::Status) {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let YC: S = pose[0];
+        let beta: S = pose[1];
+        let sin_beta: S = pose[2];
+        let cos_beta: S = pose[3];
+        let ks: S = p.groupings[2];
+        let R: S = p.groupings[6];
+        let t12: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * cos_beta;
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * sin_beta;
+        let t15: S = t12 + t14;
+        let YB: S = YC - t15;
+        let t17: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * sin_beta;
+        let t18: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * sin_beta;
+        let t19: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * cos_beta;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + zu;
+        let t22: S = ZC + t17;
+        let t23: S = zs + t20;
+        let t24: S = t22 - t23;
+        let t26: S = YC + t18;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(t, 0.056f64) + t20;
+        let t28: S = t26 - t27;
+        let t30: S = zu + t19;
+        let t31: S = t30 + t14;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.148f64) + zs;
+        let t33: S = t31 - t32;
+        let t34: S = t17 - t20;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YB;
+        let t36: S = t35 * t34;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t24;
+        let t38: S = t37 * t15;
+        let t39: S = t38 + t36;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * sin_beta;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * cos_beta;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2f64) + t42;
+        let t48: S = t47 + t44;
+        let t49: S = t45 + t46;
+        let t50: S = t48 - t49;
+        let t52: S = t19 + t14;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t28;
+        let t54: S = t53 * t52;
+        let t55: S = t20 - t18;
+        let t56: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t33;
+        let t57: S = t56 * t55;
+        let t58: S = t57 + t54;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * cos_beta;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * sin_beta;
+        let t62: S = t42 + t59;
+        let t63: S = t62 + t60;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(t, 0.296f64) + t45;
+        let t65: S = t63 - t64;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * cos_beta;
+        let t68: S = t67 + t60;
+        let t69: S = t66 - t68;
+        let t70: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * sin_beta;
+        let t72: S = t66 + t70;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(t, 0.112f64) + t46;
+        let t74: S = t72 - t73;
+        let t75: S = t69 * t58;
+        let t76: S = t74 * t39;
+        let det_Phi_x: S = t75 - t76;
+        let t78: S = ::mechgen_runtime::Scalar::recip(det_Phi_x);
+        let t79: S = t50 * t58;
+        let t80: S = t65 * t39;
+        let t81: S = t79 - t80;
+        let t82: S = t78 * t81;
+        let dYC_dzu: S = -t82;
+        let t84: S = t74 * t50;
+        let t85: S = t65 * t69;
+        let t86: S = t85 - t84;
+        let t87: S = t78 * t86;
+        let dbeta_dzu: S = -t87;
+        let t90: S = dYC_dzu * dYC_dzu;
+        let t91: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t90;
+        let t92: S = dbeta_dzu * dbeta_dzu;
+        let ZK: S = ::mechgen_runtime::Scalar::splat_like(t, 0.47f64) + zs;
+        let ZB: S = t22 - t20;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * YB;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(t, 0.24f64) - t99;
+        let t101: S = t100 * t100;
+        let t103: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3f64) * zs;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) * ZB;
+        let t105: S = t103 + t104;
+        let t106: S = ZK - t105;
+        let t107: S = t106 * t106;
+        let t108: S = t101 + t107;
+        let t109: S = ::mechgen_runtime::Scalar::sqrt(t108);
+        let l: S = t109
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.4950116160253212f64);
+        let t111: S = R * sin_beta;
+        let t113: S = ::mechgen_runtime::Scalar::splat_like(t, 0.46f64) + t111;
+        let Ytl: S = YC - t113;
+        let t117: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t100;
+        let t118: S = ::mechgen_runtime::Scalar::recip(t109);
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * t87;
+        let t121: S = t120 * cos_beta;
+        let t123: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * t82;
+        let t125: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * t87;
+        let t126: S = t125 * sin_beta;
+        let t127: S = t123 + t126;
+        let t128: S = t121 - t127;
+        let t129: S = t117 * t128;
+        let t130: S = t125 * cos_beta;
+        let t131: S = t120 * sin_beta;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(t, 0.7f64) + t130;
+        let t133: S = t132 + t131;
+        let t134: S = -t133;
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t133;
+        let t137: S = t136 * t106;
+        let t138: S = t137 + t129;
+        let t139: S = t44 - t46;
+        let t140: S = t34 * t34;
+        let t141: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t140;
+        let t142: S = t35 * t15;
+        let t143: S = t20 - t17;
+        let t144: S = t15 * t15;
+        let t145: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t144;
+        let t146: S = t37 * t143;
+        let t147: S = t146 + t142;
+        let t148: S = t141 + t145;
+        let t149: S = t147 + t148;
+        let t150: S = t59 + t60;
+        let t151: S = t52 * t52;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t151;
+        let t153: S = t53 * t55;
+        let t154: S = -t52;
+        let t155: S = t55 * t55;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t155;
+        let t157: S = t56 * t154;
+        let t158: S = t157 + t153;
+        let t159: S = t156 + t152;
+        let t160: S = t158 + t159;
+        let t161: S = t46 - t70;
+        let t162: S = t92 * t149;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t82;
+        let t165: S = dbeta_dzu * t139;
+        let t166: S = t164 * t165;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t87;
+        let t169: S = t168 * t68;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t166;
+        let t171: S = t91 + t169;
+        let t172: S = t170 + t171;
+        let t173: S = t172 + t162;
+        let t174: S = t92 * t160;
+        let t175: S = dbeta_dzu * t150;
+        let t176: S = t164 * t175;
+        let t177: S = t168 * t161;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t176;
+        let t179: S = t91 + t177;
+        let t180: S = t178 + t179;
+        let t181: S = t180 + t174;
+        let t182: S = t173 * t58;
+        let t183: S = t181 * t39;
+        let t184: S = t182 - t183;
+        let t185: S = t78 * t184;
+        let t186: S = t74 * t173;
+        let t187: S = t181 * t69;
+        let t188: S = t187 - t186;
+        let t189: S = t78 * t188;
+        let t190: S = sin_beta * sin_beta;
+        let t191: S = cos_beta * cos_beta;
+        let t193: S = t191 + t190;
+        let t194: S = t193 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
+        let t195: S = YB * YB;
+        let t196: S = t24 * t24;
+        let t198: S = t196 + t195;
+        let t199: S = t198 - ::mechgen_runtime::Scalar::splat_like(t, 0.14185f64);
+        let t200: S = t28 * t28;
+        let t201: S = t33 * t33;
+        let t203: S = t201 + t200;
+        let t204: S = t203 - ::mechgen_runtime::Scalar::splat_like(t, 0.07265f64);
+        let t205: S = YC - ::mechgen_runtime::Scalar::splat_like(t, 0.46f64);
+        let uZ: S = ZB - zs;
+        let t207: S = R * cos_beta;
+        let ZCP: S = ZC - t207;
+        let t209: S = zs - ZCP;
+        let t210: S = ZC + t19;
+        let ZE: S = t210 + t14;
+        let ZD: S = ::mechgen_runtime::Scalar::splat_like(t, 0.248f64) + zs;
+        let wZ: S = ZE - ZD;
+        let t215: S = YB * wZ;
+        let YE: S = t26 - t20;
+        let wY: S = YE - ::mechgen_runtime::Scalar::splat_like(t, 0.056f64);
+        let t218: S = uZ * wY;
+        let arms_cross: S = t215 - t218;
+        let t220: S = arms_cross * t209;
+        let t221: S = ZD - zs;
+        let t222: S = wY * t221;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(t, 0.056f64) * wZ;
+        let t_ic: S = t223 - t222;
+        let t225: S = t_ic * uZ;
+        let t226: S = t220 + t225;
+        let YCP: S = YC - t111;
+        let t228: S = t_ic * YB;
+        let t230: S = ::mechgen_runtime::Scalar::splat_like(t, 0.31f64) + YCP;
+        let t231: S = -t230;
+        let t232: S = YCP * arms_cross;
+        let t233: S = t228 - t232;
+        let t234: S = t231 * t226;
+        let t235: S = t234 / t233;
+        let t236: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t138;
+        let __d0: S = t236 * t118;
+        let t238: S = t108 * t109;
+        let t240: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0945f64) * t189;
+        let t241: S = t240 * cos_beta;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(t, -0.7f64) * t185;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0595f64) * t189;
+        let t246: S = t245 * sin_beta;
+        let t247: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0595f64) * t92;
+        let t248: S = t247 * cos_beta;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0945f64) * t92;
+        let t250: S = t249 * sin_beta;
+        let t251: S = t243 + t246;
+        let t252: S = t248 + t250;
+        let t253: S = t251 + t252;
+        let t254: S = t241 - t253;
+        let t255: S = t128 * t128;
+        let t256: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t255;
+        let t257: S = t117 * t254;
+        let t258: S = t247 * sin_beta;
+        let t259: S = t245 * cos_beta;
+        let t260: S = t240 * sin_beta;
+        let t261: S = t249 * cos_beta;
+        let t262: S = t259 + t260;
+        let t263: S = t262 + t261;
+        let t264: S = t258 - t263;
+        let t265: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t106;
+        let t266: S = t265 * t264;
+        let t267: S = t134 * t134;
+        let t268: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t267;
+        let t269: S = t268 + t257;
+        let t270: S = t266 + t256;
+        let t271: S = t269 + t270;
+        let t272: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t271;
+        let t273: S = t272 * t118;
+        let t274: S = t138 * t138;
+        let t276: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * t274;
+        let t277: S = t276 / t238;
+        let t278: S = t273 - t277;
+        let t279: S = ks * l;
+        let t280: S = t279 * t278;
+        let t281: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * __d0;
         let t282: S = ks * t138;
         let t283: S = t281 * t282;
         let t284: S = t283 * t118;
@@ -3125,47 +4308,47 @@ pub mod double_wishbone {
         let beta: S = pose[1];
         let sin_beta: S = pose[2];
         let cos_beta: S = pose[3];
-        let t10: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * cos_beta;
-        let t12: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * sin_beta;
+        let t10: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * cos_beta;
+        let t12: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * sin_beta;
         let t13: S = t10 + t12;
         let YB: S = YC - t13;
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.085f64) * sin_beta;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * sin_beta;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.165f64) * cos_beta;
-        let t18: S = <S as ::mechgen_runtime::Scalar>::splat(0.135f64) * cos_beta;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + zu;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(t, 0.085f64) * sin_beta;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * sin_beta;
+        let t17: S = ::mechgen_runtime::Scalar::splat_like(t, 0.165f64) * cos_beta;
+        let t18: S = ::mechgen_runtime::Scalar::splat_like(t, 0.135f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + zu;
         let t20: S = ZC + t15;
         let t21: S = zs + t18;
         let t22: S = t20 - t21;
         let t24: S = YC + t16;
-        let t25: S = <S as ::mechgen_runtime::Scalar>::splat(0.056f64) + t18;
+        let t25: S = ::mechgen_runtime::Scalar::splat_like(t, 0.056f64) + t18;
         let t26: S = t24 - t25;
         let t28: S = zu + t17;
         let t29: S = t28 + t12;
-        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.148f64) + zs;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.148f64) + zs;
         let t31: S = t29 - t30;
         let t32: S = t15 - t18;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YB;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YB;
         let t34: S = t33 * t32;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t22;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t22;
         let t36: S = t35 * t13;
         let t37: S = t36 + t34;
-        let t40: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * cos_beta;
+        let t40: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * cos_beta;
         let t42: S = t17 + t12;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t26;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t26;
         let t44: S = t43 * t42;
         let t45: S = t18 - t16;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t31;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t31;
         let t47: S = t46 * t45;
         let t48: S = t47 + t44;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.27f64) * sin_beta;
-        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(0.17f64) * cos_beta;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(t, 0.27f64) * sin_beta;
+        let t50: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 0.17f64) * cos_beta;
         let t52: S = t51 + t49;
         let t53: S = t50 - t52;
-        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.33f64) * sin_beta;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33f64) * sin_beta;
         let t56: S = t50 + t54;
-        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(0.112f64) + t40;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(t, 0.112f64) + t40;
         let t58: S = t56 - t57;
         let t59: S = t53 * t48;
         let t60: S = t58 * t37;
@@ -3173,15 +4356,15 @@ pub mod double_wishbone {
         let t62: S = sin_beta * sin_beta;
         let t63: S = cos_beta * cos_beta;
         let t65: S = t63 + t62;
-        let t66: S = t65 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t66: S = t65 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t67: S = YB * YB;
         let t68: S = t22 * t22;
         let t70: S = t68 + t67;
-        let t71: S = t70 - <S as ::mechgen_runtime::Scalar>::splat(0.14185f64);
+        let t71: S = t70 - ::mechgen_runtime::Scalar::splat_like(t, 0.14185f64);
         let t72: S = t26 * t26;
         let t73: S = t31 * t31;
         let t75: S = t73 + t72;
-        let t76: S = t75 - <S as ::mechgen_runtime::Scalar>::splat(0.07265f64);
+        let t76: S = t75 - ::mechgen_runtime::Scalar::splat_like(t, 0.07265f64);
         let t77: S = zu - zs;
         let values = [YC, beta];
         let status = ::mechgen_runtime::Status::finite(&values)
@@ -3222,8 +4405,8 @@ pub mod double_wishbone {
         u1: &Input<S>,
         a1: &[S; 2],
     ) -> ::mechgen_runtime::Status {
-        let half = dt * <S as ::mechgen_runtime::Scalar>::splat(0.5f64);
-        let sixth = dt * <S as ::mechgen_runtime::Scalar>::splat(1.0f64 / 6.0f64);
+        let half = dt * ::mechgen_runtime::Scalar::splat_like(dt, 0.5f64);
+        let sixth = dt * ::mechgen_runtime::Scalar::splat_like(dt, 1.0f64 / 6.0f64);
         let q0 = x.q;
         let v0 = x.qd;
         let a1 = *a1;
@@ -3236,7 +4419,7 @@ pub mod double_wishbone {
         let q4: [S; 2] = [q0[0] + dt * v3[0], q0[1] + dt * v3[1]];
         let v4: [S; 2] = [v0[0] + dt * a3[0], v0[1] + dt * a3[1]];
         let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
-        let two = <S as ::mechgen_runtime::Scalar>::splat(2.0f64);
+        let two = ::mechgen_runtime::Scalar::splat_like(dt, 2.0f64);
         x.q = [
             q0[0] + sixth * (v0[0] + two * (v2[0] + v3[0]) + v4[0]),
             q0[1] + sixth * (v0[1] + two * (v2[1] + v3[1]) + v4[1]),
@@ -3283,7 +4466,7 @@ pub mod double_wishbone {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let (a, status) = rhs(self, t, q, qd, u, ud);
+            let (a, status) = rhs_inline(self, t, q, qd, u, ud);
             *qdd = a;
             status
         }
@@ -3408,7 +4591,7 @@ pub mod double_wishbone {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let (o, status) = outputs(self, t, q, qd, u, ud);
+            let (o, status) = outputs_inline(self, t, q, qd, u, ud);
             *out = o;
             status
         }
@@ -3448,10 +4631,10 @@ pub mod double_wishbone {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let pose = solve_pose(self, q);
-            let (a, status) = rhs_at_pose(self, t, q, qd, u, ud, &pose);
+            let pose = solve_pose_inline(self, q);
+            let (a, status) = rhs_at_pose_inline(self, t, q, qd, u, ud, &pose);
             *qdd = a;
-            let (o, out_status) = outputs_at_pose(self, t, q, qd, u, ud, &pose);
+            let (o, out_status) = outputs_at_pose_inline(self, t, q, qd, u, ud, &pose);
             *out = o;
             status.union(out_status)
         }

@@ -411,17 +411,17 @@ pub mod mcpherson_exact {
             let R: S = self.R;
             let IC: S = self.IC;
             let k8: S = -IC;
-            let k9: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * mu;
+            let k9: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * mu;
             let k10: S = -mu;
             let k11: S = -R;
-            let k12: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * bs;
-            let k13: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * ks;
+            let k12: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * bs;
+            let k13: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * ks;
             let k14: S = -IC;
             let k15: S = -R;
-            let k16: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * ms;
-            let k17: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * IC;
-            let k18: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * kt;
-            let k19: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * ktl;
+            let k16: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * ms;
+            let k17: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * IC;
+            let k18: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * kt;
+            let k19: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * ktl;
             self.groupings = [
                 ms,
                 mu,
@@ -470,34 +470,35 @@ pub mod mcpherson_exact {
     ) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
-        let t11: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
-        let t13: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
         let t14: S = zu - zs;
         let t15: S = t14 * t14;
         let t19: S = t15 * t14;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.554017693815f64) * t19;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.554017693815f64)
+            * t19;
         let t21: S = t15 * t15;
         let t23: S = t21 * t14;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(12.4505634891f64) * t23;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12.4505634891f64) * t23;
         let t26: S = t19 * t19;
-        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(7.10142292695f64) * t26;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7.10142292695f64) * t26;
         let t28: S = t26 * t14;
         let t29: S = t21 * t21;
         let t31: S = t29 * t14;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(27642.7349592f64) * t31;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27642.7349592f64) * t31;
         let t34: S = t23 * t23;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(126586.538583f64) * t34;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 126586.538583f64) * t34;
         let t36: S = t34 * t14;
         let t37: S = t26 * t26;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zu;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zs;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(1.48955893649f64) * t15;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(5.4394560803f64) * t21;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(861.059822909f64) * t28;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(4432.3918596f64) * t29;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(372847.569376f64) * t36;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(1815299.75437f64) * t37;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t38;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zu;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zs;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48955893649f64) * t15;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.4394560803f64) * t21;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 861.059822909f64) * t28;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4432.3918596f64) * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 372847.569376f64) * t36;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1815299.75437f64) * t37;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t38;
         let t53: S = t20 + t24;
         let t54: S = t27 + t32;
         let t55: S = t52 + t53;
@@ -510,19 +511,19 @@ pub mod mcpherson_exact {
         let t62: S = t60 + t51;
         let t63: S = t61 + t62;
         let __start_YC: S = t57 - t63;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(1.99231953571f64) * t15;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(2.51121071584f64) * t19;
-        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(15.6978944749f64) * t21;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(4240.24558431f64) * t28;
-        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(18389.1229101f64) * t29;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(1769815.10014f64) * t36;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(7614227.67237f64) * t37;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.513060783337f64) * zs;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(0.513060783337f64) * zu;
-        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(22.8831672058f64) * t23;
-        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(70.3052810892f64) * t26;
-        let t88: S = <S as ::mechgen_runtime::Scalar>::splat(125682.913316f64) * t31;
-        let t90: S = <S as ::mechgen_runtime::Scalar>::splat(536755.674582f64) * t34;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99231953571f64) * t15;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.51121071584f64) * t19;
+        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 15.6978944749f64) * t21;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4240.24558431f64) * t28;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18389.1229101f64) * t29;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1769815.10014f64) * t36;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7614227.67237f64) * t37;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zs;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zu;
+        let t84: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.8831672058f64) * t23;
+        let t86: S = ::mechgen_runtime::Scalar::splat_like(q[0], 70.3052810892f64) * t26;
+        let t88: S = ::mechgen_runtime::Scalar::splat_like(q[0], 125682.913316f64) * t31;
+        let t90: S = ::mechgen_runtime::Scalar::splat_like(q[0], 536755.674582f64) * t34;
         let t91: S = t80 + t66;
         let t92: S = t68 + t70;
         let t93: S = t72 + t74;
@@ -530,7 +531,8 @@ pub mod mcpherson_exact {
         let t95: S = t91 + t92;
         let t96: S = t93 + t94;
         let t97: S = t95 + t96;
-        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
             0.000000000000000103739513182f64,
         ) + t82;
         let t99: S = t84 + t86;
@@ -538,22 +540,31 @@ pub mod mcpherson_exact {
         let t101: S = t98 + t99;
         let t102: S = t101 + t100;
         let __start_sin_beta: S = t97 - t102;
-        let t107: S = <S as ::mechgen_runtime::Scalar>::splat(0.964938829568f64) * t19;
-        let t109: S = <S as ::mechgen_runtime::Scalar>::splat(13.8559052185f64) * t23;
-        let t111: S = <S as ::mechgen_runtime::Scalar>::splat(30.1224792981f64) * t26;
-        let t113: S = <S as ::mechgen_runtime::Scalar>::splat(26835.7330543f64) * t31;
-        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(118511.36806f64) * t34;
-        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000840498668199f64)
+        let t107: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.964938829568f64)
+            * t19;
+        let t109: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13.8559052185f64)
+            * t23;
+        let t111: S = ::mechgen_runtime::Scalar::splat_like(q[0], 30.1224792981f64)
+            * t26;
+        let t113: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26835.7330543f64)
+            * t31;
+        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 118511.36806f64) * t34;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
             * zu;
-        let t117: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000840498668199f64)
+        let t117: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
             * zs;
-        let t119: S = <S as ::mechgen_runtime::Scalar>::splat(0.13103742848f64) * t15;
-        let t121: S = <S as ::mechgen_runtime::Scalar>::splat(1.10380651704f64) * t21;
-        let t123: S = <S as ::mechgen_runtime::Scalar>::splat(826.970446032f64) * t28;
-        let t125: S = <S as ::mechgen_runtime::Scalar>::splat(3928.31404528f64) * t29;
-        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(360031.01478f64) * t36;
-        let t129: S = <S as ::mechgen_runtime::Scalar>::splat(1646010.35135f64) * t37;
-        let t130: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t116;
+        let t119: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.13103742848f64)
+            * t15;
+        let t121: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.10380651704f64)
+            * t21;
+        let t123: S = ::mechgen_runtime::Scalar::splat_like(q[0], 826.970446032f64)
+            * t28;
+        let t125: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3928.31404528f64)
+            * t29;
+        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 360031.01478f64) * t36;
+        let t129: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1646010.35135f64)
+            * t37;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t116;
         let t131: S = t107 + t109;
         let t132: S = t111 + t113;
         let t133: S = t130 + t131;
@@ -566,93 +577,95 @@ pub mod mcpherson_exact {
         let t140: S = t138 + t129;
         let t141: S = t139 + t140;
         let __start_cos_beta: S = t135 - t141;
-        let t143: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_sin_beta;
-        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_cos_beta;
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_sin_beta;
         let t147: S = t144 + t146;
         let t148: S = __start_YC - t147;
         let t149: S = t148 * t148;
-        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_cos_beta;
-        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t143;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t143;
         let t152: S = t151 + zu;
         let t153: S = t150 + zs;
         let t154: S = t152 - t153;
         let t155: S = t154 * t154;
         let t157: S = t155 + t149;
-        let t158: S = t157 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t159: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t158: S = t157 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t159: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __start_cos_beta;
-        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __start_sin_beta;
         let t162: S = t160 + t161;
         let t163: S = t159 - t162;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_sin_beta;
-        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
-        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
-        let t167: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t164;
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t164;
         let t168: S = t167 + t11;
         let t169: S = t165 + t166;
         let t170: S = t168 - t169;
-        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_cos_beta;
-        let t173: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
-        let t174: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
         let t175: S = t171 + t13;
-        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t173;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t173;
         let t177: S = t176 + t174;
         let t178: S = t175 - t177;
-        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __start_sin_beta;
-        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __start_sin_beta;
-        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __start_cos_beta;
-        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __start_cos_beta;
-        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __start_cos_beta;
         let t186: S = t180 - t185;
         let t187: S = t183 + t182;
-        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_sin_beta;
-        let t190: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t184;
+        let t190: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t184;
         let t191: S = __start_YC + t189;
         let t192: S = t190 - t191;
         let t193: S = t192 * t187;
-        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_cos_beta;
-        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __start_sin_beta;
-        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
         let t197: S = t194 + t195;
         let t198: S = t197 + zu;
         let t199: S = t196 - t198;
         let t200: S = t199 * t186;
         let t201: S = t200 - t193;
-        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t199;
-        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __start_cos_beta;
-        let t206: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t206: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __start_sin_beta;
-        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t192;
         let t208: S = t204 + t202;
         let t209: S = t206 + t207;
         let t210: S = t208 - t209;
-        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __start_cos_beta;
-        let t212: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t212: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __start_sin_beta;
-        let t213: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t213: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t192;
-        let t214: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t214: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t199;
         let t215: S = t211 + t212;
         let t216: S = t213 + t214;
@@ -661,10 +674,12 @@ pub mod mcpherson_exact {
         let t219: S = __start_sin_beta * __start_sin_beta;
         let t220: S = __start_cos_beta * __start_cos_beta;
         let t221: S = t220 + t219;
-        let t222: S = t221 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t223: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t222: S = t221 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
         let t224: S = t223 * t210;
-        let t225: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
         let t226: S = t225 * t218;
         let t227: S = t224 - t226;
         let t228: S = t163 * t227;
@@ -708,90 +723,92 @@ pub mod mcpherson_exact {
         let t266: S = t265 - t264;
         let t267: S = t241 * t266;
         let __newton_cos_beta_1: S = __start_cos_beta - t267;
-        let t269: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __newton_sin_beta_1;
-        let t270: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t270: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __newton_cos_beta_1;
-        let t271: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __newton_sin_beta_1;
         let t272: S = t270 + t271;
         let t273: S = __newton_YC_1 - t272;
         let t274: S = t273 * t273;
-        let t275: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t275: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __newton_cos_beta_1;
-        let t276: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t269;
+        let t276: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t269;
         let t277: S = t276 + zu;
         let t278: S = t275 + zs;
         let t279: S = t277 - t278;
         let t280: S = t279 * t279;
         let t281: S = t280 + t274;
-        let t282: S = t281 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t283: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __newton_YC_1;
-        let t284: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t282: S = t281 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t283: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __newton_YC_1;
+        let t284: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __newton_cos_beta_1;
-        let t285: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t285: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __newton_sin_beta_1;
         let t286: S = t284 + t285;
         let t287: S = t283 - t286;
-        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __newton_sin_beta_1;
-        let t289: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __newton_YC_1;
-        let t290: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t288;
+        let t289: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __newton_YC_1;
+        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t288;
         let t291: S = t290 + t11;
         let t292: S = t289 + t166;
         let t293: S = t291 - t292;
-        let t294: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t294: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __newton_cos_beta_1;
-        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __newton_YC_1;
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __newton_YC_1;
         let t296: S = t294 + t13;
-        let t297: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t295;
+        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t295;
         let t298: S = t297 + t174;
         let t299: S = t296 - t298;
-        let t300: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t300: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __newton_sin_beta_1;
-        let t301: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t301: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __newton_sin_beta_1;
-        let t302: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t302: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __newton_cos_beta_1;
-        let t303: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __newton_cos_beta_1;
-        let t304: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __newton_cos_beta_1;
         let t305: S = t300 - t304;
         let t306: S = t302 + t301;
-        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __newton_sin_beta_1;
-        let t308: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t303;
+        let t308: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t303;
         let t309: S = __newton_YC_1 + t307;
         let t310: S = t308 - t309;
         let t311: S = t310 * t306;
-        let t312: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t312: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __newton_cos_beta_1;
-        let t313: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t313: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __newton_sin_beta_1;
         let t314: S = t312 + t313;
         let t315: S = t314 + zu;
         let t316: S = t196 - t315;
         let t317: S = t316 * t305;
         let t318: S = t317 - t311;
-        let t319: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t316;
-        let t320: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __newton_cos_beta_1;
-        let t321: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __newton_sin_beta_1;
-        let t322: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t322: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t310;
         let t323: S = t320 + t319;
         let t324: S = t321 + t322;
         let t325: S = t323 - t324;
-        let t326: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __newton_cos_beta_1;
-        let t327: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __newton_sin_beta_1;
-        let t328: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t328: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t310;
-        let t329: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t329: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t316;
         let t330: S = t326 + t327;
         let t331: S = t328 + t329;
@@ -800,11 +817,419 @@ pub mod mcpherson_exact {
         let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
         let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
         let t336: S = t335 + t334;
-        let t337: S = t336 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t338: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+        let t337: S = t336 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t338: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
             * __newton_cos_beta_1;
         let t339: S = t338 * t325;
-        let t340: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __newton_sin_beta_1;
+        let t341: S = t340 * t333;
+        let t342: S = t339 - t341;
+        let t343: S = t287 * t342;
+        let t344: S = t293 * t306;
+        let t345: S = t299 * t306;
+        let t346: S = t340 * t345;
+        let t347: S = t338 * t344;
+        let t348: S = t346 + t343;
+        let t349: S = t348 - t347;
+        let t350: S = t338 * t293;
+        let t351: S = t340 * t299;
+        let t352: S = t350 - t351;
+        let t353: S = t293 * t333;
+        let t354: S = t299 * t325;
+        let t355: S = t353 - t354;
+        let t356: S = ::mechgen_runtime::Scalar::recip(t349);
+        let t357: S = t282 * t342;
+        let t358: S = t352 * t318;
+        let t359: S = t337 * t355;
+        let t360: S = t359 + t357;
+        let t361: S = t360 - t358;
+        let t362: S = t356 * t361;
+        let t363: S = __newton_YC_1 - t362;
+        let t364: S = t333 * t287;
+        let t365: S = t364 - t345;
+        let t366: S = t325 * t287;
+        let t367: S = t366 - t344;
+        let t368: S = t282 * t306;
+        let t369: S = t287 * t318;
+        let t370: S = t338 * t369;
+        let t371: S = t337 * t365;
+        let t372: S = t338 * t368;
+        let t373: S = t372 + t371;
+        let t374: S = t370 - t373;
+        let t375: S = t374 * t356;
+        let t376: S = __newton_sin_beta_1 - t375;
+        let t377: S = t340 * t368;
+        let t378: S = t337 * t367;
+        let t379: S = t340 * t369;
+        let t380: S = t377 + t378;
+        let t381: S = t380 - t379;
+        let t382: S = t356 * t381;
+        let t383: S = __newton_cos_beta_1 - t382;
+        let t384: S = ::mechgen_runtime::Scalar::atan2(t376, t383);
+        [t363, t384, t376, t383]
+    }
+    /// `solve_pose`, always inlined (the same statements: the plain function keeps the compiler's
+    /// choice of inlining for the scalar and portable paths).
+    #[inline(always)]
+    fn solve_pose_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        q: &[S; 2],
+    ) -> [S; 4] {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
+        let t14: S = zu - zs;
+        let t15: S = t14 * t14;
+        let t19: S = t15 * t14;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.554017693815f64)
+            * t19;
+        let t21: S = t15 * t15;
+        let t23: S = t21 * t14;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12.4505634891f64) * t23;
+        let t26: S = t19 * t19;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7.10142292695f64) * t26;
+        let t28: S = t26 * t14;
+        let t29: S = t21 * t21;
+        let t31: S = t29 * t14;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27642.7349592f64) * t31;
+        let t34: S = t23 * t23;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 126586.538583f64) * t34;
+        let t36: S = t34 * t14;
+        let t37: S = t26 * t26;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zu;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zs;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48955893649f64) * t15;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.4394560803f64) * t21;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 861.059822909f64) * t28;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4432.3918596f64) * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 372847.569376f64) * t36;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1815299.75437f64) * t37;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t38;
+        let t53: S = t20 + t24;
+        let t54: S = t27 + t32;
+        let t55: S = t52 + t53;
+        let t56: S = t54 + t35;
+        let t57: S = t55 + t56;
+        let t58: S = t39 + t41;
+        let t59: S = t43 + t45;
+        let t60: S = t47 + t49;
+        let t61: S = t58 + t59;
+        let t62: S = t60 + t51;
+        let t63: S = t61 + t62;
+        let __start_YC: S = t57 - t63;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99231953571f64) * t15;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.51121071584f64) * t19;
+        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 15.6978944749f64) * t21;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4240.24558431f64) * t28;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18389.1229101f64) * t29;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1769815.10014f64) * t36;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7614227.67237f64) * t37;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zs;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zu;
+        let t84: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.8831672058f64) * t23;
+        let t86: S = ::mechgen_runtime::Scalar::splat_like(q[0], 70.3052810892f64) * t26;
+        let t88: S = ::mechgen_runtime::Scalar::splat_like(q[0], 125682.913316f64) * t31;
+        let t90: S = ::mechgen_runtime::Scalar::splat_like(q[0], 536755.674582f64) * t34;
+        let t91: S = t80 + t66;
+        let t92: S = t68 + t70;
+        let t93: S = t72 + t74;
+        let t94: S = t76 + t78;
+        let t95: S = t91 + t92;
+        let t96: S = t93 + t94;
+        let t97: S = t95 + t96;
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.000000000000000103739513182f64,
+        ) + t82;
+        let t99: S = t84 + t86;
+        let t100: S = t88 + t90;
+        let t101: S = t98 + t99;
+        let t102: S = t101 + t100;
+        let __start_sin_beta: S = t97 - t102;
+        let t107: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.964938829568f64)
+            * t19;
+        let t109: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13.8559052185f64)
+            * t23;
+        let t111: S = ::mechgen_runtime::Scalar::splat_like(q[0], 30.1224792981f64)
+            * t26;
+        let t113: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26835.7330543f64)
+            * t31;
+        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 118511.36806f64) * t34;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
+            * zu;
+        let t117: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
+            * zs;
+        let t119: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.13103742848f64)
+            * t15;
+        let t121: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.10380651704f64)
+            * t21;
+        let t123: S = ::mechgen_runtime::Scalar::splat_like(q[0], 826.970446032f64)
+            * t28;
+        let t125: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3928.31404528f64)
+            * t29;
+        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 360031.01478f64) * t36;
+        let t129: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1646010.35135f64)
+            * t37;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t116;
+        let t131: S = t107 + t109;
+        let t132: S = t111 + t113;
+        let t133: S = t130 + t131;
+        let t134: S = t132 + t115;
+        let t135: S = t133 + t134;
+        let t136: S = t117 + t119;
+        let t137: S = t121 + t123;
+        let t138: S = t125 + t127;
+        let t139: S = t136 + t137;
+        let t140: S = t138 + t129;
+        let t141: S = t139 + t140;
+        let __start_cos_beta: S = t135 - t141;
+        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_sin_beta;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_cos_beta;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_sin_beta;
+        let t147: S = t144 + t146;
+        let t148: S = __start_YC - t147;
+        let t149: S = t148 * t148;
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_cos_beta;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t143;
+        let t152: S = t151 + zu;
+        let t153: S = t150 + zs;
+        let t154: S = t152 - t153;
+        let t155: S = t154 * t154;
+        let t157: S = t155 + t149;
+        let t158: S = t157 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t159: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_cos_beta;
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_sin_beta;
+        let t162: S = t160 + t161;
+        let t163: S = t159 - t162;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_sin_beta;
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t164;
+        let t168: S = t167 + t11;
+        let t169: S = t165 + t166;
+        let t170: S = t168 - t169;
+        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_cos_beta;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
+        let t175: S = t171 + t13;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t173;
+        let t177: S = t176 + t174;
+        let t178: S = t175 - t177;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_sin_beta;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_sin_beta;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_cos_beta;
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_cos_beta;
+        let t186: S = t180 - t185;
+        let t187: S = t183 + t182;
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_sin_beta;
+        let t190: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t184;
+        let t191: S = __start_YC + t189;
+        let t192: S = t190 - t191;
+        let t193: S = t192 * t187;
+        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_cos_beta;
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
+        let t197: S = t194 + t195;
+        let t198: S = t197 + zu;
+        let t199: S = t196 - t198;
+        let t200: S = t199 * t186;
+        let t201: S = t200 - t193;
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t199;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_cos_beta;
+        let t206: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_sin_beta;
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t192;
+        let t208: S = t204 + t202;
+        let t209: S = t206 + t207;
+        let t210: S = t208 - t209;
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_cos_beta;
+        let t212: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_sin_beta;
+        let t213: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t192;
+        let t214: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t199;
+        let t215: S = t211 + t212;
+        let t216: S = t213 + t214;
+        let t217: S = t215 + t216;
+        let t218: S = -t217;
+        let t219: S = __start_sin_beta * __start_sin_beta;
+        let t220: S = __start_cos_beta * __start_cos_beta;
+        let t221: S = t220 + t219;
+        let t222: S = t221 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t224: S = t223 * t210;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t226: S = t225 * t218;
+        let t227: S = t224 - t226;
+        let t228: S = t163 * t227;
+        let t229: S = t170 * t187;
+        let t230: S = t178 * t187;
+        let t231: S = t225 * t230;
+        let t232: S = t223 * t229;
+        let t233: S = t231 + t228;
+        let t234: S = t233 - t232;
+        let t235: S = t223 * t170;
+        let t236: S = t225 * t178;
+        let t237: S = t235 - t236;
+        let t238: S = t170 * t218;
+        let t239: S = t178 * t210;
+        let t240: S = t238 - t239;
+        let t241: S = ::mechgen_runtime::Scalar::recip(t234);
+        let t242: S = t158 * t227;
+        let t243: S = t237 * t201;
+        let t244: S = t222 * t240;
+        let t245: S = t244 + t242;
+        let t246: S = t245 - t243;
+        let t247: S = t241 * t246;
+        let __newton_YC_1: S = __start_YC - t247;
+        let t249: S = t218 * t163;
+        let t250: S = t249 - t230;
+        let t251: S = t158 * t187;
+        let t252: S = t163 * t201;
+        let t253: S = t223 * t252;
+        let t254: S = t222 * t250;
+        let t255: S = t223 * t251;
+        let t256: S = t255 + t254;
+        let t257: S = t253 - t256;
+        let t258: S = t257 * t241;
+        let __newton_sin_beta_1: S = __start_sin_beta - t258;
+        let t260: S = t210 * t163;
+        let t261: S = t260 - t229;
+        let t262: S = t225 * t251;
+        let t263: S = t222 * t261;
+        let t264: S = t225 * t252;
+        let t265: S = t262 + t263;
+        let t266: S = t265 - t264;
+        let t267: S = t241 * t266;
+        let __newton_cos_beta_1: S = __start_cos_beta - t267;
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __newton_sin_beta_1;
+        let t270: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __newton_cos_beta_1;
+        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __newton_sin_beta_1;
+        let t272: S = t270 + t271;
+        let t273: S = __newton_YC_1 - t272;
+        let t274: S = t273 * t273;
+        let t275: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __newton_cos_beta_1;
+        let t276: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t269;
+        let t277: S = t276 + zu;
+        let t278: S = t275 + zs;
+        let t279: S = t277 - t278;
+        let t280: S = t279 * t279;
+        let t281: S = t280 + t274;
+        let t282: S = t281 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t283: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __newton_YC_1;
+        let t284: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __newton_cos_beta_1;
+        let t285: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __newton_sin_beta_1;
+        let t286: S = t284 + t285;
+        let t287: S = t283 - t286;
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __newton_sin_beta_1;
+        let t289: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __newton_YC_1;
+        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t288;
+        let t291: S = t290 + t11;
+        let t292: S = t289 + t166;
+        let t293: S = t291 - t292;
+        let t294: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __newton_cos_beta_1;
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __newton_YC_1;
+        let t296: S = t294 + t13;
+        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t295;
+        let t298: S = t297 + t174;
+        let t299: S = t296 - t298;
+        let t300: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __newton_sin_beta_1;
+        let t301: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __newton_sin_beta_1;
+        let t302: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __newton_cos_beta_1;
+        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __newton_cos_beta_1;
+        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __newton_cos_beta_1;
+        let t305: S = t300 - t304;
+        let t306: S = t302 + t301;
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __newton_sin_beta_1;
+        let t308: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t303;
+        let t309: S = __newton_YC_1 + t307;
+        let t310: S = t308 - t309;
+        let t311: S = t310 * t306;
+        let t312: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __newton_cos_beta_1;
+        let t313: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __newton_sin_beta_1;
+        let t314: S = t312 + t313;
+        let t315: S = t314 + zu;
+        let t316: S = t196 - t315;
+        let t317: S = t316 * t305;
+        let t318: S = t317 - t311;
+        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t316;
+        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __newton_cos_beta_1;
+        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __newton_sin_beta_1;
+        let t322: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t310;
+        let t323: S = t320 + t319;
+        let t324: S = t321 + t322;
+        let t325: S = t323 - t324;
+        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __newton_cos_beta_1;
+        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __newton_sin_beta_1;
+        let t328: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t310;
+        let t329: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t316;
+        let t330: S = t326 + t327;
+        let t331: S = t328 + t329;
+        let t332: S = t330 + t331;
+        let t333: S = -t332;
+        let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
+        let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
+        let t336: S = t335 + t334;
+        let t337: S = t336 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t338: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __newton_cos_beta_1;
+        let t339: S = t338 * t325;
+        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
             * __newton_sin_beta_1;
         let t341: S = t340 * t333;
         let t342: S = t339 - t341;
@@ -864,93 +1289,95 @@ pub mod mcpherson_exact {
         let __start_YC: S = guess[0];
         let __start_sin_beta: S = guess[2];
         let __start_cos_beta: S = guess[3];
-        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
+        let t17: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_sin_beta;
-        let t18: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t18: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_cos_beta;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_sin_beta;
         let t21: S = t18 + t20;
         let t22: S = __start_YC - t21;
         let t23: S = t22 * t22;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_cos_beta;
-        let t25: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t17;
+        let t25: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t17;
         let t26: S = t25 + zu;
         let t27: S = t24 + zs;
         let t28: S = t26 - t27;
         let t29: S = t28 * t28;
         let t31: S = t29 + t23;
-        let t32: S = t31 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t32: S = t31 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __start_cos_beta;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __start_sin_beta;
         let t36: S = t34 + t35;
         let t37: S = t33 - t36;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_sin_beta;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
-        let t40: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t38;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * __start_YC;
+        let t40: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t38;
         let t42: S = t41 + t14;
         let t43: S = t39 + t40;
         let t44: S = t42 - t43;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_cos_beta;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * __start_YC;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
         let t49: S = t45 + t16;
-        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t47;
+        let t50: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t47;
         let t51: S = t50 + t48;
         let t52: S = t49 - t51;
-        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __start_sin_beta;
-        let t56: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t56: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __start_sin_beta;
-        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __start_cos_beta;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_cos_beta;
-        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __start_cos_beta;
         let t60: S = t54 - t59;
         let t61: S = t57 + t56;
-        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_sin_beta;
-        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t58;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t58;
         let t65: S = __start_YC + t63;
         let t66: S = t64 - t65;
         let t67: S = t66 * t61;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_cos_beta;
-        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_sin_beta;
-        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
         let t71: S = t68 + t69;
         let t72: S = t71 + zu;
         let t73: S = t70 - t72;
         let t74: S = t73 * t60;
         let t75: S = t74 - t67;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t73;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __start_cos_beta;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __start_sin_beta;
-        let t81: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t66;
         let t82: S = t78 + t76;
         let t83: S = t80 + t81;
         let t84: S = t82 - t83;
-        let t85: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t85: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __start_cos_beta;
-        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t86: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __start_sin_beta;
-        let t87: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t87: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t66;
-        let t88: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t88: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t73;
         let t89: S = t85 + t86;
         let t90: S = t87 + t88;
@@ -959,10 +1386,12 @@ pub mod mcpherson_exact {
         let t93: S = __start_sin_beta * __start_sin_beta;
         let t94: S = __start_cos_beta * __start_cos_beta;
         let t96: S = t94 + t93;
-        let t97: S = t96 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t97: S = t96 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
         let t99: S = t98 * t84;
-        let t100: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
         let t101: S = t100 * t92;
         let t102: S = t99 - t101;
         let t103: S = t37 * t102;
@@ -1006,90 +1435,92 @@ pub mod mcpherson_exact {
         let t141: S = t140 - t139;
         let t142: S = t116 * t141;
         let __warm_cos_beta_1: S = __start_cos_beta - t142;
-        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __warm_sin_beta_1;
-        let t145: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t145: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __warm_cos_beta_1;
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __warm_sin_beta_1;
         let t147: S = t145 + t146;
         let t148: S = __warm_YC_1 - t147;
         let t149: S = t148 * t148;
-        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __warm_cos_beta_1;
-        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t144;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t144;
         let t152: S = t151 + zu;
         let t153: S = t150 + zs;
         let t154: S = t152 - t153;
         let t155: S = t154 * t154;
         let t156: S = t155 + t149;
-        let t157: S = t156 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t158: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_YC_1;
-        let t159: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t157: S = t156 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __warm_YC_1;
+        let t159: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __warm_cos_beta_1;
-        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __warm_sin_beta_1;
         let t161: S = t159 + t160;
         let t162: S = t158 - t161;
-        let t163: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t163: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __warm_sin_beta_1;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __warm_YC_1;
-        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t163;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __warm_YC_1;
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t163;
         let t166: S = t165 + t14;
         let t167: S = t164 + t40;
         let t168: S = t166 - t167;
-        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t169: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __warm_cos_beta_1;
-        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __warm_YC_1;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __warm_YC_1;
         let t171: S = t169 + t16;
-        let t172: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t170;
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t170;
         let t173: S = t172 + t48;
         let t174: S = t171 - t173;
-        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __warm_sin_beta_1;
-        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __warm_sin_beta_1;
-        let t177: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t177: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __warm_cos_beta_1;
-        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __warm_cos_beta_1;
-        let t179: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t179: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __warm_cos_beta_1;
         let t180: S = t175 - t179;
         let t181: S = t177 + t176;
-        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __warm_sin_beta_1;
-        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t178;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t178;
         let t184: S = __warm_YC_1 + t182;
         let t185: S = t183 - t184;
         let t186: S = t185 * t181;
-        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __warm_cos_beta_1;
-        let t188: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t188: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __warm_sin_beta_1;
         let t189: S = t187 + t188;
         let t190: S = t189 + zu;
         let t191: S = t70 - t190;
         let t192: S = t191 * t180;
         let t193: S = t192 - t186;
-        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t191;
-        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __warm_cos_beta_1;
-        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __warm_sin_beta_1;
-        let t197: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t197: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t185;
         let t198: S = t195 + t194;
         let t199: S = t196 + t197;
         let t200: S = t198 - t199;
-        let t201: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t201: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __warm_cos_beta_1;
-        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __warm_sin_beta_1;
-        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t203: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t185;
-        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t191;
         let t205: S = t201 + t202;
         let t206: S = t203 + t204;
@@ -1098,10 +1529,12 @@ pub mod mcpherson_exact {
         let t209: S = __warm_sin_beta_1 * __warm_sin_beta_1;
         let t210: S = __warm_cos_beta_1 * __warm_cos_beta_1;
         let t211: S = t210 + t209;
-        let t212: S = t211 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t213: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_cos_beta_1;
+        let t212: S = t211 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t213: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __warm_cos_beta_1;
         let t214: S = t213 * t200;
-        let t215: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_sin_beta_1;
+        let t215: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __warm_sin_beta_1;
         let t216: S = t215 * t208;
         let t217: S = t214 - t216;
         let t218: S = t162 * t217;
@@ -1185,48 +1618,48 @@ pub mod mcpherson_exact {
         let k13: S = p.groupings[13];
         let k14: S = p.groupings[14];
         let k15: S = p.groupings[15];
-        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
         let t33: S = t30 + t32;
         let YP: S = YC - t33;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t36: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * sin_beta;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * cos_beta;
         let UY: S = t39 - t41;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * sin_beta;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * cos_beta;
         let UZ: S = t44 + t43;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + zu;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
         let t48: S = ZC + t35;
         let t49: S = zs + t46;
         let t50: S = t48 - t49;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t51;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) + t51;
         let t53: S = YC + t36;
         let t54: S = t52 - t53;
-        let t56: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
-        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t56: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t59: S = zu + t56;
         let t60: S = t59 + t57;
         let t61: S = t58 - t60;
         let t62: S = t35 - t46;
-        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YP;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YP;
         let t64: S = t63 * t62;
-        let t65: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t50;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t50;
         let t66: S = t65 * t33;
         let t67: S = t66 + t64;
-        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t71: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * sin_beta;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * cos_beta;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(0.0776f64) + t69;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0776f64) + t69;
         let t76: S = t75 + t71;
         let t77: S = t72 + t74;
         let t78: S = t76 - t77;
@@ -1241,9 +1674,9 @@ pub mod mcpherson_exact {
         let t87: S = t86 + t85;
         let t88: S = t83 + t82;
         let t89: S = t87 - t88;
-        let t90: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t91: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t92: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
+        let t90: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t91: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t92: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
         let t93: S = t91 + t92;
         let t94: S = t90 - t93;
         let t95: S = t94 * t89;
@@ -1268,14 +1701,14 @@ pub mod mcpherson_exact {
         let t114: S = t113 * dbeta_dzu;
         let M_zs_zu: S = t114 + t112;
         let t117: S = dYC_dzu * dYC_dzu;
-        let t118: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t117;
+        let t118: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t117;
         let t119: S = dbeta_dzu * dbeta_dzu;
-        let t120: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t118;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t118;
         let t121: S = k9 * t120;
         let t122: S = IC * t119;
         let M_zu_zu: S = t122 + t121;
         let YT: S = t53 - t51;
-        let ZM: S = <S as ::mechgen_runtime::Scalar>::splat(0.5249f64) + zs;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
         let t128: S = ZC + t56;
         let ZT: S = t128 + t57;
         let t130: S = ZM - ZT;
@@ -1286,61 +1719,61 @@ pub mod mcpherson_exact {
         let t135: S = dbeta_dzs * zs_dot;
         let t136: S = dbeta_dzu * zu_dot;
         let beta_dot: S = t135 + t136;
-        let t138: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) - YT;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) - YT;
         let t139: S = t138 * t138;
         let t140: S = t139 + t131;
         let t141: S = ::mechgen_runtime::Scalar::sqrt(t140);
         let l: S = t141
-            - <S as ::mechgen_runtime::Scalar>::splat(0.14727487905274272f64);
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.14727487905274272f64);
         let t143: S = R * sin_beta;
-        let t145: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t143;
+        let t145: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t143;
         let Ytl: S = YC - t145;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * dbeta_dzu;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * dbeta_dzu;
         let t149: S = t148 * cos_beta;
-        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * dbeta_dzu;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * dbeta_dzu;
         let t152: S = t151 * sin_beta;
         let t153: S = dYC_dzs + t149;
         let t154: S = t153 + t152;
         let t155: S = -t154;
         let t156: S = t148 * sin_beta;
         let t157: S = t151 * cos_beta;
-        let t158: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t156;
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t156;
         let t159: S = t158 - t157;
-        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t159;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t159;
         let t161: S = t160 * t130;
-        let t162: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t138;
+        let t162: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t138;
         let t163: S = t162 * t155;
         let t164: S = t163 + t161;
         let t165: S = ::mechgen_runtime::Scalar::recip(t141);
-        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zs_dot;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zs_dot;
         let t167: S = t164 * t165;
         let t168: S = t166 * t167;
-        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t107;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t107;
         let t171: S = t170 * cos_beta;
-        let t173: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t107;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t107;
         let t174: S = t173 * sin_beta;
         let t175: S = dYC_dzu + t171;
         let t176: S = t175 + t174;
         let t177: S = -t176;
         let t178: S = t170 * sin_beta;
         let t179: S = t173 * cos_beta;
-        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t179;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t179;
         let t181: S = t178 - t180;
-        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t181;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t181;
         let t183: S = t182 * t130;
         let t184: S = t162 * t177;
         let t185: S = t183 + t184;
-        let t186: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zu_dot;
+        let t186: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zu_dot;
         let t187: S = t185 * t165;
         let t188: S = t186 * t187;
         let l_dot: S = t168 + t188;
         let t190: S = t71 - t74;
         let t191: S = t62 * t62;
-        let t192: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t191;
+        let t192: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t191;
         let t193: S = t63 * t33;
         let t194: S = t46 - t35;
         let t195: S = t33 * t33;
-        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t195;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t195;
         let t197: S = t65 * t194;
         let t198: S = t197 + t193;
         let t199: S = t192 + t196;
@@ -1350,19 +1783,19 @@ pub mod mcpherson_exact {
         let t203: S = UZ * t84;
         let t204: S = UY * t80;
         let t205: S = t61 * t79;
-        let t206: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t79;
+        let t206: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t79;
         let t207: S = t206 * t81;
         let t208: S = t205 + t204;
         let t209: S = t208 + t203;
         let t210: S = t202 + t207;
         let t211: S = t209 - t210;
         let t212: S = t119 * t200;
-        let t214: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t102;
+        let t214: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t102;
         let t215: S = dbeta_dzu * t190;
         let t216: S = t214 * t215;
-        let t218: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t107;
+        let t218: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t107;
         let t219: S = t218 * t93;
-        let t220: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t216;
+        let t220: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t216;
         let t221: S = t118 + t219;
         let t222: S = t220 + t221;
         let t223: S = t222 + t212;
@@ -1430,7 +1863,7 @@ pub mod mcpherson_exact {
         let Zt: S = zu - zr;
         let Zt_dot: S = zu_dot - zr_dot;
         let t287: S = t214 * t242;
-        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC_dot;
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC_dot;
         let t289: S = t288 * d2YC_dzu_dzu;
         let t290: S = t287 - t289;
         let t291: S = k9 * t290;
@@ -1489,11 +1922,374 @@ pub mod mcpherson_exact {
         let t344: S = sin_beta * sin_beta;
         let t345: S = cos_beta * cos_beta;
         let t346: S = t345 + t344;
-        let t347: S = t346 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t347: S = t346 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t348: S = YP * YP;
         let t349: S = t50 * t50;
         let t351: S = t349 + t348;
-        let t352: S = t351 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t352: S = t351 - ::mechgen_runtime::Scalar::splat_like(t, 0.06569764f64);
+        let t353: S = t54 * UZ;
+        let t354: S = t61 * UY;
+        let t355: S = t354 - t353;
+        let t356: S = zu - zs;
+        let qdd = [t339, t343];
+        let status = ::mechgen_runtime::Status::positive(&[det_M])
+            .union(
+                ::mechgen_runtime::Status::pivot(
+                    det_Phi_x,
+                    0.000000000322012144454155f64,
+                ),
+            )
+            .union(::mechgen_runtime::Status::small(t347, 0.000000000001f64))
+            .union(::mechgen_runtime::Status::small(t352, 0.000000001f64))
+            .union(::mechgen_runtime::Status::small(t355, 0.000000001f64))
+            .union(::mechgen_runtime::Status::within(t356, -0.2f64, 0.2f64))
+            .union(::mechgen_runtime::Status::finite(&qdd));
+        (qdd, status)
+    }
+    /// `rhs_at_pose`, always inlined.
+    #[inline(always)]
+    fn rhs_at_pose_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+        pose: &[S; 4],
+    ) -> ([S; 2], ::mechgen_runtime::Status) {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let zs_dot: S = qd[0];
+        let zu_dot: S = qd[1];
+        let zr: S = u[0];
+        let zr_dot: S = ud[0];
+        let YC: S = pose[0];
+        let sin_beta: S = pose[2];
+        let cos_beta: S = pose[3];
+        let ms: S = p.groupings[0];
+        let mu: S = p.groupings[1];
+        let kt: S = p.groupings[3];
+        let ktl: S = p.groupings[4];
+        let bt: S = p.groupings[5];
+        let R: S = p.groupings[6];
+        let IC: S = p.groupings[7];
+        let k8: S = p.groupings[8];
+        let k9: S = p.groupings[9];
+        let k10: S = p.groupings[10];
+        let k11: S = p.groupings[11];
+        let k12: S = p.groupings[12];
+        let k13: S = p.groupings[13];
+        let k14: S = p.groupings[14];
+        let k15: S = p.groupings[15];
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
+        let t33: S = t30 + t32;
+        let YP: S = YC - t33;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
+            * sin_beta;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
+            * cos_beta;
+        let UY: S = t39 - t41;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
+            * sin_beta;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
+            * cos_beta;
+        let UZ: S = t44 + t43;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
+        let t48: S = ZC + t35;
+        let t49: S = zs + t46;
+        let t50: S = t48 - t49;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) + t51;
+        let t53: S = YC + t36;
+        let t54: S = t52 - t53;
+        let t56: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
+        let t59: S = zu + t56;
+        let t60: S = t59 + t57;
+        let t61: S = t58 - t60;
+        let t62: S = t35 - t46;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YP;
+        let t64: S = t63 * t62;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t50;
+        let t66: S = t65 * t33;
+        let t67: S = t66 + t64;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0776f64) + t69;
+        let t76: S = t75 + t71;
+        let t77: S = t72 + t74;
+        let t78: S = t76 - t77;
+        let t79: S = t41 - t39;
+        let t80: S = t56 + t57;
+        let t81: S = -t80;
+        let t82: S = UZ * t81;
+        let t83: S = t54 * t79;
+        let t84: S = t36 - t51;
+        let t85: S = UY * t84;
+        let t86: S = t61 * UZ;
+        let t87: S = t86 + t85;
+        let t88: S = t83 + t82;
+        let t89: S = t87 - t88;
+        let t90: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t91: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t92: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
+        let t93: S = t91 + t92;
+        let t94: S = t90 - t93;
+        let t95: S = t94 * t89;
+        let t96: S = UZ * t67;
+        let det_Phi_x: S = t95 - t96;
+        let t98: S = ::mechgen_runtime::Scalar::recip(det_Phi_x);
+        let t99: S = t78 * t89;
+        let t100: S = t79 * t67;
+        let t101: S = t99 - t100;
+        let t102: S = t98 * t101;
+        let dYC_dzu: S = -t102;
+        let t104: S = t78 * UZ;
+        let t105: S = t79 * t94;
+        let t106: S = t105 - t104;
+        let t107: S = t98 * t106;
+        let dbeta_dzu: S = -t107;
+        let dYC_dzs: S = -dYC_dzu;
+        let dbeta_dzs: S = -dbeta_dzu;
+        let t111: S = dYC_dzs * dYC_dzu;
+        let t112: S = t111 * mu;
+        let t113: S = k8 * dbeta_dzu;
+        let t114: S = t113 * dbeta_dzu;
+        let M_zs_zu: S = t114 + t112;
+        let t117: S = dYC_dzu * dYC_dzu;
+        let t118: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t117;
+        let t119: S = dbeta_dzu * dbeta_dzu;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t118;
+        let t121: S = k9 * t120;
+        let t122: S = IC * t119;
+        let M_zu_zu: S = t122 + t121;
+        let YT: S = t53 - t51;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
+        let t128: S = ZC + t56;
+        let ZT: S = t128 + t57;
+        let t130: S = ZM - ZT;
+        let t131: S = t130 * t130;
+        let t132: S = dYC_dzs * zs_dot;
+        let t133: S = dYC_dzu * zu_dot;
+        let YC_dot: S = t132 + t133;
+        let t135: S = dbeta_dzs * zs_dot;
+        let t136: S = dbeta_dzu * zu_dot;
+        let beta_dot: S = t135 + t136;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) - YT;
+        let t139: S = t138 * t138;
+        let t140: S = t139 + t131;
+        let t141: S = ::mechgen_runtime::Scalar::sqrt(t140);
+        let l: S = t141
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.14727487905274272f64);
+        let t143: S = R * sin_beta;
+        let t145: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t143;
+        let Ytl: S = YC - t145;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * dbeta_dzu;
+        let t149: S = t148 * cos_beta;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * dbeta_dzu;
+        let t152: S = t151 * sin_beta;
+        let t153: S = dYC_dzs + t149;
+        let t154: S = t153 + t152;
+        let t155: S = -t154;
+        let t156: S = t148 * sin_beta;
+        let t157: S = t151 * cos_beta;
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t156;
+        let t159: S = t158 - t157;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t159;
+        let t161: S = t160 * t130;
+        let t162: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t138;
+        let t163: S = t162 * t155;
+        let t164: S = t163 + t161;
+        let t165: S = ::mechgen_runtime::Scalar::recip(t141);
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zs_dot;
+        let t167: S = t164 * t165;
+        let t168: S = t166 * t167;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t107;
+        let t171: S = t170 * cos_beta;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t107;
+        let t174: S = t173 * sin_beta;
+        let t175: S = dYC_dzu + t171;
+        let t176: S = t175 + t174;
+        let t177: S = -t176;
+        let t178: S = t170 * sin_beta;
+        let t179: S = t173 * cos_beta;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t179;
+        let t181: S = t178 - t180;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t181;
+        let t183: S = t182 * t130;
+        let t184: S = t162 * t177;
+        let t185: S = t183 + t184;
+        let t186: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zu_dot;
+        let t187: S = t185 * t165;
+        let t188: S = t186 * t187;
+        let l_dot: S = t168 + t188;
+        let t190: S = t71 - t74;
+        let t191: S = t62 * t62;
+        let t192: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t191;
+        let t193: S = t63 * t33;
+        let t194: S = t46 - t35;
+        let t195: S = t33 * t33;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t195;
+        let t197: S = t65 * t194;
+        let t198: S = t197 + t193;
+        let t199: S = t192 + t196;
+        let t200: S = t198 + t199;
+        let NY: S = -UZ;
+        let t202: S = t54 * NY;
+        let t203: S = UZ * t84;
+        let t204: S = UY * t80;
+        let t205: S = t61 * t79;
+        let t206: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t79;
+        let t207: S = t206 * t81;
+        let t208: S = t205 + t204;
+        let t209: S = t208 + t203;
+        let t210: S = t202 + t207;
+        let t211: S = t209 - t210;
+        let t212: S = t119 * t200;
+        let t214: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t102;
+        let t215: S = dbeta_dzu * t190;
+        let t216: S = t214 * t215;
+        let t218: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t107;
+        let t219: S = t218 * t93;
+        let t220: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t216;
+        let t221: S = t118 + t219;
+        let t222: S = t220 + t221;
+        let t223: S = t222 + t212;
+        let t224: S = t119 * t211;
+        let t225: S = dbeta_dzu * t79;
+        let t226: S = t214 * t225;
+        let t227: S = t218 * NY;
+        let t228: S = t226 + t227;
+        let t229: S = t228 + t224;
+        let t230: S = t223 * t89;
+        let t231: S = t229 * t67;
+        let t232: S = t230 - t231;
+        let t233: S = t98 * t232;
+        let d2YC_dzu_dzu: S = -t233;
+        let t235: S = t223 * UZ;
+        let t236: S = t94 * t229;
+        let t237: S = t236 - t235;
+        let t238: S = t98 * t237;
+        let d2beta_dzu_dzu: S = -t238;
+        let t240: S = d2YC_dzu_dzu * zs_dot;
+        let t241: S = d2YC_dzu_dzu * zu_dot;
+        let t242: S = t240 - t241;
+        let t243: S = d2beta_dzu_dzu * zs_dot;
+        let t244: S = d2beta_dzu_dzu * zu_dot;
+        let t245: S = t243 - t244;
+        let t246: S = k10 * dYC_dzu;
+        let t247: S = t246 * t242;
+        let t248: S = YC_dot * d2YC_dzu_dzu;
+        let t249: S = t248 * mu;
+        let t250: S = t113 * t245;
+        let t251: S = IC * beta_dot;
+        let t252: S = t251 * d2beta_dzu_dzu;
+        let t253: S = t252 + t250;
+        let t254: S = t249 + t247;
+        let t255: S = t253 + t254;
+        let t256: S = zs_dot * t255;
+        let t257: S = t241 - t240;
+        let t258: S = t244 - t243;
+        let t259: S = t246 * t257;
+        let t260: S = t113 * t258;
+        let t261: S = t260 + t259;
+        let t262: S = t252 + t249;
+        let t263: S = t261 - t262;
+        let t264: S = zu_dot * t263;
+        let t265: S = k11 * dbeta_dzu;
+        let t266: S = t265 * cos_beta;
+        let t267: S = dYC_dzs - t266;
+        let t268: S = l_dot * t164;
+        let t269: S = k12 * t268;
+        let t270: S = t269 * t165;
+        let t271: S = t251 * t245;
+        let t272: S = YC_dot * mu;
+        let t273: S = t272 * t242;
+        let t274: S = Ytl * ktl;
+        let t275: S = t274 * t267;
+        let t276: S = l * t164;
+        let t277: S = k13 * t276;
+        let t278: S = t277 * t165;
+        let t279: S = t275 + t270;
+        let t280: S = t278 + t256;
+        let t281: S = t279 + t280;
+        let t282: S = t281 + t264;
+        let t283: S = t271 + t273;
+        let h_zs: S = t282 - t283;
+        let Zt: S = zu - zr;
+        let Zt_dot: S = zu_dot - zr_dot;
+        let t287: S = t214 * t242;
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC_dot;
+        let t289: S = t288 * d2YC_dzu_dzu;
+        let t290: S = t287 - t289;
+        let t291: S = k9 * t290;
+        let t292: S = k14 * t107;
+        let t293: S = t292 * t245;
+        let t294: S = t293 + t291;
+        let t295: S = t294 - t252;
+        let t296: S = zs_dot * t295;
+        let t297: S = t214 * t257;
+        let t298: S = t289 + t297;
+        let t299: S = k9 * t298;
+        let t300: S = t292 * t258;
+        let t301: S = t252 + t300;
+        let t302: S = t301 + t299;
+        let t303: S = zu_dot * t302;
+        let t304: S = k15 * t107;
+        let t305: S = t304 * cos_beta;
+        let t306: S = dYC_dzu - t305;
+        let t307: S = l_dot * t185;
+        let t308: S = k12 * t307;
+        let t309: S = t308 * t165;
+        let t310: S = Zt_dot * bt;
+        let t311: S = t251 * t258;
+        let t312: S = t272 * t257;
+        let t313: S = t274 * t306;
+        let t314: S = Zt * kt;
+        let t315: S = l * t185;
+        let t316: S = k13 * t315;
+        let t317: S = t316 * t165;
+        let t318: S = t313 + t314;
+        let t319: S = t310 + t309;
+        let t320: S = t317 + t296;
+        let t321: S = t318 + t319;
+        let t322: S = t320 + t303;
+        let t323: S = t321 + t322;
+        let t324: S = t311 + t312;
+        let h_zu: S = t323 - t324;
+        let t326: S = M_zu_zu * h_zs;
+        let t327: S = M_zs_zu * h_zu;
+        let t328: S = t327 - t326;
+        let t329: S = dYC_dzs * dYC_dzs;
+        let t330: S = t329 * mu;
+        let t331: S = dbeta_dzs * dbeta_dzs;
+        let t332: S = IC * t331;
+        let t333: S = t332 + t330;
+        let M_zs_zs: S = t333 + ms;
+        let t335: S = M_zs_zu * M_zs_zu;
+        let t336: S = M_zs_zs * M_zu_zu;
+        let det_M: S = t336 - t335;
+        let t338: S = ::mechgen_runtime::Scalar::recip(det_M);
+        let t339: S = t338 * t328;
+        let t340: S = M_zs_zu * h_zs;
+        let t341: S = M_zs_zs * h_zu;
+        let t342: S = t340 - t341;
+        let t343: S = t338 * t342;
+        let t344: S = sin_beta * sin_beta;
+        let t345: S = cos_beta * cos_beta;
+        let t346: S = t345 + t344;
+        let t347: S = t346 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
+        let t348: S = YP * YP;
+        let t349: S = t50 * t50;
+        let t351: S = t349 + t348;
+        let t352: S = t351 - ::mechgen_runtime::Scalar::splat_like(t, 0.06569764f64);
         let t353: S = t54 * UZ;
         let t354: S = t61 * UY;
         let t355: S = t354 - t353;
@@ -1526,39 +2322,53 @@ pub mod mcpherson_exact {
         let pose = pose_for_rhs(p, q);
         rhs_at_pose(p, t, q, qd, u, ud, &pose)
     }
+    /// `rhs`, always inlined whole (for `Model::accelerations_inline`).
+    #[inline(always)]
+    fn rhs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 2], ::mechgen_runtime::Status) {
+        let pose = pose_for_rhs_inline(p, q);
+        rhs_at_pose_inline(p, t, q, qd, u, ud, &pose)
+    }
     /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
     #[inline]
     fn pose_for_rhs<S: ::mechgen_runtime::Scalar>(p: &Params<S>, q: &[S; 2]) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
-        let t11: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
-        let t13: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
         let t14: S = zu - zs;
         let t15: S = t14 * t14;
         let t19: S = t15 * t14;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.554017693815f64) * t19;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.554017693815f64)
+            * t19;
         let t21: S = t15 * t15;
         let t23: S = t21 * t14;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(12.4505634891f64) * t23;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12.4505634891f64) * t23;
         let t26: S = t19 * t19;
-        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(7.10142292695f64) * t26;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7.10142292695f64) * t26;
         let t28: S = t26 * t14;
         let t29: S = t21 * t21;
         let t31: S = t29 * t14;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(27642.7349592f64) * t31;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27642.7349592f64) * t31;
         let t34: S = t23 * t23;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(126586.538583f64) * t34;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 126586.538583f64) * t34;
         let t36: S = t34 * t14;
         let t37: S = t26 * t26;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zu;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.170807157386f64) * zs;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(1.48955893649f64) * t15;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(5.4394560803f64) * t21;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(861.059822909f64) * t28;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(4432.3918596f64) * t29;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(372847.569376f64) * t36;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(1815299.75437f64) * t37;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t38;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zu;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zs;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48955893649f64) * t15;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.4394560803f64) * t21;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 861.059822909f64) * t28;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4432.3918596f64) * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 372847.569376f64) * t36;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1815299.75437f64) * t37;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t38;
         let t53: S = t20 + t24;
         let t54: S = t27 + t32;
         let t55: S = t52 + t53;
@@ -1571,19 +2381,19 @@ pub mod mcpherson_exact {
         let t62: S = t60 + t51;
         let t63: S = t61 + t62;
         let __start_YC: S = t57 - t63;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(1.99231953571f64) * t15;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(2.51121071584f64) * t19;
-        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(15.6978944749f64) * t21;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(4240.24558431f64) * t28;
-        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(18389.1229101f64) * t29;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(1769815.10014f64) * t36;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(7614227.67237f64) * t37;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.513060783337f64) * zs;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(0.513060783337f64) * zu;
-        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(22.8831672058f64) * t23;
-        let t86: S = <S as ::mechgen_runtime::Scalar>::splat(70.3052810892f64) * t26;
-        let t88: S = <S as ::mechgen_runtime::Scalar>::splat(125682.913316f64) * t31;
-        let t90: S = <S as ::mechgen_runtime::Scalar>::splat(536755.674582f64) * t34;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99231953571f64) * t15;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.51121071584f64) * t19;
+        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 15.6978944749f64) * t21;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4240.24558431f64) * t28;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18389.1229101f64) * t29;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1769815.10014f64) * t36;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7614227.67237f64) * t37;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zs;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zu;
+        let t84: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.8831672058f64) * t23;
+        let t86: S = ::mechgen_runtime::Scalar::splat_like(q[0], 70.3052810892f64) * t26;
+        let t88: S = ::mechgen_runtime::Scalar::splat_like(q[0], 125682.913316f64) * t31;
+        let t90: S = ::mechgen_runtime::Scalar::splat_like(q[0], 536755.674582f64) * t34;
         let t91: S = t80 + t66;
         let t92: S = t68 + t70;
         let t93: S = t72 + t74;
@@ -1591,7 +2401,8 @@ pub mod mcpherson_exact {
         let t95: S = t91 + t92;
         let t96: S = t93 + t94;
         let t97: S = t95 + t96;
-        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
             0.000000000000000103739513182f64,
         ) + t82;
         let t99: S = t84 + t86;
@@ -1599,22 +2410,31 @@ pub mod mcpherson_exact {
         let t101: S = t98 + t99;
         let t102: S = t101 + t100;
         let __start_sin_beta: S = t97 - t102;
-        let t107: S = <S as ::mechgen_runtime::Scalar>::splat(0.964938829568f64) * t19;
-        let t109: S = <S as ::mechgen_runtime::Scalar>::splat(13.8559052185f64) * t23;
-        let t111: S = <S as ::mechgen_runtime::Scalar>::splat(30.1224792981f64) * t26;
-        let t113: S = <S as ::mechgen_runtime::Scalar>::splat(26835.7330543f64) * t31;
-        let t115: S = <S as ::mechgen_runtime::Scalar>::splat(118511.36806f64) * t34;
-        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000840498668199f64)
+        let t107: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.964938829568f64)
+            * t19;
+        let t109: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13.8559052185f64)
+            * t23;
+        let t111: S = ::mechgen_runtime::Scalar::splat_like(q[0], 30.1224792981f64)
+            * t26;
+        let t113: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26835.7330543f64)
+            * t31;
+        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 118511.36806f64) * t34;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
             * zu;
-        let t117: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000840498668199f64)
+        let t117: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
             * zs;
-        let t119: S = <S as ::mechgen_runtime::Scalar>::splat(0.13103742848f64) * t15;
-        let t121: S = <S as ::mechgen_runtime::Scalar>::splat(1.10380651704f64) * t21;
-        let t123: S = <S as ::mechgen_runtime::Scalar>::splat(826.970446032f64) * t28;
-        let t125: S = <S as ::mechgen_runtime::Scalar>::splat(3928.31404528f64) * t29;
-        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(360031.01478f64) * t36;
-        let t129: S = <S as ::mechgen_runtime::Scalar>::splat(1646010.35135f64) * t37;
-        let t130: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t116;
+        let t119: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.13103742848f64)
+            * t15;
+        let t121: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.10380651704f64)
+            * t21;
+        let t123: S = ::mechgen_runtime::Scalar::splat_like(q[0], 826.970446032f64)
+            * t28;
+        let t125: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3928.31404528f64)
+            * t29;
+        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 360031.01478f64) * t36;
+        let t129: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1646010.35135f64)
+            * t37;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t116;
         let t131: S = t107 + t109;
         let t132: S = t111 + t113;
         let t133: S = t130 + t131;
@@ -1627,93 +2447,95 @@ pub mod mcpherson_exact {
         let t140: S = t138 + t129;
         let t141: S = t139 + t140;
         let __start_cos_beta: S = t135 - t141;
-        let t143: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_sin_beta;
-        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_cos_beta;
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_sin_beta;
         let t147: S = t144 + t146;
         let t148: S = __start_YC - t147;
         let t149: S = t148 * t148;
-        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_cos_beta;
-        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t143;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t143;
         let t152: S = t151 + zu;
         let t153: S = t150 + zs;
         let t154: S = t152 - t153;
         let t155: S = t154 * t154;
         let t157: S = t155 + t149;
-        let t158: S = t157 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t159: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t160: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t158: S = t157 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t159: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __start_cos_beta;
-        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __start_sin_beta;
         let t162: S = t160 + t161;
         let t163: S = t159 - t162;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_sin_beta;
-        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
-        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
-        let t167: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t164;
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t164;
         let t168: S = t167 + t11;
         let t169: S = t165 + t166;
         let t170: S = t168 - t169;
-        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_cos_beta;
-        let t173: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
-        let t174: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
         let t175: S = t171 + t13;
-        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t173;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t173;
         let t177: S = t176 + t174;
         let t178: S = t175 - t177;
-        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __start_sin_beta;
-        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __start_sin_beta;
-        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __start_cos_beta;
-        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __start_cos_beta;
-        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __start_cos_beta;
         let t186: S = t180 - t185;
         let t187: S = t183 + t182;
-        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_sin_beta;
-        let t190: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t184;
+        let t190: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t184;
         let t191: S = __start_YC + t189;
         let t192: S = t190 - t191;
         let t193: S = t192 * t187;
-        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_cos_beta;
-        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __start_sin_beta;
-        let t196: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
         let t197: S = t194 + t195;
         let t198: S = t197 + zu;
         let t199: S = t196 - t198;
         let t200: S = t199 * t186;
         let t201: S = t200 - t193;
-        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t199;
-        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __start_cos_beta;
-        let t206: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t206: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __start_sin_beta;
-        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t192;
         let t208: S = t204 + t202;
         let t209: S = t206 + t207;
         let t210: S = t208 - t209;
-        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __start_cos_beta;
-        let t212: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t212: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __start_sin_beta;
-        let t213: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t213: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t192;
-        let t214: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t214: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t199;
         let t215: S = t211 + t212;
         let t216: S = t213 + t214;
@@ -1722,10 +2544,12 @@ pub mod mcpherson_exact {
         let t219: S = __start_sin_beta * __start_sin_beta;
         let t220: S = __start_cos_beta * __start_cos_beta;
         let t221: S = t220 + t219;
-        let t222: S = t221 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t223: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t222: S = t221 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
         let t224: S = t223 * t210;
-        let t225: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
         let t226: S = t225 * t218;
         let t227: S = t224 - t226;
         let t228: S = t163 * t227;
@@ -1769,90 +2593,92 @@ pub mod mcpherson_exact {
         let t266: S = t265 - t264;
         let t267: S = t241 * t266;
         let __newton_cos_beta_1: S = __start_cos_beta - t267;
-        let t269: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __newton_sin_beta_1;
-        let t270: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t270: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __newton_cos_beta_1;
-        let t271: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __newton_sin_beta_1;
         let t272: S = t270 + t271;
         let t273: S = __newton_YC_1 - t272;
         let t274: S = t273 * t273;
-        let t275: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t275: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __newton_cos_beta_1;
-        let t276: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + t269;
+        let t276: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t269;
         let t277: S = t276 + zu;
         let t278: S = t275 + zs;
         let t279: S = t277 - t278;
         let t280: S = t279 * t279;
         let t281: S = t280 + t274;
-        let t282: S = t281 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
-        let t283: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __newton_YC_1;
-        let t284: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t282: S = t281 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t283: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __newton_YC_1;
+        let t284: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __newton_cos_beta_1;
-        let t285: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t285: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __newton_sin_beta_1;
         let t286: S = t284 + t285;
         let t287: S = t283 - t286;
-        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __newton_sin_beta_1;
-        let t289: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __newton_YC_1;
-        let t290: S = <S as ::mechgen_runtime::Scalar>::splat(0.01388264f64) + t288;
+        let t289: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __newton_YC_1;
+        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t288;
         let t291: S = t290 + t11;
         let t292: S = t289 + t166;
         let t293: S = t291 - t292;
-        let t294: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t294: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __newton_cos_beta_1;
-        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __newton_YC_1;
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __newton_YC_1;
         let t296: S = t294 + t13;
-        let t297: S = <S as ::mechgen_runtime::Scalar>::splat(0.00772896f64) + t295;
+        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t295;
         let t298: S = t297 + t174;
         let t299: S = t296 - t298;
-        let t300: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t300: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __newton_sin_beta_1;
-        let t301: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t301: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __newton_sin_beta_1;
-        let t302: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t302: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * __newton_cos_beta_1;
-        let t303: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __newton_cos_beta_1;
-        let t304: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * __newton_cos_beta_1;
         let t305: S = t300 - t304;
         let t306: S = t302 + t301;
-        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __newton_sin_beta_1;
-        let t308: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t303;
+        let t308: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t303;
         let t309: S = __newton_YC_1 + t307;
         let t310: S = t308 - t309;
         let t311: S = t310 * t306;
-        let t312: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t312: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __newton_cos_beta_1;
-        let t313: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t313: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __newton_sin_beta_1;
         let t314: S = t312 + t313;
         let t315: S = t314 + zu;
         let t316: S = t196 - t315;
         let t317: S = t316 * t305;
         let t318: S = t317 - t311;
-        let t319: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t316;
-        let t320: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __newton_cos_beta_1;
-        let t321: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __newton_sin_beta_1;
-        let t322: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t322: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t310;
         let t323: S = t320 + t319;
         let t324: S = t321 + t322;
         let t325: S = t323 - t324;
-        let t326: S = <S as ::mechgen_runtime::Scalar>::splat(0.179221332040934f64)
+        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
             * __newton_cos_beta_1;
-        let t327: S = <S as ::mechgen_runtime::Scalar>::splat(0.35661193774391975f64)
+        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
             * __newton_sin_beta_1;
-        let t328: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t328: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
             * t310;
-        let t329: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t329: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
             * t316;
         let t330: S = t326 + t327;
         let t331: S = t328 + t329;
@@ -1861,11 +2687,11 @@ pub mod mcpherson_exact {
         let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
         let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
         let t336: S = t335 + t334;
-        let t337: S = t336 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t338: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+        let t337: S = t336 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t338: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
             * __newton_cos_beta_1;
         let t339: S = t338 * t325;
-        let t340: S = <S as ::mechgen_runtime::Scalar>::splat(2f64)
+        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
             * __newton_sin_beta_1;
         let t341: S = t340 * t333;
         let t342: S = t339 - t341;
@@ -1910,7 +2736,413 @@ pub mod mcpherson_exact {
         let t381: S = t380 - t379;
         let t382: S = t356 * t381;
         let t383: S = __newton_cos_beta_1 - t382;
-        [t363, <S as ::mechgen_runtime::Scalar>::splat(0.0f64), t376, t383]
+        [t363, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t376, t383]
+    }
+    /// `pose_for_rhs`, always inlined.
+    #[inline(always)]
+    fn pose_for_rhs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        q: &[S; 2],
+    ) -> [S; 4] {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
+        let t14: S = zu - zs;
+        let t15: S = t14 * t14;
+        let t19: S = t15 * t14;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.554017693815f64)
+            * t19;
+        let t21: S = t15 * t15;
+        let t23: S = t21 * t14;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12.4505634891f64) * t23;
+        let t26: S = t19 * t19;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7.10142292695f64) * t26;
+        let t28: S = t26 * t14;
+        let t29: S = t21 * t21;
+        let t31: S = t29 * t14;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27642.7349592f64) * t31;
+        let t34: S = t23 * t23;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 126586.538583f64) * t34;
+        let t36: S = t34 * t14;
+        let t37: S = t26 * t26;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zu;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zs;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48955893649f64) * t15;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.4394560803f64) * t21;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 861.059822909f64) * t28;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4432.3918596f64) * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 372847.569376f64) * t36;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1815299.75437f64) * t37;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t38;
+        let t53: S = t20 + t24;
+        let t54: S = t27 + t32;
+        let t55: S = t52 + t53;
+        let t56: S = t54 + t35;
+        let t57: S = t55 + t56;
+        let t58: S = t39 + t41;
+        let t59: S = t43 + t45;
+        let t60: S = t47 + t49;
+        let t61: S = t58 + t59;
+        let t62: S = t60 + t51;
+        let t63: S = t61 + t62;
+        let __start_YC: S = t57 - t63;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99231953571f64) * t15;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.51121071584f64) * t19;
+        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 15.6978944749f64) * t21;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4240.24558431f64) * t28;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18389.1229101f64) * t29;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1769815.10014f64) * t36;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7614227.67237f64) * t37;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zs;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zu;
+        let t84: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.8831672058f64) * t23;
+        let t86: S = ::mechgen_runtime::Scalar::splat_like(q[0], 70.3052810892f64) * t26;
+        let t88: S = ::mechgen_runtime::Scalar::splat_like(q[0], 125682.913316f64) * t31;
+        let t90: S = ::mechgen_runtime::Scalar::splat_like(q[0], 536755.674582f64) * t34;
+        let t91: S = t80 + t66;
+        let t92: S = t68 + t70;
+        let t93: S = t72 + t74;
+        let t94: S = t76 + t78;
+        let t95: S = t91 + t92;
+        let t96: S = t93 + t94;
+        let t97: S = t95 + t96;
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.000000000000000103739513182f64,
+        ) + t82;
+        let t99: S = t84 + t86;
+        let t100: S = t88 + t90;
+        let t101: S = t98 + t99;
+        let t102: S = t101 + t100;
+        let __start_sin_beta: S = t97 - t102;
+        let t107: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.964938829568f64)
+            * t19;
+        let t109: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13.8559052185f64)
+            * t23;
+        let t111: S = ::mechgen_runtime::Scalar::splat_like(q[0], 30.1224792981f64)
+            * t26;
+        let t113: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26835.7330543f64)
+            * t31;
+        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 118511.36806f64) * t34;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
+            * zu;
+        let t117: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
+            * zs;
+        let t119: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.13103742848f64)
+            * t15;
+        let t121: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.10380651704f64)
+            * t21;
+        let t123: S = ::mechgen_runtime::Scalar::splat_like(q[0], 826.970446032f64)
+            * t28;
+        let t125: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3928.31404528f64)
+            * t29;
+        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 360031.01478f64) * t36;
+        let t129: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1646010.35135f64)
+            * t37;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t116;
+        let t131: S = t107 + t109;
+        let t132: S = t111 + t113;
+        let t133: S = t130 + t131;
+        let t134: S = t132 + t115;
+        let t135: S = t133 + t134;
+        let t136: S = t117 + t119;
+        let t137: S = t121 + t123;
+        let t138: S = t125 + t127;
+        let t139: S = t136 + t137;
+        let t140: S = t138 + t129;
+        let t141: S = t139 + t140;
+        let __start_cos_beta: S = t135 - t141;
+        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_sin_beta;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_cos_beta;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_sin_beta;
+        let t147: S = t144 + t146;
+        let t148: S = __start_YC - t147;
+        let t149: S = t148 * t148;
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_cos_beta;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t143;
+        let t152: S = t151 + zu;
+        let t153: S = t150 + zs;
+        let t154: S = t152 - t153;
+        let t155: S = t154 * t154;
+        let t157: S = t155 + t149;
+        let t158: S = t157 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t159: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_cos_beta;
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_sin_beta;
+        let t162: S = t160 + t161;
+        let t163: S = t159 - t162;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_sin_beta;
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t164;
+        let t168: S = t167 + t11;
+        let t169: S = t165 + t166;
+        let t170: S = t168 - t169;
+        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_cos_beta;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
+        let t175: S = t171 + t13;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t173;
+        let t177: S = t176 + t174;
+        let t178: S = t175 - t177;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_sin_beta;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_sin_beta;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_cos_beta;
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_cos_beta;
+        let t186: S = t180 - t185;
+        let t187: S = t183 + t182;
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_sin_beta;
+        let t190: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t184;
+        let t191: S = __start_YC + t189;
+        let t192: S = t190 - t191;
+        let t193: S = t192 * t187;
+        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_cos_beta;
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
+        let t197: S = t194 + t195;
+        let t198: S = t197 + zu;
+        let t199: S = t196 - t198;
+        let t200: S = t199 * t186;
+        let t201: S = t200 - t193;
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t199;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_cos_beta;
+        let t206: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_sin_beta;
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t192;
+        let t208: S = t204 + t202;
+        let t209: S = t206 + t207;
+        let t210: S = t208 - t209;
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_cos_beta;
+        let t212: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_sin_beta;
+        let t213: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t192;
+        let t214: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t199;
+        let t215: S = t211 + t212;
+        let t216: S = t213 + t214;
+        let t217: S = t215 + t216;
+        let t218: S = -t217;
+        let t219: S = __start_sin_beta * __start_sin_beta;
+        let t220: S = __start_cos_beta * __start_cos_beta;
+        let t221: S = t220 + t219;
+        let t222: S = t221 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t224: S = t223 * t210;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t226: S = t225 * t218;
+        let t227: S = t224 - t226;
+        let t228: S = t163 * t227;
+        let t229: S = t170 * t187;
+        let t230: S = t178 * t187;
+        let t231: S = t225 * t230;
+        let t232: S = t223 * t229;
+        let t233: S = t231 + t228;
+        let t234: S = t233 - t232;
+        let t235: S = t223 * t170;
+        let t236: S = t225 * t178;
+        let t237: S = t235 - t236;
+        let t238: S = t170 * t218;
+        let t239: S = t178 * t210;
+        let t240: S = t238 - t239;
+        let t241: S = ::mechgen_runtime::Scalar::recip(t234);
+        let t242: S = t158 * t227;
+        let t243: S = t237 * t201;
+        let t244: S = t222 * t240;
+        let t245: S = t244 + t242;
+        let t246: S = t245 - t243;
+        let t247: S = t241 * t246;
+        let __newton_YC_1: S = __start_YC - t247;
+        let t249: S = t218 * t163;
+        let t250: S = t249 - t230;
+        let t251: S = t158 * t187;
+        let t252: S = t163 * t201;
+        let t253: S = t223 * t252;
+        let t254: S = t222 * t250;
+        let t255: S = t223 * t251;
+        let t256: S = t255 + t254;
+        let t257: S = t253 - t256;
+        let t258: S = t257 * t241;
+        let __newton_sin_beta_1: S = __start_sin_beta - t258;
+        let t260: S = t210 * t163;
+        let t261: S = t260 - t229;
+        let t262: S = t225 * t251;
+        let t263: S = t222 * t261;
+        let t264: S = t225 * t252;
+        let t265: S = t262 + t263;
+        let t266: S = t265 - t264;
+        let t267: S = t241 * t266;
+        let __newton_cos_beta_1: S = __start_cos_beta - t267;
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __newton_sin_beta_1;
+        let t270: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __newton_cos_beta_1;
+        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __newton_sin_beta_1;
+        let t272: S = t270 + t271;
+        let t273: S = __newton_YC_1 - t272;
+        let t274: S = t273 * t273;
+        let t275: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __newton_cos_beta_1;
+        let t276: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t269;
+        let t277: S = t276 + zu;
+        let t278: S = t275 + zs;
+        let t279: S = t277 - t278;
+        let t280: S = t279 * t279;
+        let t281: S = t280 + t274;
+        let t282: S = t281 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t283: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __newton_YC_1;
+        let t284: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __newton_cos_beta_1;
+        let t285: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __newton_sin_beta_1;
+        let t286: S = t284 + t285;
+        let t287: S = t283 - t286;
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __newton_sin_beta_1;
+        let t289: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __newton_YC_1;
+        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t288;
+        let t291: S = t290 + t11;
+        let t292: S = t289 + t166;
+        let t293: S = t291 - t292;
+        let t294: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __newton_cos_beta_1;
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __newton_YC_1;
+        let t296: S = t294 + t13;
+        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t295;
+        let t298: S = t297 + t174;
+        let t299: S = t296 - t298;
+        let t300: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __newton_sin_beta_1;
+        let t301: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __newton_sin_beta_1;
+        let t302: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __newton_cos_beta_1;
+        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __newton_cos_beta_1;
+        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __newton_cos_beta_1;
+        let t305: S = t300 - t304;
+        let t306: S = t302 + t301;
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __newton_sin_beta_1;
+        let t308: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t303;
+        let t309: S = __newton_YC_1 + t307;
+        let t310: S = t308 - t309;
+        let t311: S = t310 * t306;
+        let t312: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __newton_cos_beta_1;
+        let t313: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __newton_sin_beta_1;
+        let t314: S = t312 + t313;
+        let t315: S = t314 + zu;
+        let t316: S = t196 - t315;
+        let t317: S = t316 * t305;
+        let t318: S = t317 - t311;
+        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t316;
+        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __newton_cos_beta_1;
+        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __newton_sin_beta_1;
+        let t322: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t310;
+        let t323: S = t320 + t319;
+        let t324: S = t321 + t322;
+        let t325: S = t323 - t324;
+        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __newton_cos_beta_1;
+        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __newton_sin_beta_1;
+        let t328: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t310;
+        let t329: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t316;
+        let t330: S = t326 + t327;
+        let t331: S = t328 + t329;
+        let t332: S = t330 + t331;
+        let t333: S = -t332;
+        let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
+        let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
+        let t336: S = t335 + t334;
+        let t337: S = t336 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t338: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __newton_cos_beta_1;
+        let t339: S = t338 * t325;
+        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __newton_sin_beta_1;
+        let t341: S = t340 * t333;
+        let t342: S = t339 - t341;
+        let t343: S = t287 * t342;
+        let t344: S = t293 * t306;
+        let t345: S = t299 * t306;
+        let t346: S = t340 * t345;
+        let t347: S = t338 * t344;
+        let t348: S = t346 + t343;
+        let t349: S = t348 - t347;
+        let t350: S = t338 * t293;
+        let t351: S = t340 * t299;
+        let t352: S = t350 - t351;
+        let t353: S = t293 * t333;
+        let t354: S = t299 * t325;
+        let t355: S = t353 - t354;
+        let t356: S = ::mechgen_runtime::Scalar::recip(t349);
+        let t357: S = t282 * t342;
+        let t358: S = t352 * t318;
+        let t359: S = t337 * t355;
+        let t360: S = t359 + t357;
+        let t361: S = t360 - t358;
+        let t362: S = t356 * t361;
+        let t363: S = __newton_YC_1 - t362;
+        let t364: S = t333 * t287;
+        let t365: S = t364 - t345;
+        let t366: S = t325 * t287;
+        let t367: S = t366 - t344;
+        let t368: S = t282 * t306;
+        let t369: S = t287 * t318;
+        let t370: S = t338 * t369;
+        let t371: S = t337 * t365;
+        let t372: S = t338 * t368;
+        let t373: S = t372 + t371;
+        let t374: S = t370 - t373;
+        let t375: S = t374 * t356;
+        let t376: S = __newton_sin_beta_1 - t375;
+        let t377: S = t340 * t368;
+        let t378: S = t337 * t367;
+        let t379: S = t340 * t369;
+        let t380: S = t377 + t378;
+        let t381: S = t380 - t379;
+        let t382: S = t356 * t381;
+        let t383: S = __newton_cos_beta_1 - t382;
+        [t363, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t376, t383]
     }
     /// Accelerations with a warm-started pose: `pose` holds the previous pose and receives the
     /// new one. Newton converges quadratically, so the guess must be close (a previous stage or
@@ -1974,54 +3206,54 @@ pub mod mcpherson_exact {
         let bt: S = p.bt;
         let R: S = p.R;
         let IC: S = p.IC;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t26: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
         let t27: S = YC + t24;
         let YT: S = t27 - t26;
-        let ZM: S = <S as ::mechgen_runtime::Scalar>::splat(0.5249f64) + zs;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + zu;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
         let t34: S = ZC + t33;
         let ZT: S = t34 + t32;
         let t36: S = ZM - ZT;
         let t37: S = t36 * t36;
-        let t40: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
+        let t40: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
         let t43: S = t40 + t42;
         let t44: S = YC - t43;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * sin_beta;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * cos_beta;
         let t50: S = t47 - t49;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * sin_beta;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * cos_beta;
         let t53: S = t52 + t51;
-        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
         let t55: S = ZC + t45;
         let t56: S = zs + t54;
         let t57: S = t55 - t56;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t26;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) + t26;
         let t59: S = t58 - t27;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t62: S = zu + t33;
         let t63: S = t62 + t32;
         let t64: S = t61 - t63;
         let t65: S = t45 - t54;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t44;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t44;
         let t67: S = t66 * t65;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t57;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t57;
         let t69: S = t68 * t43;
         let t70: S = t69 + t67;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * sin_beta;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t77: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * cos_beta;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(0.0776f64) + t72;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0776f64) + t72;
         let t79: S = t78 + t74;
         let t80: S = t75 + t77;
         let t81: S = t79 - t80;
@@ -2036,9 +3268,9 @@ pub mod mcpherson_exact {
         let t90: S = t89 + t88;
         let t91: S = t86 + t85;
         let t92: S = t90 - t91;
-        let t93: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t94: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t95: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
+        let t93: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t94: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
         let t96: S = t94 + t95;
         let t97: S = t93 - t96;
         let t98: S = t97 * t92;
@@ -2063,61 +3295,61 @@ pub mod mcpherson_exact {
         let t117: S = dbeta_dzs * zs_dot;
         let t118: S = dbeta_dzu * zu_dot;
         let beta_dot: S = t117 + t118;
-        let t120: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) - YT;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) - YT;
         let t121: S = t120 * t120;
         let t122: S = t121 + t37;
         let t123: S = ::mechgen_runtime::Scalar::sqrt(t122);
         let l: S = t123
-            - <S as ::mechgen_runtime::Scalar>::splat(0.14727487905274272f64);
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.14727487905274272f64);
         let t125: S = R * sin_beta;
-        let t127: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t125;
+        let t127: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t125;
         let Ytl: S = YC - t127;
-        let t130: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * dbeta_dzu;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * dbeta_dzu;
         let t131: S = t130 * cos_beta;
-        let t133: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * dbeta_dzu;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * dbeta_dzu;
         let t134: S = t133 * sin_beta;
         let t135: S = dYC_dzs + t131;
         let t136: S = t135 + t134;
         let t137: S = -t136;
         let t138: S = t130 * sin_beta;
         let t139: S = t133 * cos_beta;
-        let t140: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t138;
+        let t140: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t138;
         let t141: S = t140 - t139;
-        let t142: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t141;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t141;
         let t143: S = t142 * t36;
-        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t120;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t120;
         let t145: S = t144 * t137;
         let t146: S = t145 + t143;
         let t147: S = ::mechgen_runtime::Scalar::recip(t123);
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zs_dot;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zs_dot;
         let t149: S = t146 * t147;
         let t150: S = t148 * t149;
-        let t152: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t114;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t114;
         let t153: S = t152 * cos_beta;
-        let t155: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t114;
+        let t155: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t114;
         let t156: S = t155 * sin_beta;
         let t157: S = dYC_dzu + t153;
         let t158: S = t157 + t156;
         let t159: S = -t158;
         let t160: S = t152 * sin_beta;
         let t161: S = t155 * cos_beta;
-        let t162: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t161;
+        let t162: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t161;
         let t163: S = t160 - t162;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t163;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t163;
         let t165: S = t164 * t36;
         let t166: S = t144 * t159;
         let t167: S = t165 + t166;
-        let t168: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zu_dot;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zu_dot;
         let t169: S = t167 * t147;
         let t170: S = t168 * t169;
         let l_dot: S = t150 + t170;
         let t172: S = t74 - t77;
         let t173: S = t65 * t65;
-        let t174: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t173;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t173;
         let t175: S = t66 * t43;
         let t176: S = t54 - t45;
         let t177: S = t43 * t43;
-        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t177;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t177;
         let t179: S = t68 * t176;
         let t180: S = t179 + t175;
         let t181: S = t174 + t178;
@@ -2127,22 +3359,22 @@ pub mod mcpherson_exact {
         let t185: S = t53 * t87;
         let t186: S = t50 * t83;
         let t187: S = t64 * t82;
-        let t188: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t82;
+        let t188: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t82;
         let t189: S = t188 * t84;
         let t190: S = t187 + t186;
         let t191: S = t190 + t185;
         let t192: S = t184 + t189;
         let t193: S = t191 - t192;
         let t194: S = dYC_dzu * dYC_dzu;
-        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t194;
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t194;
         let t196: S = dbeta_dzu * dbeta_dzu;
         let t197: S = t196 * t182;
-        let t199: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t105;
+        let t199: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t105;
         let t200: S = dbeta_dzu * t172;
         let t201: S = t199 * t200;
-        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t114;
+        let t203: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t114;
         let t204: S = t203 * t96;
-        let t205: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t201;
+        let t205: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t201;
         let t206: S = t195 + t204;
         let t207: S = t205 + t206;
         let t208: S = t207 + t197;
@@ -2166,7 +3398,7 @@ pub mod mcpherson_exact {
         let t226: S = t138 - t139;
         let t227: S = t122 * t123;
         let t228: S = ::mechgen_runtime::Scalar::recip(t227);
-        let t230: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t223;
+        let t230: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t223;
         let t231: S = t230 * sin_beta;
         let t232: S = d2YC_dzu_dzu * zs_dot;
         let t233: S = d2YC_dzu_dzu * zu_dot;
@@ -2193,8 +3425,8 @@ pub mod mcpherson_exact {
         let t254: S = IC * dbeta_dzs;
         let t255: S = t254 * dbeta_dzu;
         let M_zs_zu: S = t255 + t253;
-        let t257: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t195;
-        let t258: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * mu;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t195;
+        let t258: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * mu;
         let t259: S = t258 * t257;
         let t260: S = IC * t196;
         let M_zu_zu: S = t260 + t259;
@@ -2215,7 +3447,7 @@ pub mod mcpherson_exact {
         let t276: S = t268 + t265;
         let t277: S = t275 - t276;
         let t278: S = zu_dot * t277;
-        let t279: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * bs;
+        let t279: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * bs;
         let t280: S = l_dot * t146;
         let t281: S = t279 * t280;
         let t282: S = t281 * t147;
@@ -2224,7 +3456,7 @@ pub mod mcpherson_exact {
         let t285: S = t284 * t234;
         let t286: S = Ytl * ktl;
         let t287: S = t286 * t243;
-        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * ks;
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * ks;
         let t289: S = l * t146;
         let t290: S = t288 * t289;
         let t291: S = t290 * t147;
@@ -2237,7 +3469,7 @@ pub mod mcpherson_exact {
         let Zt: S = zu - zr;
         let Zt_dot: S = zu_dot - zr_dot;
         let t300: S = t199 * t234;
-        let t301: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC_dot;
+        let t301: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC_dot;
         let t302: S = t301 * d2YC_dzu_dzu;
         let t303: S = t300 - t302;
         let t304: S = t258 * t303;
@@ -2291,18 +3523,18 @@ pub mod mcpherson_exact {
         let t352: S = t350 - t351;
         let t353: S = dYC_dzu * mu;
         let t354: S = d2beta_dzu_dzu * dbeta_dzu;
-        let t355: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * IC;
+        let t355: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * IC;
         let t356: S = t355 * t354;
-        let t358: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t218;
+        let t358: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t218;
         let t359: S = t358 * t353;
         let t360: S = t356 + t359;
         let t361: S = -t360;
-        let t362: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * t240;
+        let t362: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * t240;
         let t363: S = t362 * sin_beta;
         let t364: S = t230 * cos_beta;
-        let t366: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t223;
+        let t366: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t223;
         let t367: S = t366 * sin_beta;
-        let t368: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * t240;
+        let t368: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * t240;
         let t369: S = t368 * cos_beta;
         let t370: S = d2YC_dzu_dzu + t364;
         let t371: S = t367 + t369;
@@ -2314,12 +3546,12 @@ pub mod mcpherson_exact {
         let t377: S = t231 + t375;
         let t378: S = t377 + t374;
         let t379: S = t378 - t376;
-        let t380: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t36;
+        let t380: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t36;
         let t381: S = t380 * t379;
         let t382: S = t141 * t141;
-        let t383: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t382;
+        let t383: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t382;
         let t384: S = t137 * t137;
-        let t385: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t384;
+        let t385: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t384;
         let t386: S = t144 * t373;
         let t387: S = t386 + t383;
         let t388: S = t381 + t385;
@@ -2342,7 +3574,7 @@ pub mod mcpherson_exact {
         let t405: S = t404 - t231;
         let t406: S = t380 * t405;
         let t407: S = t164 * t141;
-        let t409: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t136;
+        let t409: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t136;
         let t410: S = t409 * t159;
         let t411: S = t144 * t400;
         let t412: S = t407 + t411;
@@ -2351,26 +3583,26 @@ pub mod mcpherson_exact {
         let t415: S = t414 * t147;
         let t416: S = t168 * t415;
         let t417: S = t167 * t146;
-        let t419: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * zs_dot;
+        let t419: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * zs_dot;
         let t420: S = t419 * t393;
-        let t421: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * zu_dot;
+        let t421: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * zu_dot;
         let t422: S = t421 * t417;
         let t423: S = t422 * t228;
         let t424: S = t391 + t416;
         let t425: S = t420 + t423;
         let t426: S = t424 - t425;
-        let t428: S = <S as ::mechgen_runtime::Scalar>::splat(-0.1789f64) * dbeta_dzu;
+        let t428: S = ::mechgen_runtime::Scalar::splat_like(t, -0.1789f64) * dbeta_dzu;
         let t429: S = t428 * sin_beta;
-        let t431: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0996f64) * dbeta_dzu;
+        let t431: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0996f64) * dbeta_dzu;
         let t432: S = t431 * cos_beta;
         let t433: S = dYC_dzs + t429;
         let t434: S = t433 - t432;
         let t435: S = t428 * cos_beta;
         let t436: S = t431 * sin_beta;
-        let t438: S = <S as ::mechgen_runtime::Scalar>::splat(-0.08827031523376354f64)
+        let t438: S = ::mechgen_runtime::Scalar::splat_like(t, -0.08827031523376354f64)
             * dbeta_dzu;
         let t439: S = t438 * sin_beta;
-        let t441: S = <S as ::mechgen_runtime::Scalar>::splat(-0.9960965572917778f64)
+        let t441: S = ::mechgen_runtime::Scalar::splat_like(t, -0.9960965572917778f64)
             * dbeta_dzu;
         let t442: S = t441 * cos_beta;
         let t443: S = t442 + t439;
@@ -2378,20 +3610,20 @@ pub mod mcpherson_exact {
         let t445: S = t441 * sin_beta;
         let t446: S = t444 - t445;
         let t447: S = t435 + t436;
-        let t448: S = t447 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t449: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t434;
+        let t448: S = t447 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
+        let t449: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t434;
         let t450: S = t449 * t65;
         let t451: S = t66 * t447;
         let t452: S = t432 - t429;
-        let t453: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t448;
+        let t453: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t448;
         let t454: S = t453 * t43;
         let t455: S = t68 * t452;
         let t456: S = t454 + t455;
         let t457: S = t451 + t450;
         let t458: S = t456 + t457;
-        let t460: S = <S as ::mechgen_runtime::Scalar>::splat(-0.1992f64) * dbeta_dzu;
+        let t460: S = ::mechgen_runtime::Scalar::splat_like(t, -0.1992f64) * dbeta_dzu;
         let t461: S = t460 * sin_beta;
-        let t463: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3578f64) * dbeta_dzu;
+        let t463: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3578f64) * dbeta_dzu;
         let t464: S = t463 * cos_beta;
         let t465: S = -t443;
         let t466: S = t446 * t84;
@@ -2410,7 +3642,7 @@ pub mod mcpherson_exact {
         let t479: S = t468 + t467;
         let t480: S = t478 + t479;
         let t481: S = t477 - t480;
-        let t483: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * dYC_dzu;
+        let t483: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * dYC_dzu;
         let t484: S = t463 * sin_beta;
         let t485: S = t460 * cos_beta;
         let t486: S = t483 + t484;
@@ -2425,12 +3657,12 @@ pub mod mcpherson_exact {
         let t495: S = det_Phi_x * det_Phi_x;
         let t496: S = ::mechgen_runtime::Scalar::recip(t495);
         let t497: S = t464 + t461;
-        let t499: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t447;
+        let t499: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t447;
         let t500: S = t499 * t65;
         let t501: S = t449 * t43;
         let t502: S = t66 * t452;
         let t503: S = -t447;
-        let t504: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t452;
+        let t504: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t452;
         let t505: S = t504 * t43;
         let t506: S = t453 * t176;
         let t507: S = t68 * t503;
@@ -2449,7 +3681,7 @@ pub mod mcpherson_exact {
         let t520: S = t50 * t225;
         let t521: S = t141 * t82;
         let t522: S = t64 * t465;
-        let t524: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t443;
+        let t524: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t443;
         let t525: S = t524 * t84;
         let t526: S = t188 * t226;
         let t527: S = t522 + t521;
@@ -2467,10 +3699,10 @@ pub mod mcpherson_exact {
         let t539: S = dbeta_dzu * t497;
         let t540: S = t199 * t539;
         let t541: S = t203 * t513;
-        let t543: S = <S as ::mechgen_runtime::Scalar>::splat(-4f64) * t218;
+        let t543: S = ::mechgen_runtime::Scalar::splat_like(t, -4f64) * t218;
         let t544: S = t543 * dYC_dzu;
         let t545: S = t358 * t200;
-        let t547: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t223;
+        let t547: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t223;
         let t548: S = t547 * t538;
         let t549: S = t547 * t536;
         let t550: S = t547 * t96;
@@ -2579,14 +3811,14 @@ pub mod mcpherson_exact {
         let t653: S = ktl * t652;
         let t654: S = t286 * t638;
         let t655: S = t147 * t147;
-        let t656: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * ks;
+        let t656: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * ks;
         let t657: S = t392 * t655;
         let t658: S = t656 * t657;
         let t659: S = l * t389;
         let t660: S = t288 * t659;
         let t661: S = t660 * t147;
         let t662: S = l * t392;
-        let t663: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * bs;
+        let t663: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * bs;
         let t664: S = t663 * t645;
         let t665: S = t664 * t228;
         let t666: S = t656 * t662;
@@ -2680,7 +3912,7 @@ pub mod mcpherson_exact {
         let t754: S = t753 + t751;
         let t755: S = M_zu_zu * t754;
         let t756: S = M_zs_zs * t361;
-        let t757: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * M_zs_zu;
+        let t757: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * M_zs_zu;
         let t758: S = t757 * t352;
         let t759: S = t756 + t755;
         let t760: S = t759 - t758;
@@ -2690,9 +3922,9 @@ pub mod mcpherson_exact {
         let t764: S = t763 * t338;
         let t765: S = t342 * t750;
         let t766: S = t765 - t764;
-        let t767: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * t196;
+        let t767: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * t196;
         let t768: S = t767 * sin_beta;
-        let t769: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * t196;
+        let t769: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * t196;
         let t770: S = t769 * cos_beta;
         let t771: S = t367 + t770;
         let t772: S = t370 + t771;
@@ -2704,9 +3936,9 @@ pub mod mcpherson_exact {
         let t778: S = t777 - t376;
         let t779: S = t380 * t778;
         let t780: S = t163 * t163;
-        let t781: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t780;
+        let t781: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t780;
         let t782: S = t159 * t159;
-        let t783: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t782;
+        let t783: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t782;
         let t784: S = t144 * t773;
         let t785: S = t781 + t784;
         let t786: S = t779 + t783;
@@ -2723,40 +3955,40 @@ pub mod mcpherson_exact {
         let t797: S = t790 + t792;
         let t798: S = t795 + t796;
         let t799: S = t797 - t798;
-        let t801: S = <S as ::mechgen_runtime::Scalar>::splat(-0.1789f64) * t114;
+        let t801: S = ::mechgen_runtime::Scalar::splat_like(t, -0.1789f64) * t114;
         let t802: S = t801 * sin_beta;
-        let t804: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0996f64) * t114;
+        let t804: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0996f64) * t114;
         let t805: S = t804 * cos_beta;
         let t806: S = dYC_dzu + t802;
         let t807: S = t806 - t805;
         let t808: S = t801 * cos_beta;
         let t809: S = t804 * sin_beta;
-        let t811: S = <S as ::mechgen_runtime::Scalar>::splat(-0.08827031523376354f64)
+        let t811: S = ::mechgen_runtime::Scalar::splat_like(t, -0.08827031523376354f64)
             * t114;
         let t812: S = t811 * sin_beta;
-        let t814: S = <S as ::mechgen_runtime::Scalar>::splat(-0.9960965572917778f64)
+        let t814: S = ::mechgen_runtime::Scalar::splat_like(t, -0.9960965572917778f64)
             * t114;
         let t815: S = t814 * cos_beta;
         let t816: S = t815 + t812;
         let t817: S = t811 * cos_beta;
         let t818: S = t814 * sin_beta;
         let t819: S = t817 - t818;
-        let t820: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t808;
+        let t820: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t808;
         let t821: S = t820 + t809;
         let t822: S = t808 + t809;
-        let t823: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t807;
+        let t823: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t807;
         let t824: S = t823 * t65;
         let t825: S = t66 * t822;
         let t826: S = t805 - t802;
-        let t827: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t821;
+        let t827: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t821;
         let t828: S = t827 * t43;
         let t829: S = t68 * t826;
         let t830: S = t829 + t828;
         let t831: S = t825 + t824;
         let t832: S = t830 + t831;
-        let t834: S = <S as ::mechgen_runtime::Scalar>::splat(-0.1992f64) * t114;
+        let t834: S = ::mechgen_runtime::Scalar::splat_like(t, -0.1992f64) * t114;
         let t835: S = t834 * sin_beta;
-        let t837: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3578f64) * t114;
+        let t837: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3578f64) * t114;
         let t838: S = t837 * cos_beta;
         let t839: S = -t816;
         let t840: S = t160 - t161;
@@ -2788,12 +4020,12 @@ pub mod mcpherson_exact {
         let t866: S = t863 + t864;
         let t867: S = t865 - t866;
         let t868: S = t838 + t835;
-        let t869: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t822;
+        let t869: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t822;
         let t870: S = t869 * t65;
         let t871: S = t823 * t43;
         let t872: S = t66 * t826;
         let t873: S = -t822;
-        let t874: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t826;
+        let t874: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t826;
         let t875: S = t874 * t43;
         let t876: S = t827 * t176;
         let t877: S = t68 * t873;
@@ -2813,7 +4045,7 @@ pub mod mcpherson_exact {
         let t891: S = t50 * t887;
         let t892: S = t163 * t82;
         let t893: S = t64 * t839;
-        let t895: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t816;
+        let t895: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t816;
         let t896: S = t895 * t84;
         let t897: S = t188 * t840;
         let t898: S = t892 + t893;
@@ -3084,11 +4316,11 @@ pub mod mcpherson_exact {
         let t1163: S = sin_beta * sin_beta;
         let t1164: S = cos_beta * cos_beta;
         let t1165: S = t1164 + t1163;
-        let t1166: S = t1165 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t1166: S = t1165 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t1167: S = t44 * t44;
         let t1168: S = t57 * t57;
         let t1170: S = t1168 + t1167;
-        let t1171: S = t1170 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t1171: S = t1170 - ::mechgen_runtime::Scalar::splat_like(t, 0.06569764f64);
         let t1172: S = t59 * t53;
         let t1173: S = t64 * t50;
         let t1174: S = t1173 - t1172;
@@ -3150,48 +4382,48 @@ pub mod mcpherson_exact {
         let IC: S = p.groupings[7];
         let k8: S = p.groupings[8];
         let k9: S = p.groupings[9];
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t17: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
         let t18: S = t15 + t17;
         let YP: S = YC - t18;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t21: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t21: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * sin_beta;
-        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t26: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * cos_beta;
         let UY: S = t24 - t26;
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * sin_beta;
-        let t29: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t29: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * cos_beta;
         let UZ: S = t29 + t28;
-        let t31: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + zu;
+        let t31: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
         let t33: S = ZC + t20;
         let t34: S = zs + t31;
         let t35: S = t33 - t34;
-        let t36: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t36;
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) + t36;
         let t38: S = YC + t21;
         let t39: S = t37 - t38;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
-        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t44: S = zu + t41;
         let t45: S = t44 + t42;
         let t46: S = t43 - t45;
         let t47: S = t20 - t31;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YP;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YP;
         let t49: S = t48 * t47;
-        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t35;
+        let t50: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t35;
         let t51: S = t50 * t18;
         let t52: S = t51 + t49;
-        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t56: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * sin_beta;
-        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * cos_beta;
-        let t60: S = <S as ::mechgen_runtime::Scalar>::splat(0.0776f64) + t54;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t56: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0776f64) + t54;
         let t61: S = t60 + t56;
         let t62: S = t57 + t59;
         let t63: S = t61 - t62;
@@ -3206,9 +4438,9 @@ pub mod mcpherson_exact {
         let t72: S = t71 + t70;
         let t73: S = t68 + t67;
         let t74: S = t72 - t73;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t77: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
         let t78: S = t76 + t77;
         let t79: S = t75 - t78;
         let t80: S = t79 * t74;
@@ -3233,9 +4465,9 @@ pub mod mcpherson_exact {
         let t99: S = t98 * dbeta_dzu;
         let M_zs_zu: S = t99 + t97;
         let t101: S = dYC_dzu * dYC_dzu;
-        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t101;
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t101;
         let t103: S = dbeta_dzu * dbeta_dzu;
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t102;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t102;
         let t105: S = k9 * t104;
         let t106: S = IC * t103;
         let M_zu_zu: S = t106 + t105;
@@ -3277,6 +4509,19 @@ pub mod mcpherson_exact {
         let pose = solve_pose(p, q);
         outputs_at_pose(p, t, q, qd, u, ud, &pose)
     }
+    /// `outputs`, always inlined whole (for `Model::outputs_inline`).
+    #[inline(always)]
+    fn outputs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 13], ::mechgen_runtime::Status) {
+        let pose = solve_pose_inline(p, q);
+        outputs_at_pose_inline(p, t, q, qd, u, ud, &pose)
+    }
     /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
     #[inline]
     pub fn outputs_at_pose<S: ::mechgen_runtime::Scalar>(
@@ -3305,48 +4550,48 @@ pub mod mcpherson_exact {
         let k17: S = p.groupings[17];
         let k18: S = p.groupings[18];
         let k19: S = p.groupings[19];
-        let t23: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t25: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t25: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
         let t26: S = t23 + t25;
         let YP: S = YC - t26;
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t29: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t29: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * sin_beta;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * cos_beta;
         let UY: S = t32 - t34;
-        let t36: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * sin_beta;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * cos_beta;
         let UZ: S = t37 + t36;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + zu;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
         let t41: S = ZC + t28;
         let t42: S = zs + t39;
         let t43: S = t41 - t42;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t44;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) + t44;
         let t46: S = YC + t29;
         let t47: S = t45 - t46;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
-        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t50: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t52: S = zu + t49;
         let t53: S = t52 + t50;
         let t54: S = t51 - t53;
         let t55: S = t28 - t39;
-        let t56: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YP;
+        let t56: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YP;
         let t57: S = t56 * t55;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t43;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t43;
         let t59: S = t58 * t26;
         let t60: S = t59 + t57;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * sin_beta;
-        let t65: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * cos_beta;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(0.0776f64) + t62;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0776f64) + t62;
         let t69: S = t68 + t64;
         let t70: S = t65 + t67;
         let t71: S = t69 - t70;
@@ -3361,9 +4606,9 @@ pub mod mcpherson_exact {
         let t80: S = t79 + t78;
         let t81: S = t76 + t75;
         let t82: S = t80 - t81;
-        let t83: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t85: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t84: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t85: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
         let t86: S = t84 + t85;
         let t87: S = t83 - t86;
         let t88: S = t87 * t82;
@@ -3383,10 +4628,10 @@ pub mod mcpherson_exact {
         let dYC_dzs: S = -dYC_dzu;
         let dbeta_dzs: S = -dbeta_dzu;
         let t105: S = dYC_dzu * dYC_dzu;
-        let t106: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t105;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t105;
         let t107: S = dbeta_dzu * dbeta_dzu;
         let YT: S = t46 - t44;
-        let ZM: S = <S as ::mechgen_runtime::Scalar>::splat(0.5249f64) + zs;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
         let t112: S = ZC + t49;
         let ZT: S = t112 + t50;
         let t114: S = ZM - ZT;
@@ -3397,39 +4642,39 @@ pub mod mcpherson_exact {
         let t119: S = dbeta_dzs * zs_dot;
         let t120: S = dbeta_dzu * zu_dot;
         let beta_dot: S = t119 + t120;
-        let t122: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) - YT;
+        let t122: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) - YT;
         let t123: S = t122 * t122;
         let t124: S = t123 + t115;
         let t125: S = ::mechgen_runtime::Scalar::sqrt(t124);
         let l: S = t125
-            - <S as ::mechgen_runtime::Scalar>::splat(0.14727487905274272f64);
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.14727487905274272f64);
         let t127: S = R * sin_beta;
-        let t129: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t127;
+        let t129: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t127;
         let Ytl: S = YC - t129;
-        let t131: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t122;
+        let t131: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t122;
         let t132: S = ::mechgen_runtime::Scalar::recip(t125);
-        let t134: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t100;
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t100;
         let t135: S = t134 * cos_beta;
-        let t137: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t100;
+        let t137: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t100;
         let t138: S = t137 * sin_beta;
         let t139: S = dYC_dzu + t135;
         let t140: S = t139 + t138;
         let t141: S = -t140;
         let t142: S = t134 * sin_beta;
         let t143: S = t137 * cos_beta;
-        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t143;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t143;
         let t145: S = t142 - t144;
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t145;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t145;
         let t147: S = t146 * t114;
         let t148: S = t131 * t141;
         let t149: S = t147 + t148;
         let t150: S = t64 - t67;
         let t151: S = t55 * t55;
-        let t152: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t151;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t151;
         let t153: S = t56 * t26;
         let t154: S = t39 - t28;
         let t155: S = t26 * t26;
-        let t156: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t155;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t155;
         let t157: S = t58 * t154;
         let t158: S = t157 + t153;
         let t159: S = t152 + t156;
@@ -3439,19 +4684,19 @@ pub mod mcpherson_exact {
         let t163: S = UZ * t77;
         let t164: S = UY * t73;
         let t165: S = t54 * t72;
-        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t72;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t72;
         let t167: S = t166 * t74;
         let t168: S = t165 + t164;
         let t169: S = t168 + t163;
         let t170: S = t162 + t167;
         let t171: S = t169 - t170;
         let t172: S = t107 * t160;
-        let t174: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t95;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t95;
         let t175: S = dbeta_dzu * t150;
         let t176: S = t174 * t175;
-        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t100;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t100;
         let t179: S = t178 * t86;
-        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t176;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t176;
         let t181: S = t106 + t179;
         let t182: S = t180 + t181;
         let t183: S = t182 + t172;
@@ -3474,32 +4719,32 @@ pub mod mcpherson_exact {
         let t200: S = sin_beta * sin_beta;
         let t201: S = cos_beta * cos_beta;
         let t202: S = t201 + t200;
-        let t203: S = t202 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t203: S = t202 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t204: S = YP * YP;
         let t205: S = t43 * t43;
         let t207: S = t205 + t204;
-        let t208: S = t207 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t208: S = t207 - ::mechgen_runtime::Scalar::splat_like(t, 0.06569764f64);
         let t209: S = t47 * UZ;
         let t210: S = t54 * UY;
         let t211: S = t210 - t209;
         let ZP: S = t41 - t39;
         let t213: S = ZP - zs;
         let t214: S = ::mechgen_runtime::Scalar::atan2(t213, YP);
-        let theta: S = <S as ::mechgen_runtime::Scalar>::splat(-0.23949045176521946f64)
+        let theta: S = ::mechgen_runtime::Scalar::splat_like(t, -0.23949045176521946f64)
             - t214;
-        let t217: S = YC - <S as ::mechgen_runtime::Scalar>::splat(0.4279f64);
-        let t218: S = <S as ::mechgen_runtime::Scalar>::splat(0.14727487905274272f64)
+        let t217: S = YC - ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64);
+        let t218: S = ::mechgen_runtime::Scalar::splat_like(t, 0.14727487905274272f64)
             + l;
-        let t219: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t149;
+        let t219: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t149;
         let __d0: S = t219 * t132;
         let t221: S = t124 * t125;
-        let t222: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * t107;
+        let t222: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * t107;
         let t223: S = t222 * sin_beta;
-        let t225: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t198;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t198;
         let t226: S = t225 * cos_beta;
-        let t228: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t198;
+        let t228: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t198;
         let t229: S = t228 * sin_beta;
-        let t230: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * t107;
+        let t230: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * t107;
         let t231: S = t230 * cos_beta;
         let t232: S = d2YC_dzu_dzu + t226;
         let t233: S = t229 + t231;
@@ -3512,25 +4757,25 @@ pub mod mcpherson_exact {
         let t240: S = t237 + t238;
         let t241: S = t240 + t236;
         let t242: S = t241 - t239;
-        let t243: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t114;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t114;
         let t244: S = t243 * t242;
         let t245: S = t145 * t145;
-        let t246: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t245;
+        let t246: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t245;
         let t247: S = t141 * t141;
-        let t248: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t247;
+        let t248: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t247;
         let t249: S = t131 * t235;
         let t250: S = t246 + t249;
         let t251: S = t244 + t248;
         let t252: S = t250 + t251;
-        let t253: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t252;
+        let t253: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t252;
         let t254: S = t253 * t132;
         let t255: S = t149 * t149;
-        let t257: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * t255;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * t255;
         let t258: S = t257 / t221;
         let t259: S = t254 - t258;
         let t260: S = ks * l;
         let t261: S = t260 * t259;
-        let t262: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * __d0;
+        let t262: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * __d0;
         let t263: S = ks * t149;
         let t264: S = t262 * t263;
         let t265: S = t264 * t132;
@@ -3540,7 +4785,323 @@ pub mod mcpherson_exact {
         let t269: S = UY * YP;
         let t270: S = NY * t213;
         let det_ic: S = t270 - t269;
-        let t272: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) * UY;
+        let t272: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) * UY;
+        let t273: S = t268 - t272;
+        let a_ic: S = t273 / det_ic;
+        let t275: S = YP * a_ic;
+        let t276: S = a_ic * t213;
+        let t277: S = t276 + zs;
+        let t278: S = zs_dot * zs_dot;
+        let t279: S = k16 * t278;
+        let t280: S = YC_dot * YC_dot;
+        let t281: S = zu_dot * zu_dot;
+        let t282: S = t280 + t281;
+        let t283: S = k9 * t282;
+        let t284: S = beta_dot * beta_dot;
+        let t285: S = k17 * t284;
+        let t286: S = t285 + t279;
+        let t287: S = t286 + t283;
+        let t288: S = l * l;
+        let t289: S = k13 * t288;
+        let t290: S = Zt * Zt;
+        let t291: S = k18 * t290;
+        let t292: S = Ytl * Ytl;
+        let t293: S = k19 * t292;
+        let t294: S = t293 + t291;
+        let t295: S = t294 + t289;
+        let t296: S = zu - zs;
+        let values = [
+            YC,
+            beta,
+            theta,
+            l,
+            Ytl,
+            t217,
+            t218,
+            __d0,
+            __d2,
+            t275,
+            t277,
+            t287,
+            t295,
+        ];
+        let status = ::mechgen_runtime::Status::finite(&values)
+            .union(
+                ::mechgen_runtime::Status::pivot(
+                    det_Phi_x,
+                    0.000000000322012144454155f64,
+                ),
+            )
+            .union(::mechgen_runtime::Status::small(t203, 0.000000000001f64))
+            .union(::mechgen_runtime::Status::small(t208, 0.000000001f64))
+            .union(::mechgen_runtime::Status::small(t211, 0.000000001f64))
+            .union(::mechgen_runtime::Status::within(t296, -0.2f64, 0.2f64));
+        (values, status)
+    }
+    /// `outputs_at_pose`, always inlined.
+    #[inline(always)]
+    fn outputs_at_pose_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+        pose: &[S; 4],
+    ) -> ([S; 13], ::mechgen_runtime::Status) {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let zs_dot: S = qd[0];
+        let zu_dot: S = qd[1];
+        let zr: S = u[0];
+        let YC: S = pose[0];
+        let beta: S = pose[1];
+        let sin_beta: S = pose[2];
+        let cos_beta: S = pose[3];
+        let ks: S = p.groupings[2];
+        let R: S = p.groupings[6];
+        let k9: S = p.groupings[9];
+        let k13: S = p.groupings[13];
+        let k16: S = p.groupings[16];
+        let k17: S = p.groupings[17];
+        let k18: S = p.groupings[18];
+        let k19: S = p.groupings[19];
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t25: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
+        let t26: S = t23 + t25;
+        let YP: S = YC - t26;
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t29: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
+            * sin_beta;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
+            * cos_beta;
+        let UY: S = t32 - t34;
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
+            * sin_beta;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
+            * cos_beta;
+        let UZ: S = t37 + t36;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
+        let t41: S = ZC + t28;
+        let t42: S = zs + t39;
+        let t43: S = t41 - t42;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) + t44;
+        let t46: S = YC + t29;
+        let t47: S = t45 - t46;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t50: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
+        let t52: S = zu + t49;
+        let t53: S = t52 + t50;
+        let t54: S = t51 - t53;
+        let t55: S = t28 - t39;
+        let t56: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YP;
+        let t57: S = t56 * t55;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t43;
+        let t59: S = t58 * t26;
+        let t60: S = t59 + t57;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0776f64) + t62;
+        let t69: S = t68 + t64;
+        let t70: S = t65 + t67;
+        let t71: S = t69 - t70;
+        let t72: S = t34 - t32;
+        let t73: S = t49 + t50;
+        let t74: S = -t73;
+        let t75: S = UZ * t74;
+        let t76: S = t47 * t72;
+        let t77: S = t29 - t44;
+        let t78: S = UY * t77;
+        let t79: S = t54 * UZ;
+        let t80: S = t79 + t78;
+        let t81: S = t76 + t75;
+        let t82: S = t80 - t81;
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t84: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t85: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
+        let t86: S = t84 + t85;
+        let t87: S = t83 - t86;
+        let t88: S = t87 * t82;
+        let t89: S = UZ * t60;
+        let det_Phi_x: S = t88 - t89;
+        let t91: S = ::mechgen_runtime::Scalar::recip(det_Phi_x);
+        let t92: S = t71 * t82;
+        let t93: S = t72 * t60;
+        let t94: S = t92 - t93;
+        let t95: S = t91 * t94;
+        let dYC_dzu: S = -t95;
+        let t97: S = t71 * UZ;
+        let t98: S = t72 * t87;
+        let t99: S = t98 - t97;
+        let t100: S = t91 * t99;
+        let dbeta_dzu: S = -t100;
+        let dYC_dzs: S = -dYC_dzu;
+        let dbeta_dzs: S = -dbeta_dzu;
+        let t105: S = dYC_dzu * dYC_dzu;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t105;
+        let t107: S = dbeta_dzu * dbeta_dzu;
+        let YT: S = t46 - t44;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
+        let t112: S = ZC + t49;
+        let ZT: S = t112 + t50;
+        let t114: S = ZM - ZT;
+        let t115: S = t114 * t114;
+        let t116: S = dYC_dzs * zs_dot;
+        let t117: S = dYC_dzu * zu_dot;
+        let YC_dot: S = t116 + t117;
+        let t119: S = dbeta_dzs * zs_dot;
+        let t120: S = dbeta_dzu * zu_dot;
+        let beta_dot: S = t119 + t120;
+        let t122: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) - YT;
+        let t123: S = t122 * t122;
+        let t124: S = t123 + t115;
+        let t125: S = ::mechgen_runtime::Scalar::sqrt(t124);
+        let l: S = t125
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.14727487905274272f64);
+        let t127: S = R * sin_beta;
+        let t129: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t127;
+        let Ytl: S = YC - t129;
+        let t131: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t122;
+        let t132: S = ::mechgen_runtime::Scalar::recip(t125);
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t100;
+        let t135: S = t134 * cos_beta;
+        let t137: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t100;
+        let t138: S = t137 * sin_beta;
+        let t139: S = dYC_dzu + t135;
+        let t140: S = t139 + t138;
+        let t141: S = -t140;
+        let t142: S = t134 * sin_beta;
+        let t143: S = t137 * cos_beta;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t143;
+        let t145: S = t142 - t144;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t145;
+        let t147: S = t146 * t114;
+        let t148: S = t131 * t141;
+        let t149: S = t147 + t148;
+        let t150: S = t64 - t67;
+        let t151: S = t55 * t55;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t151;
+        let t153: S = t56 * t26;
+        let t154: S = t39 - t28;
+        let t155: S = t26 * t26;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t155;
+        let t157: S = t58 * t154;
+        let t158: S = t157 + t153;
+        let t159: S = t152 + t156;
+        let t160: S = t158 + t159;
+        let NY: S = -UZ;
+        let t162: S = t47 * NY;
+        let t163: S = UZ * t77;
+        let t164: S = UY * t73;
+        let t165: S = t54 * t72;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t72;
+        let t167: S = t166 * t74;
+        let t168: S = t165 + t164;
+        let t169: S = t168 + t163;
+        let t170: S = t162 + t167;
+        let t171: S = t169 - t170;
+        let t172: S = t107 * t160;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t95;
+        let t175: S = dbeta_dzu * t150;
+        let t176: S = t174 * t175;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t100;
+        let t179: S = t178 * t86;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t176;
+        let t181: S = t106 + t179;
+        let t182: S = t180 + t181;
+        let t183: S = t182 + t172;
+        let t184: S = t107 * t171;
+        let t185: S = dbeta_dzu * t72;
+        let t186: S = t174 * t185;
+        let t187: S = t178 * NY;
+        let t188: S = t186 + t187;
+        let t189: S = t188 + t184;
+        let t190: S = t183 * t82;
+        let t191: S = t189 * t60;
+        let t192: S = t190 - t191;
+        let t193: S = t91 * t192;
+        let d2YC_dzu_dzu: S = -t193;
+        let t195: S = t183 * UZ;
+        let t196: S = t87 * t189;
+        let t197: S = t196 - t195;
+        let t198: S = t91 * t197;
+        let Zt: S = zu - zr;
+        let t200: S = sin_beta * sin_beta;
+        let t201: S = cos_beta * cos_beta;
+        let t202: S = t201 + t200;
+        let t203: S = t202 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
+        let t204: S = YP * YP;
+        let t205: S = t43 * t43;
+        let t207: S = t205 + t204;
+        let t208: S = t207 - ::mechgen_runtime::Scalar::splat_like(t, 0.06569764f64);
+        let t209: S = t47 * UZ;
+        let t210: S = t54 * UY;
+        let t211: S = t210 - t209;
+        let ZP: S = t41 - t39;
+        let t213: S = ZP - zs;
+        let t214: S = ::mechgen_runtime::Scalar::atan2(t213, YP);
+        let theta: S = ::mechgen_runtime::Scalar::splat_like(t, -0.23949045176521946f64)
+            - t214;
+        let t217: S = YC - ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64);
+        let t218: S = ::mechgen_runtime::Scalar::splat_like(t, 0.14727487905274272f64)
+            + l;
+        let t219: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t149;
+        let __d0: S = t219 * t132;
+        let t221: S = t124 * t125;
+        let t222: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * t107;
+        let t223: S = t222 * sin_beta;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t198;
+        let t226: S = t225 * cos_beta;
+        let t228: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t198;
+        let t229: S = t228 * sin_beta;
+        let t230: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * t107;
+        let t231: S = t230 * cos_beta;
+        let t232: S = d2YC_dzu_dzu + t226;
+        let t233: S = t229 + t231;
+        let t234: S = t232 + t233;
+        let t235: S = t223 - t234;
+        let t236: S = t230 * sin_beta;
+        let t237: S = t225 * sin_beta;
+        let t238: S = t222 * cos_beta;
+        let t239: S = t228 * cos_beta;
+        let t240: S = t237 + t238;
+        let t241: S = t240 + t236;
+        let t242: S = t241 - t239;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t114;
+        let t244: S = t243 * t242;
+        let t245: S = t145 * t145;
+        let t246: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t245;
+        let t247: S = t141 * t141;
+        let t248: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t247;
+        let t249: S = t131 * t235;
+        let t250: S = t246 + t249;
+        let t251: S = t244 + t248;
+        let t252: S = t250 + t251;
+        let t253: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t252;
+        let t254: S = t253 * t132;
+        let t255: S = t149 * t149;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * t255;
+        let t258: S = t257 / t221;
+        let t259: S = t254 - t258;
+        let t260: S = ks * l;
+        let t261: S = t260 * t259;
+        let t262: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * __d0;
+        let t263: S = ks * t149;
+        let t264: S = t262 * t263;
+        let t265: S = t264 * t132;
+        let __d2: S = t265 + t261;
+        let t267: S = ZM - zs;
+        let t268: S = NY * t267;
+        let t269: S = UY * YP;
+        let t270: S = NY * t213;
+        let det_ic: S = t270 - t269;
+        let t272: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) * UY;
         let t273: S = t268 - t272;
         let a_ic: S = t273 / det_ic;
         let t275: S = YP * a_ic;
@@ -3612,41 +5173,41 @@ pub mod mcpherson_exact {
         let beta: S = pose[1];
         let sin_beta: S = pose[2];
         let cos_beta: S = pose[3];
-        let t11: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t13: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
         let t14: S = t11 + t13;
         let YP: S = YC - t14;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t17: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * sin_beta;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * cos_beta;
         let UY: S = t20 - t22;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.08827031523376354f64)
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08827031523376354f64)
             * sin_beta;
-        let t25: S = <S as ::mechgen_runtime::Scalar>::splat(0.9960965572917778f64)
+        let t25: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9960965572917778f64)
             * cos_beta;
         let UZ: S = t25 + t24;
-        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + zu;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
         let t29: S = ZC + t16;
         let t30: S = zs + t27;
         let t31: S = t29 - t30;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(0.2049f64) + t32;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2049f64) + t32;
         let t34: S = YC + t17;
         let t35: S = t33 - t34;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t40: S = zu + t37;
         let t41: S = t40 + t38;
         let t42: S = t39 - t41;
         let t43: S = t16 - t27;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YP;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YP;
         let t45: S = t44 * t43;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t31;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t31;
         let t47: S = t46 * t14;
         let t48: S = t47 + t45;
         let t51: S = t22 - t20;
@@ -3660,9 +5221,9 @@ pub mod mcpherson_exact {
         let t59: S = t58 + t57;
         let t60: S = t55 + t54;
         let t61: S = t59 - t60;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t64: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t64: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
         let t65: S = t63 + t64;
         let t66: S = t62 - t65;
         let t67: S = t66 * t61;
@@ -3671,11 +5232,11 @@ pub mod mcpherson_exact {
         let t71: S = sin_beta * sin_beta;
         let t72: S = cos_beta * cos_beta;
         let t73: S = t72 + t71;
-        let t74: S = t73 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t74: S = t73 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t75: S = YP * YP;
         let t76: S = t31 * t31;
         let t78: S = t76 + t75;
-        let t79: S = t78 - <S as ::mechgen_runtime::Scalar>::splat(0.06569764f64);
+        let t79: S = t78 - ::mechgen_runtime::Scalar::splat_like(t, 0.06569764f64);
         let t80: S = t35 * UZ;
         let t81: S = t42 * UY;
         let t82: S = t81 - t80;
@@ -3724,8 +5285,8 @@ pub mod mcpherson_exact {
         u1: &Input<S>,
         a1: &[S; 2],
     ) -> ::mechgen_runtime::Status {
-        let half = dt * <S as ::mechgen_runtime::Scalar>::splat(0.5f64);
-        let sixth = dt * <S as ::mechgen_runtime::Scalar>::splat(1.0f64 / 6.0f64);
+        let half = dt * ::mechgen_runtime::Scalar::splat_like(dt, 0.5f64);
+        let sixth = dt * ::mechgen_runtime::Scalar::splat_like(dt, 1.0f64 / 6.0f64);
         let q0 = x.q;
         let v0 = x.qd;
         let a1 = *a1;
@@ -3738,7 +5299,7 @@ pub mod mcpherson_exact {
         let q4: [S; 2] = [q0[0] + dt * v3[0], q0[1] + dt * v3[1]];
         let v4: [S; 2] = [v0[0] + dt * a3[0], v0[1] + dt * a3[1]];
         let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
-        let two = <S as ::mechgen_runtime::Scalar>::splat(2.0f64);
+        let two = ::mechgen_runtime::Scalar::splat_like(dt, 2.0f64);
         x.q = [
             q0[0] + sixth * (v0[0] + two * (v2[0] + v3[0]) + v4[0]),
             q0[1] + sixth * (v0[1] + two * (v2[1] + v3[1]) + v4[1]),
@@ -3785,7 +5346,7 @@ pub mod mcpherson_exact {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let (a, status) = rhs(self, t, q, qd, u, ud);
+            let (a, status) = rhs_inline(self, t, q, qd, u, ud);
             *qdd = a;
             status
         }
@@ -3910,7 +5471,7 @@ pub mod mcpherson_exact {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let (o, status) = outputs(self, t, q, qd, u, ud);
+            let (o, status) = outputs_inline(self, t, q, qd, u, ud);
             *out = o;
             status
         }
@@ -3950,10 +5511,10 @@ pub mod mcpherson_exact {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let pose = solve_pose(self, q);
-            let (a, status) = rhs_at_pose(self, t, q, qd, u, ud, &pose);
+            let pose = solve_pose_inline(self, q);
+            let (a, status) = rhs_at_pose_inline(self, t, q, qd, u, ud, &pose);
             *qdd = a;
-            let (o, out_status) = outputs_at_pose(self, t, q, qd, u, ud, &pose);
+            let (o, out_status) = outputs_at_pose_inline(self, t, q, qd, u, ud, &pose);
             *out = o;
             status.union(out_status)
         }

@@ -392,28 +392,45 @@ pub mod mcpherson_paper {
             let bt: S = self.bt;
             let R: S = self.R;
             let IC: S = self.IC;
-            let k2: S = <S as ::mechgen_runtime::Scalar>::splat(-5.589714924538849f64)
-                * R;
-            let k3: S = <S as ::mechgen_runtime::Scalar>::splat(0.5749318072289157f64)
-                * ks;
-            let k4: S = <S as ::mechgen_runtime::Scalar>::splat(0.33054658296350703f64)
-                * bs;
-            let k5: S = <S as ::mechgen_runtime::Scalar>::splat(0.24417670682730924f64)
-                * ktl;
-            let t19: S = <S as ::mechgen_runtime::Scalar>::splat(5.589714924538849f64)
-                * R;
+            let k2: S = ::mechgen_runtime::Scalar::splat_like(
+                self.ms,
+                -5.589714924538849f64,
+            ) * R;
+            let k3: S = ::mechgen_runtime::Scalar::splat_like(
+                self.ms,
+                0.5749318072289157f64,
+            ) * ks;
+            let k4: S = ::mechgen_runtime::Scalar::splat_like(
+                self.ms,
+                0.33054658296350703f64,
+            ) * bs;
+            let k5: S = ::mechgen_runtime::Scalar::splat_like(
+                self.ms,
+                0.24417670682730924f64,
+            ) * ktl;
+            let t19: S = ::mechgen_runtime::Scalar::splat_like(
+                self.ms,
+                5.589714924538849f64,
+            ) * R;
             let t20: S = t19
-                - <S as ::mechgen_runtime::Scalar>::splat(0.5567356064840693f64);
+                - ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5567356064840693f64);
             let k6: S = t20 * ktl;
-            let t23: S = <S as ::mechgen_runtime::Scalar>::splat(1.3099545355271844f64)
-                * mu;
-            let t25: S = <S as ::mechgen_runtime::Scalar>::splat(31.244912937612344f64)
-                * IC;
+            let t23: S = ::mechgen_runtime::Scalar::splat_like(
+                self.ms,
+                1.3099545355271844f64,
+            ) * mu;
+            let t25: S = ::mechgen_runtime::Scalar::splat_like(
+                self.ms,
+                31.244912937612344f64,
+            ) * IC;
             let M_zu_zu: S = t25 + t23;
-            let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.059622264157029724f64)
-                * mu;
+            let t28: S = ::mechgen_runtime::Scalar::splat_like(
+                self.ms,
+                0.059622264157029724f64,
+            ) * mu;
             let M_zs_zs: S = ms + t28;
-            let M_zs_zu: S = <S as ::mechgen_runtime::Scalar>::splat(
+            let M_zs_zu: S = ::mechgen_runtime::Scalar::splat_like(
+                self.ms,
                 0.1359418669647848f64,
             ) * mu;
             let t32: S = M_zs_zu * M_zs_zu;
@@ -487,17 +504,19 @@ pub mod mcpherson_paper {
         let Minv_zs_zs: S = p.groupings[11];
         let Minv_zs_zu: S = p.groupings[12];
         let Minv_zu_zu: S = p.groupings[13];
-        let t19: S = <S as ::mechgen_runtime::Scalar>::splat(1.1498636144578314f64) * zs;
-        let B: S = <S as ::mechgen_runtime::Scalar>::splat(0.3449893f64) + t19;
-        let t22: S = ::mechgen_runtime::Scalar::sqrt(B);
-        let l: S = t22 - <S as ::mechgen_runtime::Scalar>::splat(0.5873578977080328f64);
-        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.24417670682730924f64)
+        let t19: S = ::mechgen_runtime::Scalar::splat_like(t, 1.1498636144578314f64)
             * zs;
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.5567356064840693f64) * zu;
+        let B: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3449893f64) + t19;
+        let t22: S = ::mechgen_runtime::Scalar::sqrt(B);
+        let l: S = t22 - ::mechgen_runtime::Scalar::splat_like(t, 0.5873578977080328f64);
+        let t26: S = ::mechgen_runtime::Scalar::splat_like(t, 0.24417670682730924f64)
+            * zs;
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5567356064840693f64)
+            * zu;
         let t29: S = t26 + t28;
-        let YC: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) - t29;
+        let YC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) - t29;
         let t31: S = k2 * zu;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t31;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t31;
         let Ytl: S = YC - t32;
         let t34: S = ::mechgen_runtime::Scalar::recip(t22);
         let t35: S = k3 * l;
@@ -526,6 +545,18 @@ pub mod mcpherson_paper {
         let status = ::mechgen_runtime::Status::positive(&[det_M])
             .union(::mechgen_runtime::Status::finite(&qdd));
         (qdd, status)
+    }
+    /// `rhs`, always inlined (for `Model::accelerations_inline`).
+    #[inline(always)]
+    fn rhs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 2], ::mechgen_runtime::Status) {
+        rhs(p, t, q, qd, u, ud)
     }
     /// The exact Jacobians of the accelerations at one state, derived symbolically when the
     /// solver was generated (through the constraints' implicit partials, not by finite
@@ -564,21 +595,24 @@ pub mod mcpherson_paper {
         let bt: S = p.bt;
         let R: S = p.R;
         let IC: S = p.IC;
-        let t13: S = <S as ::mechgen_runtime::Scalar>::splat(1.1498636144578314f64) * zs;
-        let B: S = <S as ::mechgen_runtime::Scalar>::splat(0.3449893f64) + t13;
+        let t13: S = ::mechgen_runtime::Scalar::splat_like(t, 1.1498636144578314f64)
+            * zs;
+        let B: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3449893f64) + t13;
         let t16: S = ::mechgen_runtime::Scalar::sqrt(B);
-        let l: S = t16 - <S as ::mechgen_runtime::Scalar>::splat(0.5873578977080328f64);
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(5.589714924538849f64) * R;
+        let l: S = t16 - ::mechgen_runtime::Scalar::splat_like(t, 0.5873578977080328f64);
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 5.589714924538849f64) * R;
         let t22: S = t20
-            - <S as ::mechgen_runtime::Scalar>::splat(0.5567356064840693f64);
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.5567356064840693f64);
         let t23: S = ::mechgen_runtime::Scalar::recip(B);
-        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(1.3099545355271844f64) * mu;
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(31.244912937612344f64) * IC;
+        let t26: S = ::mechgen_runtime::Scalar::splat_like(t, 1.3099545355271844f64)
+            * mu;
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 31.244912937612344f64)
+            * IC;
         let M_zu_zu: S = t28 + t26;
-        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.059622264157029724f64)
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.059622264157029724f64)
             * mu;
         let M_zs_zs: S = ms + t30;
-        let M_zs_zu: S = <S as ::mechgen_runtime::Scalar>::splat(0.1359418669647848f64)
+        let M_zs_zu: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1359418669647848f64)
             * mu;
         let t34: S = M_zs_zu * M_zs_zu;
         let t35: S = M_zs_zs * M_zu_zu;
@@ -588,16 +622,17 @@ pub mod mcpherson_paper {
         let Minv_zs_zs: S = -t38;
         let Minv_zs_zu: S = M_zs_zu * t37;
         let t41: S = B * t16;
-        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(0.33054658296350703f64)
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33054658296350703f64)
             * t23;
         let t43: S = t42 * ks;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.059622264157029724f64)
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.059622264157029724f64)
             * ktl;
         let t45: S = B * B;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.3800834886331036f64) * bs;
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3800834886331036f64)
+            * bs;
         let t48: S = t47 * zs_dot;
         let t49: S = t48 / t45;
-        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(0.33054658296350703f64)
+        let t50: S = ::mechgen_runtime::Scalar::splat_like(t, 0.33054658296350703f64)
             * ks;
         let t51: S = t50 * l;
         let t52: S = t51 / t41;
@@ -606,7 +641,7 @@ pub mod mcpherson_paper {
         let t55: S = t53 - t54;
         let t56: S = Minv_zs_zs * t55;
         let t57: S = ktl * t22;
-        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(0.24417670682730924f64)
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(t, 0.24417670682730924f64)
             * Minv_zs_zu;
         let t60: S = t59 * t57;
         let t61: S = t56 - t60;
@@ -614,7 +649,7 @@ pub mod mcpherson_paper {
         let t63: S = ktl * t62;
         let t64: S = kt + t63;
         let t65: S = Minv_zs_zu * t64;
-        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(-0.24417670682730924f64)
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(t, -0.24417670682730924f64)
             * t38;
         let t68: S = t67 * t57;
         let t69: S = t65 - t68;
@@ -627,7 +662,7 @@ pub mod mcpherson_paper {
         let t76: S = M_zs_zs * t37;
         let Minv_zu_zu: S = -t76;
         let t78: S = Minv_zs_zu * t55;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(-0.24417670682730924f64)
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(t, -0.24417670682730924f64)
             * t76;
         let t81: S = t80 * t57;
         let t82: S = t78 - t81;
@@ -688,25 +723,38 @@ pub mod mcpherson_paper {
         let zs: S = q[0];
         let zu: S = q[1];
         let k2: S = p.groupings[2];
-        let theta: S = <S as ::mechgen_runtime::Scalar>::splat(4.016064257028113f64)
+        let theta: S = ::mechgen_runtime::Scalar::splat_like(t, 4.016064257028113f64)
             * zs;
-        let t7: S = <S as ::mechgen_runtime::Scalar>::splat(1.1498636144578314f64) * zs;
-        let B: S = <S as ::mechgen_runtime::Scalar>::splat(0.3449893f64) + t7;
+        let t7: S = ::mechgen_runtime::Scalar::splat_like(t, 1.1498636144578314f64) * zs;
+        let B: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3449893f64) + t7;
         let t10: S = ::mechgen_runtime::Scalar::sqrt(B);
-        let l: S = t10 - <S as ::mechgen_runtime::Scalar>::splat(0.5873578977080328f64);
-        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.24417670682730924f64)
+        let l: S = t10 - ::mechgen_runtime::Scalar::splat_like(t, 0.5873578977080328f64);
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(t, 0.24417670682730924f64)
             * zs;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.5567356064840693f64) * zu;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5567356064840693f64)
+            * zu;
         let t17: S = t14 + t16;
-        let YC: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) - t17;
-        let beta: S = <S as ::mechgen_runtime::Scalar>::splat(-5.589714924538849f64)
+        let YC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) - t17;
+        let beta: S = ::mechgen_runtime::Scalar::splat_like(t, -5.589714924538849f64)
             * zu;
         let t21: S = k2 * zu;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t21;
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t21;
         let Ytl: S = YC - t22;
         let values = [YC, beta, theta, l, Ytl];
         let status = ::mechgen_runtime::Status::finite(&values);
         (values, status)
+    }
+    /// `outputs`, always inlined (for `Model::outputs_inline`).
+    #[inline(always)]
+    fn outputs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 5], ::mechgen_runtime::Status) {
+        outputs(p, t, q, qd, u, ud)
     }
     /// The dependent coordinates, in the order of `DEPENDENT_NAMES`, and a status: `SINGULAR` when
     /// the pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
@@ -722,33 +770,39 @@ pub mod mcpherson_paper {
     ) -> ([S; 9], ::mechgen_runtime::Status) {
         let zs: S = q[0];
         let zu: S = q[1];
-        let theta_ccw: S = <S as ::mechgen_runtime::Scalar>::splat(-4.016064257028113f64)
+        let theta_ccw: S = ::mechgen_runtime::Scalar::splat_like(
+            t,
+            -4.016064257028113f64,
+        ) * zs;
+        let t6: S = ::mechgen_runtime::Scalar::splat_like(t, 0.24417670682730924f64)
             * zs;
-        let t6: S = <S as ::mechgen_runtime::Scalar>::splat(0.24417670682730924f64) * zs;
-        let t8: S = <S as ::mechgen_runtime::Scalar>::splat(0.5567356064840693f64) * zu;
+        let t8: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5567356064840693f64) * zu;
         let t9: S = t6 + t8;
-        let YC: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) - t9;
-        let beta: S = <S as ::mechgen_runtime::Scalar>::splat(-5.589714924538849f64)
+        let YC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) - t9;
+        let beta: S = ::mechgen_runtime::Scalar::splat_like(t, -5.589714924538849f64)
             * zu;
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(1.3476802683063165f64) * zu;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(t, 1.3476802683063165f64)
+            * zu;
         let t16: S = t6 + t15;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.2341f64) - t16;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.08328675237562884f64)
+        let t17: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2341f64) - t16;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 0.08328675237562884f64)
             * zu;
-        let t21: S = <S as ::mechgen_runtime::Scalar>::splat(0.1803f64) - t20;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(2.4538848518725547f64) * zu;
+        let t21: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1803f64) - t20;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(t, 2.4538848518725547f64)
+            * zu;
         let t25: S = t6 + t24;
-        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.2179f64) - t25;
-        let t29: S = <S as ::mechgen_runtime::Scalar>::splat(0.1738401341531582f64) * zu;
-        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.3782f64) - t29;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.249f64) - t6;
+        let t26: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2179f64) - t25;
+        let t29: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1738401341531582f64)
+            * zu;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3782f64) - t29;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.249f64) - t6;
         let values = [
             t17,
             t21,
             t26,
             t30,
             t32,
-            <S as ::mechgen_runtime::Scalar>::splat(-0.0608f64),
+            ::mechgen_runtime::Scalar::splat_like(t, -0.0608f64),
             YC,
             beta,
             theta_ccw,
@@ -786,8 +840,8 @@ pub mod mcpherson_paper {
         u1: &Input<S>,
         a1: &[S; 2],
     ) -> ::mechgen_runtime::Status {
-        let half = dt * <S as ::mechgen_runtime::Scalar>::splat(0.5f64);
-        let sixth = dt * <S as ::mechgen_runtime::Scalar>::splat(1.0f64 / 6.0f64);
+        let half = dt * ::mechgen_runtime::Scalar::splat_like(dt, 0.5f64);
+        let sixth = dt * ::mechgen_runtime::Scalar::splat_like(dt, 1.0f64 / 6.0f64);
         let q0 = x.q;
         let v0 = x.qd;
         let a1 = *a1;
@@ -800,7 +854,7 @@ pub mod mcpherson_paper {
         let q4: [S; 2] = [q0[0] + dt * v3[0], q0[1] + dt * v3[1]];
         let v4: [S; 2] = [v0[0] + dt * a3[0], v0[1] + dt * a3[1]];
         let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
-        let two = <S as ::mechgen_runtime::Scalar>::splat(2.0f64);
+        let two = ::mechgen_runtime::Scalar::splat_like(dt, 2.0f64);
         x.q = [
             q0[0] + sixth * (v0[0] + two * (v2[0] + v3[0]) + v4[0]),
             q0[1] + sixth * (v0[1] + two * (v2[1] + v3[1]) + v4[1]),
@@ -847,7 +901,7 @@ pub mod mcpherson_paper {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let (a, status) = rhs(self, t, q, qd, u, ud);
+            let (a, status) = rhs_inline(self, t, q, qd, u, ud);
             *qdd = a;
             status
         }
@@ -972,7 +1026,7 @@ pub mod mcpherson_paper {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let (o, status) = outputs(self, t, q, qd, u, ud);
+            let (o, status) = outputs_inline(self, t, q, qd, u, ud);
             *out = o;
             status
         }

@@ -407,11 +407,11 @@ pub mod mcpherson_variant {
             let R: S = self.R;
             let IC: S = self.IC;
             let k8: S = -IC;
-            let k9: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * mu;
+            let k9: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * mu;
             let k10: S = -mu;
             let k11: S = -R;
-            let k12: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * bs;
-            let k13: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * ks;
+            let k12: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * bs;
+            let k13: S = ::mechgen_runtime::Scalar::splat_like(self.ms, 0.5f64) * ks;
             let k14: S = -IC;
             let k15: S = -R;
             self.groupings = [
@@ -458,50 +458,54 @@ pub mod mcpherson_variant {
     ) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
-        let t12: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t12: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
         let t16: S = zu - zs;
         let t17: S = t16 * t16;
         let t21: S = t17 * t16;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.250177293182f64) * t21;
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.250177293182f64)
+            * t21;
         let t23: S = t17 * t17;
         let t24: S = t23 * t16;
         let t25: S = t21 * t21;
         let t26: S = t25 * t16;
         let t27: S = t23 * t23;
         let t29: S = t27 * t16;
-        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(175.215787598f64) * t29;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(q[0], 175.215787598f64) * t29;
         let t32: S = t24 * t24;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(252.835699354f64) * t32;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(q[0], 252.835699354f64) * t32;
         let t34: S = t32 * t16;
         let t35: S = t25 * t25;
         let t37: S = t35 * t16;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(1617745.28236f64) * t37;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1617745.28236f64) * t37;
         let t40: S = t26 * t26;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(6065880.53722f64) * t40;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6065880.53722f64) * t40;
         let t42: S = t40 * t16;
         let t43: S = t27 * t27;
         let t45: S = t43 * t16;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(728549531.087f64) * t45;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 728549531.087f64) * t45;
         let t48: S = t29 * t29;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(2734930581.61f64) * t48;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2734930581.61f64) * t48;
         let t50: S = t48 * t16;
         let t51: S = t32 * t32;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990059270832f64) * zu;
-        let t53: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990059270832f64) * zs;
-        let t55: S = <S as ::mechgen_runtime::Scalar>::splat(1.24607775943f64) * t17;
-        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(2.78527358465f64) * t23;
-        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(0.431345039115f64) * t24;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(16.9254329159f64) * t25;
-        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(22.5665024927f64) * t26;
-        let t65: S = <S as ::mechgen_runtime::Scalar>::splat(160.413453485f64) * t27;
-        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(39730.2981961f64) * t34;
-        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(151493.661669f64) * t35;
-        let t71: S = <S as ::mechgen_runtime::Scalar>::splat(47540214.7192f64) * t42;
-        let t73: S = <S as ::mechgen_runtime::Scalar>::splat(178582876.516f64) * t43;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(5271192239.31f64) * t50;
-        let t77: S = <S as ::mechgen_runtime::Scalar>::splat(19769541493.3f64) * t51;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t52;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0990059270832f64)
+            * zu;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0990059270832f64)
+            * zs;
+        let t55: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.24607775943f64) * t17;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.78527358465f64) * t23;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.431345039115f64)
+            * t24;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(q[0], 16.9254329159f64) * t25;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.5665024927f64) * t26;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(q[0], 160.413453485f64) * t27;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(q[0], 39730.2981961f64) * t34;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 151493.661669f64) * t35;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 47540214.7192f64) * t42;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 178582876.516f64) * t43;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5271192239.31f64) * t50;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 19769541493.3f64) * t51;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t52;
         let t79: S = t22 + t30;
         let t80: S = t33 + t38;
         let t81: S = t41 + t46;
@@ -522,27 +526,47 @@ pub mod mcpherson_variant {
         let t96: S = t94 + t77;
         let t97: S = t95 + t96;
         let __start_YC: S = t85 - t97;
-        let t100: S = <S as ::mechgen_runtime::Scalar>::splat(1.37833542739f64) * t17;
-        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(1.70526870801f64) * t21;
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(8.30348280805f64) * t23;
-        let t106: S = <S as ::mechgen_runtime::Scalar>::splat(17.4141535421f64) * t24;
-        let t108: S = <S as ::mechgen_runtime::Scalar>::splat(67.3579049835f64) * t25;
-        let t110: S = <S as ::mechgen_runtime::Scalar>::splat(194.136802525f64) * t26;
-        let t112: S = <S as ::mechgen_runtime::Scalar>::splat(711.828473585f64) * t27;
-        let t114: S = <S as ::mechgen_runtime::Scalar>::splat(186748.789448f64) * t34;
-        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(695696.169274f64) * t35;
-        let t118: S = <S as ::mechgen_runtime::Scalar>::splat(218742940.997f64) * t42;
-        let t120: S = <S as ::mechgen_runtime::Scalar>::splat(818151890.508f64) * t43;
-        let t122: S = <S as ::mechgen_runtime::Scalar>::splat(24308148191.2f64) * t50;
-        let t124: S = <S as ::mechgen_runtime::Scalar>::splat(90759994530.6f64) * t51;
-        let t126: S = <S as ::mechgen_runtime::Scalar>::splat(0.545357405269f64) * zs;
-        let t128: S = <S as ::mechgen_runtime::Scalar>::splat(0.545357405269f64) * zu;
-        let t130: S = <S as ::mechgen_runtime::Scalar>::splat(207.441849511f64) * t29;
-        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(1067.48652135f64) * t32;
-        let t134: S = <S as ::mechgen_runtime::Scalar>::splat(7394445.73744f64) * t37;
-        let t136: S = <S as ::mechgen_runtime::Scalar>::splat(27724984.4079f64) * t40;
-        let t138: S = <S as ::mechgen_runtime::Scalar>::splat(3348092872.6f64) * t45;
-        let t140: S = <S as ::mechgen_runtime::Scalar>::splat(12526733704.8f64) * t48;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.37833542739f64)
+            * t17;
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.70526870801f64)
+            * t21;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(q[0], 8.30348280805f64)
+            * t23;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.4141535421f64)
+            * t24;
+        let t108: S = ::mechgen_runtime::Scalar::splat_like(q[0], 67.3579049835f64)
+            * t25;
+        let t110: S = ::mechgen_runtime::Scalar::splat_like(q[0], 194.136802525f64)
+            * t26;
+        let t112: S = ::mechgen_runtime::Scalar::splat_like(q[0], 711.828473585f64)
+            * t27;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(q[0], 186748.789448f64)
+            * t34;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 695696.169274f64)
+            * t35;
+        let t118: S = ::mechgen_runtime::Scalar::splat_like(q[0], 218742940.997f64)
+            * t42;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(q[0], 818151890.508f64)
+            * t43;
+        let t122: S = ::mechgen_runtime::Scalar::splat_like(q[0], 24308148191.2f64)
+            * t50;
+        let t124: S = ::mechgen_runtime::Scalar::splat_like(q[0], 90759994530.6f64)
+            * t51;
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.545357405269f64)
+            * zs;
+        let t128: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.545357405269f64)
+            * zu;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 207.441849511f64)
+            * t29;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1067.48652135f64)
+            * t32;
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7394445.73744f64)
+            * t37;
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27724984.4079f64)
+            * t40;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3348092872.6f64) * t45;
+        let t140: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12526733704.8f64)
+            * t48;
         let t141: S = t126 + t100;
         let t142: S = t102 + t104;
         let t143: S = t106 + t108;
@@ -556,7 +580,8 @@ pub mod mcpherson_variant {
         let t151: S = t148 + t149;
         let t152: S = t150 + t147;
         let t153: S = t151 + t152;
-        let t154: S = <S as ::mechgen_runtime::Scalar>::splat(
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
             0.000000000000000190639556216f64,
         ) + t128;
         let t155: S = t130 + t132;
@@ -566,30 +591,50 @@ pub mod mcpherson_variant {
         let t159: S = t156 + t157;
         let t160: S = t158 + t159;
         let __start_sin_beta: S = t153 - t160;
-        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.751659252816f64) * t21;
-        let t167: S = <S as ::mechgen_runtime::Scalar>::splat(2.30352738025f64) * t24;
-        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(285.429443509f64) * t29;
-        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(768.216620304f64) * t32;
-        let t173: S = <S as ::mechgen_runtime::Scalar>::splat(1508153.71429f64) * t37;
-        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(5680313.90456f64) * t40;
-        let t177: S = <S as ::mechgen_runtime::Scalar>::splat(673786193.77f64) * t45;
-        let t179: S = <S as ::mechgen_runtime::Scalar>::splat(2540191944.36f64) * t48;
-        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000000144175241595f64)
-            * zu;
-        let t181: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000000144175241595f64)
-            * zs;
-        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.148707256485f64) * t17;
-        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(0.031150429214f64) * t23;
-        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(3.5983435679f64) * t25;
-        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(4.35314023225f64) * t26;
-        let t191: S = <S as ::mechgen_runtime::Scalar>::splat(75.4545838473f64) * t27;
-        let t193: S = <S as ::mechgen_runtime::Scalar>::splat(35791.977969f64) * t34;
-        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(136712.032396f64) * t35;
-        let t197: S = <S as ::mechgen_runtime::Scalar>::splat(43896641.5096f64) * t42;
-        let t199: S = <S as ::mechgen_runtime::Scalar>::splat(165587439.567f64) * t43;
-        let t201: S = <S as ::mechgen_runtime::Scalar>::splat(4843468245.52f64) * t50;
-        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(18247584594.1f64) * t51;
-        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t180;
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.751659252816f64)
+            * t21;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.30352738025f64)
+            * t24;
+        let t169: S = ::mechgen_runtime::Scalar::splat_like(q[0], 285.429443509f64)
+            * t29;
+        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 768.216620304f64)
+            * t32;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1508153.71429f64)
+            * t37;
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5680313.90456f64)
+            * t40;
+        let t177: S = ::mechgen_runtime::Scalar::splat_like(q[0], 673786193.77f64) * t45;
+        let t179: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2540191944.36f64)
+            * t48;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000144175241595f64,
+        ) * zu;
+        let t181: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000144175241595f64,
+        ) * zs;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.148707256485f64)
+            * t17;
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.031150429214f64)
+            * t23;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.5983435679f64) * t25;
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4.35314023225f64)
+            * t26;
+        let t191: S = ::mechgen_runtime::Scalar::splat_like(q[0], 75.4545838473f64)
+            * t27;
+        let t193: S = ::mechgen_runtime::Scalar::splat_like(q[0], 35791.977969f64) * t34;
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 136712.032396f64)
+            * t35;
+        let t197: S = ::mechgen_runtime::Scalar::splat_like(q[0], 43896641.5096f64)
+            * t42;
+        let t199: S = ::mechgen_runtime::Scalar::splat_like(q[0], 165587439.567f64)
+            * t43;
+        let t201: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4843468245.52f64)
+            * t50;
+        let t203: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18247584594.1f64)
+            * t51;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t180;
         let t205: S = t165 + t167;
         let t206: S = t169 + t171;
         let t207: S = t173 + t175;
@@ -610,95 +655,97 @@ pub mod mcpherson_variant {
         let t222: S = t219 + t220;
         let t223: S = t222 + t221;
         let __start_cos_beta: S = t212 - t223;
-        let t225: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_sin_beta;
-        let t226: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t226: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_cos_beta;
-        let t228: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t228: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_sin_beta;
-        let t229: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __start_YC;
+        let t229: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05f64) + __start_YC;
         let t230: S = t226 + t228;
         let t231: S = t229 - t230;
         let t232: S = t231 * t231;
-        let t233: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_cos_beta;
-        let t234: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t225;
+        let t234: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0488f64) + t225;
         let t235: S = t234 + zu;
         let t236: S = t233 + zs;
         let t237: S = t235 - t236;
         let t238: S = t237 * t237;
         let t240: S = t238 + t232;
-        let t241: S = t240 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
-        let t242: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t243: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t241: S = t240 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.09198164f64);
+        let t242: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __start_cos_beta;
-        let t244: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t244: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __start_sin_beta;
-        let t245: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t242;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t242;
         let t246: S = t243 + t244;
         let t247: S = t245 - t246;
-        let t248: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t248: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_sin_beta;
-        let t249: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
-        let t250: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
-        let t251: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t248;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t250: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t251: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00750064f64) + t248;
         let t252: S = t251 + t12;
         let t253: S = t249 + t250;
         let t254: S = t252 - t253;
-        let t255: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_cos_beta;
-        let t257: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
-        let t258: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t258: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
         let t259: S = t255 + t15;
-        let t260: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t257;
+        let t260: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.02761096f64) + t257;
         let t261: S = t260 + t258;
         let t262: S = t259 - t261;
-        let t264: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t264: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * __start_sin_beta;
-        let t266: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t266: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * __start_sin_beta;
-        let t267: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t267: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * __start_cos_beta;
-        let t268: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t268: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __start_cos_beta;
-        let t269: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * __start_cos_beta;
         let t270: S = t264 - t269;
         let t271: S = t267 + t266;
-        let t273: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t273: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_sin_beta;
-        let t274: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t268;
+        let t274: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1899f64) + t268;
         let t275: S = __start_YC + t273;
         let t276: S = t274 - t275;
         let t277: S = t276 * t271;
-        let t278: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t278: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_cos_beta;
-        let t279: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t279: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __start_sin_beta;
-        let t280: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t280: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
         let t281: S = t278 + t279;
         let t282: S = t281 + zu;
         let t283: S = t280 - t282;
         let t284: S = t283 * t270;
         let t285: S = t284 - t277;
-        let t286: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t286: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * t283;
-        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
             * __start_cos_beta;
-        let t290: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
             * __start_sin_beta;
-        let t291: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t291: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * t276;
         let t292: S = t288 + t286;
         let t293: S = t290 + t291;
         let t294: S = t292 - t293;
-        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
             * __start_cos_beta;
-        let t296: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+        let t296: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
             * __start_sin_beta;
-        let t297: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * t276;
-        let t298: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t298: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * t283;
         let t299: S = t295 + t296;
         let t300: S = t297 + t298;
@@ -707,10 +754,369 @@ pub mod mcpherson_variant {
         let t303: S = __start_sin_beta * __start_sin_beta;
         let t304: S = __start_cos_beta * __start_cos_beta;
         let t305: S = t304 + t303;
-        let t306: S = t305 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t306: S = t305 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
         let t308: S = t307 * t294;
-        let t309: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t309: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t310: S = t309 * t302;
+        let t311: S = t308 - t310;
+        let t312: S = t247 * t311;
+        let t313: S = t254 * t271;
+        let t314: S = t262 * t271;
+        let t315: S = t309 * t314;
+        let t316: S = t307 * t313;
+        let t317: S = t315 + t312;
+        let t318: S = t317 - t316;
+        let t319: S = t307 * t254;
+        let t320: S = t309 * t262;
+        let t321: S = t319 - t320;
+        let t322: S = t254 * t302;
+        let t323: S = t262 * t294;
+        let t324: S = t322 - t323;
+        let t325: S = ::mechgen_runtime::Scalar::recip(t318);
+        let t326: S = t241 * t311;
+        let t327: S = t321 * t285;
+        let t328: S = t306 * t324;
+        let t329: S = t328 + t326;
+        let t330: S = t329 - t327;
+        let t331: S = t325 * t330;
+        let t332: S = __start_YC - t331;
+        let t333: S = t247 * t302;
+        let t334: S = t333 - t314;
+        let t335: S = t247 * t294;
+        let t336: S = t335 - t313;
+        let t337: S = t241 * t271;
+        let t338: S = t247 * t285;
+        let t339: S = t307 * t338;
+        let t340: S = t306 * t334;
+        let t341: S = t307 * t337;
+        let t342: S = t341 + t340;
+        let t343: S = t339 - t342;
+        let t344: S = t343 * t325;
+        let t345: S = __start_sin_beta - t344;
+        let t346: S = t309 * t337;
+        let t347: S = t306 * t336;
+        let t348: S = t309 * t338;
+        let t349: S = t346 + t347;
+        let t350: S = t349 - t348;
+        let t351: S = t325 * t350;
+        let t352: S = __start_cos_beta - t351;
+        let t353: S = ::mechgen_runtime::Scalar::atan2(t345, t352);
+        [t332, t353, t345, t352]
+    }
+    /// `solve_pose`, always inlined (the same statements: the plain function keeps the compiler's
+    /// choice of inlining for the scalar and portable paths).
+    #[inline(always)]
+    fn solve_pose_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        q: &[S; 2],
+    ) -> [S; 4] {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let t12: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
+        let t16: S = zu - zs;
+        let t17: S = t16 * t16;
+        let t21: S = t17 * t16;
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.250177293182f64)
+            * t21;
+        let t23: S = t17 * t17;
+        let t24: S = t23 * t16;
+        let t25: S = t21 * t21;
+        let t26: S = t25 * t16;
+        let t27: S = t23 * t23;
+        let t29: S = t27 * t16;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(q[0], 175.215787598f64) * t29;
+        let t32: S = t24 * t24;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(q[0], 252.835699354f64) * t32;
+        let t34: S = t32 * t16;
+        let t35: S = t25 * t25;
+        let t37: S = t35 * t16;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1617745.28236f64) * t37;
+        let t40: S = t26 * t26;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6065880.53722f64) * t40;
+        let t42: S = t40 * t16;
+        let t43: S = t27 * t27;
+        let t45: S = t43 * t16;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 728549531.087f64) * t45;
+        let t48: S = t29 * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2734930581.61f64) * t48;
+        let t50: S = t48 * t16;
+        let t51: S = t32 * t32;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0990059270832f64)
+            * zu;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0990059270832f64)
+            * zs;
+        let t55: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.24607775943f64) * t17;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.78527358465f64) * t23;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.431345039115f64)
+            * t24;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(q[0], 16.9254329159f64) * t25;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.5665024927f64) * t26;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(q[0], 160.413453485f64) * t27;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(q[0], 39730.2981961f64) * t34;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 151493.661669f64) * t35;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 47540214.7192f64) * t42;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 178582876.516f64) * t43;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5271192239.31f64) * t50;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 19769541493.3f64) * t51;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t52;
+        let t79: S = t22 + t30;
+        let t80: S = t33 + t38;
+        let t81: S = t41 + t46;
+        let t82: S = t78 + t79;
+        let t83: S = t80 + t81;
+        let t84: S = t82 + t83;
+        let t85: S = t84 + t49;
+        let t86: S = t53 + t55;
+        let t87: S = t57 + t59;
+        let t88: S = t61 + t63;
+        let t89: S = t65 + t67;
+        let t90: S = t69 + t71;
+        let t91: S = t73 + t75;
+        let t92: S = t86 + t87;
+        let t93: S = t88 + t89;
+        let t94: S = t90 + t91;
+        let t95: S = t92 + t93;
+        let t96: S = t94 + t77;
+        let t97: S = t95 + t96;
+        let __start_YC: S = t85 - t97;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.37833542739f64)
+            * t17;
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.70526870801f64)
+            * t21;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(q[0], 8.30348280805f64)
+            * t23;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.4141535421f64)
+            * t24;
+        let t108: S = ::mechgen_runtime::Scalar::splat_like(q[0], 67.3579049835f64)
+            * t25;
+        let t110: S = ::mechgen_runtime::Scalar::splat_like(q[0], 194.136802525f64)
+            * t26;
+        let t112: S = ::mechgen_runtime::Scalar::splat_like(q[0], 711.828473585f64)
+            * t27;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(q[0], 186748.789448f64)
+            * t34;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 695696.169274f64)
+            * t35;
+        let t118: S = ::mechgen_runtime::Scalar::splat_like(q[0], 218742940.997f64)
+            * t42;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(q[0], 818151890.508f64)
+            * t43;
+        let t122: S = ::mechgen_runtime::Scalar::splat_like(q[0], 24308148191.2f64)
+            * t50;
+        let t124: S = ::mechgen_runtime::Scalar::splat_like(q[0], 90759994530.6f64)
+            * t51;
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.545357405269f64)
+            * zs;
+        let t128: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.545357405269f64)
+            * zu;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 207.441849511f64)
+            * t29;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1067.48652135f64)
+            * t32;
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7394445.73744f64)
+            * t37;
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27724984.4079f64)
+            * t40;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3348092872.6f64) * t45;
+        let t140: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12526733704.8f64)
+            * t48;
+        let t141: S = t126 + t100;
+        let t142: S = t102 + t104;
+        let t143: S = t106 + t108;
+        let t144: S = t110 + t112;
+        let t145: S = t114 + t116;
+        let t146: S = t118 + t120;
+        let t147: S = t122 + t124;
+        let t148: S = t141 + t142;
+        let t149: S = t143 + t144;
+        let t150: S = t145 + t146;
+        let t151: S = t148 + t149;
+        let t152: S = t150 + t147;
+        let t153: S = t151 + t152;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.000000000000000190639556216f64,
+        ) + t128;
+        let t155: S = t130 + t132;
+        let t156: S = t134 + t136;
+        let t157: S = t138 + t140;
+        let t158: S = t154 + t155;
+        let t159: S = t156 + t157;
+        let t160: S = t158 + t159;
+        let __start_sin_beta: S = t153 - t160;
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.751659252816f64)
+            * t21;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.30352738025f64)
+            * t24;
+        let t169: S = ::mechgen_runtime::Scalar::splat_like(q[0], 285.429443509f64)
+            * t29;
+        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 768.216620304f64)
+            * t32;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1508153.71429f64)
+            * t37;
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5680313.90456f64)
+            * t40;
+        let t177: S = ::mechgen_runtime::Scalar::splat_like(q[0], 673786193.77f64) * t45;
+        let t179: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2540191944.36f64)
+            * t48;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000144175241595f64,
+        ) * zu;
+        let t181: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000144175241595f64,
+        ) * zs;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.148707256485f64)
+            * t17;
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.031150429214f64)
+            * t23;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.5983435679f64) * t25;
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4.35314023225f64)
+            * t26;
+        let t191: S = ::mechgen_runtime::Scalar::splat_like(q[0], 75.4545838473f64)
+            * t27;
+        let t193: S = ::mechgen_runtime::Scalar::splat_like(q[0], 35791.977969f64) * t34;
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 136712.032396f64)
+            * t35;
+        let t197: S = ::mechgen_runtime::Scalar::splat_like(q[0], 43896641.5096f64)
+            * t42;
+        let t199: S = ::mechgen_runtime::Scalar::splat_like(q[0], 165587439.567f64)
+            * t43;
+        let t201: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4843468245.52f64)
+            * t50;
+        let t203: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18247584594.1f64)
+            * t51;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t180;
+        let t205: S = t165 + t167;
+        let t206: S = t169 + t171;
+        let t207: S = t173 + t175;
+        let t208: S = t177 + t179;
+        let t209: S = t204 + t205;
+        let t210: S = t206 + t207;
+        let t211: S = t209 + t210;
+        let t212: S = t211 + t208;
+        let t213: S = t181 + t183;
+        let t214: S = t185 + t187;
+        let t215: S = t189 + t191;
+        let t216: S = t193 + t195;
+        let t217: S = t197 + t199;
+        let t218: S = t201 + t203;
+        let t219: S = t213 + t214;
+        let t220: S = t215 + t216;
+        let t221: S = t217 + t218;
+        let t222: S = t219 + t220;
+        let t223: S = t222 + t221;
+        let __start_cos_beta: S = t212 - t223;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_sin_beta;
+        let t226: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_cos_beta;
+        let t228: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_sin_beta;
+        let t229: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05f64) + __start_YC;
+        let t230: S = t226 + t228;
+        let t231: S = t229 - t230;
+        let t232: S = t231 * t231;
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_cos_beta;
+        let t234: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0488f64) + t225;
+        let t235: S = t234 + zu;
+        let t236: S = t233 + zs;
+        let t237: S = t235 - t236;
+        let t238: S = t237 * t237;
+        let t240: S = t238 + t232;
+        let t241: S = t240 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.09198164f64);
+        let t242: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_cos_beta;
+        let t244: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_sin_beta;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t242;
+        let t246: S = t243 + t244;
+        let t247: S = t245 - t246;
+        let t248: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_sin_beta;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t250: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t251: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00750064f64) + t248;
+        let t252: S = t251 + t12;
+        let t253: S = t249 + t250;
+        let t254: S = t252 - t253;
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_cos_beta;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t258: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
+        let t259: S = t255 + t15;
+        let t260: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.02761096f64) + t257;
+        let t261: S = t260 + t258;
+        let t262: S = t259 - t261;
+        let t264: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
+            * __start_sin_beta;
+        let t266: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
+            * __start_sin_beta;
+        let t267: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
+            * __start_cos_beta;
+        let t268: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
+            * __start_cos_beta;
+        let t270: S = t264 - t269;
+        let t271: S = t267 + t266;
+        let t273: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_sin_beta;
+        let t274: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1899f64) + t268;
+        let t275: S = __start_YC + t273;
+        let t276: S = t274 - t275;
+        let t277: S = t276 * t271;
+        let t278: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_cos_beta;
+        let t279: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t280: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
+        let t281: S = t278 + t279;
+        let t282: S = t281 + zu;
+        let t283: S = t280 - t282;
+        let t284: S = t283 * t270;
+        let t285: S = t284 - t277;
+        let t286: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
+            * t283;
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
+            * __start_cos_beta;
+        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
+            * __start_sin_beta;
+        let t291: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
+            * t276;
+        let t292: S = t288 + t286;
+        let t293: S = t290 + t291;
+        let t294: S = t292 - t293;
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
+            * __start_cos_beta;
+        let t296: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
+            * __start_sin_beta;
+        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
+            * t276;
+        let t298: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
+            * t283;
+        let t299: S = t295 + t296;
+        let t300: S = t297 + t298;
+        let t301: S = t299 + t300;
+        let t302: S = -t301;
+        let t303: S = __start_sin_beta * __start_sin_beta;
+        let t304: S = __start_cos_beta * __start_cos_beta;
+        let t305: S = t304 + t303;
+        let t306: S = t305 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t308: S = t307 * t294;
+        let t309: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
         let t310: S = t309 * t302;
         let t311: S = t308 - t310;
         let t312: S = t247 * t311;
@@ -769,95 +1175,97 @@ pub mod mcpherson_variant {
         let __start_YC: S = guess[0];
         let __start_sin_beta: S = guess[2];
         let __start_cos_beta: S = guess[3];
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
-        let t18: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
-        let t19: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t18: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
+        let t19: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_sin_beta;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_cos_beta;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_sin_beta;
-        let t23: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __start_YC;
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05f64) + __start_YC;
         let t24: S = t20 + t22;
         let t25: S = t23 - t24;
         let t26: S = t25 * t25;
-        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_cos_beta;
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t19;
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0488f64) + t19;
         let t29: S = t28 + zu;
         let t30: S = t27 + zs;
         let t31: S = t29 - t30;
         let t32: S = t31 * t31;
         let t34: S = t32 + t26;
-        let t35: S = t34 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
-        let t36: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t35: S = t34 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.09198164f64);
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __start_cos_beta;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __start_sin_beta;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t36;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t36;
         let t40: S = t37 + t38;
         let t41: S = t39 - t40;
-        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_sin_beta;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t42;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * __start_YC;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00750064f64) + t42;
         let t46: S = t45 + t15;
         let t47: S = t43 + t44;
         let t48: S = t46 - t47;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_cos_beta;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * __start_YC;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
         let t53: S = t49 + t18;
-        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t51;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.02761096f64) + t51;
         let t55: S = t54 + t52;
         let t56: S = t53 - t55;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * __start_sin_beta;
-        let t60: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * __start_sin_beta;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * __start_cos_beta;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_cos_beta;
-        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * __start_cos_beta;
         let t64: S = t58 - t63;
         let t65: S = t61 + t60;
-        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_sin_beta;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t62;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1899f64) + t62;
         let t69: S = __start_YC + t67;
         let t70: S = t68 - t69;
         let t71: S = t70 * t65;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_cos_beta;
-        let t73: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * __start_sin_beta;
-        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
         let t75: S = t72 + t73;
         let t76: S = t75 + zu;
         let t77: S = t74 - t76;
         let t78: S = t77 * t64;
         let t79: S = t78 - t71;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * t77;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
             * __start_cos_beta;
-        let t84: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+        let t84: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
             * __start_sin_beta;
-        let t85: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t85: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * t70;
         let t86: S = t82 + t80;
         let t87: S = t84 + t85;
         let t88: S = t86 - t87;
-        let t89: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+        let t89: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
             * __start_cos_beta;
-        let t90: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+        let t90: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
             * __start_sin_beta;
-        let t91: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t91: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * t70;
-        let t92: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t92: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * t77;
         let t93: S = t89 + t90;
         let t94: S = t91 + t92;
@@ -866,10 +1274,12 @@ pub mod mcpherson_variant {
         let t97: S = __start_sin_beta * __start_sin_beta;
         let t98: S = __start_cos_beta * __start_cos_beta;
         let t100: S = t98 + t97;
-        let t101: S = t100 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t101: S = t100 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
         let t103: S = t102 * t88;
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
         let t105: S = t104 * t96;
         let t106: S = t103 - t105;
         let t107: S = t41 * t106;
@@ -913,92 +1323,94 @@ pub mod mcpherson_variant {
         let t145: S = t144 - t143;
         let t146: S = t120 * t145;
         let __warm_cos_beta_1: S = __start_cos_beta - t146;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __warm_sin_beta_1;
-        let t149: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t149: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __warm_cos_beta_1;
-        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __warm_sin_beta_1;
-        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __warm_YC_1;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05f64) + __warm_YC_1;
         let t152: S = t149 + t150;
         let t153: S = t151 - t152;
         let t154: S = t153 * t153;
-        let t155: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t155: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __warm_cos_beta_1;
-        let t156: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t148;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0488f64) + t148;
         let t157: S = t156 + zu;
         let t158: S = t155 + zs;
         let t159: S = t157 - t158;
         let t160: S = t159 * t159;
         let t161: S = t160 + t154;
-        let t162: S = t161 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
-        let t163: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_YC_1;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t162: S = t161 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.09198164f64);
+        let t163: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __warm_YC_1;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __warm_cos_beta_1;
-        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __warm_sin_beta_1;
-        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t163;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t163;
         let t167: S = t164 + t165;
         let t168: S = t166 - t167;
-        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t169: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __warm_sin_beta_1;
-        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __warm_YC_1;
-        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t169;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __warm_YC_1;
+        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00750064f64) + t169;
         let t172: S = t171 + t15;
         let t173: S = t170 + t44;
         let t174: S = t172 - t173;
-        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __warm_cos_beta_1;
-        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __warm_YC_1;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __warm_YC_1;
         let t177: S = t175 + t18;
-        let t178: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t176;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.02761096f64) + t176;
         let t179: S = t178 + t52;
         let t180: S = t177 - t179;
-        let t181: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t181: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * __warm_sin_beta_1;
-        let t182: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * __warm_sin_beta_1;
-        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * __warm_cos_beta_1;
-        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __warm_cos_beta_1;
-        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * __warm_cos_beta_1;
         let t186: S = t181 - t185;
         let t187: S = t183 + t182;
-        let t188: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t188: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __warm_sin_beta_1;
-        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t184;
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1899f64) + t184;
         let t190: S = __warm_YC_1 + t188;
         let t191: S = t189 - t190;
         let t192: S = t191 * t187;
-        let t193: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t193: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __warm_cos_beta_1;
-        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __warm_sin_beta_1;
         let t195: S = t193 + t194;
         let t196: S = t195 + zu;
         let t197: S = t74 - t196;
         let t198: S = t197 * t186;
         let t199: S = t198 - t192;
-        let t200: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t200: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * t197;
-        let t201: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+        let t201: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
             * __warm_cos_beta_1;
-        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
             * __warm_sin_beta_1;
-        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t203: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * t191;
         let t204: S = t201 + t200;
         let t205: S = t202 + t203;
         let t206: S = t204 - t205;
-        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
             * __warm_cos_beta_1;
-        let t208: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+        let t208: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
             * __warm_sin_beta_1;
-        let t209: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t209: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * t191;
-        let t210: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t210: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * t197;
         let t211: S = t207 + t208;
         let t212: S = t209 + t210;
@@ -1007,10 +1419,12 @@ pub mod mcpherson_variant {
         let t215: S = __warm_sin_beta_1 * __warm_sin_beta_1;
         let t216: S = __warm_cos_beta_1 * __warm_cos_beta_1;
         let t217: S = t216 + t215;
-        let t218: S = t217 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t219: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_cos_beta_1;
+        let t218: S = t217 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t219: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __warm_cos_beta_1;
         let t220: S = t219 * t206;
-        let t221: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __warm_sin_beta_1;
+        let t221: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __warm_sin_beta_1;
         let t222: S = t221 * t214;
         let t223: S = t220 - t222;
         let t224: S = t168 * t223;
@@ -1094,49 +1508,49 @@ pub mod mcpherson_variant {
         let k13: S = p.groupings[13];
         let k14: S = p.groupings[14];
         let k15: S = p.groupings[15];
-        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t31: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t31: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * sin_beta;
-        let t36: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * cos_beta;
         let UY: S = t34 - t36;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * sin_beta;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * cos_beta;
         let UZ: S = t39 + t38;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + YC;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.05f64) + YC;
         let t45: S = t41 + t43;
         let t46: S = t44 - t45;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + zu;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0488f64) + zu;
         let t50: S = t49 + t30;
         let t51: S = zs + t48;
         let t52: S = t50 - t51;
-        let t53: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
-        let t54: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t53;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) + t53;
         let t55: S = YC + t31;
         let t56: S = t54 - t55;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
-        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t60: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t61: S = zu + t58;
         let t62: S = t61 + t59;
         let t63: S = t60 - t62;
         let t64: S = t30 - t48;
-        let t65: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t46;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t46;
         let t66: S = t65 * t64;
-        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t52;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t52;
         let t68: S = t67 * t45;
         let t69: S = t68 + t66;
-        let t71: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t73: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * sin_beta;
-        let t74: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * cos_beta;
-        let t77: S = <S as ::mechgen_runtime::Scalar>::splat(0.0976f64) + t71;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0976f64) + t71;
         let t78: S = t77 + t73;
         let t79: S = t74 + t76;
         let t80: S = t78 - t79;
@@ -1151,10 +1565,10 @@ pub mod mcpherson_variant {
         let t89: S = t88 + t87;
         let t90: S = t85 + t84;
         let t91: S = t89 - t90;
-        let t93: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t94: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t95: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
-        let t96: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t93;
+        let t93: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t94: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
+        let t96: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + t93;
         let t97: S = t94 + t95;
         let t98: S = t96 - t97;
         let t99: S = t98 * t91;
@@ -1179,15 +1593,15 @@ pub mod mcpherson_variant {
         let t118: S = t117 * dbeta_dzu;
         let M_zs_zu: S = t118 + t116;
         let t121: S = dYC_dzu * dYC_dzu;
-        let t122: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t121;
+        let t122: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t121;
         let t123: S = dbeta_dzu * dbeta_dzu;
-        let t124: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t122;
+        let t124: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t122;
         let t125: S = k9 * t124;
         let t126: S = IC * t123;
         let M_zu_zu: S = t126 + t125;
         let YT: S = t55 - t53;
-        let ZM: S = <S as ::mechgen_runtime::Scalar>::splat(0.5249f64) + zs;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + zu;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
         let t134: S = ZC + t58;
         let ZT: S = t134 + t59;
         let t136: S = ZM - ZT;
@@ -1198,60 +1612,61 @@ pub mod mcpherson_variant {
         let t141: S = dbeta_dzs * zs_dot;
         let t142: S = dbeta_dzu * zu_dot;
         let beta_dot: S = t141 + t142;
-        let t144: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) - YT;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) - YT;
         let t145: S = t144 * t144;
         let t146: S = t145 + t137;
         let t147: S = ::mechgen_runtime::Scalar::sqrt(t146);
-        let l: S = t147 - <S as ::mechgen_runtime::Scalar>::splat(0.1493482172642178f64);
+        let l: S = t147
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.1493482172642178f64);
         let t149: S = R * sin_beta;
-        let t151: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t149;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t149;
         let Ytl: S = YC - t151;
-        let t154: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * dbeta_dzu;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * dbeta_dzu;
         let t155: S = t154 * cos_beta;
-        let t157: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * dbeta_dzu;
+        let t157: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * dbeta_dzu;
         let t158: S = t157 * sin_beta;
         let t159: S = dYC_dzs + t155;
         let t160: S = t159 + t158;
         let t161: S = -t160;
         let t162: S = t154 * sin_beta;
         let t163: S = t157 * cos_beta;
-        let t164: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t162;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t162;
         let t165: S = t164 - t163;
-        let t166: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t165;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t165;
         let t167: S = t166 * t136;
-        let t168: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t144;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t144;
         let t169: S = t168 * t161;
         let t170: S = t169 + t167;
         let t171: S = ::mechgen_runtime::Scalar::recip(t147);
-        let t172: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zs_dot;
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zs_dot;
         let t173: S = t170 * t171;
         let t174: S = t172 * t173;
-        let t176: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t111;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t111;
         let t177: S = t176 * cos_beta;
-        let t179: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t111;
+        let t179: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t111;
         let t180: S = t179 * sin_beta;
         let t181: S = dYC_dzu + t177;
         let t182: S = t181 + t180;
         let t183: S = -t182;
         let t184: S = t176 * sin_beta;
         let t185: S = t179 * cos_beta;
-        let t186: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t185;
+        let t186: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t185;
         let t187: S = t184 - t186;
-        let t188: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t187;
+        let t188: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t187;
         let t189: S = t188 * t136;
         let t190: S = t168 * t183;
         let t191: S = t189 + t190;
-        let t192: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zu_dot;
+        let t192: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zu_dot;
         let t193: S = t191 * t171;
         let t194: S = t192 * t193;
         let l_dot: S = t174 + t194;
         let t196: S = t73 - t76;
         let t197: S = t64 * t64;
-        let t198: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t197;
+        let t198: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t197;
         let t199: S = t65 * t45;
         let t200: S = t48 - t30;
         let t201: S = t45 * t45;
-        let t202: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t201;
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t201;
         let t203: S = t67 * t200;
         let t204: S = t203 + t199;
         let t205: S = t198 + t202;
@@ -1261,19 +1676,19 @@ pub mod mcpherson_variant {
         let t209: S = UZ * t86;
         let t210: S = UY * t82;
         let t211: S = t63 * t81;
-        let t212: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t81;
+        let t212: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t81;
         let t213: S = t212 * t83;
         let t214: S = t211 + t210;
         let t215: S = t214 + t209;
         let t216: S = t208 + t213;
         let t217: S = t215 - t216;
         let t218: S = t123 * t206;
-        let t220: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t106;
+        let t220: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t106;
         let t221: S = dbeta_dzu * t196;
         let t222: S = t220 * t221;
-        let t224: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t111;
+        let t224: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t111;
         let t225: S = t224 * t97;
-        let t226: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t222;
+        let t226: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t222;
         let t227: S = t122 + t225;
         let t228: S = t226 + t227;
         let t229: S = t228 + t218;
@@ -1341,7 +1756,7 @@ pub mod mcpherson_variant {
         let Zt: S = zu - zr;
         let Zt_dot: S = zu_dot - zr_dot;
         let t293: S = t220 * t248;
-        let t294: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC_dot;
+        let t294: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC_dot;
         let t295: S = t294 * d2YC_dzu_dzu;
         let t296: S = t293 - t295;
         let t297: S = k9 * t296;
@@ -1400,11 +1815,377 @@ pub mod mcpherson_variant {
         let t350: S = sin_beta * sin_beta;
         let t351: S = cos_beta * cos_beta;
         let t352: S = t351 + t350;
-        let t353: S = t352 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t353: S = t352 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t354: S = t46 * t46;
         let t355: S = t52 * t52;
         let t357: S = t355 + t354;
-        let t358: S = t357 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t358: S = t357 - ::mechgen_runtime::Scalar::splat_like(t, 0.09198164f64);
+        let t359: S = t56 * UZ;
+        let t360: S = t63 * UY;
+        let t361: S = t360 - t359;
+        let t362: S = zu - zs;
+        let qdd = [t345, t349];
+        let status = ::mechgen_runtime::Status::positive(&[det_M])
+            .union(
+                ::mechgen_runtime::Status::pivot(
+                    det_Phi_x,
+                    0.0000000003885750837275249f64,
+                ),
+            )
+            .union(::mechgen_runtime::Status::small(t353, 0.000000000001f64))
+            .union(::mechgen_runtime::Status::small(t358, 0.000000001f64))
+            .union(::mechgen_runtime::Status::small(t361, 0.000000001f64))
+            .union(::mechgen_runtime::Status::within(t362, -0.2f64, 0.2f64))
+            .union(::mechgen_runtime::Status::finite(&qdd));
+        (qdd, status)
+    }
+    /// `rhs_at_pose`, always inlined.
+    #[inline(always)]
+    fn rhs_at_pose_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+        pose: &[S; 4],
+    ) -> ([S; 2], ::mechgen_runtime::Status) {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let zs_dot: S = qd[0];
+        let zu_dot: S = qd[1];
+        let zr: S = u[0];
+        let zr_dot: S = ud[0];
+        let YC: S = pose[0];
+        let sin_beta: S = pose[2];
+        let cos_beta: S = pose[3];
+        let ms: S = p.groupings[0];
+        let mu: S = p.groupings[1];
+        let kt: S = p.groupings[3];
+        let ktl: S = p.groupings[4];
+        let bt: S = p.groupings[5];
+        let R: S = p.groupings[6];
+        let IC: S = p.groupings[7];
+        let k8: S = p.groupings[8];
+        let k9: S = p.groupings[9];
+        let k10: S = p.groupings[10];
+        let k11: S = p.groupings[11];
+        let k12: S = p.groupings[12];
+        let k13: S = p.groupings[13];
+        let k14: S = p.groupings[14];
+        let k15: S = p.groupings[15];
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t31: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
+            * sin_beta;
+        let t36: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
+            * cos_beta;
+        let UY: S = t34 - t36;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
+            * sin_beta;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
+            * cos_beta;
+        let UZ: S = t39 + t38;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.05f64) + YC;
+        let t45: S = t41 + t43;
+        let t46: S = t44 - t45;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0488f64) + zu;
+        let t50: S = t49 + t30;
+        let t51: S = zs + t48;
+        let t52: S = t50 - t51;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) + t53;
+        let t55: S = YC + t31;
+        let t56: S = t54 - t55;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
+        let t61: S = zu + t58;
+        let t62: S = t61 + t59;
+        let t63: S = t60 - t62;
+        let t64: S = t30 - t48;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t46;
+        let t66: S = t65 * t64;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t52;
+        let t68: S = t67 * t45;
+        let t69: S = t68 + t66;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t74: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0976f64) + t71;
+        let t78: S = t77 + t73;
+        let t79: S = t74 + t76;
+        let t80: S = t78 - t79;
+        let t81: S = t36 - t34;
+        let t82: S = t58 + t59;
+        let t83: S = -t82;
+        let t84: S = UZ * t83;
+        let t85: S = t56 * t81;
+        let t86: S = t31 - t53;
+        let t87: S = UY * t86;
+        let t88: S = t63 * UZ;
+        let t89: S = t88 + t87;
+        let t90: S = t85 + t84;
+        let t91: S = t89 - t90;
+        let t93: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t94: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
+        let t96: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + t93;
+        let t97: S = t94 + t95;
+        let t98: S = t96 - t97;
+        let t99: S = t98 * t91;
+        let t100: S = UZ * t69;
+        let det_Phi_x: S = t99 - t100;
+        let t102: S = ::mechgen_runtime::Scalar::recip(det_Phi_x);
+        let t103: S = t80 * t91;
+        let t104: S = t81 * t69;
+        let t105: S = t103 - t104;
+        let t106: S = t102 * t105;
+        let dYC_dzu: S = -t106;
+        let t108: S = t80 * UZ;
+        let t109: S = t98 * t81;
+        let t110: S = t109 - t108;
+        let t111: S = t102 * t110;
+        let dbeta_dzu: S = -t111;
+        let dYC_dzs: S = -dYC_dzu;
+        let dbeta_dzs: S = -dbeta_dzu;
+        let t115: S = dYC_dzs * dYC_dzu;
+        let t116: S = t115 * mu;
+        let t117: S = k8 * dbeta_dzu;
+        let t118: S = t117 * dbeta_dzu;
+        let M_zs_zu: S = t118 + t116;
+        let t121: S = dYC_dzu * dYC_dzu;
+        let t122: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t121;
+        let t123: S = dbeta_dzu * dbeta_dzu;
+        let t124: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t122;
+        let t125: S = k9 * t124;
+        let t126: S = IC * t123;
+        let M_zu_zu: S = t126 + t125;
+        let YT: S = t55 - t53;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
+        let t134: S = ZC + t58;
+        let ZT: S = t134 + t59;
+        let t136: S = ZM - ZT;
+        let t137: S = t136 * t136;
+        let t138: S = dYC_dzs * zs_dot;
+        let t139: S = dYC_dzu * zu_dot;
+        let YC_dot: S = t138 + t139;
+        let t141: S = dbeta_dzs * zs_dot;
+        let t142: S = dbeta_dzu * zu_dot;
+        let beta_dot: S = t141 + t142;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) - YT;
+        let t145: S = t144 * t144;
+        let t146: S = t145 + t137;
+        let t147: S = ::mechgen_runtime::Scalar::sqrt(t146);
+        let l: S = t147
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.1493482172642178f64);
+        let t149: S = R * sin_beta;
+        let t151: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t149;
+        let Ytl: S = YC - t151;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * dbeta_dzu;
+        let t155: S = t154 * cos_beta;
+        let t157: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * dbeta_dzu;
+        let t158: S = t157 * sin_beta;
+        let t159: S = dYC_dzs + t155;
+        let t160: S = t159 + t158;
+        let t161: S = -t160;
+        let t162: S = t154 * sin_beta;
+        let t163: S = t157 * cos_beta;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t162;
+        let t165: S = t164 - t163;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t165;
+        let t167: S = t166 * t136;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t144;
+        let t169: S = t168 * t161;
+        let t170: S = t169 + t167;
+        let t171: S = ::mechgen_runtime::Scalar::recip(t147);
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zs_dot;
+        let t173: S = t170 * t171;
+        let t174: S = t172 * t173;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t111;
+        let t177: S = t176 * cos_beta;
+        let t179: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t111;
+        let t180: S = t179 * sin_beta;
+        let t181: S = dYC_dzu + t177;
+        let t182: S = t181 + t180;
+        let t183: S = -t182;
+        let t184: S = t176 * sin_beta;
+        let t185: S = t179 * cos_beta;
+        let t186: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t185;
+        let t187: S = t184 - t186;
+        let t188: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t187;
+        let t189: S = t188 * t136;
+        let t190: S = t168 * t183;
+        let t191: S = t189 + t190;
+        let t192: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zu_dot;
+        let t193: S = t191 * t171;
+        let t194: S = t192 * t193;
+        let l_dot: S = t174 + t194;
+        let t196: S = t73 - t76;
+        let t197: S = t64 * t64;
+        let t198: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t197;
+        let t199: S = t65 * t45;
+        let t200: S = t48 - t30;
+        let t201: S = t45 * t45;
+        let t202: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t201;
+        let t203: S = t67 * t200;
+        let t204: S = t203 + t199;
+        let t205: S = t198 + t202;
+        let t206: S = t204 + t205;
+        let NY: S = -UZ;
+        let t208: S = t56 * NY;
+        let t209: S = UZ * t86;
+        let t210: S = UY * t82;
+        let t211: S = t63 * t81;
+        let t212: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t81;
+        let t213: S = t212 * t83;
+        let t214: S = t211 + t210;
+        let t215: S = t214 + t209;
+        let t216: S = t208 + t213;
+        let t217: S = t215 - t216;
+        let t218: S = t123 * t206;
+        let t220: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t106;
+        let t221: S = dbeta_dzu * t196;
+        let t222: S = t220 * t221;
+        let t224: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t111;
+        let t225: S = t224 * t97;
+        let t226: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t222;
+        let t227: S = t122 + t225;
+        let t228: S = t226 + t227;
+        let t229: S = t228 + t218;
+        let t230: S = t123 * t217;
+        let t231: S = dbeta_dzu * t81;
+        let t232: S = t220 * t231;
+        let t233: S = t224 * NY;
+        let t234: S = t232 + t233;
+        let t235: S = t234 + t230;
+        let t236: S = t229 * t91;
+        let t237: S = t235 * t69;
+        let t238: S = t236 - t237;
+        let t239: S = t102 * t238;
+        let d2YC_dzu_dzu: S = -t239;
+        let t241: S = t229 * UZ;
+        let t242: S = t98 * t235;
+        let t243: S = t242 - t241;
+        let t244: S = t102 * t243;
+        let d2beta_dzu_dzu: S = -t244;
+        let t246: S = d2YC_dzu_dzu * zs_dot;
+        let t247: S = d2YC_dzu_dzu * zu_dot;
+        let t248: S = t246 - t247;
+        let t249: S = d2beta_dzu_dzu * zs_dot;
+        let t250: S = d2beta_dzu_dzu * zu_dot;
+        let t251: S = t249 - t250;
+        let t252: S = k10 * dYC_dzu;
+        let t253: S = t252 * t248;
+        let t254: S = YC_dot * d2YC_dzu_dzu;
+        let t255: S = t254 * mu;
+        let t256: S = t117 * t251;
+        let t257: S = IC * beta_dot;
+        let t258: S = t257 * d2beta_dzu_dzu;
+        let t259: S = t258 + t256;
+        let t260: S = t255 + t253;
+        let t261: S = t259 + t260;
+        let t262: S = zs_dot * t261;
+        let t263: S = t247 - t246;
+        let t264: S = t250 - t249;
+        let t265: S = t252 * t263;
+        let t266: S = t117 * t264;
+        let t267: S = t266 + t265;
+        let t268: S = t258 + t255;
+        let t269: S = t267 - t268;
+        let t270: S = zu_dot * t269;
+        let t271: S = k11 * dbeta_dzu;
+        let t272: S = t271 * cos_beta;
+        let t273: S = dYC_dzs - t272;
+        let t274: S = l_dot * t170;
+        let t275: S = k12 * t274;
+        let t276: S = t275 * t171;
+        let t277: S = t257 * t251;
+        let t278: S = YC_dot * mu;
+        let t279: S = t278 * t248;
+        let t280: S = Ytl * ktl;
+        let t281: S = t280 * t273;
+        let t282: S = l * t170;
+        let t283: S = k13 * t282;
+        let t284: S = t283 * t171;
+        let t285: S = t281 + t276;
+        let t286: S = t284 + t262;
+        let t287: S = t285 + t286;
+        let t288: S = t287 + t270;
+        let t289: S = t277 + t279;
+        let h_zs: S = t288 - t289;
+        let Zt: S = zu - zr;
+        let Zt_dot: S = zu_dot - zr_dot;
+        let t293: S = t220 * t248;
+        let t294: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC_dot;
+        let t295: S = t294 * d2YC_dzu_dzu;
+        let t296: S = t293 - t295;
+        let t297: S = k9 * t296;
+        let t298: S = k14 * t111;
+        let t299: S = t298 * t251;
+        let t300: S = t299 + t297;
+        let t301: S = t300 - t258;
+        let t302: S = zs_dot * t301;
+        let t303: S = t220 * t263;
+        let t304: S = t295 + t303;
+        let t305: S = k9 * t304;
+        let t306: S = t298 * t264;
+        let t307: S = t258 + t306;
+        let t308: S = t307 + t305;
+        let t309: S = zu_dot * t308;
+        let t310: S = k15 * t111;
+        let t311: S = t310 * cos_beta;
+        let t312: S = dYC_dzu - t311;
+        let t313: S = l_dot * t191;
+        let t314: S = k12 * t313;
+        let t315: S = t314 * t171;
+        let t316: S = Zt_dot * bt;
+        let t317: S = t257 * t264;
+        let t318: S = t278 * t263;
+        let t319: S = t280 * t312;
+        let t320: S = Zt * kt;
+        let t321: S = l * t191;
+        let t322: S = k13 * t321;
+        let t323: S = t322 * t171;
+        let t324: S = t319 + t320;
+        let t325: S = t316 + t315;
+        let t326: S = t323 + t302;
+        let t327: S = t324 + t325;
+        let t328: S = t326 + t309;
+        let t329: S = t327 + t328;
+        let t330: S = t317 + t318;
+        let h_zu: S = t329 - t330;
+        let t332: S = M_zu_zu * h_zs;
+        let t333: S = M_zs_zu * h_zu;
+        let t334: S = t333 - t332;
+        let t335: S = dYC_dzs * dYC_dzs;
+        let t336: S = t335 * mu;
+        let t337: S = dbeta_dzs * dbeta_dzs;
+        let t338: S = IC * t337;
+        let t339: S = t338 + t336;
+        let M_zs_zs: S = t339 + ms;
+        let t341: S = M_zs_zu * M_zs_zu;
+        let t342: S = M_zs_zs * M_zu_zu;
+        let det_M: S = t342 - t341;
+        let t344: S = ::mechgen_runtime::Scalar::recip(det_M);
+        let t345: S = t344 * t334;
+        let t346: S = M_zs_zu * h_zs;
+        let t347: S = M_zs_zs * h_zu;
+        let t348: S = t346 - t347;
+        let t349: S = t344 * t348;
+        let t350: S = sin_beta * sin_beta;
+        let t351: S = cos_beta * cos_beta;
+        let t352: S = t351 + t350;
+        let t353: S = t352 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
+        let t354: S = t46 * t46;
+        let t355: S = t52 * t52;
+        let t357: S = t355 + t354;
+        let t358: S = t357 - ::mechgen_runtime::Scalar::splat_like(t, 0.09198164f64);
         let t359: S = t56 * UZ;
         let t360: S = t63 * UY;
         let t361: S = t360 - t359;
@@ -1437,55 +2218,72 @@ pub mod mcpherson_variant {
         let pose = pose_for_rhs(p, q);
         rhs_at_pose(p, t, q, qd, u, ud, &pose)
     }
+    /// `rhs`, always inlined whole (for `Model::accelerations_inline`).
+    #[inline(always)]
+    fn rhs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 2], ::mechgen_runtime::Status) {
+        let pose = pose_for_rhs_inline(p, q);
+        rhs_at_pose_inline(p, t, q, qd, u, ud, &pose)
+    }
     /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
     #[inline]
     fn pose_for_rhs<S: ::mechgen_runtime::Scalar>(p: &Params<S>, q: &[S; 2]) -> [S; 4] {
         let zs: S = q[0];
         let zu: S = q[1];
-        let t12: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zu;
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zs;
+        let t12: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
         let t16: S = zu - zs;
         let t17: S = t16 * t16;
         let t21: S = t17 * t16;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.250177293182f64) * t21;
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.250177293182f64)
+            * t21;
         let t23: S = t17 * t17;
         let t24: S = t23 * t16;
         let t25: S = t21 * t21;
         let t26: S = t25 * t16;
         let t27: S = t23 * t23;
         let t29: S = t27 * t16;
-        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(175.215787598f64) * t29;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(q[0], 175.215787598f64) * t29;
         let t32: S = t24 * t24;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(252.835699354f64) * t32;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(q[0], 252.835699354f64) * t32;
         let t34: S = t32 * t16;
         let t35: S = t25 * t25;
         let t37: S = t35 * t16;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(1617745.28236f64) * t37;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1617745.28236f64) * t37;
         let t40: S = t26 * t26;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(6065880.53722f64) * t40;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6065880.53722f64) * t40;
         let t42: S = t40 * t16;
         let t43: S = t27 * t27;
         let t45: S = t43 * t16;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(728549531.087f64) * t45;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 728549531.087f64) * t45;
         let t48: S = t29 * t29;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(2734930581.61f64) * t48;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2734930581.61f64) * t48;
         let t50: S = t48 * t16;
         let t51: S = t32 * t32;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990059270832f64) * zu;
-        let t53: S = <S as ::mechgen_runtime::Scalar>::splat(0.0990059270832f64) * zs;
-        let t55: S = <S as ::mechgen_runtime::Scalar>::splat(1.24607775943f64) * t17;
-        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(2.78527358465f64) * t23;
-        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(0.431345039115f64) * t24;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(16.9254329159f64) * t25;
-        let t63: S = <S as ::mechgen_runtime::Scalar>::splat(22.5665024927f64) * t26;
-        let t65: S = <S as ::mechgen_runtime::Scalar>::splat(160.413453485f64) * t27;
-        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(39730.2981961f64) * t34;
-        let t69: S = <S as ::mechgen_runtime::Scalar>::splat(151493.661669f64) * t35;
-        let t71: S = <S as ::mechgen_runtime::Scalar>::splat(47540214.7192f64) * t42;
-        let t73: S = <S as ::mechgen_runtime::Scalar>::splat(178582876.516f64) * t43;
-        let t75: S = <S as ::mechgen_runtime::Scalar>::splat(5271192239.31f64) * t50;
-        let t77: S = <S as ::mechgen_runtime::Scalar>::splat(19769541493.3f64) * t51;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t52;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0990059270832f64)
+            * zu;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0990059270832f64)
+            * zs;
+        let t55: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.24607775943f64) * t17;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.78527358465f64) * t23;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.431345039115f64)
+            * t24;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(q[0], 16.9254329159f64) * t25;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.5665024927f64) * t26;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(q[0], 160.413453485f64) * t27;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(q[0], 39730.2981961f64) * t34;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 151493.661669f64) * t35;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 47540214.7192f64) * t42;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 178582876.516f64) * t43;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5271192239.31f64) * t50;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 19769541493.3f64) * t51;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t52;
         let t79: S = t22 + t30;
         let t80: S = t33 + t38;
         let t81: S = t41 + t46;
@@ -1506,27 +2304,47 @@ pub mod mcpherson_variant {
         let t96: S = t94 + t77;
         let t97: S = t95 + t96;
         let __start_YC: S = t85 - t97;
-        let t100: S = <S as ::mechgen_runtime::Scalar>::splat(1.37833542739f64) * t17;
-        let t102: S = <S as ::mechgen_runtime::Scalar>::splat(1.70526870801f64) * t21;
-        let t104: S = <S as ::mechgen_runtime::Scalar>::splat(8.30348280805f64) * t23;
-        let t106: S = <S as ::mechgen_runtime::Scalar>::splat(17.4141535421f64) * t24;
-        let t108: S = <S as ::mechgen_runtime::Scalar>::splat(67.3579049835f64) * t25;
-        let t110: S = <S as ::mechgen_runtime::Scalar>::splat(194.136802525f64) * t26;
-        let t112: S = <S as ::mechgen_runtime::Scalar>::splat(711.828473585f64) * t27;
-        let t114: S = <S as ::mechgen_runtime::Scalar>::splat(186748.789448f64) * t34;
-        let t116: S = <S as ::mechgen_runtime::Scalar>::splat(695696.169274f64) * t35;
-        let t118: S = <S as ::mechgen_runtime::Scalar>::splat(218742940.997f64) * t42;
-        let t120: S = <S as ::mechgen_runtime::Scalar>::splat(818151890.508f64) * t43;
-        let t122: S = <S as ::mechgen_runtime::Scalar>::splat(24308148191.2f64) * t50;
-        let t124: S = <S as ::mechgen_runtime::Scalar>::splat(90759994530.6f64) * t51;
-        let t126: S = <S as ::mechgen_runtime::Scalar>::splat(0.545357405269f64) * zs;
-        let t128: S = <S as ::mechgen_runtime::Scalar>::splat(0.545357405269f64) * zu;
-        let t130: S = <S as ::mechgen_runtime::Scalar>::splat(207.441849511f64) * t29;
-        let t132: S = <S as ::mechgen_runtime::Scalar>::splat(1067.48652135f64) * t32;
-        let t134: S = <S as ::mechgen_runtime::Scalar>::splat(7394445.73744f64) * t37;
-        let t136: S = <S as ::mechgen_runtime::Scalar>::splat(27724984.4079f64) * t40;
-        let t138: S = <S as ::mechgen_runtime::Scalar>::splat(3348092872.6f64) * t45;
-        let t140: S = <S as ::mechgen_runtime::Scalar>::splat(12526733704.8f64) * t48;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.37833542739f64)
+            * t17;
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.70526870801f64)
+            * t21;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(q[0], 8.30348280805f64)
+            * t23;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.4141535421f64)
+            * t24;
+        let t108: S = ::mechgen_runtime::Scalar::splat_like(q[0], 67.3579049835f64)
+            * t25;
+        let t110: S = ::mechgen_runtime::Scalar::splat_like(q[0], 194.136802525f64)
+            * t26;
+        let t112: S = ::mechgen_runtime::Scalar::splat_like(q[0], 711.828473585f64)
+            * t27;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(q[0], 186748.789448f64)
+            * t34;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 695696.169274f64)
+            * t35;
+        let t118: S = ::mechgen_runtime::Scalar::splat_like(q[0], 218742940.997f64)
+            * t42;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(q[0], 818151890.508f64)
+            * t43;
+        let t122: S = ::mechgen_runtime::Scalar::splat_like(q[0], 24308148191.2f64)
+            * t50;
+        let t124: S = ::mechgen_runtime::Scalar::splat_like(q[0], 90759994530.6f64)
+            * t51;
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.545357405269f64)
+            * zs;
+        let t128: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.545357405269f64)
+            * zu;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 207.441849511f64)
+            * t29;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1067.48652135f64)
+            * t32;
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7394445.73744f64)
+            * t37;
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27724984.4079f64)
+            * t40;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3348092872.6f64) * t45;
+        let t140: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12526733704.8f64)
+            * t48;
         let t141: S = t126 + t100;
         let t142: S = t102 + t104;
         let t143: S = t106 + t108;
@@ -1540,7 +2358,8 @@ pub mod mcpherson_variant {
         let t151: S = t148 + t149;
         let t152: S = t150 + t147;
         let t153: S = t151 + t152;
-        let t154: S = <S as ::mechgen_runtime::Scalar>::splat(
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
             0.000000000000000190639556216f64,
         ) + t128;
         let t155: S = t130 + t132;
@@ -1550,30 +2369,50 @@ pub mod mcpherson_variant {
         let t159: S = t156 + t157;
         let t160: S = t158 + t159;
         let __start_sin_beta: S = t153 - t160;
-        let t165: S = <S as ::mechgen_runtime::Scalar>::splat(0.751659252816f64) * t21;
-        let t167: S = <S as ::mechgen_runtime::Scalar>::splat(2.30352738025f64) * t24;
-        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(285.429443509f64) * t29;
-        let t171: S = <S as ::mechgen_runtime::Scalar>::splat(768.216620304f64) * t32;
-        let t173: S = <S as ::mechgen_runtime::Scalar>::splat(1508153.71429f64) * t37;
-        let t175: S = <S as ::mechgen_runtime::Scalar>::splat(5680313.90456f64) * t40;
-        let t177: S = <S as ::mechgen_runtime::Scalar>::splat(673786193.77f64) * t45;
-        let t179: S = <S as ::mechgen_runtime::Scalar>::splat(2540191944.36f64) * t48;
-        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000000144175241595f64)
-            * zu;
-        let t181: S = <S as ::mechgen_runtime::Scalar>::splat(0.0000000144175241595f64)
-            * zs;
-        let t183: S = <S as ::mechgen_runtime::Scalar>::splat(0.148707256485f64) * t17;
-        let t185: S = <S as ::mechgen_runtime::Scalar>::splat(0.031150429214f64) * t23;
-        let t187: S = <S as ::mechgen_runtime::Scalar>::splat(3.5983435679f64) * t25;
-        let t189: S = <S as ::mechgen_runtime::Scalar>::splat(4.35314023225f64) * t26;
-        let t191: S = <S as ::mechgen_runtime::Scalar>::splat(75.4545838473f64) * t27;
-        let t193: S = <S as ::mechgen_runtime::Scalar>::splat(35791.977969f64) * t34;
-        let t195: S = <S as ::mechgen_runtime::Scalar>::splat(136712.032396f64) * t35;
-        let t197: S = <S as ::mechgen_runtime::Scalar>::splat(43896641.5096f64) * t42;
-        let t199: S = <S as ::mechgen_runtime::Scalar>::splat(165587439.567f64) * t43;
-        let t201: S = <S as ::mechgen_runtime::Scalar>::splat(4843468245.52f64) * t50;
-        let t203: S = <S as ::mechgen_runtime::Scalar>::splat(18247584594.1f64) * t51;
-        let t204: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t180;
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.751659252816f64)
+            * t21;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.30352738025f64)
+            * t24;
+        let t169: S = ::mechgen_runtime::Scalar::splat_like(q[0], 285.429443509f64)
+            * t29;
+        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 768.216620304f64)
+            * t32;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1508153.71429f64)
+            * t37;
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5680313.90456f64)
+            * t40;
+        let t177: S = ::mechgen_runtime::Scalar::splat_like(q[0], 673786193.77f64) * t45;
+        let t179: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2540191944.36f64)
+            * t48;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000144175241595f64,
+        ) * zu;
+        let t181: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000144175241595f64,
+        ) * zs;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.148707256485f64)
+            * t17;
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.031150429214f64)
+            * t23;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.5983435679f64) * t25;
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4.35314023225f64)
+            * t26;
+        let t191: S = ::mechgen_runtime::Scalar::splat_like(q[0], 75.4545838473f64)
+            * t27;
+        let t193: S = ::mechgen_runtime::Scalar::splat_like(q[0], 35791.977969f64) * t34;
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 136712.032396f64)
+            * t35;
+        let t197: S = ::mechgen_runtime::Scalar::splat_like(q[0], 43896641.5096f64)
+            * t42;
+        let t199: S = ::mechgen_runtime::Scalar::splat_like(q[0], 165587439.567f64)
+            * t43;
+        let t201: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4843468245.52f64)
+            * t50;
+        let t203: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18247584594.1f64)
+            * t51;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t180;
         let t205: S = t165 + t167;
         let t206: S = t169 + t171;
         let t207: S = t173 + t175;
@@ -1594,95 +2433,97 @@ pub mod mcpherson_variant {
         let t222: S = t219 + t220;
         let t223: S = t222 + t221;
         let __start_cos_beta: S = t212 - t223;
-        let t225: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_sin_beta;
-        let t226: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64)
+        let t226: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
             * __start_cos_beta;
-        let t228: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t228: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_sin_beta;
-        let t229: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + __start_YC;
+        let t229: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05f64) + __start_YC;
         let t230: S = t226 + t228;
         let t231: S = t229 - t230;
         let t232: S = t231 * t231;
-        let t233: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64)
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
             * __start_cos_beta;
-        let t234: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + t225;
+        let t234: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0488f64) + t225;
         let t235: S = t234 + zu;
         let t236: S = t233 + zs;
         let t237: S = t235 - t236;
         let t238: S = t237 * t237;
         let t240: S = t238 + t232;
-        let t241: S = t240 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
-        let t242: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_YC;
-        let t243: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64)
+        let t241: S = t240 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.09198164f64);
+        let t242: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
             * __start_cos_beta;
-        let t244: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64)
+        let t244: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
             * __start_sin_beta;
-        let t245: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t242;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t242;
         let t246: S = t243 + t244;
         let t247: S = t245 - t246;
-        let t248: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t248: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_sin_beta;
-        let t249: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * __start_YC;
-        let t250: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * zs;
-        let t251: S = <S as ::mechgen_runtime::Scalar>::splat(0.00750064f64) + t248;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t250: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t251: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00750064f64) + t248;
         let t252: S = t251 + t12;
         let t253: S = t249 + t250;
         let t254: S = t252 - t253;
-        let t255: S = <S as ::mechgen_runtime::Scalar>::splat(0.08385074f64)
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
             * __start_cos_beta;
-        let t257: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * __start_YC;
-        let t258: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * zu;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t258: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
         let t259: S = t255 + t15;
-        let t260: S = <S as ::mechgen_runtime::Scalar>::splat(0.02761096f64) + t257;
+        let t260: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.02761096f64) + t257;
         let t261: S = t260 + t258;
         let t262: S = t259 - t261;
-        let t264: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t264: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * __start_sin_beta;
-        let t266: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t266: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * __start_sin_beta;
-        let t267: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t267: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * __start_cos_beta;
-        let t268: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t268: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __start_cos_beta;
-        let t269: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * __start_cos_beta;
         let t270: S = t264 - t269;
         let t271: S = t267 + t266;
-        let t273: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t273: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_sin_beta;
-        let t274: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t268;
+        let t274: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1899f64) + t268;
         let t275: S = __start_YC + t273;
         let t276: S = t274 - t275;
         let t277: S = t276 * t271;
-        let t278: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64)
+        let t278: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
             * __start_cos_beta;
-        let t279: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64)
+        let t279: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
             * __start_sin_beta;
-        let t280: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t280: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
         let t281: S = t278 + t279;
         let t282: S = t281 + zu;
         let t283: S = t280 - t282;
         let t284: S = t283 * t270;
         let t285: S = t284 - t277;
-        let t286: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t286: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * t283;
-        let t288: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
             * __start_cos_beta;
-        let t290: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
             * __start_sin_beta;
-        let t291: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t291: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * t276;
         let t292: S = t288 + t286;
         let t293: S = t290 + t291;
         let t294: S = t292 - t293;
-        let t295: S = <S as ::mechgen_runtime::Scalar>::splat(0.1426451576740994f64)
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
             * __start_cos_beta;
-        let t296: S = <S as ::mechgen_runtime::Scalar>::splat(0.37275289266769124f64)
+        let t296: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
             * __start_sin_beta;
-        let t297: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
             * t276;
-        let t298: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t298: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
             * t283;
         let t299: S = t295 + t296;
         let t300: S = t297 + t298;
@@ -1691,10 +2532,12 @@ pub mod mcpherson_variant {
         let t303: S = __start_sin_beta * __start_sin_beta;
         let t304: S = __start_cos_beta * __start_cos_beta;
         let t305: S = t304 + t303;
-        let t306: S = t305 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_cos_beta;
+        let t306: S = t305 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
         let t308: S = t307 * t294;
-        let t309: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * __start_sin_beta;
+        let t309: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
         let t310: S = t309 * t302;
         let t311: S = t308 - t310;
         let t312: S = t247 * t311;
@@ -1738,7 +2581,362 @@ pub mod mcpherson_variant {
         let t350: S = t349 - t348;
         let t351: S = t325 * t350;
         let t352: S = __start_cos_beta - t351;
-        [t332, <S as ::mechgen_runtime::Scalar>::splat(0.0f64), t345, t352]
+        [t332, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t345, t352]
+    }
+    /// `pose_for_rhs`, always inlined.
+    #[inline(always)]
+    fn pose_for_rhs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        q: &[S; 2],
+    ) -> [S; 4] {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let t12: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zu;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zs;
+        let t16: S = zu - zs;
+        let t17: S = t16 * t16;
+        let t21: S = t17 * t16;
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.250177293182f64)
+            * t21;
+        let t23: S = t17 * t17;
+        let t24: S = t23 * t16;
+        let t25: S = t21 * t21;
+        let t26: S = t25 * t16;
+        let t27: S = t23 * t23;
+        let t29: S = t27 * t16;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(q[0], 175.215787598f64) * t29;
+        let t32: S = t24 * t24;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(q[0], 252.835699354f64) * t32;
+        let t34: S = t32 * t16;
+        let t35: S = t25 * t25;
+        let t37: S = t35 * t16;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1617745.28236f64) * t37;
+        let t40: S = t26 * t26;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 6065880.53722f64) * t40;
+        let t42: S = t40 * t16;
+        let t43: S = t27 * t27;
+        let t45: S = t43 * t16;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 728549531.087f64) * t45;
+        let t48: S = t29 * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2734930581.61f64) * t48;
+        let t50: S = t48 * t16;
+        let t51: S = t32 * t32;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0990059270832f64)
+            * zu;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0990059270832f64)
+            * zs;
+        let t55: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.24607775943f64) * t17;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.78527358465f64) * t23;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.431345039115f64)
+            * t24;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(q[0], 16.9254329159f64) * t25;
+        let t63: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.5665024927f64) * t26;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(q[0], 160.413453485f64) * t27;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(q[0], 39730.2981961f64) * t34;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 151493.661669f64) * t35;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 47540214.7192f64) * t42;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 178582876.516f64) * t43;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5271192239.31f64) * t50;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 19769541493.3f64) * t51;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t52;
+        let t79: S = t22 + t30;
+        let t80: S = t33 + t38;
+        let t81: S = t41 + t46;
+        let t82: S = t78 + t79;
+        let t83: S = t80 + t81;
+        let t84: S = t82 + t83;
+        let t85: S = t84 + t49;
+        let t86: S = t53 + t55;
+        let t87: S = t57 + t59;
+        let t88: S = t61 + t63;
+        let t89: S = t65 + t67;
+        let t90: S = t69 + t71;
+        let t91: S = t73 + t75;
+        let t92: S = t86 + t87;
+        let t93: S = t88 + t89;
+        let t94: S = t90 + t91;
+        let t95: S = t92 + t93;
+        let t96: S = t94 + t77;
+        let t97: S = t95 + t96;
+        let __start_YC: S = t85 - t97;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.37833542739f64)
+            * t17;
+        let t102: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.70526870801f64)
+            * t21;
+        let t104: S = ::mechgen_runtime::Scalar::splat_like(q[0], 8.30348280805f64)
+            * t23;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.4141535421f64)
+            * t24;
+        let t108: S = ::mechgen_runtime::Scalar::splat_like(q[0], 67.3579049835f64)
+            * t25;
+        let t110: S = ::mechgen_runtime::Scalar::splat_like(q[0], 194.136802525f64)
+            * t26;
+        let t112: S = ::mechgen_runtime::Scalar::splat_like(q[0], 711.828473585f64)
+            * t27;
+        let t114: S = ::mechgen_runtime::Scalar::splat_like(q[0], 186748.789448f64)
+            * t34;
+        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 695696.169274f64)
+            * t35;
+        let t118: S = ::mechgen_runtime::Scalar::splat_like(q[0], 218742940.997f64)
+            * t42;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(q[0], 818151890.508f64)
+            * t43;
+        let t122: S = ::mechgen_runtime::Scalar::splat_like(q[0], 24308148191.2f64)
+            * t50;
+        let t124: S = ::mechgen_runtime::Scalar::splat_like(q[0], 90759994530.6f64)
+            * t51;
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.545357405269f64)
+            * zs;
+        let t128: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.545357405269f64)
+            * zu;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 207.441849511f64)
+            * t29;
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1067.48652135f64)
+            * t32;
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7394445.73744f64)
+            * t37;
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27724984.4079f64)
+            * t40;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3348092872.6f64) * t45;
+        let t140: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12526733704.8f64)
+            * t48;
+        let t141: S = t126 + t100;
+        let t142: S = t102 + t104;
+        let t143: S = t106 + t108;
+        let t144: S = t110 + t112;
+        let t145: S = t114 + t116;
+        let t146: S = t118 + t120;
+        let t147: S = t122 + t124;
+        let t148: S = t141 + t142;
+        let t149: S = t143 + t144;
+        let t150: S = t145 + t146;
+        let t151: S = t148 + t149;
+        let t152: S = t150 + t147;
+        let t153: S = t151 + t152;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.000000000000000190639556216f64,
+        ) + t128;
+        let t155: S = t130 + t132;
+        let t156: S = t134 + t136;
+        let t157: S = t138 + t140;
+        let t158: S = t154 + t155;
+        let t159: S = t156 + t157;
+        let t160: S = t158 + t159;
+        let __start_sin_beta: S = t153 - t160;
+        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.751659252816f64)
+            * t21;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.30352738025f64)
+            * t24;
+        let t169: S = ::mechgen_runtime::Scalar::splat_like(q[0], 285.429443509f64)
+            * t29;
+        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 768.216620304f64)
+            * t32;
+        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1508153.71429f64)
+            * t37;
+        let t175: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5680313.90456f64)
+            * t40;
+        let t177: S = ::mechgen_runtime::Scalar::splat_like(q[0], 673786193.77f64) * t45;
+        let t179: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2540191944.36f64)
+            * t48;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000144175241595f64,
+        ) * zu;
+        let t181: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000144175241595f64,
+        ) * zs;
+        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.148707256485f64)
+            * t17;
+        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.031150429214f64)
+            * t23;
+        let t187: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.5983435679f64) * t25;
+        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4.35314023225f64)
+            * t26;
+        let t191: S = ::mechgen_runtime::Scalar::splat_like(q[0], 75.4545838473f64)
+            * t27;
+        let t193: S = ::mechgen_runtime::Scalar::splat_like(q[0], 35791.977969f64) * t34;
+        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 136712.032396f64)
+            * t35;
+        let t197: S = ::mechgen_runtime::Scalar::splat_like(q[0], 43896641.5096f64)
+            * t42;
+        let t199: S = ::mechgen_runtime::Scalar::splat_like(q[0], 165587439.567f64)
+            * t43;
+        let t201: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4843468245.52f64)
+            * t50;
+        let t203: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18247584594.1f64)
+            * t51;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t180;
+        let t205: S = t165 + t167;
+        let t206: S = t169 + t171;
+        let t207: S = t173 + t175;
+        let t208: S = t177 + t179;
+        let t209: S = t204 + t205;
+        let t210: S = t206 + t207;
+        let t211: S = t209 + t210;
+        let t212: S = t211 + t208;
+        let t213: S = t181 + t183;
+        let t214: S = t185 + t187;
+        let t215: S = t189 + t191;
+        let t216: S = t193 + t195;
+        let t217: S = t197 + t199;
+        let t218: S = t201 + t203;
+        let t219: S = t213 + t214;
+        let t220: S = t215 + t216;
+        let t221: S = t217 + t218;
+        let t222: S = t219 + t220;
+        let t223: S = t222 + t221;
+        let __start_cos_beta: S = t212 - t223;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_sin_beta;
+        let t226: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_cos_beta;
+        let t228: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_sin_beta;
+        let t229: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.05f64) + __start_YC;
+        let t230: S = t226 + t228;
+        let t231: S = t229 - t230;
+        let t232: S = t231 * t231;
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_cos_beta;
+        let t234: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0488f64) + t225;
+        let t235: S = t234 + zu;
+        let t236: S = t233 + zs;
+        let t237: S = t235 - t236;
+        let t238: S = t237 * t237;
+        let t240: S = t238 + t232;
+        let t241: S = t240 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.09198164f64);
+        let t242: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_cos_beta;
+        let t244: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_sin_beta;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1f64) + t242;
+        let t246: S = t243 + t244;
+        let t247: S = t245 - t246;
+        let t248: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_sin_beta;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t250: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t251: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00750064f64) + t248;
+        let t252: S = t251 + t12;
+        let t253: S = t249 + t250;
+        let t254: S = t252 - t253;
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_cos_beta;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t258: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
+        let t259: S = t255 + t15;
+        let t260: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.02761096f64) + t257;
+        let t261: S = t260 + t258;
+        let t262: S = t259 - t261;
+        let t264: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
+            * __start_sin_beta;
+        let t266: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
+            * __start_sin_beta;
+        let t267: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
+            * __start_cos_beta;
+        let t268: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
+            * __start_cos_beta;
+        let t270: S = t264 - t269;
+        let t271: S = t267 + t266;
+        let t273: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_sin_beta;
+        let t274: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1899f64) + t268;
+        let t275: S = __start_YC + t273;
+        let t276: S = t274 - t275;
+        let t277: S = t276 * t271;
+        let t278: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_cos_beta;
+        let t279: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t280: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
+        let t281: S = t278 + t279;
+        let t282: S = t281 + zu;
+        let t283: S = t280 - t282;
+        let t284: S = t283 * t270;
+        let t285: S = t284 - t277;
+        let t286: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
+            * t283;
+        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
+            * __start_cos_beta;
+        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
+            * __start_sin_beta;
+        let t291: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
+            * t276;
+        let t292: S = t288 + t286;
+        let t293: S = t290 + t291;
+        let t294: S = t292 - t293;
+        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1426451576740994f64)
+            * __start_cos_beta;
+        let t296: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.37275289266769124f64)
+            * __start_sin_beta;
+        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9822681695655414f64)
+            * t276;
+        let t298: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.18748131389117353f64)
+            * t283;
+        let t299: S = t295 + t296;
+        let t300: S = t297 + t298;
+        let t301: S = t299 + t300;
+        let t302: S = -t301;
+        let t303: S = __start_sin_beta * __start_sin_beta;
+        let t304: S = __start_cos_beta * __start_cos_beta;
+        let t305: S = t304 + t303;
+        let t306: S = t305 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t308: S = t307 * t294;
+        let t309: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t310: S = t309 * t302;
+        let t311: S = t308 - t310;
+        let t312: S = t247 * t311;
+        let t313: S = t254 * t271;
+        let t314: S = t262 * t271;
+        let t315: S = t309 * t314;
+        let t316: S = t307 * t313;
+        let t317: S = t315 + t312;
+        let t318: S = t317 - t316;
+        let t319: S = t307 * t254;
+        let t320: S = t309 * t262;
+        let t321: S = t319 - t320;
+        let t322: S = t254 * t302;
+        let t323: S = t262 * t294;
+        let t324: S = t322 - t323;
+        let t325: S = ::mechgen_runtime::Scalar::recip(t318);
+        let t326: S = t241 * t311;
+        let t327: S = t321 * t285;
+        let t328: S = t306 * t324;
+        let t329: S = t328 + t326;
+        let t330: S = t329 - t327;
+        let t331: S = t325 * t330;
+        let t332: S = __start_YC - t331;
+        let t333: S = t247 * t302;
+        let t334: S = t333 - t314;
+        let t335: S = t247 * t294;
+        let t336: S = t335 - t313;
+        let t337: S = t241 * t271;
+        let t338: S = t247 * t285;
+        let t339: S = t307 * t338;
+        let t340: S = t306 * t334;
+        let t341: S = t307 * t337;
+        let t342: S = t341 + t340;
+        let t343: S = t339 - t342;
+        let t344: S = t343 * t325;
+        let t345: S = __start_sin_beta - t344;
+        let t346: S = t309 * t337;
+        let t347: S = t306 * t336;
+        let t348: S = t309 * t338;
+        let t349: S = t346 + t347;
+        let t350: S = t349 - t348;
+        let t351: S = t325 * t350;
+        let t352: S = __start_cos_beta - t351;
+        [t332, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t345, t352]
     }
     /// Accelerations with a warm-started pose: `pose` holds the previous pose and receives the
     /// new one. Newton converges quadratically, so the guess must be close (a previous stage or
@@ -1802,56 +3000,56 @@ pub mod mcpherson_variant {
         let bt: S = p.bt;
         let R: S = p.R;
         let IC: S = p.IC;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t26: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
         let t27: S = YC + t24;
         let YT: S = t27 - t26;
-        let ZM: S = <S as ::mechgen_runtime::Scalar>::splat(0.5249f64) + zs;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + zu;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
         let t35: S = ZC + t34;
         let ZT: S = t35 + t33;
         let t37: S = ZM - ZT;
         let t38: S = t37 * t37;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * sin_beta;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * cos_beta;
         let t46: S = t43 - t45;
-        let t47: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t47: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * sin_beta;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * cos_beta;
         let t49: S = t48 + t47;
-        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
-        let t53: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + YC;
+        let t50: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
+        let t53: S = ::mechgen_runtime::Scalar::splat_like(t, 0.05f64) + YC;
         let t54: S = t50 + t52;
         let t55: S = t53 - t54;
-        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + zu;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0488f64) + zu;
         let t59: S = t58 + t41;
         let t60: S = zs + t57;
         let t61: S = t59 - t60;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t26;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) + t26;
         let t63: S = t62 - t27;
-        let t65: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t66: S = zu + t34;
         let t67: S = t66 + t33;
         let t68: S = t65 - t67;
         let t69: S = t41 - t57;
-        let t70: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t55;
+        let t70: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t55;
         let t71: S = t70 * t69;
-        let t72: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t61;
+        let t72: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t61;
         let t73: S = t72 * t54;
         let t74: S = t73 + t71;
-        let t76: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * sin_beta;
-        let t79: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t81: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * cos_beta;
-        let t82: S = <S as ::mechgen_runtime::Scalar>::splat(0.0976f64) + t76;
+        let t76: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t82: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0976f64) + t76;
         let t83: S = t82 + t78;
         let t84: S = t79 + t81;
         let t85: S = t83 - t84;
@@ -1866,10 +3064,10 @@ pub mod mcpherson_variant {
         let t94: S = t93 + t92;
         let t95: S = t90 + t89;
         let t96: S = t94 - t95;
-        let t98: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t99: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t100: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
-        let t101: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t98;
+        let t98: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
+        let t101: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + t98;
         let t102: S = t99 + t100;
         let t103: S = t101 - t102;
         let t104: S = t103 * t96;
@@ -1894,60 +3092,61 @@ pub mod mcpherson_variant {
         let t123: S = dbeta_dzs * zs_dot;
         let t124: S = dbeta_dzu * zu_dot;
         let beta_dot: S = t123 + t124;
-        let t126: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) - YT;
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) - YT;
         let t127: S = t126 * t126;
         let t128: S = t127 + t38;
         let t129: S = ::mechgen_runtime::Scalar::sqrt(t128);
-        let l: S = t129 - <S as ::mechgen_runtime::Scalar>::splat(0.1493482172642178f64);
+        let l: S = t129
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.1493482172642178f64);
         let t131: S = R * sin_beta;
-        let t133: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t131;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t131;
         let Ytl: S = YC - t133;
-        let t136: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * dbeta_dzu;
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * dbeta_dzu;
         let t137: S = t136 * cos_beta;
-        let t139: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * dbeta_dzu;
+        let t139: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * dbeta_dzu;
         let t140: S = t139 * sin_beta;
         let t141: S = dYC_dzs + t137;
         let t142: S = t141 + t140;
         let t143: S = -t142;
         let t144: S = t136 * sin_beta;
         let t145: S = t139 * cos_beta;
-        let t146: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t144;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t144;
         let t147: S = t146 - t145;
-        let t148: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t147;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t147;
         let t149: S = t148 * t37;
-        let t150: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t126;
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t126;
         let t151: S = t150 * t143;
         let t152: S = t151 + t149;
         let t153: S = ::mechgen_runtime::Scalar::recip(t129);
-        let t154: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zs_dot;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zs_dot;
         let t155: S = t152 * t153;
         let t156: S = t154 * t155;
-        let t158: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t120;
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t120;
         let t159: S = t158 * cos_beta;
-        let t161: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t120;
+        let t161: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t120;
         let t162: S = t161 * sin_beta;
         let t163: S = dYC_dzu + t159;
         let t164: S = t163 + t162;
         let t165: S = -t164;
         let t166: S = t158 * sin_beta;
         let t167: S = t161 * cos_beta;
-        let t168: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t167;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t167;
         let t169: S = t166 - t168;
-        let t170: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t169;
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t169;
         let t171: S = t170 * t37;
         let t172: S = t150 * t165;
         let t173: S = t171 + t172;
-        let t174: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * zu_dot;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * zu_dot;
         let t175: S = t173 * t153;
         let t176: S = t174 * t175;
         let l_dot: S = t156 + t176;
         let t178: S = t78 - t81;
         let t179: S = t69 * t69;
-        let t180: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t179;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t179;
         let t181: S = t70 * t54;
         let t182: S = t57 - t41;
         let t183: S = t54 * t54;
-        let t184: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t183;
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t183;
         let t185: S = t72 * t182;
         let t186: S = t185 + t181;
         let t187: S = t180 + t184;
@@ -1957,22 +3156,22 @@ pub mod mcpherson_variant {
         let t191: S = t49 * t91;
         let t192: S = t46 * t87;
         let t193: S = t68 * t86;
-        let t194: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t86;
+        let t194: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t86;
         let t195: S = t194 * t88;
         let t196: S = t193 + t192;
         let t197: S = t196 + t191;
         let t198: S = t190 + t195;
         let t199: S = t197 - t198;
         let t200: S = dYC_dzu * dYC_dzu;
-        let t201: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t200;
+        let t201: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t200;
         let t202: S = dbeta_dzu * dbeta_dzu;
         let t203: S = t202 * t188;
-        let t205: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t111;
+        let t205: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t111;
         let t206: S = dbeta_dzu * t178;
         let t207: S = t205 * t206;
-        let t209: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t120;
+        let t209: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t120;
         let t210: S = t209 * t102;
-        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t207;
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t207;
         let t212: S = t201 + t210;
         let t213: S = t211 + t212;
         let t214: S = t213 + t203;
@@ -1996,7 +3195,7 @@ pub mod mcpherson_variant {
         let t232: S = t144 - t145;
         let t233: S = t128 * t129;
         let t234: S = ::mechgen_runtime::Scalar::recip(t233);
-        let t236: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t229;
+        let t236: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t229;
         let t237: S = t236 * sin_beta;
         let t238: S = d2YC_dzu_dzu * zs_dot;
         let t239: S = d2YC_dzu_dzu * zu_dot;
@@ -2023,8 +3222,8 @@ pub mod mcpherson_variant {
         let t260: S = IC * dbeta_dzs;
         let t261: S = t260 * dbeta_dzu;
         let M_zs_zu: S = t261 + t259;
-        let t263: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t201;
-        let t264: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * mu;
+        let t263: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t201;
+        let t264: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * mu;
         let t265: S = t264 * t263;
         let t266: S = IC * t202;
         let M_zu_zu: S = t266 + t265;
@@ -2045,7 +3244,7 @@ pub mod mcpherson_variant {
         let t282: S = t274 + t271;
         let t283: S = t281 - t282;
         let t284: S = zu_dot * t283;
-        let t285: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * bs;
+        let t285: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * bs;
         let t286: S = l_dot * t152;
         let t287: S = t285 * t286;
         let t288: S = t287 * t153;
@@ -2054,7 +3253,7 @@ pub mod mcpherson_variant {
         let t291: S = t290 * t240;
         let t292: S = Ytl * ktl;
         let t293: S = t292 * t249;
-        let t294: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * ks;
+        let t294: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * ks;
         let t295: S = l * t152;
         let t296: S = t294 * t295;
         let t297: S = t296 * t153;
@@ -2067,7 +3266,7 @@ pub mod mcpherson_variant {
         let Zt: S = zu - zr;
         let Zt_dot: S = zu_dot - zr_dot;
         let t306: S = t205 * t240;
-        let t307: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC_dot;
+        let t307: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC_dot;
         let t308: S = t307 * d2YC_dzu_dzu;
         let t309: S = t306 - t308;
         let t310: S = t264 * t309;
@@ -2121,18 +3320,18 @@ pub mod mcpherson_variant {
         let t358: S = t356 - t357;
         let t359: S = dYC_dzu * mu;
         let t360: S = d2beta_dzu_dzu * dbeta_dzu;
-        let t361: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * IC;
+        let t361: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * IC;
         let t362: S = t361 * t360;
-        let t364: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t224;
+        let t364: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t224;
         let t365: S = t364 * t359;
         let t366: S = t362 + t365;
         let t367: S = -t366;
-        let t368: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * t246;
+        let t368: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * t246;
         let t369: S = t368 * sin_beta;
         let t370: S = t236 * cos_beta;
-        let t372: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t229;
+        let t372: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t229;
         let t373: S = t372 * sin_beta;
-        let t374: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * t246;
+        let t374: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * t246;
         let t375: S = t374 * cos_beta;
         let t376: S = d2YC_dzu_dzu + t370;
         let t377: S = t373 + t375;
@@ -2144,12 +3343,12 @@ pub mod mcpherson_variant {
         let t383: S = t237 + t381;
         let t384: S = t383 + t380;
         let t385: S = t384 - t382;
-        let t386: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t37;
+        let t386: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t37;
         let t387: S = t386 * t385;
         let t388: S = t147 * t147;
-        let t389: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t388;
+        let t389: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t388;
         let t390: S = t143 * t143;
-        let t391: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t390;
+        let t391: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t390;
         let t392: S = t150 * t379;
         let t393: S = t392 + t389;
         let t394: S = t387 + t391;
@@ -2172,7 +3371,7 @@ pub mod mcpherson_variant {
         let t411: S = t410 - t237;
         let t412: S = t386 * t411;
         let t413: S = t170 * t147;
-        let t415: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t142;
+        let t415: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t142;
         let t416: S = t415 * t165;
         let t417: S = t150 * t406;
         let t418: S = t413 + t417;
@@ -2181,23 +3380,23 @@ pub mod mcpherson_variant {
         let t421: S = t420 * t153;
         let t422: S = t174 * t421;
         let t423: S = t173 * t152;
-        let t425: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * zs_dot;
+        let t425: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * zs_dot;
         let t426: S = t425 * t399;
-        let t427: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * zu_dot;
+        let t427: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * zu_dot;
         let t428: S = t427 * t423;
         let t429: S = t428 * t234;
         let t430: S = t397 + t422;
         let t431: S = t426 + t429;
         let t432: S = t430 - t431;
-        let t434: S = <S as ::mechgen_runtime::Scalar>::splat(-0.1789f64) * dbeta_dzu;
+        let t434: S = ::mechgen_runtime::Scalar::splat_like(t, -0.1789f64) * dbeta_dzu;
         let t435: S = t434 * sin_beta;
         let t436: S = t434 * cos_beta;
-        let t438: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0996f64) * dbeta_dzu;
+        let t438: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0996f64) * dbeta_dzu;
         let t439: S = t438 * sin_beta;
-        let t441: S = <S as ::mechgen_runtime::Scalar>::splat(-0.18748131389117353f64)
+        let t441: S = ::mechgen_runtime::Scalar::splat_like(t, -0.18748131389117353f64)
             * dbeta_dzu;
         let t442: S = t441 * sin_beta;
-        let t444: S = <S as ::mechgen_runtime::Scalar>::splat(-0.9822681695655414f64)
+        let t444: S = ::mechgen_runtime::Scalar::splat_like(t, -0.9822681695655414f64)
             * dbeta_dzu;
         let t445: S = t444 * cos_beta;
         let t446: S = t445 + t442;
@@ -2208,20 +3407,20 @@ pub mod mcpherson_variant {
         let t451: S = dYC_dzs + t435;
         let t452: S = t451 - t450;
         let t453: S = t436 + t439;
-        let t454: S = t453 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
-        let t455: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t452;
+        let t454: S = t453 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
+        let t455: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t452;
         let t456: S = t455 * t69;
         let t457: S = t70 * t453;
         let t458: S = t450 - t435;
-        let t459: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t454;
+        let t459: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t454;
         let t460: S = t459 * t54;
         let t461: S = t72 * t458;
         let t462: S = t460 + t461;
         let t463: S = t457 + t456;
         let t464: S = t462 + t463;
-        let t466: S = <S as ::mechgen_runtime::Scalar>::splat(-0.1992f64) * dbeta_dzu;
+        let t466: S = ::mechgen_runtime::Scalar::splat_like(t, -0.1992f64) * dbeta_dzu;
         let t467: S = t466 * sin_beta;
-        let t469: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3578f64) * dbeta_dzu;
+        let t469: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3578f64) * dbeta_dzu;
         let t470: S = t469 * cos_beta;
         let t471: S = -t446;
         let t472: S = t449 * t88;
@@ -2240,7 +3439,7 @@ pub mod mcpherson_variant {
         let t485: S = t474 + t473;
         let t486: S = t484 + t485;
         let t487: S = t483 - t486;
-        let t489: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * dYC_dzu;
+        let t489: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * dYC_dzu;
         let t490: S = t469 * sin_beta;
         let t491: S = t466 * cos_beta;
         let t492: S = t489 + t490;
@@ -2255,12 +3454,12 @@ pub mod mcpherson_variant {
         let t501: S = det_Phi_x * det_Phi_x;
         let t502: S = ::mechgen_runtime::Scalar::recip(t501);
         let t503: S = t470 + t467;
-        let t505: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t453;
+        let t505: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t453;
         let t506: S = t505 * t69;
         let t507: S = t455 * t54;
         let t508: S = t70 * t458;
         let t509: S = -t453;
-        let t510: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t458;
+        let t510: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t458;
         let t511: S = t510 * t54;
         let t512: S = t459 * t182;
         let t513: S = t72 * t509;
@@ -2279,7 +3478,7 @@ pub mod mcpherson_variant {
         let t526: S = t46 * t231;
         let t527: S = t147 * t86;
         let t528: S = t68 * t471;
-        let t530: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t446;
+        let t530: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t446;
         let t531: S = t530 * t88;
         let t532: S = t194 * t232;
         let t533: S = t528 + t527;
@@ -2297,10 +3496,10 @@ pub mod mcpherson_variant {
         let t545: S = dbeta_dzu * t503;
         let t546: S = t205 * t545;
         let t547: S = t209 * t519;
-        let t549: S = <S as ::mechgen_runtime::Scalar>::splat(-4f64) * t224;
+        let t549: S = ::mechgen_runtime::Scalar::splat_like(t, -4f64) * t224;
         let t550: S = t549 * dYC_dzu;
         let t551: S = t364 * t206;
-        let t553: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t229;
+        let t553: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t229;
         let t554: S = t553 * t544;
         let t555: S = t553 * t542;
         let t556: S = t553 * t102;
@@ -2409,14 +3608,14 @@ pub mod mcpherson_variant {
         let t659: S = ktl * t658;
         let t660: S = t292 * t644;
         let t661: S = t153 * t153;
-        let t662: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * ks;
+        let t662: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * ks;
         let t663: S = t398 * t661;
         let t664: S = t662 * t663;
         let t665: S = l * t395;
         let t666: S = t294 * t665;
         let t667: S = t666 * t153;
         let t668: S = l * t398;
-        let t669: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * bs;
+        let t669: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * bs;
         let t670: S = t669 * t651;
         let t671: S = t670 * t234;
         let t672: S = t662 * t668;
@@ -2510,7 +3709,7 @@ pub mod mcpherson_variant {
         let t760: S = t759 + t757;
         let t761: S = M_zu_zu * t760;
         let t762: S = M_zs_zs * t367;
-        let t763: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * M_zs_zu;
+        let t763: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * M_zs_zu;
         let t764: S = t763 * t358;
         let t765: S = t762 + t761;
         let t766: S = t765 - t764;
@@ -2520,9 +3719,9 @@ pub mod mcpherson_variant {
         let t770: S = t769 * t344;
         let t771: S = t348 * t756;
         let t772: S = t771 - t770;
-        let t773: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * t202;
+        let t773: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * t202;
         let t774: S = t773 * sin_beta;
-        let t775: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * t202;
+        let t775: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * t202;
         let t776: S = t775 * cos_beta;
         let t777: S = t373 + t776;
         let t778: S = t376 + t777;
@@ -2534,9 +3733,9 @@ pub mod mcpherson_variant {
         let t784: S = t783 - t382;
         let t785: S = t386 * t784;
         let t786: S = t169 * t169;
-        let t787: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t786;
+        let t787: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t786;
         let t788: S = t165 * t165;
-        let t789: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t788;
+        let t789: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t788;
         let t790: S = t150 * t779;
         let t791: S = t787 + t790;
         let t792: S = t785 + t789;
@@ -2553,15 +3752,15 @@ pub mod mcpherson_variant {
         let t803: S = t796 + t798;
         let t804: S = t801 + t802;
         let t805: S = t803 - t804;
-        let t807: S = <S as ::mechgen_runtime::Scalar>::splat(-0.1789f64) * t120;
+        let t807: S = ::mechgen_runtime::Scalar::splat_like(t, -0.1789f64) * t120;
         let t808: S = t807 * sin_beta;
         let t809: S = t807 * cos_beta;
-        let t811: S = <S as ::mechgen_runtime::Scalar>::splat(-0.0996f64) * t120;
+        let t811: S = ::mechgen_runtime::Scalar::splat_like(t, -0.0996f64) * t120;
         let t812: S = t811 * sin_beta;
-        let t814: S = <S as ::mechgen_runtime::Scalar>::splat(-0.18748131389117353f64)
+        let t814: S = ::mechgen_runtime::Scalar::splat_like(t, -0.18748131389117353f64)
             * t120;
         let t815: S = t814 * sin_beta;
-        let t817: S = <S as ::mechgen_runtime::Scalar>::splat(-0.9822681695655414f64)
+        let t817: S = ::mechgen_runtime::Scalar::splat_like(t, -0.9822681695655414f64)
             * t120;
         let t818: S = t817 * cos_beta;
         let t819: S = t818 + t815;
@@ -2571,22 +3770,22 @@ pub mod mcpherson_variant {
         let t823: S = t811 * cos_beta;
         let t824: S = dYC_dzu + t808;
         let t825: S = t824 - t823;
-        let t826: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t809;
+        let t826: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t809;
         let t827: S = t826 + t812;
         let t828: S = t809 + t812;
-        let t829: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t825;
+        let t829: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t825;
         let t830: S = t829 * t69;
         let t831: S = t70 * t828;
         let t832: S = t823 - t808;
-        let t833: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t827;
+        let t833: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t827;
         let t834: S = t833 * t54;
         let t835: S = t72 * t832;
         let t836: S = t835 + t831;
         let t837: S = t834 + t830;
         let t838: S = t836 + t837;
-        let t840: S = <S as ::mechgen_runtime::Scalar>::splat(-0.1992f64) * t120;
+        let t840: S = ::mechgen_runtime::Scalar::splat_like(t, -0.1992f64) * t120;
         let t841: S = t840 * sin_beta;
-        let t843: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3578f64) * t120;
+        let t843: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3578f64) * t120;
         let t844: S = t843 * cos_beta;
         let t845: S = -t819;
         let t846: S = t166 - t167;
@@ -2618,12 +3817,12 @@ pub mod mcpherson_variant {
         let t872: S = t869 + t870;
         let t873: S = t871 - t872;
         let t874: S = t844 + t841;
-        let t875: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t828;
+        let t875: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t828;
         let t876: S = t875 * t69;
         let t877: S = t829 * t54;
         let t878: S = t70 * t832;
         let t879: S = -t828;
-        let t880: S = <S as ::mechgen_runtime::Scalar>::splat(4f64) * t832;
+        let t880: S = ::mechgen_runtime::Scalar::splat_like(t, 4f64) * t832;
         let t881: S = t880 * t54;
         let t882: S = t833 * t182;
         let t883: S = t72 * t879;
@@ -2643,7 +3842,7 @@ pub mod mcpherson_variant {
         let t897: S = t46 * t893;
         let t898: S = t169 * t86;
         let t899: S = t68 * t845;
-        let t901: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t819;
+        let t901: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t819;
         let t902: S = t901 * t88;
         let t903: S = t194 * t846;
         let t904: S = t898 + t899;
@@ -2915,11 +4114,11 @@ pub mod mcpherson_variant {
         let t1170: S = sin_beta * sin_beta;
         let t1171: S = cos_beta * cos_beta;
         let t1172: S = t1171 + t1170;
-        let t1173: S = t1172 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t1173: S = t1172 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t1174: S = t55 * t55;
         let t1175: S = t61 * t61;
         let t1177: S = t1175 + t1174;
-        let t1178: S = t1177 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t1178: S = t1177 - ::mechgen_runtime::Scalar::splat_like(t, 0.09198164f64);
         let t1179: S = t63 * t49;
         let t1180: S = t68 * t46;
         let t1181: S = t1180 - t1179;
@@ -2981,49 +4180,49 @@ pub mod mcpherson_variant {
         let IC: S = p.groupings[7];
         let k8: S = p.groupings[8];
         let k9: S = p.groupings[9];
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t16: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t19: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t16: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t19: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * sin_beta;
-        let t21: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t21: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * cos_beta;
         let UY: S = t19 - t21;
-        let t23: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * sin_beta;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * cos_beta;
         let UZ: S = t24 + t23;
-        let t26: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
-        let t29: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + YC;
+        let t26: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
+        let t29: S = ::mechgen_runtime::Scalar::splat_like(t, 0.05f64) + YC;
         let t30: S = t26 + t28;
         let t31: S = t29 - t30;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + zu;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0488f64) + zu;
         let t35: S = t34 + t15;
         let t36: S = zs + t33;
         let t37: S = t35 - t36;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t38;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) + t38;
         let t40: S = YC + t16;
         let t41: S = t39 - t40;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t45: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t45: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t46: S = zu + t43;
         let t47: S = t46 + t44;
         let t48: S = t45 - t47;
         let t49: S = t15 - t33;
-        let t50: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t31;
+        let t50: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t31;
         let t51: S = t50 * t49;
-        let t52: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t37;
+        let t52: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t37;
         let t53: S = t52 * t30;
         let t54: S = t53 + t51;
-        let t56: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * sin_beta;
-        let t59: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * cos_beta;
-        let t62: S = <S as ::mechgen_runtime::Scalar>::splat(0.0976f64) + t56;
+        let t56: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t59: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0976f64) + t56;
         let t63: S = t62 + t58;
         let t64: S = t59 + t61;
         let t65: S = t63 - t64;
@@ -3038,10 +4237,10 @@ pub mod mcpherson_variant {
         let t74: S = t73 + t72;
         let t75: S = t70 + t69;
         let t76: S = t74 - t75;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t79: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
-        let t81: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t78;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + t78;
         let t82: S = t79 + t80;
         let t83: S = t81 - t82;
         let t84: S = t83 * t76;
@@ -3066,9 +4265,9 @@ pub mod mcpherson_variant {
         let t103: S = t102 * dbeta_dzu;
         let M_zs_zu: S = t103 + t101;
         let t105: S = dYC_dzu * dYC_dzu;
-        let t106: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t105;
+        let t106: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t105;
         let t107: S = dbeta_dzu * dbeta_dzu;
-        let t108: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t106;
+        let t108: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t106;
         let t109: S = k9 * t108;
         let t110: S = IC * t107;
         let M_zu_zu: S = t110 + t109;
@@ -3108,6 +4307,19 @@ pub mod mcpherson_variant {
         let pose = solve_pose(p, q);
         outputs_at_pose(p, t, q, qd, u, ud, &pose)
     }
+    /// `outputs`, always inlined whole (for `Model::outputs_inline`).
+    #[inline(always)]
+    fn outputs_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 11], ::mechgen_runtime::Status) {
+        let pose = solve_pose_inline(p, q);
+        outputs_at_pose_inline(p, t, q, qd, u, ud, &pose)
+    }
     /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
     #[inline]
     pub fn outputs_at_pose<S: ::mechgen_runtime::Scalar>(
@@ -3127,49 +4339,49 @@ pub mod mcpherson_variant {
         let cos_beta: S = pose[3];
         let ks: S = p.groupings[2];
         let R: S = p.groupings[6];
-        let t14: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t18: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t18: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * sin_beta;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * cos_beta;
         let UY: S = t18 - t20;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * sin_beta;
-        let t23: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * cos_beta;
         let UZ: S = t23 + t22;
-        let t25: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t27: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
-        let t28: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + YC;
+        let t25: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 0.05f64) + YC;
         let t29: S = t25 + t27;
         let t30: S = t28 - t29;
-        let t32: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
-        let t33: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + zu;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0488f64) + zu;
         let t34: S = t33 + t14;
         let t35: S = zs + t32;
         let t36: S = t34 - t35;
-        let t37: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
-        let t38: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t37;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) + t37;
         let t39: S = YC + t15;
         let t40: S = t38 - t39;
-        let t42: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
-        let t43: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t44: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t45: S = zu + t42;
         let t46: S = t45 + t43;
         let t47: S = t44 - t46;
         let t48: S = t14 - t32;
-        let t49: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t30;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t30;
         let t50: S = t49 * t48;
-        let t51: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t36;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t36;
         let t52: S = t51 * t29;
         let t53: S = t52 + t50;
-        let t55: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zu;
-        let t57: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * sin_beta;
-        let t58: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * zs;
-        let t60: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * cos_beta;
-        let t61: S = <S as ::mechgen_runtime::Scalar>::splat(0.0976f64) + t55;
+        let t55: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0976f64) + t55;
         let t62: S = t61 + t57;
         let t63: S = t58 + t60;
         let t64: S = t62 - t63;
@@ -3184,10 +4396,10 @@ pub mod mcpherson_variant {
         let t73: S = t72 + t71;
         let t74: S = t69 + t68;
         let t75: S = t73 - t74;
-        let t77: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t78: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t79: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
-        let t80: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t77;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + t77;
         let t81: S = t78 + t79;
         let t82: S = t80 - t81;
         let t83: S = t82 * t75;
@@ -3205,47 +4417,48 @@ pub mod mcpherson_variant {
         let t95: S = t86 * t94;
         let dbeta_dzu: S = -t95;
         let t98: S = dYC_dzu * dYC_dzu;
-        let t99: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t98;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t98;
         let t100: S = dbeta_dzu * dbeta_dzu;
         let YT: S = t39 - t37;
-        let ZM: S = <S as ::mechgen_runtime::Scalar>::splat(0.5249f64) + zs;
-        let ZC: S = <S as ::mechgen_runtime::Scalar>::splat(0.0388f64) + zu;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
         let t107: S = ZC + t42;
         let ZT: S = t107 + t43;
         let t109: S = ZM - ZT;
         let t110: S = t109 * t109;
-        let t111: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) - YT;
+        let t111: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) - YT;
         let t112: S = t111 * t111;
         let t113: S = t112 + t110;
         let t114: S = ::mechgen_runtime::Scalar::sqrt(t113);
-        let l: S = t114 - <S as ::mechgen_runtime::Scalar>::splat(0.1493482172642178f64);
+        let l: S = t114
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.1493482172642178f64);
         let t116: S = R * sin_beta;
-        let t118: S = <S as ::mechgen_runtime::Scalar>::splat(0.4279f64) + t116;
+        let t118: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t116;
         let Ytl: S = YC - t118;
-        let t120: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t111;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t111;
         let t121: S = ::mechgen_runtime::Scalar::recip(t114);
-        let t123: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t95;
+        let t123: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t95;
         let t124: S = t123 * cos_beta;
-        let t126: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t95;
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t95;
         let t127: S = t126 * sin_beta;
         let t128: S = dYC_dzu + t124;
         let t129: S = t128 + t127;
         let t130: S = -t129;
         let t131: S = t123 * sin_beta;
         let t132: S = t126 * cos_beta;
-        let t133: S = <S as ::mechgen_runtime::Scalar>::splat(1f64) + t132;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t132;
         let t134: S = t131 - t133;
-        let t135: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t134;
+        let t135: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t134;
         let t136: S = t135 * t109;
         let t137: S = t120 * t130;
         let t138: S = t136 + t137;
         let t139: S = t57 - t60;
         let t140: S = t48 * t48;
-        let t141: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t140;
+        let t141: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t140;
         let t142: S = t49 * t29;
         let t143: S = t32 - t14;
         let t144: S = t29 * t29;
-        let t145: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t144;
+        let t145: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t144;
         let t146: S = t51 * t143;
         let t147: S = t146 + t142;
         let t148: S = t141 + t145;
@@ -3255,19 +4468,19 @@ pub mod mcpherson_variant {
         let t152: S = UZ * t70;
         let t153: S = UY * t66;
         let t154: S = t47 * t65;
-        let t155: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t65;
+        let t155: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t65;
         let t156: S = t155 * t67;
         let t157: S = t154 + t153;
         let t158: S = t157 + t152;
         let t159: S = t151 + t156;
         let t160: S = t158 - t159;
         let t161: S = t100 * t149;
-        let t163: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t90;
+        let t163: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t90;
         let t164: S = dbeta_dzu * t139;
         let t165: S = t163 * t164;
-        let t167: S = <S as ::mechgen_runtime::Scalar>::splat(-2f64) * t95;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t95;
         let t168: S = t167 * t81;
-        let t169: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) + t165;
+        let t169: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t165;
         let t170: S = t99 + t168;
         let t171: S = t169 + t170;
         let t172: S = t171 + t161;
@@ -3289,35 +4502,36 @@ pub mod mcpherson_variant {
         let t188: S = sin_beta * sin_beta;
         let t189: S = cos_beta * cos_beta;
         let t190: S = t189 + t188;
-        let t191: S = t190 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t191: S = t190 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t192: S = t30 * t30;
         let t193: S = t36 * t36;
         let t195: S = t193 + t192;
-        let t196: S = t195 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t196: S = t195 - ::mechgen_runtime::Scalar::splat_like(t, 0.09198164f64);
         let t197: S = t40 * UZ;
         let t198: S = t47 * UY;
         let t199: S = t198 - t197;
         let t200: S = ZC + t14;
         let ZP: S = t200 - t32;
-        let ZQ: S = zs - <S as ::mechgen_runtime::Scalar>::splat(0.01f64);
+        let ZQ: S = zs - ::mechgen_runtime::Scalar::splat_like(t, 0.01f64);
         let t204: S = ZP - ZQ;
         let YP: S = YC - t29;
-        let t207: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + YP;
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(t, 0.05f64) + YP;
         let t208: S = ::mechgen_runtime::Scalar::atan2(t204, t207);
-        let theta: S = <S as ::mechgen_runtime::Scalar>::splat(-0.16829263930207325f64)
+        let theta: S = ::mechgen_runtime::Scalar::splat_like(t, -0.16829263930207325f64)
             - t208;
-        let t210: S = YC - <S as ::mechgen_runtime::Scalar>::splat(0.4279f64);
-        let t211: S = <S as ::mechgen_runtime::Scalar>::splat(0.1493482172642178f64) + l;
-        let t212: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t138;
+        let t210: S = YC - ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64);
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1493482172642178f64)
+            + l;
+        let t212: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t138;
         let __d0: S = t212 * t121;
         let t214: S = t113 * t114;
-        let t215: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * t100;
+        let t215: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * t100;
         let t216: S = t215 * sin_beta;
-        let t218: S = <S as ::mechgen_runtime::Scalar>::splat(-0.3394f64) * t187;
+        let t218: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t187;
         let t219: S = t218 * cos_beta;
-        let t221: S = <S as ::mechgen_runtime::Scalar>::splat(-0.21f64) * t187;
+        let t221: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t187;
         let t222: S = t221 * sin_beta;
-        let t223: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * t100;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * t100;
         let t224: S = t223 * cos_beta;
         let t225: S = d2YC_dzu_dzu + t219;
         let t226: S = t222 + t224;
@@ -3330,25 +4544,25 @@ pub mod mcpherson_variant {
         let t233: S = t230 + t231;
         let t234: S = t233 + t229;
         let t235: S = t234 - t232;
-        let t236: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t109;
+        let t236: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t109;
         let t237: S = t236 * t235;
         let t238: S = t134 * t134;
-        let t239: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t238;
+        let t239: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t238;
         let t240: S = t130 * t130;
-        let t241: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t240;
+        let t241: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t240;
         let t242: S = t120 * t228;
         let t243: S = t239 + t242;
         let t244: S = t237 + t241;
         let t245: S = t243 + t244;
-        let t246: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * t245;
+        let t246: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t245;
         let t247: S = t246 * t121;
         let t248: S = t138 * t138;
-        let t250: S = <S as ::mechgen_runtime::Scalar>::splat(0.25f64) * t248;
+        let t250: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * t248;
         let t251: S = t250 / t214;
         let t252: S = t247 - t251;
         let t253: S = ks * l;
         let t254: S = t253 * t252;
-        let t255: S = <S as ::mechgen_runtime::Scalar>::splat(0.5f64) * __d0;
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * __d0;
         let t256: S = ks * t138;
         let t257: S = t255 * t256;
         let t258: S = t257 * t121;
@@ -3358,11 +4572,285 @@ pub mod mcpherson_variant {
         let t262: S = NY * t204;
         let t263: S = UY * t207;
         let det_ic: S = t262 - t263;
-        let t266: S = <S as ::mechgen_runtime::Scalar>::splat(0.2399f64) * UY;
+        let t266: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2399f64) * UY;
         let t267: S = t261 - t266;
         let a_ic: S = t267 / det_ic;
         let t269: S = a_ic * t207;
-        let t270: S = t269 - <S as ::mechgen_runtime::Scalar>::splat(0.05f64);
+        let t270: S = t269 - ::mechgen_runtime::Scalar::splat_like(t, 0.05f64);
+        let t271: S = a_ic * t204;
+        let t272: S = ZQ + t271;
+        let t273: S = zu - zs;
+        let values = [YC, beta, theta, l, Ytl, t210, t211, __d0, __d2, t270, t272];
+        let status = ::mechgen_runtime::Status::finite(&values)
+            .union(
+                ::mechgen_runtime::Status::pivot(
+                    det_Phi_x,
+                    0.0000000003885750837275249f64,
+                ),
+            )
+            .union(::mechgen_runtime::Status::small(t191, 0.000000000001f64))
+            .union(::mechgen_runtime::Status::small(t196, 0.000000001f64))
+            .union(::mechgen_runtime::Status::small(t199, 0.000000001f64))
+            .union(::mechgen_runtime::Status::within(t273, -0.2f64, 0.2f64));
+        (values, status)
+    }
+    /// `outputs_at_pose`, always inlined.
+    #[inline(always)]
+    fn outputs_at_pose_inline<S: ::mechgen_runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 2],
+        qd: &[S; 2],
+        u: &[S; 1],
+        ud: &[S; 1],
+        pose: &[S; 4],
+    ) -> ([S; 11], ::mechgen_runtime::Status) {
+        let zs: S = q[0];
+        let zu: S = q[1];
+        let YC: S = pose[0];
+        let beta: S = pose[1];
+        let sin_beta: S = pose[2];
+        let cos_beta: S = pose[3];
+        let ks: S = p.groupings[2];
+        let R: S = p.groupings[6];
+        let t14: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t18: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
+            * sin_beta;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
+            * cos_beta;
+        let UY: S = t18 - t20;
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
+            * sin_beta;
+        let t23: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
+            * cos_beta;
+        let UZ: S = t23 + t22;
+        let t25: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t27: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
+        let t28: S = ::mechgen_runtime::Scalar::splat_like(t, 0.05f64) + YC;
+        let t29: S = t25 + t27;
+        let t30: S = t28 - t29;
+        let t32: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0488f64) + zu;
+        let t34: S = t33 + t14;
+        let t35: S = zs + t32;
+        let t36: S = t34 - t35;
+        let t37: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) + t37;
+        let t39: S = YC + t15;
+        let t40: S = t38 - t39;
+        let t42: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t43: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t44: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
+        let t45: S = zu + t42;
+        let t46: S = t45 + t43;
+        let t47: S = t44 - t46;
+        let t48: S = t14 - t32;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t30;
+        let t50: S = t49 * t48;
+        let t51: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t36;
+        let t52: S = t51 * t29;
+        let t53: S = t52 + t50;
+        let t55: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zu;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * sin_beta;
+        let t58: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * zs;
+        let t60: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * cos_beta;
+        let t61: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0976f64) + t55;
+        let t62: S = t61 + t57;
+        let t63: S = t58 + t60;
+        let t64: S = t62 - t63;
+        let t65: S = t20 - t18;
+        let t66: S = t42 + t43;
+        let t67: S = -t66;
+        let t68: S = UZ * t67;
+        let t69: S = t40 * t65;
+        let t70: S = t15 - t37;
+        let t71: S = UY * t70;
+        let t72: S = t47 * UZ;
+        let t73: S = t72 + t71;
+        let t74: S = t69 + t68;
+        let t75: S = t73 - t74;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t78: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
+        let t80: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + t77;
+        let t81: S = t78 + t79;
+        let t82: S = t80 - t81;
+        let t83: S = t82 * t75;
+        let t84: S = UZ * t53;
+        let det_Phi_x: S = t83 - t84;
+        let t86: S = ::mechgen_runtime::Scalar::recip(det_Phi_x);
+        let t87: S = t64 * t75;
+        let t88: S = t65 * t53;
+        let t89: S = t87 - t88;
+        let t90: S = t86 * t89;
+        let dYC_dzu: S = -t90;
+        let t92: S = t64 * UZ;
+        let t93: S = t82 * t65;
+        let t94: S = t93 - t92;
+        let t95: S = t86 * t94;
+        let dbeta_dzu: S = -t95;
+        let t98: S = dYC_dzu * dYC_dzu;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t98;
+        let t100: S = dbeta_dzu * dbeta_dzu;
+        let YT: S = t39 - t37;
+        let ZM: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5249f64) + zs;
+        let ZC: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0388f64) + zu;
+        let t107: S = ZC + t42;
+        let ZT: S = t107 + t43;
+        let t109: S = ZM - ZT;
+        let t110: S = t109 * t109;
+        let t111: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) - YT;
+        let t112: S = t111 * t111;
+        let t113: S = t112 + t110;
+        let t114: S = ::mechgen_runtime::Scalar::sqrt(t113);
+        let l: S = t114
+            - ::mechgen_runtime::Scalar::splat_like(t, 0.1493482172642178f64);
+        let t116: S = R * sin_beta;
+        let t118: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64) + t116;
+        let Ytl: S = YC - t118;
+        let t120: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t111;
+        let t121: S = ::mechgen_runtime::Scalar::recip(t114);
+        let t123: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t95;
+        let t124: S = t123 * cos_beta;
+        let t126: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t95;
+        let t127: S = t126 * sin_beta;
+        let t128: S = dYC_dzu + t124;
+        let t129: S = t128 + t127;
+        let t130: S = -t129;
+        let t131: S = t123 * sin_beta;
+        let t132: S = t126 * cos_beta;
+        let t133: S = ::mechgen_runtime::Scalar::splat_like(t, 1f64) + t132;
+        let t134: S = t131 - t133;
+        let t135: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t134;
+        let t136: S = t135 * t109;
+        let t137: S = t120 * t130;
+        let t138: S = t136 + t137;
+        let t139: S = t57 - t60;
+        let t140: S = t48 * t48;
+        let t141: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t140;
+        let t142: S = t49 * t29;
+        let t143: S = t32 - t14;
+        let t144: S = t29 * t29;
+        let t145: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t144;
+        let t146: S = t51 * t143;
+        let t147: S = t146 + t142;
+        let t148: S = t141 + t145;
+        let t149: S = t147 + t148;
+        let NY: S = -UZ;
+        let t151: S = t40 * NY;
+        let t152: S = UZ * t70;
+        let t153: S = UY * t66;
+        let t154: S = t47 * t65;
+        let t155: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t65;
+        let t156: S = t155 * t67;
+        let t157: S = t154 + t153;
+        let t158: S = t157 + t152;
+        let t159: S = t151 + t156;
+        let t160: S = t158 - t159;
+        let t161: S = t100 * t149;
+        let t163: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t90;
+        let t164: S = dbeta_dzu * t139;
+        let t165: S = t163 * t164;
+        let t167: S = ::mechgen_runtime::Scalar::splat_like(t, -2f64) * t95;
+        let t168: S = t167 * t81;
+        let t169: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) + t165;
+        let t170: S = t99 + t168;
+        let t171: S = t169 + t170;
+        let t172: S = t171 + t161;
+        let t173: S = t100 * t160;
+        let t174: S = dbeta_dzu * t65;
+        let t175: S = t163 * t174;
+        let t176: S = t167 * NY;
+        let t177: S = t175 + t176;
+        let t178: S = t177 + t173;
+        let t179: S = t172 * t75;
+        let t180: S = t178 * t53;
+        let t181: S = t179 - t180;
+        let t182: S = t86 * t181;
+        let d2YC_dzu_dzu: S = -t182;
+        let t184: S = t172 * UZ;
+        let t185: S = t82 * t178;
+        let t186: S = t185 - t184;
+        let t187: S = t86 * t186;
+        let t188: S = sin_beta * sin_beta;
+        let t189: S = cos_beta * cos_beta;
+        let t190: S = t189 + t188;
+        let t191: S = t190 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
+        let t192: S = t30 * t30;
+        let t193: S = t36 * t36;
+        let t195: S = t193 + t192;
+        let t196: S = t195 - ::mechgen_runtime::Scalar::splat_like(t, 0.09198164f64);
+        let t197: S = t40 * UZ;
+        let t198: S = t47 * UY;
+        let t199: S = t198 - t197;
+        let t200: S = ZC + t14;
+        let ZP: S = t200 - t32;
+        let ZQ: S = zs - ::mechgen_runtime::Scalar::splat_like(t, 0.01f64);
+        let t204: S = ZP - ZQ;
+        let YP: S = YC - t29;
+        let t207: S = ::mechgen_runtime::Scalar::splat_like(t, 0.05f64) + YP;
+        let t208: S = ::mechgen_runtime::Scalar::atan2(t204, t207);
+        let theta: S = ::mechgen_runtime::Scalar::splat_like(t, -0.16829263930207325f64)
+            - t208;
+        let t210: S = YC - ::mechgen_runtime::Scalar::splat_like(t, 0.4279f64);
+        let t211: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1493482172642178f64)
+            + l;
+        let t212: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t138;
+        let __d0: S = t212 * t121;
+        let t214: S = t113 * t114;
+        let t215: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * t100;
+        let t216: S = t215 * sin_beta;
+        let t218: S = ::mechgen_runtime::Scalar::splat_like(t, -0.3394f64) * t187;
+        let t219: S = t218 * cos_beta;
+        let t221: S = ::mechgen_runtime::Scalar::splat_like(t, -0.21f64) * t187;
+        let t222: S = t221 * sin_beta;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * t100;
+        let t224: S = t223 * cos_beta;
+        let t225: S = d2YC_dzu_dzu + t219;
+        let t226: S = t222 + t224;
+        let t227: S = t225 + t226;
+        let t228: S = t216 - t227;
+        let t229: S = t223 * sin_beta;
+        let t230: S = t218 * sin_beta;
+        let t231: S = t215 * cos_beta;
+        let t232: S = t221 * cos_beta;
+        let t233: S = t230 + t231;
+        let t234: S = t233 + t229;
+        let t235: S = t234 - t232;
+        let t236: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t109;
+        let t237: S = t236 * t235;
+        let t238: S = t134 * t134;
+        let t239: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t238;
+        let t240: S = t130 * t130;
+        let t241: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t240;
+        let t242: S = t120 * t228;
+        let t243: S = t239 + t242;
+        let t244: S = t237 + t241;
+        let t245: S = t243 + t244;
+        let t246: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * t245;
+        let t247: S = t246 * t121;
+        let t248: S = t138 * t138;
+        let t250: S = ::mechgen_runtime::Scalar::splat_like(t, 0.25f64) * t248;
+        let t251: S = t250 / t214;
+        let t252: S = t247 - t251;
+        let t253: S = ks * l;
+        let t254: S = t253 * t252;
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(t, 0.5f64) * __d0;
+        let t256: S = ks * t138;
+        let t257: S = t255 * t256;
+        let t258: S = t257 * t121;
+        let __d2: S = t258 + t254;
+        let t260: S = ZM - ZQ;
+        let t261: S = NY * t260;
+        let t262: S = NY * t204;
+        let t263: S = UY * t207;
+        let det_ic: S = t262 - t263;
+        let t266: S = ::mechgen_runtime::Scalar::splat_like(t, 0.2399f64) * UY;
+        let t267: S = t261 - t266;
+        let a_ic: S = t267 / det_ic;
+        let t269: S = a_ic * t207;
+        let t270: S = t269 - ::mechgen_runtime::Scalar::splat_like(t, 0.05f64);
         let t271: S = a_ic * t204;
         let t272: S = ZQ + t271;
         let t273: S = zu - zs;
@@ -3399,42 +4887,42 @@ pub mod mcpherson_variant {
         let beta: S = pose[1];
         let sin_beta: S = pose[2];
         let cos_beta: S = pose[3];
-        let t11: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * sin_beta;
-        let t12: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * sin_beta;
-        let t15: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t11: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * sin_beta;
+        let t12: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * sin_beta;
+        let t15: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * sin_beta;
-        let t17: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t17: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * cos_beta;
         let UY: S = t15 - t17;
-        let t19: S = <S as ::mechgen_runtime::Scalar>::splat(0.18748131389117353f64)
+        let t19: S = ::mechgen_runtime::Scalar::splat_like(t, 0.18748131389117353f64)
             * sin_beta;
-        let t20: S = <S as ::mechgen_runtime::Scalar>::splat(0.9822681695655414f64)
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(t, 0.9822681695655414f64)
             * cos_beta;
         let UZ: S = t20 + t19;
-        let t22: S = <S as ::mechgen_runtime::Scalar>::splat(0.1789f64) * cos_beta;
-        let t24: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * sin_beta;
-        let t25: S = <S as ::mechgen_runtime::Scalar>::splat(0.05f64) + YC;
+        let t22: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1789f64) * cos_beta;
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * sin_beta;
+        let t25: S = ::mechgen_runtime::Scalar::splat_like(t, 0.05f64) + YC;
         let t26: S = t22 + t24;
         let t27: S = t25 - t26;
-        let t29: S = <S as ::mechgen_runtime::Scalar>::splat(0.0996f64) * cos_beta;
-        let t30: S = <S as ::mechgen_runtime::Scalar>::splat(0.0488f64) + zu;
+        let t29: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0996f64) * cos_beta;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(t, 0.0488f64) + zu;
         let t31: S = t30 + t11;
         let t32: S = zs + t29;
         let t33: S = t31 - t32;
-        let t34: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * cos_beta;
-        let t35: S = <S as ::mechgen_runtime::Scalar>::splat(0.1899f64) + t34;
+        let t34: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * cos_beta;
+        let t35: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1899f64) + t34;
         let t36: S = YC + t12;
         let t37: S = t35 - t36;
-        let t39: S = <S as ::mechgen_runtime::Scalar>::splat(0.3394f64) * cos_beta;
-        let t40: S = <S as ::mechgen_runtime::Scalar>::splat(0.21f64) * sin_beta;
-        let t41: S = <S as ::mechgen_runtime::Scalar>::splat(0.4861f64) + zs;
+        let t39: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3394f64) * cos_beta;
+        let t40: S = ::mechgen_runtime::Scalar::splat_like(t, 0.21f64) * sin_beta;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(t, 0.4861f64) + zs;
         let t42: S = zu + t39;
         let t43: S = t42 + t40;
         let t44: S = t41 - t43;
         let t45: S = t11 - t29;
-        let t46: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t27;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t27;
         let t47: S = t46 * t45;
-        let t48: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * t33;
+        let t48: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * t33;
         let t49: S = t48 * t26;
         let t50: S = t49 + t47;
         let t53: S = t17 - t15;
@@ -3448,10 +4936,10 @@ pub mod mcpherson_variant {
         let t61: S = t60 + t59;
         let t62: S = t57 + t56;
         let t63: S = t61 - t62;
-        let t65: S = <S as ::mechgen_runtime::Scalar>::splat(2f64) * YC;
-        let t66: S = <S as ::mechgen_runtime::Scalar>::splat(0.3578f64) * cos_beta;
-        let t67: S = <S as ::mechgen_runtime::Scalar>::splat(0.1992f64) * sin_beta;
-        let t68: S = <S as ::mechgen_runtime::Scalar>::splat(0.1f64) + t65;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(t, 2f64) * YC;
+        let t66: S = ::mechgen_runtime::Scalar::splat_like(t, 0.3578f64) * cos_beta;
+        let t67: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1992f64) * sin_beta;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(t, 0.1f64) + t65;
         let t69: S = t66 + t67;
         let t70: S = t68 - t69;
         let t71: S = t70 * t63;
@@ -3460,11 +4948,11 @@ pub mod mcpherson_variant {
         let t75: S = sin_beta * sin_beta;
         let t76: S = cos_beta * cos_beta;
         let t77: S = t76 + t75;
-        let t78: S = t77 - <S as ::mechgen_runtime::Scalar>::splat(1f64);
+        let t78: S = t77 - ::mechgen_runtime::Scalar::splat_like(t, 1f64);
         let t79: S = t27 * t27;
         let t80: S = t33 * t33;
         let t82: S = t80 + t79;
-        let t83: S = t82 - <S as ::mechgen_runtime::Scalar>::splat(0.09198164f64);
+        let t83: S = t82 - ::mechgen_runtime::Scalar::splat_like(t, 0.09198164f64);
         let t84: S = t37 * UZ;
         let t85: S = t44 * UY;
         let t86: S = t85 - t84;
@@ -3513,8 +5001,8 @@ pub mod mcpherson_variant {
         u1: &Input<S>,
         a1: &[S; 2],
     ) -> ::mechgen_runtime::Status {
-        let half = dt * <S as ::mechgen_runtime::Scalar>::splat(0.5f64);
-        let sixth = dt * <S as ::mechgen_runtime::Scalar>::splat(1.0f64 / 6.0f64);
+        let half = dt * ::mechgen_runtime::Scalar::splat_like(dt, 0.5f64);
+        let sixth = dt * ::mechgen_runtime::Scalar::splat_like(dt, 1.0f64 / 6.0f64);
         let q0 = x.q;
         let v0 = x.qd;
         let a1 = *a1;
@@ -3527,7 +5015,7 @@ pub mod mcpherson_variant {
         let q4: [S; 2] = [q0[0] + dt * v3[0], q0[1] + dt * v3[1]];
         let v4: [S; 2] = [v0[0] + dt * a3[0], v0[1] + dt * a3[1]];
         let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
-        let two = <S as ::mechgen_runtime::Scalar>::splat(2.0f64);
+        let two = ::mechgen_runtime::Scalar::splat_like(dt, 2.0f64);
         x.q = [
             q0[0] + sixth * (v0[0] + two * (v2[0] + v3[0]) + v4[0]),
             q0[1] + sixth * (v0[1] + two * (v2[1] + v3[1]) + v4[1]),
@@ -3574,7 +5062,7 @@ pub mod mcpherson_variant {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let (a, status) = rhs(self, t, q, qd, u, ud);
+            let (a, status) = rhs_inline(self, t, q, qd, u, ud);
             *qdd = a;
             status
         }
@@ -3699,7 +5187,7 @@ pub mod mcpherson_variant {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let (o, status) = outputs(self, t, q, qd, u, ud);
+            let (o, status) = outputs_inline(self, t, q, qd, u, ud);
             *out = o;
             status
         }
@@ -3739,10 +5227,10 @@ pub mod mcpherson_variant {
             ) else {
                 return ::mechgen_runtime::Status::NON_FINITE;
             };
-            let pose = solve_pose(self, q);
-            let (a, status) = rhs_at_pose(self, t, q, qd, u, ud, &pose);
+            let pose = solve_pose_inline(self, q);
+            let (a, status) = rhs_at_pose_inline(self, t, q, qd, u, ud, &pose);
             *qdd = a;
-            let (o, out_status) = outputs_at_pose(self, t, q, qd, u, ud, &pose);
+            let (o, out_status) = outputs_at_pose_inline(self, t, q, qd, u, ud, &pose);
             *out = o;
             status.union(out_status)
         }

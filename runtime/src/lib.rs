@@ -54,6 +54,8 @@ pub mod testing;
 
 pub use integrate::IntegrateError;
 pub use model::{MAX_STEP_COORDINATES, Model, ModelInfo, ParamInfo, ParamOutOfRange, ParamRange, Status};
+#[doc(hidden)]
+pub use model::{Rk4Stages, StageAccelerations, rk4_stages};
 pub use scalar::Scalar;
 #[cfg(feature = "std")]
 pub use scalar_lanes::{Lanes4, Lanes8};

@@ -182,14 +182,14 @@ impl Status {
     /// batch's AVX loop their lane types compile to one compare each.)
     #[inline(always)]
     pub fn pivot<S: Scalar>(pivot: S, tolerance: f64) -> Status {
-        if pivot.abs().any_lt(S::splat(tolerance)) { Status::SINGULAR } else { Status::OK }
+        if pivot.abs().any_lt(S::splat_like(pivot, tolerance)) { Status::SINGULAR } else { Status::OK }
     }
     /// `SINGULAR` unless every pivot is positive in every lane (a NaN pivot is not positive).
     #[inline(always)]
     pub fn positive<S: Scalar>(pivots: &[S]) -> Status {
         let mut all = true;
         for p in pivots {
-            all &= S::splat(0.0).all_lt(*p);
+            all &= S::splat_like(*p, 0.0).all_lt(*p);
         }
         if all { Status::OK } else { Status::SINGULAR }
     }
@@ -198,7 +198,11 @@ impl Status {
     /// find: a toggle, or a start too far from the solution; a NaN residual fails too).
     #[inline(always)]
     pub fn small<S: Scalar>(residual: S, tolerance: f64) -> Status {
-        if S::splat(tolerance).any_lt(residual.abs()) || !residual.all_finite() { Status::SINGULAR } else { Status::OK }
+        if S::splat_like(residual, tolerance).any_lt(residual.abs()) || !residual.all_finite() {
+            Status::SINGULAR
+        } else {
+            Status::OK
+        }
     }
 
     /// `OUT_OF_DOMAIN` unless `lo <= value <= hi` in every lane (a NaN value is outside).
@@ -402,44 +406,103 @@ fn rk4_by_stages<S: Scalar, M: Model<S> + ?Sized>(
     ud: [&[S]; 3],
     a0: Option<&[S]>,
 ) -> Status {
+    /// The stages through the model's own method.
+    struct Own<'a, M: ?Sized>(&'a M);
+    impl<S: Scalar, M: Model<S> + ?Sized> StageAccelerations<S> for Own<'_, M> {
+        #[inline(always)]
+        fn stage(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], qdd: &mut [S]) -> Status {
+            self.0.accelerations(t, q, qd, u, ud, qdd)
+        }
+    }
+    rk4_stages(&Own(model), &mut Rk4Stages::new(), t, dt, q, qd, u, ud, a0)
+}
+
+/// How the stages of an RK4 step by stages ([`rk4_stages`]) evaluate the accelerations: through a
+/// model's method, or (in a batch's AVX loops) through a copy of it compiled for wider registers.
+#[doc(hidden)]
+pub trait StageAccelerations<S> {
+    /// The accelerations at one stage, as [`Model::accelerations`].
+    fn stage(&self, t: S, q: &[S], qd: &[S], u: &[S], ud: &[S], qdd: &mut [S]) -> Status;
+}
+
+/// The buffers of an RK4 step by stages, sized for [`MAX_STEP_COORDINATES`]: a caller that takes many
+/// steps keeps one, so that they are not set up again for each step (at eight lanes they are 24 KiB).
+#[doc(hidden)]
+#[derive(Clone, Debug)]
+pub struct Rk4Stages<S> {
+    start: [[S; MAX_STEP_COORDINATES]; 2],
+    a: [[S; MAX_STEP_COORDINATES]; 4],
+    qs: [[S; MAX_STEP_COORDINATES]; 3],
+    vs: [[S; MAX_STEP_COORDINATES]; 3],
+}
+
+impl<S: Scalar> Rk4Stages<S> {
+    /// Buffers of zeros.
+    pub fn new() -> Self {
+        let zero = [S::splat(0.0); MAX_STEP_COORDINATES];
+        Self { start: [zero; 2], a: [zero; 4], qs: [zero; 3], vs: [zero; 3] }
+    }
+}
+
+impl<S: Scalar> Default for Rk4Stages<S> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// One classical RK4 step from `(t, q, qd)` in place, the accelerations of each stage from `acc`, the
+/// first stage given (`a0`) or computed: the operations of the emitted solvers' fused step, in the
+/// same order, so the result is bit for bit theirs. More than [`MAX_STEP_COORDINATES`] coordinates, or
+/// slices of unequal lengths, give `NON_FINITE` and leave the state alone. Always inlined, so that a
+/// loop compiled for wider registers compiles the step's arithmetic for them too.
+#[doc(hidden)]
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn rk4_stages<S: Scalar, A: StageAccelerations<S> + ?Sized>(
+    acc: &A,
+    buffers: &mut Rk4Stages<S>,
+    t: S,
+    dt: S,
+    q: &mut [S],
+    qd: &mut [S],
+    u: [&[S]; 3],
+    ud: [&[S]; 3],
+    a0: Option<&[S]>,
+) -> Status {
     let n = q.len();
     if n > MAX_STEP_COORDINATES || qd.len() != n || a0.is_some_and(|a| a.len() < n) {
         return Status::NON_FINITE;
     }
-    let half = dt * S::splat(0.5);
-    let sixth = dt * S::splat(1.0 / 6.0);
-    let two = S::splat(2.0);
-    let zero = S::splat(0.0);
-    let mut start = [[zero; MAX_STEP_COORDINATES]; 2];
+    let half = dt * S::splat_like(dt, 0.5);
+    let sixth = dt * S::splat_like(dt, 1.0 / 6.0);
+    let two = S::splat_like(dt, 2.0);
+    let Rk4Stages { start, a, qs, vs } = buffers;
     start[0][..n].copy_from_slice(q);
     start[1][..n].copy_from_slice(qd);
     let (q0, v0) = (&start[0][..n], &start[1][..n]);
-    let mut a = [[zero; MAX_STEP_COORDINATES]; 4];
-    let mut qs = [[zero; MAX_STEP_COORDINATES]; 3];
-    let mut vs = [[zero; MAX_STEP_COORDINATES]; 3];
-    let [a1, a2, a3, a4] = &mut a;
+    let [a1, a2, a3, a4] = a;
     let mut status = match a0 {
         Some(given) => {
             a1[..n].copy_from_slice(&given[..n]);
             Status::OK
         }
-        None => model.accelerations(t, q0, v0, u[0], ud[0], &mut a1[..n]),
+        None => acc.stage(t, q0, v0, u[0], ud[0], &mut a1[..n]),
     };
     for i in 0..n {
         qs[0][i] = q0[i] + half * v0[i];
         vs[0][i] = v0[i] + half * a1[i];
     }
-    status = status.union(model.accelerations(t + half, &qs[0][..n], &vs[0][..n], u[1], ud[1], &mut a2[..n]));
+    status = status.union(acc.stage(t + half, &qs[0][..n], &vs[0][..n], u[1], ud[1], &mut a2[..n]));
     for i in 0..n {
         qs[1][i] = q0[i] + half * vs[0][i];
         vs[1][i] = v0[i] + half * a2[i];
     }
-    status = status.union(model.accelerations(t + half, &qs[1][..n], &vs[1][..n], u[1], ud[1], &mut a3[..n]));
+    status = status.union(acc.stage(t + half, &qs[1][..n], &vs[1][..n], u[1], ud[1], &mut a3[..n]));
     for i in 0..n {
         qs[2][i] = q0[i] + dt * vs[1][i];
         vs[2][i] = v0[i] + dt * a3[i];
     }
-    status = status.union(model.accelerations(t + dt, &qs[2][..n], &vs[2][..n], u[2], ud[2], &mut a4[..n]));
+    status = status.union(acc.stage(t + dt, &qs[2][..n], &vs[2][..n], u[2], ud[2], &mut a4[..n]));
     for i in 0..n {
         let dq = v0[i] + two * (vs[0][i] + vs[1][i]) + vs[2][i];
         let dv = a1[i] + two * (a2[i] + a3[i]) + a4[i];

@@ -35,6 +35,16 @@ pub trait Scalar:
 
     /// The value with every lane equal to `value`.
     fn splat(value: f64) -> Self;
+    /// [`splat`](Self::splat), made beside an existing value of the type (`like` is not read).
+    /// Emitted solvers make their constants this way. A lane type whose values prove something
+    /// about the CPU needs no check here: a [`Lanes4`](crate::Lanes4) exists only where the CPU has
+    /// AVX, and `splat`'s check of that, made for each of a solver's hundreds of constants, kept the
+    /// compiler from treating them as constants (it made a pose-solving model three times slower).
+    #[inline(always)]
+    fn splat_like(like: Self, value: f64) -> Self {
+        let _ = like;
+        Self::splat(value)
+    }
     /// The value whose lane `i` is `values[i]`; lanes past the end of `values` are NaN (as
     /// [`lane`](Self::lane) past the last lane is), extra values are ignored.
     fn from_lanes(values: &[f64]) -> Self;

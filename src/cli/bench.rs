@@ -46,7 +46,8 @@ pub struct Args {
     #[arg(long, value_name = "T", default_value_t = 0)]
     pub threads: usize,
     /// Instruction set of the batches and the lane step: auto (the widest this CPU has for a model
-    /// small enough to be inlined into the wide loops, else portable), portable, avx2 or avx512.
+    /// compiled for the AVX registers, as the shipped ones are, else portable), portable, avx2 or
+    /// avx512.
     #[arg(long, value_name = "PATH", default_value = "auto")]
     pub simd: String,
     /// Print one JSON object (rhs_ns, rhs_bare_ns, rk4_step_ns, rk4_step_road_ns, rk4_step_lanes_ns,

@@ -116,9 +116,9 @@ pub struct Args {
     /// Lanes per SIMD vector: 1, 4 or 8 (the results are the same; only the speed differs).
     #[arg(long, value_name = "L", default_value_t = DEFAULT_LANES)]
     pub lanes: usize,
-    /// Instruction set of the batch loop: auto (the widest this CPU has for a model small enough to
-    /// be inlined into the wide loops, else portable), portable, avx2 or avx512 (the results are the
-    /// same; only the speed differs).
+    /// Instruction set of the batch loop: auto (the widest this CPU has for a model compiled for the
+    /// AVX registers, as the shipped ones are, else portable), portable, avx2 or avx512 (the results
+    /// are the same; only the speed differs).
     #[arg(long, value_name = "PATH", default_value = "auto")]
     pub simd: String,
     /// Where to write the summary (JSON).

@@ -237,6 +237,18 @@ pub mod oscillator {
             .union(::mechgen::runtime::Status::finite(&qdd));
         (qdd, status)
     }
+    /// `rhs`, always inlined (for `Model::accelerations_inline`).
+    #[inline(always)]
+    fn rhs_inline<S: ::mechgen::runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 1],
+        qd: &[S; 1],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 1], ::mechgen::runtime::Status) {
+        rhs(p, t, q, qd, u, ud)
+    }
     /// The exact Jacobians of the accelerations at one state, derived symbolically when the
     /// solver was generated (through the constraints' implicit partials, not by finite
     /// differences). Row `i` of each block is `q̈_i`; columns follow `COORDINATE_NAMES` (for
@@ -321,6 +333,18 @@ pub mod oscillator {
         let status = ::mechgen::runtime::Status::finite(&values);
         (values, status)
     }
+    /// `outputs`, always inlined (for `Model::outputs_inline`).
+    #[inline(always)]
+    fn outputs_inline<S: ::mechgen::runtime::Scalar>(
+        p: &Params<S>,
+        t: S,
+        q: &[S; 1],
+        qd: &[S; 1],
+        u: &[S; 1],
+        ud: &[S; 1],
+    ) -> ([S; 1], ::mechgen::runtime::Status) {
+        outputs(p, t, q, qd, u, ud)
+    }
     /// The dependent coordinates, in the order of `DEPENDENT_NAMES`, and a status: `SINGULAR` when
     /// the pose was not found, `NON_FINITE` when a value is not finite, `OUT_OF_DOMAIN` when the
     /// state is outside the declared domain.
@@ -367,8 +391,8 @@ pub mod oscillator {
         u1: &Input<S>,
         a1: &[S; 1],
     ) -> ::mechgen::runtime::Status {
-        let half = dt * <S as ::mechgen::runtime::Scalar>::splat(0.5f64);
-        let sixth = dt * <S as ::mechgen::runtime::Scalar>::splat(1.0f64 / 6.0f64);
+        let half = dt * ::mechgen::runtime::Scalar::splat_like(dt, 0.5f64);
+        let sixth = dt * ::mechgen::runtime::Scalar::splat_like(dt, 1.0f64 / 6.0f64);
         let q0 = x.q;
         let v0 = x.qd;
         let a1 = *a1;
@@ -381,7 +405,7 @@ pub mod oscillator {
         let q4: [S; 1] = [q0[0] + dt * v3[0]];
         let v4: [S; 1] = [v0[0] + dt * a3[0]];
         let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
-        let two = <S as ::mechgen::runtime::Scalar>::splat(2.0f64);
+        let two = ::mechgen::runtime::Scalar::splat_like(dt, 2.0f64);
         x.q = [q0[0] + sixth * (v0[0] + two * (v2[0] + v3[0]) + v4[0])];
         x.qd = [v0[0] + sixth * (a1[0] + two * (a2[0] + a3[0]) + a4[0])];
         s2.union(s3).union(s4)
@@ -422,7 +446,7 @@ pub mod oscillator {
             ) else {
                 return ::mechgen::runtime::Status::NON_FINITE;
             };
-            let (a, status) = rhs(self, t, q, qd, u, ud);
+            let (a, status) = rhs_inline(self, t, q, qd, u, ud);
             *qdd = a;
             status
         }
@@ -547,7 +571,7 @@ pub mod oscillator {
             ) else {
                 return ::mechgen::runtime::Status::NON_FINITE;
             };
-            let (o, status) = outputs(self, t, q, qd, u, ud);
+            let (o, status) = outputs_inline(self, t, q, qd, u, ud);
             *out = o;
             status
         }

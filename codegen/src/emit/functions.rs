@@ -23,6 +23,9 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
     let n = cx.lay.n;
     let hot_inline = &cx.hot_inline;
     let rhs_core = rhs_core(cx, rhs)?;
+    // The always-inlined twin of `rhs` and `outputs` for a model that is not fused: the same
+    // statements again (a fused model's functions are always inlined already).
+    let rhs_again = if cx.fused { quote!(rhs(p, t, q, qd, u, ud)) } else { rhs_core.clone() };
     let (prelude, rhs_fns) = match &c.pose {
         None => (
             quote!(),
@@ -32,6 +35,12 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
                 #hot_inline
                 pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
                     #rhs_core
+                }
+
+                /// `rhs`, always inlined (for `Model::accelerations_inline`).
+                #[inline(always)]
+                fn rhs_inline<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
+                    #rhs_again
                 }
             },
         ),
@@ -55,6 +64,7 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
 
     let outs = c.function(&[OUT, NZPIVOT, RESID, DOMAIN]);
     let out_core = checked_values(cx, &outs, OUT)?;
+    let out_again = if cx.fused { quote!(outputs(p, t, q, qd, u, ud)) } else { out_core.clone() };
     let out_docs = output_docs(c);
     let outputs_fns = match &c.pose {
         None => quote! {
@@ -64,6 +74,12 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
             #hot_inline
             pub fn outputs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
                 #out_core
+            }
+
+            /// `outputs`, always inlined (for `Model::outputs_inline`).
+            #[inline(always)]
+            fn outputs_inline<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
+                #out_again
             }
         },
         Some(_) => {
@@ -81,9 +97,22 @@ pub(super) fn solver_functions(cx: &Ctx<'_>, rhs: &Ssa) -> Result<TokenStream, E
                     outputs_at_pose(p, t, q, qd, u, ud, &pose)
                 }
 
+                /// `outputs`, always inlined whole (for `Model::outputs_inline`).
+                #[inline(always)]
+                fn outputs_inline<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #nout_l], #rt::Status) {
+                    let pose = solve_pose_inline(p, q);
+                    outputs_at_pose_inline(p, t, q, qd, u, ud, &pose)
+                }
+
                 /// The declared outputs at a given pose (as `solve_pose` returns it), with their status.
                 #hot_inline
                 pub fn outputs_at_pose<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #nout_l], #rt::Status) {
+                    #out_core
+                }
+
+                /// `outputs_at_pose`, always inlined.
+                #[inline(always)]
+                fn outputs_at_pose_inline<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #nout_l], #rt::Status) {
                     #out_core
                 }
             }
@@ -233,7 +262,11 @@ fn pose_functions(
     let pose_rhs_vals: Vec<TokenStream> = used
         .iter()
         .map(|&u| {
-            if u { kept.next().expect("one output per used entry") } else { quote!(<#s as #rt::Scalar>::splat(0.0f64)) }
+            if u {
+                kept.next().expect("one output per used entry")
+            } else {
+                quote!(#rt::Scalar::splat_like(q[0], 0.0f64))
+            }
         })
         .collect();
     let mut warm_bind: Vec<TokenStream> = cx.qi.clone();
@@ -283,6 +316,14 @@ fn pose_functions(
             [#(#cold_outs),*]
         }
 
+        /// `solve_pose`, always inlined (the same statements: the plain function keeps the compiler's
+        /// choice of inlining for the scalar and portable paths).
+        #[inline(always)]
+        fn solve_pose_inline<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
+            #cold_body
+            [#(#cold_outs),*]
+        }
+
         #[doc = #warm_doc]
         #[inline]
         pub fn solve_pose_from<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l], guess: &[#s; #nd]) -> [#s; #nd] {
@@ -298,6 +339,12 @@ fn pose_functions(
             #rhs_core
         }
 
+        /// `rhs_at_pose`, always inlined.
+        #[inline(always)]
+        fn rhs_at_pose_inline<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l], pose: &[#s; #nd]) -> ([#s; #n_l], #rt::Status) {
+            #rhs_core
+        }
+
         #[doc = #rhs_doc]
         #hot_inline
         pub fn rhs<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
@@ -305,9 +352,23 @@ fn pose_functions(
             rhs_at_pose(p, t, q, qd, u, ud, &pose)
         }
 
+        /// `rhs`, always inlined whole (for `Model::accelerations_inline`).
+        #[inline(always)]
+        fn rhs_inline<#s: #rt::Scalar>(p: &Params<#s>, t: #s, q: &[#s; #n_l], qd: &[#s; #n_l], u: &[#s; #nu_l], ud: &[#s; #nu_l]) -> ([#s; #n_l], #rt::Status) {
+            let pose = pose_for_rhs_inline(p, q);
+            rhs_at_pose_inline(p, t, q, qd, u, ud, &pose)
+        }
+
         /// `solve_pose` restricted to the entries the accelerations read (the others are 0).
         #hot_inline
         fn pose_for_rhs<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
+            #cold_rhs_body
+            [#(#pose_rhs_vals),*]
+        }
+
+        /// `pose_for_rhs`, always inlined.
+        #[inline(always)]
+        fn pose_for_rhs_inline<#s: #rt::Scalar>(p: &Params<#s>, q: &[#s; #n_l]) -> [#s; #nd] {
             #cold_rhs_body
             [#(#pose_rhs_vals),*]
         }
@@ -358,8 +419,8 @@ fn step_functions(cx: &Ctx<'_>) -> TokenStream {
         #[inline(always)]
         #[allow(clippy::too_many_arguments)]
         pub fn step_rk4_from<#s: #rt::Scalar>(p: &Params<#s>, t: #s, dt: #s, x: &mut State<#s>, u0: &Input<#s>, u_half: &Input<#s>, u1: &Input<#s>, a1: &[#s; #n_l]) -> #rt::Status {
-            let half = dt * <#s as #rt::Scalar>::splat(0.5f64);
-            let sixth = dt * <#s as #rt::Scalar>::splat(1.0f64 / 6.0f64);
+            let half = dt * #rt::Scalar::splat_like(dt, 0.5f64);
+            let sixth = dt * #rt::Scalar::splat_like(dt, 1.0f64 / 6.0f64);
             let q0 = x.q;
             let v0 = x.qd;
             let a1 = *a1;
@@ -372,7 +433,7 @@ fn step_functions(cx: &Ctx<'_>) -> TokenStream {
             let q4: [#s; #n_l] = #q4;
             let v4: [#s; #n_l] = #v4;
             let (a4, s4) = rhs(p, t + dt, &q4, &v4, &u1.u, &u1.ud);
-            let two = <#s as #rt::Scalar>::splat(2.0f64);
+            let two = #rt::Scalar::splat_like(dt, 2.0f64);
             x.q = #q_end;
             x.qd = #v_end;
             s2.union(s3).union(s4)

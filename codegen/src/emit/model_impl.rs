@@ -40,10 +40,10 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
                 ) else {
                     return #rt::Status::NON_FINITE;
                 };
-                let pose = solve_pose(self, q);
-                let (a, status) = rhs_at_pose(self, t, q, qd, u, ud, &pose);
+                let pose = solve_pose_inline(self, q);
+                let (a, status) = rhs_at_pose_inline(self, t, q, qd, u, ud, &pose);
                 *qdd = a;
-                let (o, out_status) = outputs_at_pose(self, t, q, qd, u, ud, &pose);
+                let (o, out_status) = outputs_at_pose_inline(self, t, q, qd, u, ud, &pose);
                 *out = o;
                 status.union(out_status)
             }
@@ -121,7 +121,7 @@ fn evaluation_impl(cx: &Ctx<'_>) -> TokenStream {
             ) else {
                 return #rt::Status::NON_FINITE;
             };
-            let (a, status) = rhs(self, t, q, qd, u, ud);
+            let (a, status) = rhs_inline(self, t, q, qd, u, ud);
             *qdd = a;
             status
         }
@@ -196,7 +196,7 @@ fn evaluation_impl(cx: &Ctx<'_>) -> TokenStream {
             ) else {
                 return #rt::Status::NON_FINITE;
             };
-            let (o, status) = outputs(self, t, q, qd, u, ud);
+            let (o, status) = outputs_inline(self, t, q, qd, u, ud);
             *out = o;
             status
         }

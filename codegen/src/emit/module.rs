@@ -62,7 +62,10 @@ pub(super) struct Ctx<'c> {
 /// for wider registers compiles the model for them too. A larger model keeps its functions out of line:
 /// inlined four times into one loop, the McPherson model with the exact kinematics (about 300
 /// operations and a pose solve) took rustc 9 minutes for one instance and overflowed its stack for
-/// the sixteen a registry has, where compiled as a function of its own it takes seconds.
+/// the sixteen a registry has, where compiled as a function of its own it takes seconds. Its AVX
+/// loops call each evaluation compiled once more for AVX2 instead, through always-inlined twins of
+/// `rhs` and `outputs` (`rhs_inline`, `outputs_inline`: the same statements) that the runtime's
+/// `batch::kernel` inlines into a function of its own.
 pub const FUSE_LIMIT: usize = 300;
 
 impl<'c> Ctx<'c> {

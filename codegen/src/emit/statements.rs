@@ -133,11 +133,17 @@ pub fn emit_statements(
             _ => {}
         }
     }
+    // Constants are made beside the first input (`Scalar::splat_like`): for the AVX lane types that
+    // spares each constant the CPU check that `splat` makes.
+    let anchor = inputs.first();
     let operand = |v: Value| -> Result<TokenStream, EmitError> {
         match ssa.insts[v.index()] {
             Inst::Const(c) => {
                 let lit = f64_literal(c)?;
-                Ok(quote!(<#s as #rt::Scalar>::splat(#lit)))
+                Ok(match anchor {
+                    Some(a) => quote!(#rt::Scalar::splat_like(#a, #lit)),
+                    None => quote!(<#s as #rt::Scalar>::splat(#lit)),
+                })
             }
             _ => {
                 let n = &names[v.index()];

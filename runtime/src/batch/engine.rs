@@ -7,6 +7,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use rayon::prelude::*;
 
 use super::inputs::{Inputs, MAX_TABLE, Source, gather, road_table, step_times};
+use super::kernel::{Avx2Calls, Inlined, Kernel, Plain};
 use super::metric::{Metric, SampleMetrics};
 use super::options::{BatchError, BatchOptions, MAX_LANES, MAX_STEPS};
 use super::output::{BatchOutput, SampleFailure, SampleResult};
@@ -14,7 +15,7 @@ use super::plan::Plan;
 use super::roads::SampleRoads;
 use super::simd::SimdPath;
 use crate::metrics::{MaxAbs, Rms, WkFilter};
-use crate::model::{MAX_STEP_COORDINATES, Model, ParamOutOfRange, Status};
+use crate::model::{MAX_STEP_COORDINATES, Model, ParamOutOfRange, Rk4Stages, Status};
 use crate::scalar::Scalar;
 use crate::system::MAX_INPUTS;
 
@@ -208,7 +209,7 @@ where
     fn chunk_on(&self, path: SimdPath, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
         debug_assert!(path.is_available());
         match path {
-            SimdPath::Portable => self.chunk::<false>(first, out),
+            SimdPath::Portable => self.chunk(Plain, first, out),
             // SAFETY: `run` refuses a path that `SimdPath::is_available` denies, and that is
             // `is_x86_feature_detected!` of the features these copies are compiled for.
             #[cfg(target_arch = "x86_64")]
@@ -217,32 +218,41 @@ where
             #[cfg(target_arch = "x86_64")]
             SimdPath::Avx512 => unsafe { self.chunk_avx512(first, out) },
             #[cfg(not(target_arch = "x86_64"))]
-            SimdPath::Avx2 | SimdPath::Avx512 => self.chunk::<false>(first, out),
+            SimdPath::Avx2 | SimdPath::Avx512 => self.chunk(Plain, first, out),
         }
     }
 
-    /// [`chunk`](Self::chunk) compiled for AVX2. For a lane type that widens ([`Scalar::WIDENS`]) and a
-    /// model that allows it ([`Model::INLINE_STEP`]) the model's step and evaluations are inlined here
-    /// too (its `*_inline` methods), so that they are compiled for 256-bit registers; otherwise the
-    /// model stays out of line (in the build's instruction set), which spares compiling it again.
+    /// [`chunk`](Self::chunk) compiled for AVX2. For a lane type that widens ([`Scalar::WIDENS`]) the
+    /// model is compiled for 256-bit registers too: its whole step inlined here when it allows it
+    /// ([`Model::INLINE_STEP`], the [`Inlined`] kernel), else each evaluation in a function of its own
+    /// ([`Avx2Calls`]). Other lane types call the model as it is ([`Plain`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn chunk_avx2(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
-        if S::WIDENS && M::INLINE_STEP { self.chunk::<true>(first, out) } else { self.chunk::<false>(first, out) }
+        match Avx2Calls::detect() {
+            _ if S::WIDENS && M::INLINE_STEP => self.chunk(Inlined, first, out),
+            Some(calls) if S::WIDENS => self.chunk(calls, first, out),
+            _ => self.chunk(Plain, first, out),
+        }
     }
 
-    /// [`chunk`](Self::chunk) compiled for AVX-512F, as [`chunk_avx2`](Self::chunk_avx2).
+    /// [`chunk`](Self::chunk) compiled for AVX-512F, as [`chunk_avx2`](Self::chunk_avx2) (a model out
+    /// of line runs in its AVX2 copy: the `Lanes` types are AVX registers).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn chunk_avx512(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
-        if S::WIDENS && M::INLINE_STEP { self.chunk::<true>(first, out) } else { self.chunk::<false>(first, out) }
+        match Avx2Calls::detect() {
+            _ if S::WIDENS && M::INLINE_STEP => self.chunk(Inlined, first, out),
+            Some(calls) if S::WIDENS => self.chunk(calls, first, out),
+            _ => self.chunk(Plain, first, out),
+        }
     }
 
     /// Runs samples `first..first + out.len()`, writing their results to `out`. Always inlined, so
-    /// that each of the `chunk_*` copies compiles the whole time loop for its instruction set;
-    /// `INLINE`: the model's methods are the always-inlined ones.
+    /// that each of the `chunk_*` copies compiles the whole time loop for its instruction set; `kernel`
+    /// calls the model.
     #[inline(always)]
-    fn chunk<const INLINE: bool>(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
+    fn chunk<K: Kernel>(&self, kernel: K, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
         let info = self.model.info();
         let (lanes, np, n, m) = (S::LANES, info.parameters.len(), info.coordinates.len(), info.inputs.len());
         let zero = S::splat(0.0);
@@ -289,7 +299,7 @@ where
                 }
                 model.set_param(i, S::from_lanes(&column[..lanes]));
             }
-            self.vector::<INLINE>(&mut model, &roads, real, base, slots, &mut scratch);
+            self.vector(kernel, &mut model, &roads, real, base, slots, &mut scratch);
             for (lane, slot) in slots.iter_mut().enumerate() {
                 if let Some(e) = refused[lane] {
                     *slot = Err(SampleFailure::parameter(base + lane, e, 2 * self.model.info().coordinates.len()));
@@ -301,8 +311,10 @@ where
 
     /// Runs one vector of `real` samples (the other lanes are padding) from sample `base` on.
     #[inline(always)]
-    fn vector<const INLINE: bool>(
+    #[allow(clippy::too_many_arguments)]
+    fn vector<K: Kernel>(
         &self,
+        kernel: K,
         model: &mut M,
         roads: &[R::Road<'_>],
         real: usize,
@@ -341,15 +353,9 @@ where
         gather(roads, &v.road_of, source, m, (0.0, 0), &mut v.inputs, 2);
 
         // The initial state: its accelerations and outputs give the reference values.
-        let status = self.evaluate::<INLINE>(
-            model,
-            0.0,
-            &v.q[..n],
-            &v.qd[..n],
-            &v.inputs,
-            &mut v.qdd[..n],
-            &mut scratch.outputs,
-        );
+        let mut stages = Rk4Stages::new();
+        let status =
+            self.evaluate(kernel, model, 0.0, &v.q[..n], &v.qd[..n], &v.inputs, &mut v.qdd[..n], &mut scratch.outputs);
         if !status.is_ok() {
             let (q0, qd0, qdd0) = (v.q, v.qd, v.qdd);
             let Some(donor) = self.diagnose(model, Stage::Initial, [&q0, &qd0, &qdd0], status, &mut v, real, scratch)
@@ -387,8 +393,10 @@ where
             q0[..n].copy_from_slice(&v.q[..n]);
             qd0[..n].copy_from_slice(&v.qd[..n]);
             qdd0[..n].copy_from_slice(&v.qdd[..n]);
-            let status = self.advance::<INLINE>(
+            let status = self.advance(
+                kernel,
                 model,
+                &mut stages,
                 t,
                 h,
                 t1,
@@ -500,8 +508,9 @@ where
     /// Accelerations and outputs (as far as the metrics need them) at an accepted state.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn evaluate<const INLINE: bool>(
+    fn evaluate<K: Kernel>(
         &self,
+        kernel: K,
         model: &M,
         t: f64,
         q: &[S],
@@ -512,33 +521,29 @@ where
     ) -> Status {
         let m = model.info().inputs.len();
         let (u, ud) = (&inputs.u[2][..m], &inputs.ud[2][..m]);
-        let mut status = Status::finite(q).union(Status::finite(qd));
-        match (self.plan.accelerations(), self.plan.camber) {
+        let t = S::splat(t);
+        let status = Status::finite(q).union(Status::finite(qd));
+        status.union(match (self.plan.accelerations(), self.plan.camber) {
             // Both at one state: a model with a pose solve solves it once.
-            (true, true) if INLINE => {
-                status = status.union(model.accelerations_and_outputs_inline(S::splat(t), q, qd, u, ud, qdd, out))
-            }
-            (true, true) => status = status.union(model.accelerations_and_outputs(S::splat(t), q, qd, u, ud, qdd, out)),
-            (true, false) if INLINE => {
-                status = status.union(model.accelerations_inline(S::splat(t), q, qd, u, ud, qdd))
-            }
-            (true, false) => status = status.union(model.accelerations(S::splat(t), q, qd, u, ud, qdd)),
-            (false, true) if INLINE => status = status.union(model.outputs_inline(S::splat(t), q, qd, u, ud, out)),
-            (false, true) => status = status.union(model.outputs(S::splat(t), q, qd, u, ud, out)),
-            (false, false) => {}
-        }
-        status
+            (true, true) => kernel.accelerations_and_outputs(model, t, q, qd, u, ud, qdd, out),
+            (true, false) => kernel.accelerations(model, t, q, qd, u, ud, qdd),
+            (false, true) => kernel.outputs(model, t, q, qd, u, ud, out),
+            (false, false) => Status::OK,
+        })
     }
 
     /// One step from `t` to `t1 = t + h`, then [`evaluate`](Self::evaluate) at the new state. `qdd` is
     /// (the accelerations at the start, what `evaluate` wrote there, the accelerations at the end): when
     /// the metrics need accelerations at every accepted state, the step takes the start's as its first
-    /// stage ([`Model::step_rk4_from`], the same numbers one evaluation cheaper).
+    /// stage ([`Model::step_rk4_from`], the same numbers one evaluation cheaper). `stages`: the stage
+    /// buffers of a kernel that steps by stages.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn advance<const INLINE: bool>(
+    fn advance<K: Kernel>(
         &self,
+        kernel: K,
         model: &M,
+        stages: &mut Rk4Stages<S>,
         t: f64,
         h: f64,
         t1: f64,
@@ -552,14 +557,9 @@ where
         let u = [&inputs.u[0][..m], &inputs.u[1][..m], &inputs.u[2][..m]];
         let ud = [&inputs.ud[0][..m], &inputs.ud[1][..m], &inputs.ud[2][..m]];
         let (a0, qdd) = qdd;
-        let (t, h) = (S::splat(t), S::splat(h));
-        let status = match (self.plan.accelerations(), INLINE) {
-            (true, true) => model.step_rk4_from_inline(t, h, q, qd, u, ud, a0),
-            (true, false) => model.step_rk4_from(t, h, q, qd, u, ud, a0),
-            (false, true) => model.step_rk4_inline(t, h, q, qd, u, ud),
-            (false, false) => model.step_rk4(t, h, q, qd, u, ud),
-        };
-        status.union(self.evaluate::<INLINE>(model, t1, q, qd, inputs, qdd, out))
+        let a0 = self.plan.accelerations().then_some(a0);
+        let status = kernel.step_rk4(model, stages, S::splat(t), S::splat(h), q, qd, u, ud, a0);
+        status.union(self.evaluate(kernel, model, t1, q, qd, inputs, qdd, out))
     }
 
     /// Finds the live lanes that fail `stage` by re-running it for each on its own, records them, and
@@ -608,10 +608,12 @@ where
             let mut qdd = [S::splat(0.0); MAX_STEP_COORDINATES];
             let status = match stage {
                 Stage::Initial => {
-                    self.evaluate::<false>(&single, 0.0, &q[..n], &qd[..n], &inputs, &mut qdd[..n], lane_outputs)
+                    self.evaluate(Plain, &single, 0.0, &q[..n], &qd[..n], &inputs, &mut qdd[..n], lane_outputs)
                 }
-                Stage::Step { t, h, t1 } => self.advance::<false>(
+                Stage::Step { t, h, t1 } => self.advance(
+                    Plain,
                     &single,
+                    &mut Rk4Stages::new(),
                     t,
                     h,
                     t1,

@@ -83,6 +83,8 @@
 
 mod engine;
 mod inputs;
+#[doc(hidden)]
+pub mod kernel;
 mod metric;
 mod options;
 mod output;

@@ -2,11 +2,12 @@
 //!
 //! The default build targets baseline x86-64 (SSE2), so that one binary runs on every x86-64 machine.
 //! The batch engine's loop over a chunk of samples is compiled three times: for the baseline, for AVX2
-//! and for AVX-512F (`#[target_feature]` copies, with the model's step inlined into each), and the
-//! copy is chosen when the batch starts from what the CPU reports (`is_x86_feature_detected!`). The
-//! wider copies pay with lane types that are AVX registers, [`Lanes4`](crate::Lanes4) and
-//! [`Lanes8`](crate::Lanes8) (the registry's studies use them on those paths for models whose step is
-//! inlined); `wide`'s types are fixed to the baseline's SSE2 registers when the crate is compiled.
+//! and for AVX-512F (`#[target_feature]` copies, with the model's evaluations compiled for each: see
+//! [`kernel`](super::kernel)), and the copy is chosen when the batch starts from what the CPU reports
+//! (`is_x86_feature_detected!`). The wider copies pay with lane types that are AVX registers,
+//! [`Lanes4`](crate::Lanes4) and [`Lanes8`](crate::Lanes8) (the registry's studies of emitted solvers
+//! use them on those paths); `wide`'s types are fixed to the baseline's SSE2 registers when the crate
+//! is compiled.
 //! Every path computes the same IEEE operations in the same order on every lane, so the results are
 //! bit for bit the same on all of them.
 
@@ -55,11 +56,11 @@ impl SimdPath {
         Self::ALL.into_iter().rev().find(|p| p.is_available()).unwrap_or(Self::Portable)
     }
 
-    /// The path `auto` means for a model: the widest this CPU has when the model's step is inlined
-    /// into the wide loops ([`Model::INLINE_STEP`](crate::Model::INLINE_STEP)), else the portable
-    /// one (a model out of line runs faster in the portable path's lane types).
-    pub fn auto(inline_step: bool) -> Self {
-        if inline_step { Self::best() } else { Self::Portable }
+    /// The path `auto` means for a model computing in lane types that widen ([`Scalar::WIDENS`](crate::Scalar::WIDENS):
+    /// the widest this CPU has; else the portable one (the AVX copies of the loop would run the
+    /// portable path's code).
+    pub fn auto(widens: bool) -> Self {
+        if widens { Self::best() } else { Self::Portable }
     }
 
     /// The paths this CPU can run, narrowest first.
@@ -100,7 +101,7 @@ mod tests {
         assert!(SimdPath::Portable.is_available());
         assert!(SimdPath::best().is_available());
         assert_eq!(SimdPath::available().next(), Some(SimdPath::Portable));
-        // `auto` is the widest path only for a model inlined into the wide loops.
+        // `auto` is the widest path only for lane types that widen.
         assert_eq!(SimdPath::auto(true), SimdPath::best());
         assert_eq!(SimdPath::auto(false), SimdPath::Portable);
     }

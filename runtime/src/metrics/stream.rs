@@ -76,7 +76,7 @@ impl<S: Scalar> MaxAbs<S> {
         // `a` is NaN; the outer select keeps `max` once it is NaN (`-1 < max` is true for every
         // non-NaN `max`, which is never negative).
         let larger = a.select_lt(self.max, self.max, a);
-        self.max = S::splat(-1.0).select_lt(self.max, larger, self.max);
+        self.max = S::splat_like(x, -1.0).select_lt(self.max, larger, self.max);
         self.count += 1;
     }
 

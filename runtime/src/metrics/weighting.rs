@@ -173,9 +173,9 @@ impl<S: Scalar> WkFilter<S> {
         let mut y = x;
         for (c, s) in self.coefficients.iter().zip(self.state.iter_mut()) {
             let input = y;
-            y = S::splat(c.b[0]) * input + s[0];
-            s[0] = S::splat(c.b[1]) * input - S::splat(c.a[0]) * y + s[1];
-            s[1] = S::splat(c.b[2]) * input - S::splat(c.a[1]) * y;
+            y = S::splat_like(x, c.b[0]) * input + s[0];
+            s[0] = S::splat_like(x, c.b[1]) * input - S::splat_like(x, c.a[0]) * y + s[1];
+            s[1] = S::splat_like(x, c.b[2]) * input - S::splat_like(x, c.a[1]) * y;
         }
         y
     }

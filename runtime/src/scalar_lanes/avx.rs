@@ -215,6 +215,12 @@ impl Scalar for Lanes4 {
     fn splat(value: f64) -> Self {
         Self::from_array([value; 4])
     }
+    /// Without the CPU check: `like` exists, so the CPU has AVX.
+    #[inline(always)]
+    fn splat_like(like: Self, value: f64) -> Self {
+        let _ = like;
+        Self::wrap([value; 4])
+    }
     #[inline(always)]
     fn from_lanes(values: &[f64]) -> Self {
         Self::from_array(nan_padded(values))
@@ -332,6 +338,12 @@ impl Scalar for Lanes8 {
     #[inline(always)]
     fn splat(value: f64) -> Self {
         let half = Lanes4::splat(value);
+        Self(half, half)
+    }
+    /// Without the CPU check, as `Lanes4`'s.
+    #[inline(always)]
+    fn splat_like(like: Self, value: f64) -> Self {
+        let half = Lanes4::splat_like(like.0, value);
         Self(half, half)
     }
     #[inline(always)]
