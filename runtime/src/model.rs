@@ -244,8 +244,10 @@ pub trait Model<S: Scalar = f64> {
 
     /// Whether the batch engine's AVX2 and AVX-512 time loops inline this model's whole step (its
     /// `*_inline` methods), compiling it for their registers. Emitted solvers set it for models small
-    /// enough to compile fast that way; the default, false, keeps the model out of line, and a batch
-    /// on the widest path the CPU has then runs the portable path instead, which is faster for it.
+    /// enough to compile fast that way. Otherwise (the default, false), in lane types that widen, the
+    /// loops call each evaluation compiled once more for AVX2 in a function of its own and step by
+    /// stages around it (`batch::kernel`); the `*_inline` evaluations must then be inlined whole,
+    /// as the emitted ones are, or their lane operations stay calls.
     #[doc(hidden)]
     const INLINE_STEP: bool = false;
 
