@@ -462,7 +462,7 @@ pub mod mcpherson_exact {
         /// Their time derivatives.
         pub ud: [S; 1],
     }
-    /// The pose: fitted polynomial of degree 12 then 2 Newton step(s), certified at generation time over zu - zs in [-0.2, 0.2] (2049 points) to 1.4e-15 relative to each entry's range. The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
+    /// The pose: fitted polynomial of degree 28 then 1 Newton step(s), certified at generation time over zu - zs in [-0.2, 0.2] (2049 points) to 1.3e-15 relative to each entry's range. The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
     #[inline]
     pub fn solve_pose<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -475,399 +475,425 @@ pub mod mcpherson_exact {
         let t14: S = zu - zs;
         let t15: S = t14 * t14;
         let t19: S = t15 * t14;
-        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.554017693815f64)
-            * t19;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.6129807901f64) * t19;
         let t21: S = t15 * t15;
         let t23: S = t21 * t14;
-        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12.4505634891f64) * t23;
-        let t26: S = t19 * t19;
-        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7.10142292695f64) * t26;
-        let t28: S = t26 * t14;
-        let t29: S = t21 * t21;
-        let t31: S = t29 * t14;
-        let t32: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27642.7349592f64) * t31;
-        let t34: S = t23 * t23;
-        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 126586.538583f64) * t34;
-        let t36: S = t34 * t14;
-        let t37: S = t26 * t26;
-        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zu;
-        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zs;
-        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48955893649f64) * t15;
-        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.4394560803f64) * t21;
-        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 861.059822909f64) * t28;
-        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4432.3918596f64) * t29;
-        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 372847.569376f64) * t36;
-        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1815299.75437f64) * t37;
-        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t38;
-        let t53: S = t20 + t24;
-        let t54: S = t27 + t32;
-        let t55: S = t52 + t53;
-        let t56: S = t54 + t35;
-        let t57: S = t55 + t56;
-        let t58: S = t39 + t41;
-        let t59: S = t43 + t45;
-        let t60: S = t47 + t49;
-        let t61: S = t58 + t59;
-        let t62: S = t60 + t51;
-        let t63: S = t61 + t62;
-        let __start_YC: S = t57 - t63;
-        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99231953571f64) * t15;
-        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.51121071584f64) * t19;
-        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 15.6978944749f64) * t21;
-        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4240.24558431f64) * t28;
-        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18389.1229101f64) * t29;
-        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1769815.10014f64) * t36;
-        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7614227.67237f64) * t37;
-        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zs;
-        let t82: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zu;
-        let t84: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.8831672058f64) * t23;
-        let t86: S = ::mechgen_runtime::Scalar::splat_like(q[0], 70.3052810892f64) * t26;
-        let t88: S = ::mechgen_runtime::Scalar::splat_like(q[0], 125682.913316f64) * t31;
-        let t90: S = ::mechgen_runtime::Scalar::splat_like(q[0], 536755.674582f64) * t34;
-        let t91: S = t80 + t66;
-        let t92: S = t68 + t70;
-        let t93: S = t72 + t74;
-        let t94: S = t76 + t78;
-        let t95: S = t91 + t92;
-        let t96: S = t93 + t94;
-        let t97: S = t95 + t96;
-        let t98: S = ::mechgen_runtime::Scalar::splat_like(
-            q[0],
-            0.000000000000000103739513182f64,
-        ) + t82;
-        let t99: S = t84 + t86;
-        let t100: S = t88 + t90;
-        let t101: S = t98 + t99;
-        let t102: S = t101 + t100;
-        let __start_sin_beta: S = t97 - t102;
-        let t107: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.964938829568f64)
-            * t19;
-        let t109: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13.8559052185f64)
-            * t23;
-        let t111: S = ::mechgen_runtime::Scalar::splat_like(q[0], 30.1224792981f64)
-            * t26;
-        let t113: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26835.7330543f64)
-            * t31;
-        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 118511.36806f64) * t34;
-        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
-            * zu;
-        let t117: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
-            * zs;
-        let t119: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.13103742848f64)
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.47157352261f64) * t23;
+        let t25: S = t19 * t19;
+        let t26: S = t25 * t14;
+        let t27: S = t21 * t21;
+        let t29: S = t27 * t14;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(q[0], 9923.34557988f64) * t29;
+        let t32: S = t23 * t23;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(q[0], 39329.0827093f64) * t32;
+        let t34: S = t32 * t14;
+        let t35: S = t25 * t25;
+        let t37: S = t35 * t14;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 191353848.986f64) * t37;
+        let t40: S = t26 * t26;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 831307896.571f64) * t40;
+        let t42: S = t40 * t14;
+        let t43: S = t27 * t27;
+        let t45: S = t43 * t14;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 746247143396f64) * t45;
+        let t48: S = t29 * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3243121288250f64) * t48;
+        let t50: S = t48 * t14;
+        let t51: S = t32 * t32;
+        let t53: S = t51 * t14;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(q[0], 663967934717000f64)
+            * t53;
+        let t56: S = t34 * t34;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2885146429330000f64)
+            * t56;
+        let t58: S = t56 * t14;
+        let t59: S = t35 * t35;
+        let t61: S = t59 * t14;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(q[0], 100432304372000000f64)
+            * t61;
+        let t64: S = t37 * t37;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(q[0], 436310866651000000f64)
+            * t64;
+        let t66: S = t64 * t14;
+        let t67: S = t40 * t40;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170720618639f64) * zu;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170720618639f64) * zs;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48996119674f64) * t15;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.16515162829f64) * t21;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 44.0942946622f64) * t25;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 59.6700140064f64) * t26;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(q[0], 670.754140185f64) * t27;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1759484.05559f64) * t34;
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7685581.11008f64) * t35;
+        let t85: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14352655662.8f64) * t42;
+        let t87: S = ::mechgen_runtime::Scalar::splat_like(q[0], 62383837177.2f64) * t43;
+        let t89: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26959573320000f64)
+            * t50;
+        let t91: S = ::mechgen_runtime::Scalar::splat_like(q[0], 117158017026000f64)
+            * t51;
+        let t93: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10649675439200000f64)
+            * t58;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(q[0], 46271602405500000f64)
+            * t59;
+        let t97: S = ::mechgen_runtime::Scalar::splat_like(q[0], 424104788883000000f64)
+            * t66;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1842155439210000100f64)
+            * t67;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t68;
+        let t101: S = t20 + t24;
+        let t102: S = t30 + t33;
+        let t103: S = t38 + t41;
+        let t104: S = t46 + t49;
+        let t105: S = t54 + t57;
+        let t106: S = t62 + t65;
+        let t107: S = t100 + t101;
+        let t108: S = t102 + t103;
+        let t109: S = t104 + t105;
+        let t110: S = t107 + t108;
+        let t111: S = t109 + t106;
+        let t112: S = t110 + t111;
+        let t113: S = t69 + t71;
+        let t114: S = t73 + t75;
+        let t115: S = t77 + t79;
+        let t116: S = t81 + t83;
+        let t117: S = t85 + t87;
+        let t118: S = t89 + t91;
+        let t119: S = t93 + t95;
+        let t120: S = t97 + t99;
+        let t121: S = t113 + t114;
+        let t122: S = t115 + t116;
+        let t123: S = t117 + t118;
+        let t124: S = t119 + t120;
+        let t125: S = t121 + t122;
+        let t126: S = t123 + t124;
+        let t127: S = t125 + t126;
+        let __start_YC: S = t112 - t127;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99401914405f64)
             * t15;
-        let t121: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.10380651704f64)
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.24058112195f64)
+            * t19;
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14.5390168154f64)
             * t21;
-        let t123: S = ::mechgen_runtime::Scalar::splat_like(q[0], 826.970446032f64)
-            * t28;
-        let t125: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3928.31404528f64)
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27.6137574077f64)
+            * t23;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(q[0], 145.944894931f64)
+            * t25;
+        let t140: S = ::mechgen_runtime::Scalar::splat_like(q[0], 529.446270731f64)
+            * t26;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2501.37051939f64)
+            * t27;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7387735.84262f64)
+            * t34;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 32088173.4773f64)
+            * t35;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 60046114405.9f64)
+            * t42;
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 260669836780f64) * t43;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(q[0], 112806619113000f64)
+            * t50;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(q[0], 489632115102000f64)
+            * t51;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(q[0], 44576207677900000f64)
+            * t58;
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(q[0], 193433168278000000f64)
+            * t59;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1776249259180000000f64)
+            * t66;
+        let t162: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7704531790300000000f64)
+            * t67;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.512663861925f64)
+            * zs;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.512663861925f64)
+            * zu;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(q[0], 38832.0978396f64)
             * t29;
-        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 360031.01478f64) * t36;
-        let t129: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1646010.35135f64)
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 166907.4103f64) * t32;
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(q[0], 800118140.815f64)
             * t37;
-        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t116;
-        let t131: S = t107 + t109;
-        let t132: S = t111 + t113;
-        let t133: S = t130 + t131;
-        let t134: S = t132 + t115;
-        let t135: S = t133 + t134;
-        let t136: S = t117 + t119;
-        let t137: S = t121 + t123;
-        let t138: S = t125 + t127;
-        let t139: S = t136 + t137;
-        let t140: S = t138 + t129;
-        let t141: S = t139 + t140;
-        let __start_cos_beta: S = t135 - t141;
-        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __start_sin_beta;
-        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __start_cos_beta;
-        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __start_sin_beta;
-        let t147: S = t144 + t146;
-        let t148: S = __start_YC - t147;
-        let t149: S = t148 * t148;
-        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __start_cos_beta;
-        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t143;
-        let t152: S = t151 + zu;
-        let t153: S = t150 + zs;
-        let t154: S = t152 - t153;
-        let t155: S = t154 * t154;
-        let t157: S = t155 + t149;
-        let t158: S = t157 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
-        let t159: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
-        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __start_cos_beta;
-        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __start_sin_beta;
-        let t162: S = t160 + t161;
-        let t163: S = t159 - t162;
-        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __start_sin_beta;
-        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __start_YC;
-        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
-        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t164;
-        let t168: S = t167 + t11;
-        let t169: S = t165 + t166;
-        let t170: S = t168 - t169;
-        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __start_cos_beta;
-        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __start_YC;
-        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
-        let t175: S = t171 + t13;
-        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t173;
-        let t177: S = t176 + t174;
-        let t178: S = t175 - t177;
-        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __start_sin_beta;
-        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __start_sin_beta;
-        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __start_cos_beta;
-        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __start_cos_beta;
-        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __start_cos_beta;
-        let t186: S = t180 - t185;
-        let t187: S = t183 + t182;
-        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __start_sin_beta;
-        let t190: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t184;
-        let t191: S = __start_YC + t189;
-        let t192: S = t190 - t191;
-        let t193: S = t192 * t187;
-        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __start_cos_beta;
-        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __start_sin_beta;
-        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
-        let t197: S = t194 + t195;
-        let t198: S = t197 + zu;
-        let t199: S = t196 - t198;
-        let t200: S = t199 * t186;
-        let t201: S = t200 - t193;
-        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t199;
-        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __start_cos_beta;
-        let t206: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __start_sin_beta;
-        let t207: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t192;
-        let t208: S = t204 + t202;
-        let t209: S = t206 + t207;
-        let t210: S = t208 - t209;
-        let t211: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __start_cos_beta;
-        let t212: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __start_sin_beta;
-        let t213: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t192;
-        let t214: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t199;
-        let t215: S = t211 + t212;
-        let t216: S = t213 + t214;
-        let t217: S = t215 + t216;
-        let t218: S = -t217;
-        let t219: S = __start_sin_beta * __start_sin_beta;
-        let t220: S = __start_cos_beta * __start_cos_beta;
-        let t221: S = t220 + t219;
-        let t222: S = t221 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
-        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __start_cos_beta;
-        let t224: S = t223 * t210;
-        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __start_sin_beta;
-        let t226: S = t225 * t218;
-        let t227: S = t224 - t226;
-        let t228: S = t163 * t227;
-        let t229: S = t170 * t187;
-        let t230: S = t178 * t187;
-        let t231: S = t225 * t230;
-        let t232: S = t223 * t229;
-        let t233: S = t231 + t228;
-        let t234: S = t233 - t232;
-        let t235: S = t223 * t170;
-        let t236: S = t225 * t178;
-        let t237: S = t235 - t236;
-        let t238: S = t170 * t218;
-        let t239: S = t178 * t210;
-        let t240: S = t238 - t239;
-        let t241: S = ::mechgen_runtime::Scalar::recip(t234);
-        let t242: S = t158 * t227;
-        let t243: S = t237 * t201;
-        let t244: S = t222 * t240;
-        let t245: S = t244 + t242;
-        let t246: S = t245 - t243;
-        let t247: S = t241 * t246;
-        let __newton_YC_1: S = __start_YC - t247;
-        let t249: S = t218 * t163;
-        let t250: S = t249 - t230;
-        let t251: S = t158 * t187;
-        let t252: S = t163 * t201;
-        let t253: S = t223 * t252;
-        let t254: S = t222 * t250;
-        let t255: S = t223 * t251;
-        let t256: S = t255 + t254;
-        let t257: S = t253 - t256;
-        let t258: S = t257 * t241;
-        let __newton_sin_beta_1: S = __start_sin_beta - t258;
-        let t260: S = t210 * t163;
-        let t261: S = t260 - t229;
-        let t262: S = t225 * t251;
-        let t263: S = t222 * t261;
-        let t264: S = t225 * t252;
-        let t265: S = t262 + t263;
-        let t266: S = t265 - t264;
-        let t267: S = t241 * t266;
-        let __newton_cos_beta_1: S = __start_cos_beta - t267;
-        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __newton_sin_beta_1;
-        let t270: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __newton_cos_beta_1;
-        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __newton_sin_beta_1;
-        let t272: S = t270 + t271;
-        let t273: S = __newton_YC_1 - t272;
-        let t274: S = t273 * t273;
-        let t275: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __newton_cos_beta_1;
-        let t276: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t269;
-        let t277: S = t276 + zu;
-        let t278: S = t275 + zs;
-        let t279: S = t277 - t278;
-        let t280: S = t279 * t279;
-        let t281: S = t280 + t274;
-        let t282: S = t281 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
-        let t283: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __newton_YC_1;
-        let t284: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __newton_cos_beta_1;
-        let t285: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __newton_sin_beta_1;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3473564714.22f64)
+            * t40;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3122073567660f64)
+            * t45;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13552454785200f64)
+            * t48;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2778623278450000f64)
+            * t53;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12059182350500000f64)
+            * t56;
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 420479224791000000f64)
+            * t61;
+        let t186: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1824300018750000000f64)
+            * t64;
+        let t187: S = t164 + t130;
+        let t188: S = t132 + t134;
+        let t189: S = t136 + t138;
+        let t190: S = t140 + t142;
+        let t191: S = t144 + t146;
+        let t192: S = t148 + t150;
+        let t193: S = t152 + t154;
+        let t194: S = t156 + t158;
+        let t195: S = t160 + t162;
+        let t196: S = t187 + t188;
+        let t197: S = t189 + t190;
+        let t198: S = t191 + t192;
+        let t199: S = t193 + t194;
+        let t200: S = t196 + t197;
+        let t201: S = t198 + t199;
+        let t202: S = t200 + t201;
+        let t203: S = t202 + t195;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.000000000000000182958629191f64,
+        ) + t166;
+        let t205: S = t168 + t170;
+        let t206: S = t172 + t174;
+        let t207: S = t176 + t178;
+        let t208: S = t180 + t182;
+        let t209: S = t184 + t186;
+        let t210: S = t204 + t205;
+        let t211: S = t206 + t207;
+        let t212: S = t208 + t209;
+        let t213: S = t210 + t211;
+        let t214: S = t213 + t212;
+        let __start_sin_beta: S = t203 - t214;
+        let t219: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.02217950122f64)
+            * t19;
+        let t221: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.20439499234f64)
+            * t23;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10176.4312357f64)
+            * t29;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 42253.1669165f64)
+            * t32;
+        let t227: S = ::mechgen_runtime::Scalar::splat_like(q[0], 194656341.185f64)
+            * t37;
+        let t229: S = ::mechgen_runtime::Scalar::splat_like(q[0], 846232579.093f64)
+            * t40;
+        let t231: S = ::mechgen_runtime::Scalar::splat_like(q[0], 758913599260f64) * t45;
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3299599269380f64)
+            * t48;
+        let t235: S = ::mechgen_runtime::Scalar::splat_like(q[0], 675029682649000f64)
+            * t53;
+        let t237: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2934435044020000f64)
+            * t56;
+        let t239: S = ::mechgen_runtime::Scalar::splat_like(q[0], 102056037931000000f64)
+            * t61;
+        let t241: S = ::mechgen_runtime::Scalar::splat_like(q[0], 443539772822000000f64)
+            * t64;
+        let t242: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000235776807651f64,
+        ) * zu;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000235776807651f64,
+        ) * zs;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.131411965438f64)
+            * t15;
+        let t247: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.848556725181f64)
+            * t21;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.4308361479f64)
+            * t25;
+        let t251: S = ::mechgen_runtime::Scalar::splat_like(q[0], 51.5440475527f64)
+            * t26;
+        let t253: S = ::mechgen_runtime::Scalar::splat_like(q[0], 455.629842214f64)
+            * t27;
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1788748.59147f64)
+            * t34;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7797187.27035f64)
+            * t35;
+        let t259: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14597535367.6f64)
+            * t42;
+        let t261: S = ::mechgen_runtime::Scalar::splat_like(q[0], 63473012729.8f64)
+            * t43;
+        let t263: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27413219270200f64)
+            * t50;
+        let t265: S = ::mechgen_runtime::Scalar::splat_like(q[0], 119179293925000f64)
+            * t51;
+        let t267: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10824775080500000f64)
+            * t58;
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 47051471783400000f64)
+            * t59;
+        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 430790797670000000f64)
+            * t66;
+        let t273: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1871881043370000100f64)
+            * t67;
+        let t274: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t242;
+        let t275: S = t219 + t221;
+        let t276: S = t223 + t225;
+        let t277: S = t227 + t229;
+        let t278: S = t231 + t233;
+        let t279: S = t235 + t237;
+        let t280: S = t239 + t241;
+        let t281: S = t274 + t275;
+        let t282: S = t276 + t277;
+        let t283: S = t278 + t279;
+        let t284: S = t281 + t282;
+        let t285: S = t283 + t280;
         let t286: S = t284 + t285;
-        let t287: S = t283 - t286;
-        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __newton_sin_beta_1;
-        let t289: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __newton_YC_1;
-        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t288;
-        let t291: S = t290 + t11;
-        let t292: S = t289 + t166;
-        let t293: S = t291 - t292;
-        let t294: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __newton_cos_beta_1;
-        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __newton_YC_1;
-        let t296: S = t294 + t13;
-        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t295;
-        let t298: S = t297 + t174;
-        let t299: S = t296 - t298;
-        let t300: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __newton_sin_beta_1;
-        let t301: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __newton_sin_beta_1;
-        let t302: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __newton_cos_beta_1;
-        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __newton_cos_beta_1;
-        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __newton_cos_beta_1;
-        let t305: S = t300 - t304;
-        let t306: S = t302 + t301;
-        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __newton_sin_beta_1;
-        let t308: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t303;
-        let t309: S = __newton_YC_1 + t307;
-        let t310: S = t308 - t309;
-        let t311: S = t310 * t306;
-        let t312: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __newton_cos_beta_1;
-        let t313: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __newton_sin_beta_1;
-        let t314: S = t312 + t313;
-        let t315: S = t314 + zu;
-        let t316: S = t196 - t315;
-        let t317: S = t316 * t305;
-        let t318: S = t317 - t311;
-        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t316;
-        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __newton_cos_beta_1;
-        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __newton_sin_beta_1;
-        let t322: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t310;
-        let t323: S = t320 + t319;
-        let t324: S = t321 + t322;
-        let t325: S = t323 - t324;
-        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __newton_cos_beta_1;
-        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __newton_sin_beta_1;
-        let t328: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t310;
-        let t329: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t316;
-        let t330: S = t326 + t327;
-        let t331: S = t328 + t329;
-        let t332: S = t330 + t331;
-        let t333: S = -t332;
-        let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
-        let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
-        let t336: S = t335 + t334;
-        let t337: S = t336 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
-        let t338: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __newton_cos_beta_1;
-        let t339: S = t338 * t325;
-        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __newton_sin_beta_1;
-        let t341: S = t340 * t333;
-        let t342: S = t339 - t341;
-        let t343: S = t287 * t342;
-        let t344: S = t293 * t306;
-        let t345: S = t299 * t306;
-        let t346: S = t340 * t345;
-        let t347: S = t338 * t344;
-        let t348: S = t346 + t343;
-        let t349: S = t348 - t347;
-        let t350: S = t338 * t293;
-        let t351: S = t340 * t299;
+        let t287: S = t243 + t245;
+        let t288: S = t247 + t249;
+        let t289: S = t251 + t253;
+        let t290: S = t255 + t257;
+        let t291: S = t259 + t261;
+        let t292: S = t263 + t265;
+        let t293: S = t267 + t269;
+        let t294: S = t271 + t273;
+        let t295: S = t287 + t288;
+        let t296: S = t289 + t290;
+        let t297: S = t291 + t292;
+        let t298: S = t293 + t294;
+        let t299: S = t295 + t296;
+        let t300: S = t297 + t298;
+        let t301: S = t299 + t300;
+        let __start_cos_beta: S = t286 - t301;
+        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_sin_beta;
+        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_cos_beta;
+        let t306: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_sin_beta;
+        let t307: S = t304 + t306;
+        let t308: S = __start_YC - t307;
+        let t309: S = t308 * t308;
+        let t310: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_cos_beta;
+        let t311: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t303;
+        let t312: S = t311 + zu;
+        let t313: S = t310 + zs;
+        let t314: S = t312 - t313;
+        let t315: S = t314 * t314;
+        let t317: S = t315 + t309;
+        let t318: S = t317 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_cos_beta;
+        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_sin_beta;
+        let t322: S = t320 + t321;
+        let t323: S = t319 - t322;
+        let t324: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_sin_beta;
+        let t325: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t324;
+        let t328: S = t327 + t11;
+        let t329: S = t325 + t326;
+        let t330: S = t328 - t329;
+        let t331: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_cos_beta;
+        let t333: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t334: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
+        let t335: S = t331 + t13;
+        let t336: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t333;
+        let t337: S = t336 + t334;
+        let t338: S = t335 - t337;
+        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_sin_beta;
+        let t342: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_sin_beta;
+        let t343: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_cos_beta;
+        let t344: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t345: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_cos_beta;
+        let t346: S = t340 - t345;
+        let t347: S = t343 + t342;
+        let t349: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_sin_beta;
+        let t350: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t344;
+        let t351: S = __start_YC + t349;
         let t352: S = t350 - t351;
-        let t353: S = t293 * t333;
-        let t354: S = t299 * t325;
-        let t355: S = t353 - t354;
-        let t356: S = ::mechgen_runtime::Scalar::recip(t349);
-        let t357: S = t282 * t342;
-        let t358: S = t352 * t318;
-        let t359: S = t337 * t355;
-        let t360: S = t359 + t357;
-        let t361: S = t360 - t358;
-        let t362: S = t356 * t361;
-        let t363: S = __newton_YC_1 - t362;
-        let t364: S = t333 * t287;
-        let t365: S = t364 - t345;
-        let t366: S = t325 * t287;
-        let t367: S = t366 - t344;
-        let t368: S = t282 * t306;
-        let t369: S = t287 * t318;
-        let t370: S = t338 * t369;
-        let t371: S = t337 * t365;
-        let t372: S = t338 * t368;
-        let t373: S = t372 + t371;
-        let t374: S = t370 - t373;
-        let t375: S = t374 * t356;
-        let t376: S = __newton_sin_beta_1 - t375;
-        let t377: S = t340 * t368;
-        let t378: S = t337 * t367;
-        let t379: S = t340 * t369;
-        let t380: S = t377 + t378;
-        let t381: S = t380 - t379;
-        let t382: S = t356 * t381;
-        let t383: S = __newton_cos_beta_1 - t382;
-        let t384: S = ::mechgen_runtime::Scalar::atan2(t376, t383);
-        [t363, t384, t376, t383]
+        let t353: S = t352 * t347;
+        let t354: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_cos_beta;
+        let t355: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t356: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
+        let t357: S = t354 + t355;
+        let t358: S = t357 + zu;
+        let t359: S = t356 - t358;
+        let t360: S = t359 * t346;
+        let t361: S = t360 - t353;
+        let t362: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t359;
+        let t364: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_cos_beta;
+        let t366: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_sin_beta;
+        let t367: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t352;
+        let t368: S = t364 + t362;
+        let t369: S = t366 + t367;
+        let t370: S = t368 - t369;
+        let t371: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_cos_beta;
+        let t372: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_sin_beta;
+        let t373: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t352;
+        let t374: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t359;
+        let t375: S = t371 + t372;
+        let t376: S = t373 + t374;
+        let t377: S = t375 + t376;
+        let t378: S = -t377;
+        let t379: S = __start_sin_beta * __start_sin_beta;
+        let t380: S = __start_cos_beta * __start_cos_beta;
+        let t381: S = t380 + t379;
+        let t382: S = t381 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t383: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t384: S = t383 * t370;
+        let t385: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t386: S = t385 * t378;
+        let t387: S = t384 - t386;
+        let t388: S = t323 * t387;
+        let t389: S = t330 * t347;
+        let t390: S = t338 * t347;
+        let t391: S = t385 * t390;
+        let t392: S = t383 * t389;
+        let t393: S = t391 + t388;
+        let t394: S = t393 - t392;
+        let t395: S = t383 * t330;
+        let t396: S = t385 * t338;
+        let t397: S = t395 - t396;
+        let t398: S = t330 * t378;
+        let t399: S = t338 * t370;
+        let t400: S = t398 - t399;
+        let t401: S = ::mechgen_runtime::Scalar::recip(t394);
+        let t402: S = t318 * t387;
+        let t403: S = t397 * t361;
+        let t404: S = t382 * t400;
+        let t405: S = t404 + t402;
+        let t406: S = t405 - t403;
+        let t407: S = t401 * t406;
+        let t408: S = __start_YC - t407;
+        let t409: S = t378 * t323;
+        let t410: S = t409 - t390;
+        let t411: S = t370 * t323;
+        let t412: S = t411 - t389;
+        let t413: S = t318 * t347;
+        let t414: S = t323 * t361;
+        let t415: S = t383 * t414;
+        let t416: S = t382 * t410;
+        let t417: S = t383 * t413;
+        let t418: S = t417 + t416;
+        let t419: S = t415 - t418;
+        let t420: S = t419 * t401;
+        let t421: S = __start_sin_beta - t420;
+        let t422: S = t385 * t413;
+        let t423: S = t382 * t412;
+        let t424: S = t385 * t414;
+        let t425: S = t422 + t423;
+        let t426: S = t425 - t424;
+        let t427: S = t401 * t426;
+        let t428: S = __start_cos_beta - t427;
+        let t429: S = ::mechgen_runtime::Scalar::atan2(t421, t428);
+        [t408, t429, t421, t428]
     }
     /// `solve_pose`, always inlined (the same statements: the plain function keeps the compiler's
     /// choice of inlining for the scalar and portable paths).
@@ -883,399 +909,425 @@ pub mod mcpherson_exact {
         let t14: S = zu - zs;
         let t15: S = t14 * t14;
         let t19: S = t15 * t14;
-        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.554017693815f64)
-            * t19;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.6129807901f64) * t19;
         let t21: S = t15 * t15;
         let t23: S = t21 * t14;
-        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12.4505634891f64) * t23;
-        let t26: S = t19 * t19;
-        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7.10142292695f64) * t26;
-        let t28: S = t26 * t14;
-        let t29: S = t21 * t21;
-        let t31: S = t29 * t14;
-        let t32: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27642.7349592f64) * t31;
-        let t34: S = t23 * t23;
-        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 126586.538583f64) * t34;
-        let t36: S = t34 * t14;
-        let t37: S = t26 * t26;
-        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zu;
-        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zs;
-        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48955893649f64) * t15;
-        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.4394560803f64) * t21;
-        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 861.059822909f64) * t28;
-        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4432.3918596f64) * t29;
-        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 372847.569376f64) * t36;
-        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1815299.75437f64) * t37;
-        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t38;
-        let t53: S = t20 + t24;
-        let t54: S = t27 + t32;
-        let t55: S = t52 + t53;
-        let t56: S = t54 + t35;
-        let t57: S = t55 + t56;
-        let t58: S = t39 + t41;
-        let t59: S = t43 + t45;
-        let t60: S = t47 + t49;
-        let t61: S = t58 + t59;
-        let t62: S = t60 + t51;
-        let t63: S = t61 + t62;
-        let __start_YC: S = t57 - t63;
-        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99231953571f64) * t15;
-        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.51121071584f64) * t19;
-        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 15.6978944749f64) * t21;
-        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4240.24558431f64) * t28;
-        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18389.1229101f64) * t29;
-        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1769815.10014f64) * t36;
-        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7614227.67237f64) * t37;
-        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zs;
-        let t82: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zu;
-        let t84: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.8831672058f64) * t23;
-        let t86: S = ::mechgen_runtime::Scalar::splat_like(q[0], 70.3052810892f64) * t26;
-        let t88: S = ::mechgen_runtime::Scalar::splat_like(q[0], 125682.913316f64) * t31;
-        let t90: S = ::mechgen_runtime::Scalar::splat_like(q[0], 536755.674582f64) * t34;
-        let t91: S = t80 + t66;
-        let t92: S = t68 + t70;
-        let t93: S = t72 + t74;
-        let t94: S = t76 + t78;
-        let t95: S = t91 + t92;
-        let t96: S = t93 + t94;
-        let t97: S = t95 + t96;
-        let t98: S = ::mechgen_runtime::Scalar::splat_like(
-            q[0],
-            0.000000000000000103739513182f64,
-        ) + t82;
-        let t99: S = t84 + t86;
-        let t100: S = t88 + t90;
-        let t101: S = t98 + t99;
-        let t102: S = t101 + t100;
-        let __start_sin_beta: S = t97 - t102;
-        let t107: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.964938829568f64)
-            * t19;
-        let t109: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13.8559052185f64)
-            * t23;
-        let t111: S = ::mechgen_runtime::Scalar::splat_like(q[0], 30.1224792981f64)
-            * t26;
-        let t113: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26835.7330543f64)
-            * t31;
-        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 118511.36806f64) * t34;
-        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
-            * zu;
-        let t117: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
-            * zs;
-        let t119: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.13103742848f64)
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.47157352261f64) * t23;
+        let t25: S = t19 * t19;
+        let t26: S = t25 * t14;
+        let t27: S = t21 * t21;
+        let t29: S = t27 * t14;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(q[0], 9923.34557988f64) * t29;
+        let t32: S = t23 * t23;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(q[0], 39329.0827093f64) * t32;
+        let t34: S = t32 * t14;
+        let t35: S = t25 * t25;
+        let t37: S = t35 * t14;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 191353848.986f64) * t37;
+        let t40: S = t26 * t26;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 831307896.571f64) * t40;
+        let t42: S = t40 * t14;
+        let t43: S = t27 * t27;
+        let t45: S = t43 * t14;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 746247143396f64) * t45;
+        let t48: S = t29 * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3243121288250f64) * t48;
+        let t50: S = t48 * t14;
+        let t51: S = t32 * t32;
+        let t53: S = t51 * t14;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(q[0], 663967934717000f64)
+            * t53;
+        let t56: S = t34 * t34;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2885146429330000f64)
+            * t56;
+        let t58: S = t56 * t14;
+        let t59: S = t35 * t35;
+        let t61: S = t59 * t14;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(q[0], 100432304372000000f64)
+            * t61;
+        let t64: S = t37 * t37;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(q[0], 436310866651000000f64)
+            * t64;
+        let t66: S = t64 * t14;
+        let t67: S = t40 * t40;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170720618639f64) * zu;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170720618639f64) * zs;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48996119674f64) * t15;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.16515162829f64) * t21;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 44.0942946622f64) * t25;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 59.6700140064f64) * t26;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(q[0], 670.754140185f64) * t27;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1759484.05559f64) * t34;
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7685581.11008f64) * t35;
+        let t85: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14352655662.8f64) * t42;
+        let t87: S = ::mechgen_runtime::Scalar::splat_like(q[0], 62383837177.2f64) * t43;
+        let t89: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26959573320000f64)
+            * t50;
+        let t91: S = ::mechgen_runtime::Scalar::splat_like(q[0], 117158017026000f64)
+            * t51;
+        let t93: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10649675439200000f64)
+            * t58;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(q[0], 46271602405500000f64)
+            * t59;
+        let t97: S = ::mechgen_runtime::Scalar::splat_like(q[0], 424104788883000000f64)
+            * t66;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1842155439210000100f64)
+            * t67;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t68;
+        let t101: S = t20 + t24;
+        let t102: S = t30 + t33;
+        let t103: S = t38 + t41;
+        let t104: S = t46 + t49;
+        let t105: S = t54 + t57;
+        let t106: S = t62 + t65;
+        let t107: S = t100 + t101;
+        let t108: S = t102 + t103;
+        let t109: S = t104 + t105;
+        let t110: S = t107 + t108;
+        let t111: S = t109 + t106;
+        let t112: S = t110 + t111;
+        let t113: S = t69 + t71;
+        let t114: S = t73 + t75;
+        let t115: S = t77 + t79;
+        let t116: S = t81 + t83;
+        let t117: S = t85 + t87;
+        let t118: S = t89 + t91;
+        let t119: S = t93 + t95;
+        let t120: S = t97 + t99;
+        let t121: S = t113 + t114;
+        let t122: S = t115 + t116;
+        let t123: S = t117 + t118;
+        let t124: S = t119 + t120;
+        let t125: S = t121 + t122;
+        let t126: S = t123 + t124;
+        let t127: S = t125 + t126;
+        let __start_YC: S = t112 - t127;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99401914405f64)
             * t15;
-        let t121: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.10380651704f64)
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.24058112195f64)
+            * t19;
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14.5390168154f64)
             * t21;
-        let t123: S = ::mechgen_runtime::Scalar::splat_like(q[0], 826.970446032f64)
-            * t28;
-        let t125: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3928.31404528f64)
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27.6137574077f64)
+            * t23;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(q[0], 145.944894931f64)
+            * t25;
+        let t140: S = ::mechgen_runtime::Scalar::splat_like(q[0], 529.446270731f64)
+            * t26;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2501.37051939f64)
+            * t27;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7387735.84262f64)
+            * t34;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 32088173.4773f64)
+            * t35;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 60046114405.9f64)
+            * t42;
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 260669836780f64) * t43;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(q[0], 112806619113000f64)
+            * t50;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(q[0], 489632115102000f64)
+            * t51;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(q[0], 44576207677900000f64)
+            * t58;
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(q[0], 193433168278000000f64)
+            * t59;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1776249259180000000f64)
+            * t66;
+        let t162: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7704531790300000000f64)
+            * t67;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.512663861925f64)
+            * zs;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.512663861925f64)
+            * zu;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(q[0], 38832.0978396f64)
             * t29;
-        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 360031.01478f64) * t36;
-        let t129: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1646010.35135f64)
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 166907.4103f64) * t32;
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(q[0], 800118140.815f64)
             * t37;
-        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t116;
-        let t131: S = t107 + t109;
-        let t132: S = t111 + t113;
-        let t133: S = t130 + t131;
-        let t134: S = t132 + t115;
-        let t135: S = t133 + t134;
-        let t136: S = t117 + t119;
-        let t137: S = t121 + t123;
-        let t138: S = t125 + t127;
-        let t139: S = t136 + t137;
-        let t140: S = t138 + t129;
-        let t141: S = t139 + t140;
-        let __start_cos_beta: S = t135 - t141;
-        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __start_sin_beta;
-        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __start_cos_beta;
-        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __start_sin_beta;
-        let t147: S = t144 + t146;
-        let t148: S = __start_YC - t147;
-        let t149: S = t148 * t148;
-        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __start_cos_beta;
-        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t143;
-        let t152: S = t151 + zu;
-        let t153: S = t150 + zs;
-        let t154: S = t152 - t153;
-        let t155: S = t154 * t154;
-        let t157: S = t155 + t149;
-        let t158: S = t157 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
-        let t159: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
-        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __start_cos_beta;
-        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __start_sin_beta;
-        let t162: S = t160 + t161;
-        let t163: S = t159 - t162;
-        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __start_sin_beta;
-        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __start_YC;
-        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
-        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t164;
-        let t168: S = t167 + t11;
-        let t169: S = t165 + t166;
-        let t170: S = t168 - t169;
-        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __start_cos_beta;
-        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __start_YC;
-        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
-        let t175: S = t171 + t13;
-        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t173;
-        let t177: S = t176 + t174;
-        let t178: S = t175 - t177;
-        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __start_sin_beta;
-        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __start_sin_beta;
-        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __start_cos_beta;
-        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __start_cos_beta;
-        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __start_cos_beta;
-        let t186: S = t180 - t185;
-        let t187: S = t183 + t182;
-        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __start_sin_beta;
-        let t190: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t184;
-        let t191: S = __start_YC + t189;
-        let t192: S = t190 - t191;
-        let t193: S = t192 * t187;
-        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __start_cos_beta;
-        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __start_sin_beta;
-        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
-        let t197: S = t194 + t195;
-        let t198: S = t197 + zu;
-        let t199: S = t196 - t198;
-        let t200: S = t199 * t186;
-        let t201: S = t200 - t193;
-        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t199;
-        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __start_cos_beta;
-        let t206: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __start_sin_beta;
-        let t207: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t192;
-        let t208: S = t204 + t202;
-        let t209: S = t206 + t207;
-        let t210: S = t208 - t209;
-        let t211: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __start_cos_beta;
-        let t212: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __start_sin_beta;
-        let t213: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t192;
-        let t214: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t199;
-        let t215: S = t211 + t212;
-        let t216: S = t213 + t214;
-        let t217: S = t215 + t216;
-        let t218: S = -t217;
-        let t219: S = __start_sin_beta * __start_sin_beta;
-        let t220: S = __start_cos_beta * __start_cos_beta;
-        let t221: S = t220 + t219;
-        let t222: S = t221 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
-        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __start_cos_beta;
-        let t224: S = t223 * t210;
-        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __start_sin_beta;
-        let t226: S = t225 * t218;
-        let t227: S = t224 - t226;
-        let t228: S = t163 * t227;
-        let t229: S = t170 * t187;
-        let t230: S = t178 * t187;
-        let t231: S = t225 * t230;
-        let t232: S = t223 * t229;
-        let t233: S = t231 + t228;
-        let t234: S = t233 - t232;
-        let t235: S = t223 * t170;
-        let t236: S = t225 * t178;
-        let t237: S = t235 - t236;
-        let t238: S = t170 * t218;
-        let t239: S = t178 * t210;
-        let t240: S = t238 - t239;
-        let t241: S = ::mechgen_runtime::Scalar::recip(t234);
-        let t242: S = t158 * t227;
-        let t243: S = t237 * t201;
-        let t244: S = t222 * t240;
-        let t245: S = t244 + t242;
-        let t246: S = t245 - t243;
-        let t247: S = t241 * t246;
-        let __newton_YC_1: S = __start_YC - t247;
-        let t249: S = t218 * t163;
-        let t250: S = t249 - t230;
-        let t251: S = t158 * t187;
-        let t252: S = t163 * t201;
-        let t253: S = t223 * t252;
-        let t254: S = t222 * t250;
-        let t255: S = t223 * t251;
-        let t256: S = t255 + t254;
-        let t257: S = t253 - t256;
-        let t258: S = t257 * t241;
-        let __newton_sin_beta_1: S = __start_sin_beta - t258;
-        let t260: S = t210 * t163;
-        let t261: S = t260 - t229;
-        let t262: S = t225 * t251;
-        let t263: S = t222 * t261;
-        let t264: S = t225 * t252;
-        let t265: S = t262 + t263;
-        let t266: S = t265 - t264;
-        let t267: S = t241 * t266;
-        let __newton_cos_beta_1: S = __start_cos_beta - t267;
-        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __newton_sin_beta_1;
-        let t270: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __newton_cos_beta_1;
-        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __newton_sin_beta_1;
-        let t272: S = t270 + t271;
-        let t273: S = __newton_YC_1 - t272;
-        let t274: S = t273 * t273;
-        let t275: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __newton_cos_beta_1;
-        let t276: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t269;
-        let t277: S = t276 + zu;
-        let t278: S = t275 + zs;
-        let t279: S = t277 - t278;
-        let t280: S = t279 * t279;
-        let t281: S = t280 + t274;
-        let t282: S = t281 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
-        let t283: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __newton_YC_1;
-        let t284: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __newton_cos_beta_1;
-        let t285: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __newton_sin_beta_1;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3473564714.22f64)
+            * t40;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3122073567660f64)
+            * t45;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13552454785200f64)
+            * t48;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2778623278450000f64)
+            * t53;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12059182350500000f64)
+            * t56;
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 420479224791000000f64)
+            * t61;
+        let t186: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1824300018750000000f64)
+            * t64;
+        let t187: S = t164 + t130;
+        let t188: S = t132 + t134;
+        let t189: S = t136 + t138;
+        let t190: S = t140 + t142;
+        let t191: S = t144 + t146;
+        let t192: S = t148 + t150;
+        let t193: S = t152 + t154;
+        let t194: S = t156 + t158;
+        let t195: S = t160 + t162;
+        let t196: S = t187 + t188;
+        let t197: S = t189 + t190;
+        let t198: S = t191 + t192;
+        let t199: S = t193 + t194;
+        let t200: S = t196 + t197;
+        let t201: S = t198 + t199;
+        let t202: S = t200 + t201;
+        let t203: S = t202 + t195;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.000000000000000182958629191f64,
+        ) + t166;
+        let t205: S = t168 + t170;
+        let t206: S = t172 + t174;
+        let t207: S = t176 + t178;
+        let t208: S = t180 + t182;
+        let t209: S = t184 + t186;
+        let t210: S = t204 + t205;
+        let t211: S = t206 + t207;
+        let t212: S = t208 + t209;
+        let t213: S = t210 + t211;
+        let t214: S = t213 + t212;
+        let __start_sin_beta: S = t203 - t214;
+        let t219: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.02217950122f64)
+            * t19;
+        let t221: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.20439499234f64)
+            * t23;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10176.4312357f64)
+            * t29;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 42253.1669165f64)
+            * t32;
+        let t227: S = ::mechgen_runtime::Scalar::splat_like(q[0], 194656341.185f64)
+            * t37;
+        let t229: S = ::mechgen_runtime::Scalar::splat_like(q[0], 846232579.093f64)
+            * t40;
+        let t231: S = ::mechgen_runtime::Scalar::splat_like(q[0], 758913599260f64) * t45;
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3299599269380f64)
+            * t48;
+        let t235: S = ::mechgen_runtime::Scalar::splat_like(q[0], 675029682649000f64)
+            * t53;
+        let t237: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2934435044020000f64)
+            * t56;
+        let t239: S = ::mechgen_runtime::Scalar::splat_like(q[0], 102056037931000000f64)
+            * t61;
+        let t241: S = ::mechgen_runtime::Scalar::splat_like(q[0], 443539772822000000f64)
+            * t64;
+        let t242: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000235776807651f64,
+        ) * zu;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000235776807651f64,
+        ) * zs;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.131411965438f64)
+            * t15;
+        let t247: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.848556725181f64)
+            * t21;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.4308361479f64)
+            * t25;
+        let t251: S = ::mechgen_runtime::Scalar::splat_like(q[0], 51.5440475527f64)
+            * t26;
+        let t253: S = ::mechgen_runtime::Scalar::splat_like(q[0], 455.629842214f64)
+            * t27;
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1788748.59147f64)
+            * t34;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7797187.27035f64)
+            * t35;
+        let t259: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14597535367.6f64)
+            * t42;
+        let t261: S = ::mechgen_runtime::Scalar::splat_like(q[0], 63473012729.8f64)
+            * t43;
+        let t263: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27413219270200f64)
+            * t50;
+        let t265: S = ::mechgen_runtime::Scalar::splat_like(q[0], 119179293925000f64)
+            * t51;
+        let t267: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10824775080500000f64)
+            * t58;
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 47051471783400000f64)
+            * t59;
+        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 430790797670000000f64)
+            * t66;
+        let t273: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1871881043370000100f64)
+            * t67;
+        let t274: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t242;
+        let t275: S = t219 + t221;
+        let t276: S = t223 + t225;
+        let t277: S = t227 + t229;
+        let t278: S = t231 + t233;
+        let t279: S = t235 + t237;
+        let t280: S = t239 + t241;
+        let t281: S = t274 + t275;
+        let t282: S = t276 + t277;
+        let t283: S = t278 + t279;
+        let t284: S = t281 + t282;
+        let t285: S = t283 + t280;
         let t286: S = t284 + t285;
-        let t287: S = t283 - t286;
-        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __newton_sin_beta_1;
-        let t289: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __newton_YC_1;
-        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t288;
-        let t291: S = t290 + t11;
-        let t292: S = t289 + t166;
-        let t293: S = t291 - t292;
-        let t294: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __newton_cos_beta_1;
-        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __newton_YC_1;
-        let t296: S = t294 + t13;
-        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t295;
-        let t298: S = t297 + t174;
-        let t299: S = t296 - t298;
-        let t300: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __newton_sin_beta_1;
-        let t301: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __newton_sin_beta_1;
-        let t302: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __newton_cos_beta_1;
-        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __newton_cos_beta_1;
-        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __newton_cos_beta_1;
-        let t305: S = t300 - t304;
-        let t306: S = t302 + t301;
-        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __newton_sin_beta_1;
-        let t308: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t303;
-        let t309: S = __newton_YC_1 + t307;
-        let t310: S = t308 - t309;
-        let t311: S = t310 * t306;
-        let t312: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __newton_cos_beta_1;
-        let t313: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __newton_sin_beta_1;
-        let t314: S = t312 + t313;
-        let t315: S = t314 + zu;
-        let t316: S = t196 - t315;
-        let t317: S = t316 * t305;
-        let t318: S = t317 - t311;
-        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t316;
-        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __newton_cos_beta_1;
-        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __newton_sin_beta_1;
-        let t322: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t310;
-        let t323: S = t320 + t319;
-        let t324: S = t321 + t322;
-        let t325: S = t323 - t324;
-        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __newton_cos_beta_1;
-        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __newton_sin_beta_1;
-        let t328: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t310;
-        let t329: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t316;
-        let t330: S = t326 + t327;
-        let t331: S = t328 + t329;
-        let t332: S = t330 + t331;
-        let t333: S = -t332;
-        let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
-        let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
-        let t336: S = t335 + t334;
-        let t337: S = t336 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
-        let t338: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __newton_cos_beta_1;
-        let t339: S = t338 * t325;
-        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __newton_sin_beta_1;
-        let t341: S = t340 * t333;
-        let t342: S = t339 - t341;
-        let t343: S = t287 * t342;
-        let t344: S = t293 * t306;
-        let t345: S = t299 * t306;
-        let t346: S = t340 * t345;
-        let t347: S = t338 * t344;
-        let t348: S = t346 + t343;
-        let t349: S = t348 - t347;
-        let t350: S = t338 * t293;
-        let t351: S = t340 * t299;
+        let t287: S = t243 + t245;
+        let t288: S = t247 + t249;
+        let t289: S = t251 + t253;
+        let t290: S = t255 + t257;
+        let t291: S = t259 + t261;
+        let t292: S = t263 + t265;
+        let t293: S = t267 + t269;
+        let t294: S = t271 + t273;
+        let t295: S = t287 + t288;
+        let t296: S = t289 + t290;
+        let t297: S = t291 + t292;
+        let t298: S = t293 + t294;
+        let t299: S = t295 + t296;
+        let t300: S = t297 + t298;
+        let t301: S = t299 + t300;
+        let __start_cos_beta: S = t286 - t301;
+        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_sin_beta;
+        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_cos_beta;
+        let t306: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_sin_beta;
+        let t307: S = t304 + t306;
+        let t308: S = __start_YC - t307;
+        let t309: S = t308 * t308;
+        let t310: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_cos_beta;
+        let t311: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t303;
+        let t312: S = t311 + zu;
+        let t313: S = t310 + zs;
+        let t314: S = t312 - t313;
+        let t315: S = t314 * t314;
+        let t317: S = t315 + t309;
+        let t318: S = t317 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_cos_beta;
+        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_sin_beta;
+        let t322: S = t320 + t321;
+        let t323: S = t319 - t322;
+        let t324: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_sin_beta;
+        let t325: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t324;
+        let t328: S = t327 + t11;
+        let t329: S = t325 + t326;
+        let t330: S = t328 - t329;
+        let t331: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_cos_beta;
+        let t333: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t334: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
+        let t335: S = t331 + t13;
+        let t336: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t333;
+        let t337: S = t336 + t334;
+        let t338: S = t335 - t337;
+        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_sin_beta;
+        let t342: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_sin_beta;
+        let t343: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_cos_beta;
+        let t344: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t345: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_cos_beta;
+        let t346: S = t340 - t345;
+        let t347: S = t343 + t342;
+        let t349: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_sin_beta;
+        let t350: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t344;
+        let t351: S = __start_YC + t349;
         let t352: S = t350 - t351;
-        let t353: S = t293 * t333;
-        let t354: S = t299 * t325;
-        let t355: S = t353 - t354;
-        let t356: S = ::mechgen_runtime::Scalar::recip(t349);
-        let t357: S = t282 * t342;
-        let t358: S = t352 * t318;
-        let t359: S = t337 * t355;
-        let t360: S = t359 + t357;
-        let t361: S = t360 - t358;
-        let t362: S = t356 * t361;
-        let t363: S = __newton_YC_1 - t362;
-        let t364: S = t333 * t287;
-        let t365: S = t364 - t345;
-        let t366: S = t325 * t287;
-        let t367: S = t366 - t344;
-        let t368: S = t282 * t306;
-        let t369: S = t287 * t318;
-        let t370: S = t338 * t369;
-        let t371: S = t337 * t365;
-        let t372: S = t338 * t368;
-        let t373: S = t372 + t371;
-        let t374: S = t370 - t373;
-        let t375: S = t374 * t356;
-        let t376: S = __newton_sin_beta_1 - t375;
-        let t377: S = t340 * t368;
-        let t378: S = t337 * t367;
-        let t379: S = t340 * t369;
-        let t380: S = t377 + t378;
-        let t381: S = t380 - t379;
-        let t382: S = t356 * t381;
-        let t383: S = __newton_cos_beta_1 - t382;
-        let t384: S = ::mechgen_runtime::Scalar::atan2(t376, t383);
-        [t363, t384, t376, t383]
+        let t353: S = t352 * t347;
+        let t354: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_cos_beta;
+        let t355: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t356: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
+        let t357: S = t354 + t355;
+        let t358: S = t357 + zu;
+        let t359: S = t356 - t358;
+        let t360: S = t359 * t346;
+        let t361: S = t360 - t353;
+        let t362: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t359;
+        let t364: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_cos_beta;
+        let t366: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_sin_beta;
+        let t367: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t352;
+        let t368: S = t364 + t362;
+        let t369: S = t366 + t367;
+        let t370: S = t368 - t369;
+        let t371: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_cos_beta;
+        let t372: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_sin_beta;
+        let t373: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t352;
+        let t374: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t359;
+        let t375: S = t371 + t372;
+        let t376: S = t373 + t374;
+        let t377: S = t375 + t376;
+        let t378: S = -t377;
+        let t379: S = __start_sin_beta * __start_sin_beta;
+        let t380: S = __start_cos_beta * __start_cos_beta;
+        let t381: S = t380 + t379;
+        let t382: S = t381 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t383: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t384: S = t383 * t370;
+        let t385: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t386: S = t385 * t378;
+        let t387: S = t384 - t386;
+        let t388: S = t323 * t387;
+        let t389: S = t330 * t347;
+        let t390: S = t338 * t347;
+        let t391: S = t385 * t390;
+        let t392: S = t383 * t389;
+        let t393: S = t391 + t388;
+        let t394: S = t393 - t392;
+        let t395: S = t383 * t330;
+        let t396: S = t385 * t338;
+        let t397: S = t395 - t396;
+        let t398: S = t330 * t378;
+        let t399: S = t338 * t370;
+        let t400: S = t398 - t399;
+        let t401: S = ::mechgen_runtime::Scalar::recip(t394);
+        let t402: S = t318 * t387;
+        let t403: S = t397 * t361;
+        let t404: S = t382 * t400;
+        let t405: S = t404 + t402;
+        let t406: S = t405 - t403;
+        let t407: S = t401 * t406;
+        let t408: S = __start_YC - t407;
+        let t409: S = t378 * t323;
+        let t410: S = t409 - t390;
+        let t411: S = t370 * t323;
+        let t412: S = t411 - t389;
+        let t413: S = t318 * t347;
+        let t414: S = t323 * t361;
+        let t415: S = t383 * t414;
+        let t416: S = t382 * t410;
+        let t417: S = t383 * t413;
+        let t418: S = t417 + t416;
+        let t419: S = t415 - t418;
+        let t420: S = t419 * t401;
+        let t421: S = __start_sin_beta - t420;
+        let t422: S = t385 * t413;
+        let t423: S = t382 * t412;
+        let t424: S = t385 * t414;
+        let t425: S = t422 + t423;
+        let t426: S = t425 - t424;
+        let t427: S = t401 * t426;
+        let t428: S = __start_cos_beta - t427;
+        let t429: S = ::mechgen_runtime::Scalar::atan2(t421, t428);
+        [t408, t429, t421, t428]
     }
     /// The pose after 2 Newton steps from `guess` (a warm start: the pose of a nearby state, with its companions, as `solve_pose` returns it). The pose holds the dependents (`DEPENDENT_NAMES`), then `sin_beta`, `cos_beta`: Newton unknowns of the pose solve (with sin^2 + cos^2 = 1), they spare it and the accelerations their trigonometric calls.
     #[inline]
@@ -2309,7 +2361,7 @@ pub mod mcpherson_exact {
             .union(::mechgen_runtime::Status::finite(&qdd));
         (qdd, status)
     }
-    /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved as `solve_pose` solves it (fitted polynomial of degree 12 then 2 Newton step(s)).
+    /// Accelerations `q̈ = −M(q)⁻¹ h(q, q̇, u, u̇)`, the pose solved as `solve_pose` solves it (fitted polynomial of degree 28 then 1 Newton step(s)).
     #[inline]
     pub fn rhs<S: ::mechgen_runtime::Scalar>(
         p: &Params<S>,
@@ -2345,398 +2397,424 @@ pub mod mcpherson_exact {
         let t14: S = zu - zs;
         let t15: S = t14 * t14;
         let t19: S = t15 * t14;
-        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.554017693815f64)
-            * t19;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.6129807901f64) * t19;
         let t21: S = t15 * t15;
         let t23: S = t21 * t14;
-        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12.4505634891f64) * t23;
-        let t26: S = t19 * t19;
-        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7.10142292695f64) * t26;
-        let t28: S = t26 * t14;
-        let t29: S = t21 * t21;
-        let t31: S = t29 * t14;
-        let t32: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27642.7349592f64) * t31;
-        let t34: S = t23 * t23;
-        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 126586.538583f64) * t34;
-        let t36: S = t34 * t14;
-        let t37: S = t26 * t26;
-        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zu;
-        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zs;
-        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48955893649f64) * t15;
-        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.4394560803f64) * t21;
-        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 861.059822909f64) * t28;
-        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4432.3918596f64) * t29;
-        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 372847.569376f64) * t36;
-        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1815299.75437f64) * t37;
-        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t38;
-        let t53: S = t20 + t24;
-        let t54: S = t27 + t32;
-        let t55: S = t52 + t53;
-        let t56: S = t54 + t35;
-        let t57: S = t55 + t56;
-        let t58: S = t39 + t41;
-        let t59: S = t43 + t45;
-        let t60: S = t47 + t49;
-        let t61: S = t58 + t59;
-        let t62: S = t60 + t51;
-        let t63: S = t61 + t62;
-        let __start_YC: S = t57 - t63;
-        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99231953571f64) * t15;
-        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.51121071584f64) * t19;
-        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 15.6978944749f64) * t21;
-        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4240.24558431f64) * t28;
-        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18389.1229101f64) * t29;
-        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1769815.10014f64) * t36;
-        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7614227.67237f64) * t37;
-        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zs;
-        let t82: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zu;
-        let t84: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.8831672058f64) * t23;
-        let t86: S = ::mechgen_runtime::Scalar::splat_like(q[0], 70.3052810892f64) * t26;
-        let t88: S = ::mechgen_runtime::Scalar::splat_like(q[0], 125682.913316f64) * t31;
-        let t90: S = ::mechgen_runtime::Scalar::splat_like(q[0], 536755.674582f64) * t34;
-        let t91: S = t80 + t66;
-        let t92: S = t68 + t70;
-        let t93: S = t72 + t74;
-        let t94: S = t76 + t78;
-        let t95: S = t91 + t92;
-        let t96: S = t93 + t94;
-        let t97: S = t95 + t96;
-        let t98: S = ::mechgen_runtime::Scalar::splat_like(
-            q[0],
-            0.000000000000000103739513182f64,
-        ) + t82;
-        let t99: S = t84 + t86;
-        let t100: S = t88 + t90;
-        let t101: S = t98 + t99;
-        let t102: S = t101 + t100;
-        let __start_sin_beta: S = t97 - t102;
-        let t107: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.964938829568f64)
-            * t19;
-        let t109: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13.8559052185f64)
-            * t23;
-        let t111: S = ::mechgen_runtime::Scalar::splat_like(q[0], 30.1224792981f64)
-            * t26;
-        let t113: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26835.7330543f64)
-            * t31;
-        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 118511.36806f64) * t34;
-        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
-            * zu;
-        let t117: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
-            * zs;
-        let t119: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.13103742848f64)
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.47157352261f64) * t23;
+        let t25: S = t19 * t19;
+        let t26: S = t25 * t14;
+        let t27: S = t21 * t21;
+        let t29: S = t27 * t14;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(q[0], 9923.34557988f64) * t29;
+        let t32: S = t23 * t23;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(q[0], 39329.0827093f64) * t32;
+        let t34: S = t32 * t14;
+        let t35: S = t25 * t25;
+        let t37: S = t35 * t14;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 191353848.986f64) * t37;
+        let t40: S = t26 * t26;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 831307896.571f64) * t40;
+        let t42: S = t40 * t14;
+        let t43: S = t27 * t27;
+        let t45: S = t43 * t14;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 746247143396f64) * t45;
+        let t48: S = t29 * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3243121288250f64) * t48;
+        let t50: S = t48 * t14;
+        let t51: S = t32 * t32;
+        let t53: S = t51 * t14;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(q[0], 663967934717000f64)
+            * t53;
+        let t56: S = t34 * t34;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2885146429330000f64)
+            * t56;
+        let t58: S = t56 * t14;
+        let t59: S = t35 * t35;
+        let t61: S = t59 * t14;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(q[0], 100432304372000000f64)
+            * t61;
+        let t64: S = t37 * t37;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(q[0], 436310866651000000f64)
+            * t64;
+        let t66: S = t64 * t14;
+        let t67: S = t40 * t40;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170720618639f64) * zu;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170720618639f64) * zs;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48996119674f64) * t15;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.16515162829f64) * t21;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 44.0942946622f64) * t25;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 59.6700140064f64) * t26;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(q[0], 670.754140185f64) * t27;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1759484.05559f64) * t34;
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7685581.11008f64) * t35;
+        let t85: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14352655662.8f64) * t42;
+        let t87: S = ::mechgen_runtime::Scalar::splat_like(q[0], 62383837177.2f64) * t43;
+        let t89: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26959573320000f64)
+            * t50;
+        let t91: S = ::mechgen_runtime::Scalar::splat_like(q[0], 117158017026000f64)
+            * t51;
+        let t93: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10649675439200000f64)
+            * t58;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(q[0], 46271602405500000f64)
+            * t59;
+        let t97: S = ::mechgen_runtime::Scalar::splat_like(q[0], 424104788883000000f64)
+            * t66;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1842155439210000100f64)
+            * t67;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t68;
+        let t101: S = t20 + t24;
+        let t102: S = t30 + t33;
+        let t103: S = t38 + t41;
+        let t104: S = t46 + t49;
+        let t105: S = t54 + t57;
+        let t106: S = t62 + t65;
+        let t107: S = t100 + t101;
+        let t108: S = t102 + t103;
+        let t109: S = t104 + t105;
+        let t110: S = t107 + t108;
+        let t111: S = t109 + t106;
+        let t112: S = t110 + t111;
+        let t113: S = t69 + t71;
+        let t114: S = t73 + t75;
+        let t115: S = t77 + t79;
+        let t116: S = t81 + t83;
+        let t117: S = t85 + t87;
+        let t118: S = t89 + t91;
+        let t119: S = t93 + t95;
+        let t120: S = t97 + t99;
+        let t121: S = t113 + t114;
+        let t122: S = t115 + t116;
+        let t123: S = t117 + t118;
+        let t124: S = t119 + t120;
+        let t125: S = t121 + t122;
+        let t126: S = t123 + t124;
+        let t127: S = t125 + t126;
+        let __start_YC: S = t112 - t127;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99401914405f64)
             * t15;
-        let t121: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.10380651704f64)
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.24058112195f64)
+            * t19;
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14.5390168154f64)
             * t21;
-        let t123: S = ::mechgen_runtime::Scalar::splat_like(q[0], 826.970446032f64)
-            * t28;
-        let t125: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3928.31404528f64)
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27.6137574077f64)
+            * t23;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(q[0], 145.944894931f64)
+            * t25;
+        let t140: S = ::mechgen_runtime::Scalar::splat_like(q[0], 529.446270731f64)
+            * t26;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2501.37051939f64)
+            * t27;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7387735.84262f64)
+            * t34;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 32088173.4773f64)
+            * t35;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 60046114405.9f64)
+            * t42;
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 260669836780f64) * t43;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(q[0], 112806619113000f64)
+            * t50;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(q[0], 489632115102000f64)
+            * t51;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(q[0], 44576207677900000f64)
+            * t58;
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(q[0], 193433168278000000f64)
+            * t59;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1776249259180000000f64)
+            * t66;
+        let t162: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7704531790300000000f64)
+            * t67;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.512663861925f64)
+            * zs;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.512663861925f64)
+            * zu;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(q[0], 38832.0978396f64)
             * t29;
-        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 360031.01478f64) * t36;
-        let t129: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1646010.35135f64)
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 166907.4103f64) * t32;
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(q[0], 800118140.815f64)
             * t37;
-        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t116;
-        let t131: S = t107 + t109;
-        let t132: S = t111 + t113;
-        let t133: S = t130 + t131;
-        let t134: S = t132 + t115;
-        let t135: S = t133 + t134;
-        let t136: S = t117 + t119;
-        let t137: S = t121 + t123;
-        let t138: S = t125 + t127;
-        let t139: S = t136 + t137;
-        let t140: S = t138 + t129;
-        let t141: S = t139 + t140;
-        let __start_cos_beta: S = t135 - t141;
-        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __start_sin_beta;
-        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __start_cos_beta;
-        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __start_sin_beta;
-        let t147: S = t144 + t146;
-        let t148: S = __start_YC - t147;
-        let t149: S = t148 * t148;
-        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __start_cos_beta;
-        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t143;
-        let t152: S = t151 + zu;
-        let t153: S = t150 + zs;
-        let t154: S = t152 - t153;
-        let t155: S = t154 * t154;
-        let t157: S = t155 + t149;
-        let t158: S = t157 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
-        let t159: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
-        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __start_cos_beta;
-        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __start_sin_beta;
-        let t162: S = t160 + t161;
-        let t163: S = t159 - t162;
-        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __start_sin_beta;
-        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __start_YC;
-        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
-        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t164;
-        let t168: S = t167 + t11;
-        let t169: S = t165 + t166;
-        let t170: S = t168 - t169;
-        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __start_cos_beta;
-        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __start_YC;
-        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
-        let t175: S = t171 + t13;
-        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t173;
-        let t177: S = t176 + t174;
-        let t178: S = t175 - t177;
-        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __start_sin_beta;
-        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __start_sin_beta;
-        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __start_cos_beta;
-        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __start_cos_beta;
-        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __start_cos_beta;
-        let t186: S = t180 - t185;
-        let t187: S = t183 + t182;
-        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __start_sin_beta;
-        let t190: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t184;
-        let t191: S = __start_YC + t189;
-        let t192: S = t190 - t191;
-        let t193: S = t192 * t187;
-        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __start_cos_beta;
-        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __start_sin_beta;
-        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
-        let t197: S = t194 + t195;
-        let t198: S = t197 + zu;
-        let t199: S = t196 - t198;
-        let t200: S = t199 * t186;
-        let t201: S = t200 - t193;
-        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t199;
-        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __start_cos_beta;
-        let t206: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __start_sin_beta;
-        let t207: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t192;
-        let t208: S = t204 + t202;
-        let t209: S = t206 + t207;
-        let t210: S = t208 - t209;
-        let t211: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __start_cos_beta;
-        let t212: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __start_sin_beta;
-        let t213: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t192;
-        let t214: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t199;
-        let t215: S = t211 + t212;
-        let t216: S = t213 + t214;
-        let t217: S = t215 + t216;
-        let t218: S = -t217;
-        let t219: S = __start_sin_beta * __start_sin_beta;
-        let t220: S = __start_cos_beta * __start_cos_beta;
-        let t221: S = t220 + t219;
-        let t222: S = t221 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
-        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __start_cos_beta;
-        let t224: S = t223 * t210;
-        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __start_sin_beta;
-        let t226: S = t225 * t218;
-        let t227: S = t224 - t226;
-        let t228: S = t163 * t227;
-        let t229: S = t170 * t187;
-        let t230: S = t178 * t187;
-        let t231: S = t225 * t230;
-        let t232: S = t223 * t229;
-        let t233: S = t231 + t228;
-        let t234: S = t233 - t232;
-        let t235: S = t223 * t170;
-        let t236: S = t225 * t178;
-        let t237: S = t235 - t236;
-        let t238: S = t170 * t218;
-        let t239: S = t178 * t210;
-        let t240: S = t238 - t239;
-        let t241: S = ::mechgen_runtime::Scalar::recip(t234);
-        let t242: S = t158 * t227;
-        let t243: S = t237 * t201;
-        let t244: S = t222 * t240;
-        let t245: S = t244 + t242;
-        let t246: S = t245 - t243;
-        let t247: S = t241 * t246;
-        let __newton_YC_1: S = __start_YC - t247;
-        let t249: S = t218 * t163;
-        let t250: S = t249 - t230;
-        let t251: S = t158 * t187;
-        let t252: S = t163 * t201;
-        let t253: S = t223 * t252;
-        let t254: S = t222 * t250;
-        let t255: S = t223 * t251;
-        let t256: S = t255 + t254;
-        let t257: S = t253 - t256;
-        let t258: S = t257 * t241;
-        let __newton_sin_beta_1: S = __start_sin_beta - t258;
-        let t260: S = t210 * t163;
-        let t261: S = t260 - t229;
-        let t262: S = t225 * t251;
-        let t263: S = t222 * t261;
-        let t264: S = t225 * t252;
-        let t265: S = t262 + t263;
-        let t266: S = t265 - t264;
-        let t267: S = t241 * t266;
-        let __newton_cos_beta_1: S = __start_cos_beta - t267;
-        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __newton_sin_beta_1;
-        let t270: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __newton_cos_beta_1;
-        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __newton_sin_beta_1;
-        let t272: S = t270 + t271;
-        let t273: S = __newton_YC_1 - t272;
-        let t274: S = t273 * t273;
-        let t275: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __newton_cos_beta_1;
-        let t276: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t269;
-        let t277: S = t276 + zu;
-        let t278: S = t275 + zs;
-        let t279: S = t277 - t278;
-        let t280: S = t279 * t279;
-        let t281: S = t280 + t274;
-        let t282: S = t281 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
-        let t283: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __newton_YC_1;
-        let t284: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __newton_cos_beta_1;
-        let t285: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __newton_sin_beta_1;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3473564714.22f64)
+            * t40;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3122073567660f64)
+            * t45;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13552454785200f64)
+            * t48;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2778623278450000f64)
+            * t53;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12059182350500000f64)
+            * t56;
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 420479224791000000f64)
+            * t61;
+        let t186: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1824300018750000000f64)
+            * t64;
+        let t187: S = t164 + t130;
+        let t188: S = t132 + t134;
+        let t189: S = t136 + t138;
+        let t190: S = t140 + t142;
+        let t191: S = t144 + t146;
+        let t192: S = t148 + t150;
+        let t193: S = t152 + t154;
+        let t194: S = t156 + t158;
+        let t195: S = t160 + t162;
+        let t196: S = t187 + t188;
+        let t197: S = t189 + t190;
+        let t198: S = t191 + t192;
+        let t199: S = t193 + t194;
+        let t200: S = t196 + t197;
+        let t201: S = t198 + t199;
+        let t202: S = t200 + t201;
+        let t203: S = t202 + t195;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.000000000000000182958629191f64,
+        ) + t166;
+        let t205: S = t168 + t170;
+        let t206: S = t172 + t174;
+        let t207: S = t176 + t178;
+        let t208: S = t180 + t182;
+        let t209: S = t184 + t186;
+        let t210: S = t204 + t205;
+        let t211: S = t206 + t207;
+        let t212: S = t208 + t209;
+        let t213: S = t210 + t211;
+        let t214: S = t213 + t212;
+        let __start_sin_beta: S = t203 - t214;
+        let t219: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.02217950122f64)
+            * t19;
+        let t221: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.20439499234f64)
+            * t23;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10176.4312357f64)
+            * t29;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 42253.1669165f64)
+            * t32;
+        let t227: S = ::mechgen_runtime::Scalar::splat_like(q[0], 194656341.185f64)
+            * t37;
+        let t229: S = ::mechgen_runtime::Scalar::splat_like(q[0], 846232579.093f64)
+            * t40;
+        let t231: S = ::mechgen_runtime::Scalar::splat_like(q[0], 758913599260f64) * t45;
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3299599269380f64)
+            * t48;
+        let t235: S = ::mechgen_runtime::Scalar::splat_like(q[0], 675029682649000f64)
+            * t53;
+        let t237: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2934435044020000f64)
+            * t56;
+        let t239: S = ::mechgen_runtime::Scalar::splat_like(q[0], 102056037931000000f64)
+            * t61;
+        let t241: S = ::mechgen_runtime::Scalar::splat_like(q[0], 443539772822000000f64)
+            * t64;
+        let t242: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000235776807651f64,
+        ) * zu;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000235776807651f64,
+        ) * zs;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.131411965438f64)
+            * t15;
+        let t247: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.848556725181f64)
+            * t21;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.4308361479f64)
+            * t25;
+        let t251: S = ::mechgen_runtime::Scalar::splat_like(q[0], 51.5440475527f64)
+            * t26;
+        let t253: S = ::mechgen_runtime::Scalar::splat_like(q[0], 455.629842214f64)
+            * t27;
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1788748.59147f64)
+            * t34;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7797187.27035f64)
+            * t35;
+        let t259: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14597535367.6f64)
+            * t42;
+        let t261: S = ::mechgen_runtime::Scalar::splat_like(q[0], 63473012729.8f64)
+            * t43;
+        let t263: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27413219270200f64)
+            * t50;
+        let t265: S = ::mechgen_runtime::Scalar::splat_like(q[0], 119179293925000f64)
+            * t51;
+        let t267: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10824775080500000f64)
+            * t58;
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 47051471783400000f64)
+            * t59;
+        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 430790797670000000f64)
+            * t66;
+        let t273: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1871881043370000100f64)
+            * t67;
+        let t274: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t242;
+        let t275: S = t219 + t221;
+        let t276: S = t223 + t225;
+        let t277: S = t227 + t229;
+        let t278: S = t231 + t233;
+        let t279: S = t235 + t237;
+        let t280: S = t239 + t241;
+        let t281: S = t274 + t275;
+        let t282: S = t276 + t277;
+        let t283: S = t278 + t279;
+        let t284: S = t281 + t282;
+        let t285: S = t283 + t280;
         let t286: S = t284 + t285;
-        let t287: S = t283 - t286;
-        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __newton_sin_beta_1;
-        let t289: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __newton_YC_1;
-        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t288;
-        let t291: S = t290 + t11;
-        let t292: S = t289 + t166;
-        let t293: S = t291 - t292;
-        let t294: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __newton_cos_beta_1;
-        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __newton_YC_1;
-        let t296: S = t294 + t13;
-        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t295;
-        let t298: S = t297 + t174;
-        let t299: S = t296 - t298;
-        let t300: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __newton_sin_beta_1;
-        let t301: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __newton_sin_beta_1;
-        let t302: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __newton_cos_beta_1;
-        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __newton_cos_beta_1;
-        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __newton_cos_beta_1;
-        let t305: S = t300 - t304;
-        let t306: S = t302 + t301;
-        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __newton_sin_beta_1;
-        let t308: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t303;
-        let t309: S = __newton_YC_1 + t307;
-        let t310: S = t308 - t309;
-        let t311: S = t310 * t306;
-        let t312: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __newton_cos_beta_1;
-        let t313: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __newton_sin_beta_1;
-        let t314: S = t312 + t313;
-        let t315: S = t314 + zu;
-        let t316: S = t196 - t315;
-        let t317: S = t316 * t305;
-        let t318: S = t317 - t311;
-        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t316;
-        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __newton_cos_beta_1;
-        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __newton_sin_beta_1;
-        let t322: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t310;
-        let t323: S = t320 + t319;
-        let t324: S = t321 + t322;
-        let t325: S = t323 - t324;
-        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __newton_cos_beta_1;
-        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __newton_sin_beta_1;
-        let t328: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t310;
-        let t329: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t316;
-        let t330: S = t326 + t327;
-        let t331: S = t328 + t329;
-        let t332: S = t330 + t331;
-        let t333: S = -t332;
-        let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
-        let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
-        let t336: S = t335 + t334;
-        let t337: S = t336 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
-        let t338: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __newton_cos_beta_1;
-        let t339: S = t338 * t325;
-        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __newton_sin_beta_1;
-        let t341: S = t340 * t333;
-        let t342: S = t339 - t341;
-        let t343: S = t287 * t342;
-        let t344: S = t293 * t306;
-        let t345: S = t299 * t306;
-        let t346: S = t340 * t345;
-        let t347: S = t338 * t344;
-        let t348: S = t346 + t343;
-        let t349: S = t348 - t347;
-        let t350: S = t338 * t293;
-        let t351: S = t340 * t299;
+        let t287: S = t243 + t245;
+        let t288: S = t247 + t249;
+        let t289: S = t251 + t253;
+        let t290: S = t255 + t257;
+        let t291: S = t259 + t261;
+        let t292: S = t263 + t265;
+        let t293: S = t267 + t269;
+        let t294: S = t271 + t273;
+        let t295: S = t287 + t288;
+        let t296: S = t289 + t290;
+        let t297: S = t291 + t292;
+        let t298: S = t293 + t294;
+        let t299: S = t295 + t296;
+        let t300: S = t297 + t298;
+        let t301: S = t299 + t300;
+        let __start_cos_beta: S = t286 - t301;
+        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_sin_beta;
+        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_cos_beta;
+        let t306: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_sin_beta;
+        let t307: S = t304 + t306;
+        let t308: S = __start_YC - t307;
+        let t309: S = t308 * t308;
+        let t310: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_cos_beta;
+        let t311: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t303;
+        let t312: S = t311 + zu;
+        let t313: S = t310 + zs;
+        let t314: S = t312 - t313;
+        let t315: S = t314 * t314;
+        let t317: S = t315 + t309;
+        let t318: S = t317 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_cos_beta;
+        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_sin_beta;
+        let t322: S = t320 + t321;
+        let t323: S = t319 - t322;
+        let t324: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_sin_beta;
+        let t325: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t324;
+        let t328: S = t327 + t11;
+        let t329: S = t325 + t326;
+        let t330: S = t328 - t329;
+        let t331: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_cos_beta;
+        let t333: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t334: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
+        let t335: S = t331 + t13;
+        let t336: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t333;
+        let t337: S = t336 + t334;
+        let t338: S = t335 - t337;
+        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_sin_beta;
+        let t342: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_sin_beta;
+        let t343: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_cos_beta;
+        let t344: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t345: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_cos_beta;
+        let t346: S = t340 - t345;
+        let t347: S = t343 + t342;
+        let t349: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_sin_beta;
+        let t350: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t344;
+        let t351: S = __start_YC + t349;
         let t352: S = t350 - t351;
-        let t353: S = t293 * t333;
-        let t354: S = t299 * t325;
-        let t355: S = t353 - t354;
-        let t356: S = ::mechgen_runtime::Scalar::recip(t349);
-        let t357: S = t282 * t342;
-        let t358: S = t352 * t318;
-        let t359: S = t337 * t355;
-        let t360: S = t359 + t357;
-        let t361: S = t360 - t358;
-        let t362: S = t356 * t361;
-        let t363: S = __newton_YC_1 - t362;
-        let t364: S = t333 * t287;
-        let t365: S = t364 - t345;
-        let t366: S = t325 * t287;
-        let t367: S = t366 - t344;
-        let t368: S = t282 * t306;
-        let t369: S = t287 * t318;
-        let t370: S = t338 * t369;
-        let t371: S = t337 * t365;
-        let t372: S = t338 * t368;
-        let t373: S = t372 + t371;
-        let t374: S = t370 - t373;
-        let t375: S = t374 * t356;
-        let t376: S = __newton_sin_beta_1 - t375;
-        let t377: S = t340 * t368;
-        let t378: S = t337 * t367;
-        let t379: S = t340 * t369;
-        let t380: S = t377 + t378;
-        let t381: S = t380 - t379;
-        let t382: S = t356 * t381;
-        let t383: S = __newton_cos_beta_1 - t382;
-        [t363, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t376, t383]
+        let t353: S = t352 * t347;
+        let t354: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_cos_beta;
+        let t355: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t356: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
+        let t357: S = t354 + t355;
+        let t358: S = t357 + zu;
+        let t359: S = t356 - t358;
+        let t360: S = t359 * t346;
+        let t361: S = t360 - t353;
+        let t362: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t359;
+        let t364: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_cos_beta;
+        let t366: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_sin_beta;
+        let t367: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t352;
+        let t368: S = t364 + t362;
+        let t369: S = t366 + t367;
+        let t370: S = t368 - t369;
+        let t371: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_cos_beta;
+        let t372: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_sin_beta;
+        let t373: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t352;
+        let t374: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t359;
+        let t375: S = t371 + t372;
+        let t376: S = t373 + t374;
+        let t377: S = t375 + t376;
+        let t378: S = -t377;
+        let t379: S = __start_sin_beta * __start_sin_beta;
+        let t380: S = __start_cos_beta * __start_cos_beta;
+        let t381: S = t380 + t379;
+        let t382: S = t381 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t383: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t384: S = t383 * t370;
+        let t385: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t386: S = t385 * t378;
+        let t387: S = t384 - t386;
+        let t388: S = t323 * t387;
+        let t389: S = t330 * t347;
+        let t390: S = t338 * t347;
+        let t391: S = t385 * t390;
+        let t392: S = t383 * t389;
+        let t393: S = t391 + t388;
+        let t394: S = t393 - t392;
+        let t395: S = t383 * t330;
+        let t396: S = t385 * t338;
+        let t397: S = t395 - t396;
+        let t398: S = t330 * t378;
+        let t399: S = t338 * t370;
+        let t400: S = t398 - t399;
+        let t401: S = ::mechgen_runtime::Scalar::recip(t394);
+        let t402: S = t318 * t387;
+        let t403: S = t397 * t361;
+        let t404: S = t382 * t400;
+        let t405: S = t404 + t402;
+        let t406: S = t405 - t403;
+        let t407: S = t401 * t406;
+        let t408: S = __start_YC - t407;
+        let t409: S = t378 * t323;
+        let t410: S = t409 - t390;
+        let t411: S = t370 * t323;
+        let t412: S = t411 - t389;
+        let t413: S = t318 * t347;
+        let t414: S = t323 * t361;
+        let t415: S = t383 * t414;
+        let t416: S = t382 * t410;
+        let t417: S = t383 * t413;
+        let t418: S = t417 + t416;
+        let t419: S = t415 - t418;
+        let t420: S = t419 * t401;
+        let t421: S = __start_sin_beta - t420;
+        let t422: S = t385 * t413;
+        let t423: S = t382 * t412;
+        let t424: S = t385 * t414;
+        let t425: S = t422 + t423;
+        let t426: S = t425 - t424;
+        let t427: S = t401 * t426;
+        let t428: S = __start_cos_beta - t427;
+        [t408, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t421, t428]
     }
     /// `pose_for_rhs`, always inlined.
     #[inline(always)]
@@ -2751,398 +2829,424 @@ pub mod mcpherson_exact {
         let t14: S = zu - zs;
         let t15: S = t14 * t14;
         let t19: S = t15 * t14;
-        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.554017693815f64)
-            * t19;
+        let t20: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.6129807901f64) * t19;
         let t21: S = t15 * t15;
         let t23: S = t21 * t14;
-        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12.4505634891f64) * t23;
-        let t26: S = t19 * t19;
-        let t27: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7.10142292695f64) * t26;
-        let t28: S = t26 * t14;
-        let t29: S = t21 * t21;
-        let t31: S = t29 * t14;
-        let t32: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27642.7349592f64) * t31;
-        let t34: S = t23 * t23;
-        let t35: S = ::mechgen_runtime::Scalar::splat_like(q[0], 126586.538583f64) * t34;
-        let t36: S = t34 * t14;
-        let t37: S = t26 * t26;
-        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zu;
-        let t39: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170807157386f64) * zs;
-        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48955893649f64) * t15;
-        let t43: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.4394560803f64) * t21;
-        let t45: S = ::mechgen_runtime::Scalar::splat_like(q[0], 861.059822909f64) * t28;
-        let t47: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4432.3918596f64) * t29;
-        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 372847.569376f64) * t36;
-        let t51: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1815299.75437f64) * t37;
-        let t52: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t38;
-        let t53: S = t20 + t24;
-        let t54: S = t27 + t32;
-        let t55: S = t52 + t53;
-        let t56: S = t54 + t35;
-        let t57: S = t55 + t56;
-        let t58: S = t39 + t41;
-        let t59: S = t43 + t45;
-        let t60: S = t47 + t49;
-        let t61: S = t58 + t59;
-        let t62: S = t60 + t51;
-        let t63: S = t61 + t62;
-        let __start_YC: S = t57 - t63;
-        let t66: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99231953571f64) * t15;
-        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.51121071584f64) * t19;
-        let t70: S = ::mechgen_runtime::Scalar::splat_like(q[0], 15.6978944749f64) * t21;
-        let t72: S = ::mechgen_runtime::Scalar::splat_like(q[0], 4240.24558431f64) * t28;
-        let t74: S = ::mechgen_runtime::Scalar::splat_like(q[0], 18389.1229101f64) * t29;
-        let t76: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1769815.10014f64) * t36;
-        let t78: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7614227.67237f64) * t37;
-        let t80: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zs;
-        let t82: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.513060783337f64) * zu;
-        let t84: S = ::mechgen_runtime::Scalar::splat_like(q[0], 22.8831672058f64) * t23;
-        let t86: S = ::mechgen_runtime::Scalar::splat_like(q[0], 70.3052810892f64) * t26;
-        let t88: S = ::mechgen_runtime::Scalar::splat_like(q[0], 125682.913316f64) * t31;
-        let t90: S = ::mechgen_runtime::Scalar::splat_like(q[0], 536755.674582f64) * t34;
-        let t91: S = t80 + t66;
-        let t92: S = t68 + t70;
-        let t93: S = t72 + t74;
-        let t94: S = t76 + t78;
-        let t95: S = t91 + t92;
-        let t96: S = t93 + t94;
-        let t97: S = t95 + t96;
-        let t98: S = ::mechgen_runtime::Scalar::splat_like(
-            q[0],
-            0.000000000000000103739513182f64,
-        ) + t82;
-        let t99: S = t84 + t86;
-        let t100: S = t88 + t90;
-        let t101: S = t98 + t99;
-        let t102: S = t101 + t100;
-        let __start_sin_beta: S = t97 - t102;
-        let t107: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.964938829568f64)
-            * t19;
-        let t109: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13.8559052185f64)
-            * t23;
-        let t111: S = ::mechgen_runtime::Scalar::splat_like(q[0], 30.1224792981f64)
-            * t26;
-        let t113: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26835.7330543f64)
-            * t31;
-        let t115: S = ::mechgen_runtime::Scalar::splat_like(q[0], 118511.36806f64) * t34;
-        let t116: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
-            * zu;
-        let t117: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0000840498668199f64)
-            * zs;
-        let t119: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.13103742848f64)
+        let t24: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.47157352261f64) * t23;
+        let t25: S = t19 * t19;
+        let t26: S = t25 * t14;
+        let t27: S = t21 * t21;
+        let t29: S = t27 * t14;
+        let t30: S = ::mechgen_runtime::Scalar::splat_like(q[0], 9923.34557988f64) * t29;
+        let t32: S = t23 * t23;
+        let t33: S = ::mechgen_runtime::Scalar::splat_like(q[0], 39329.0827093f64) * t32;
+        let t34: S = t32 * t14;
+        let t35: S = t25 * t25;
+        let t37: S = t35 * t14;
+        let t38: S = ::mechgen_runtime::Scalar::splat_like(q[0], 191353848.986f64) * t37;
+        let t40: S = t26 * t26;
+        let t41: S = ::mechgen_runtime::Scalar::splat_like(q[0], 831307896.571f64) * t40;
+        let t42: S = t40 * t14;
+        let t43: S = t27 * t27;
+        let t45: S = t43 * t14;
+        let t46: S = ::mechgen_runtime::Scalar::splat_like(q[0], 746247143396f64) * t45;
+        let t48: S = t29 * t29;
+        let t49: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3243121288250f64) * t48;
+        let t50: S = t48 * t14;
+        let t51: S = t32 * t32;
+        let t53: S = t51 * t14;
+        let t54: S = ::mechgen_runtime::Scalar::splat_like(q[0], 663967934717000f64)
+            * t53;
+        let t56: S = t34 * t34;
+        let t57: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2885146429330000f64)
+            * t56;
+        let t58: S = t56 * t14;
+        let t59: S = t35 * t35;
+        let t61: S = t59 * t14;
+        let t62: S = ::mechgen_runtime::Scalar::splat_like(q[0], 100432304372000000f64)
+            * t61;
+        let t64: S = t37 * t37;
+        let t65: S = ::mechgen_runtime::Scalar::splat_like(q[0], 436310866651000000f64)
+            * t64;
+        let t66: S = t64 * t14;
+        let t67: S = t40 * t40;
+        let t68: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170720618639f64) * zu;
+        let t69: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.170720618639f64) * zs;
+        let t71: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.48996119674f64) * t15;
+        let t73: S = ::mechgen_runtime::Scalar::splat_like(q[0], 5.16515162829f64) * t21;
+        let t75: S = ::mechgen_runtime::Scalar::splat_like(q[0], 44.0942946622f64) * t25;
+        let t77: S = ::mechgen_runtime::Scalar::splat_like(q[0], 59.6700140064f64) * t26;
+        let t79: S = ::mechgen_runtime::Scalar::splat_like(q[0], 670.754140185f64) * t27;
+        let t81: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1759484.05559f64) * t34;
+        let t83: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7685581.11008f64) * t35;
+        let t85: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14352655662.8f64) * t42;
+        let t87: S = ::mechgen_runtime::Scalar::splat_like(q[0], 62383837177.2f64) * t43;
+        let t89: S = ::mechgen_runtime::Scalar::splat_like(q[0], 26959573320000f64)
+            * t50;
+        let t91: S = ::mechgen_runtime::Scalar::splat_like(q[0], 117158017026000f64)
+            * t51;
+        let t93: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10649675439200000f64)
+            * t58;
+        let t95: S = ::mechgen_runtime::Scalar::splat_like(q[0], 46271602405500000f64)
+            * t59;
+        let t97: S = ::mechgen_runtime::Scalar::splat_like(q[0], 424104788883000000f64)
+            * t66;
+        let t99: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1842155439210000100f64)
+            * t67;
+        let t100: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4279f64) + t68;
+        let t101: S = t20 + t24;
+        let t102: S = t30 + t33;
+        let t103: S = t38 + t41;
+        let t104: S = t46 + t49;
+        let t105: S = t54 + t57;
+        let t106: S = t62 + t65;
+        let t107: S = t100 + t101;
+        let t108: S = t102 + t103;
+        let t109: S = t104 + t105;
+        let t110: S = t107 + t108;
+        let t111: S = t109 + t106;
+        let t112: S = t110 + t111;
+        let t113: S = t69 + t71;
+        let t114: S = t73 + t75;
+        let t115: S = t77 + t79;
+        let t116: S = t81 + t83;
+        let t117: S = t85 + t87;
+        let t118: S = t89 + t91;
+        let t119: S = t93 + t95;
+        let t120: S = t97 + t99;
+        let t121: S = t113 + t114;
+        let t122: S = t115 + t116;
+        let t123: S = t117 + t118;
+        let t124: S = t119 + t120;
+        let t125: S = t121 + t122;
+        let t126: S = t123 + t124;
+        let t127: S = t125 + t126;
+        let __start_YC: S = t112 - t127;
+        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.99401914405f64)
             * t15;
-        let t121: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.10380651704f64)
+        let t132: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2.24058112195f64)
+            * t19;
+        let t134: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14.5390168154f64)
             * t21;
-        let t123: S = ::mechgen_runtime::Scalar::splat_like(q[0], 826.970446032f64)
-            * t28;
-        let t125: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3928.31404528f64)
+        let t136: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27.6137574077f64)
+            * t23;
+        let t138: S = ::mechgen_runtime::Scalar::splat_like(q[0], 145.944894931f64)
+            * t25;
+        let t140: S = ::mechgen_runtime::Scalar::splat_like(q[0], 529.446270731f64)
+            * t26;
+        let t142: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2501.37051939f64)
+            * t27;
+        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7387735.84262f64)
+            * t34;
+        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 32088173.4773f64)
+            * t35;
+        let t148: S = ::mechgen_runtime::Scalar::splat_like(q[0], 60046114405.9f64)
+            * t42;
+        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 260669836780f64) * t43;
+        let t152: S = ::mechgen_runtime::Scalar::splat_like(q[0], 112806619113000f64)
+            * t50;
+        let t154: S = ::mechgen_runtime::Scalar::splat_like(q[0], 489632115102000f64)
+            * t51;
+        let t156: S = ::mechgen_runtime::Scalar::splat_like(q[0], 44576207677900000f64)
+            * t58;
+        let t158: S = ::mechgen_runtime::Scalar::splat_like(q[0], 193433168278000000f64)
+            * t59;
+        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1776249259180000000f64)
+            * t66;
+        let t162: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7704531790300000000f64)
+            * t67;
+        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.512663861925f64)
+            * zs;
+        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.512663861925f64)
+            * zu;
+        let t168: S = ::mechgen_runtime::Scalar::splat_like(q[0], 38832.0978396f64)
             * t29;
-        let t127: S = ::mechgen_runtime::Scalar::splat_like(q[0], 360031.01478f64) * t36;
-        let t129: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1646010.35135f64)
+        let t170: S = ::mechgen_runtime::Scalar::splat_like(q[0], 166907.4103f64) * t32;
+        let t172: S = ::mechgen_runtime::Scalar::splat_like(q[0], 800118140.815f64)
             * t37;
-        let t130: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t116;
-        let t131: S = t107 + t109;
-        let t132: S = t111 + t113;
-        let t133: S = t130 + t131;
-        let t134: S = t132 + t115;
-        let t135: S = t133 + t134;
-        let t136: S = t117 + t119;
-        let t137: S = t121 + t123;
-        let t138: S = t125 + t127;
-        let t139: S = t136 + t137;
-        let t140: S = t138 + t129;
-        let t141: S = t139 + t140;
-        let __start_cos_beta: S = t135 - t141;
-        let t143: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __start_sin_beta;
-        let t144: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __start_cos_beta;
-        let t146: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __start_sin_beta;
-        let t147: S = t144 + t146;
-        let t148: S = __start_YC - t147;
-        let t149: S = t148 * t148;
-        let t150: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __start_cos_beta;
-        let t151: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t143;
-        let t152: S = t151 + zu;
-        let t153: S = t150 + zs;
-        let t154: S = t152 - t153;
-        let t155: S = t154 * t154;
-        let t157: S = t155 + t149;
-        let t158: S = t157 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
-        let t159: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
-        let t160: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __start_cos_beta;
-        let t161: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __start_sin_beta;
-        let t162: S = t160 + t161;
-        let t163: S = t159 - t162;
-        let t164: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __start_sin_beta;
-        let t165: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __start_YC;
-        let t166: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
-        let t167: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t164;
-        let t168: S = t167 + t11;
-        let t169: S = t165 + t166;
-        let t170: S = t168 - t169;
-        let t171: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __start_cos_beta;
-        let t173: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __start_YC;
-        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
-        let t175: S = t171 + t13;
-        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t173;
-        let t177: S = t176 + t174;
-        let t178: S = t175 - t177;
-        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __start_sin_beta;
-        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __start_sin_beta;
-        let t183: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __start_cos_beta;
-        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __start_cos_beta;
-        let t185: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __start_cos_beta;
-        let t186: S = t180 - t185;
-        let t187: S = t183 + t182;
-        let t189: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __start_sin_beta;
-        let t190: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t184;
-        let t191: S = __start_YC + t189;
-        let t192: S = t190 - t191;
-        let t193: S = t192 * t187;
-        let t194: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __start_cos_beta;
-        let t195: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __start_sin_beta;
-        let t196: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
-        let t197: S = t194 + t195;
-        let t198: S = t197 + zu;
-        let t199: S = t196 - t198;
-        let t200: S = t199 * t186;
-        let t201: S = t200 - t193;
-        let t202: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t199;
-        let t204: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __start_cos_beta;
-        let t206: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __start_sin_beta;
-        let t207: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t192;
-        let t208: S = t204 + t202;
-        let t209: S = t206 + t207;
-        let t210: S = t208 - t209;
-        let t211: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __start_cos_beta;
-        let t212: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __start_sin_beta;
-        let t213: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t192;
-        let t214: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t199;
-        let t215: S = t211 + t212;
-        let t216: S = t213 + t214;
-        let t217: S = t215 + t216;
-        let t218: S = -t217;
-        let t219: S = __start_sin_beta * __start_sin_beta;
-        let t220: S = __start_cos_beta * __start_cos_beta;
-        let t221: S = t220 + t219;
-        let t222: S = t221 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
-        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __start_cos_beta;
-        let t224: S = t223 * t210;
-        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __start_sin_beta;
-        let t226: S = t225 * t218;
-        let t227: S = t224 - t226;
-        let t228: S = t163 * t227;
-        let t229: S = t170 * t187;
-        let t230: S = t178 * t187;
-        let t231: S = t225 * t230;
-        let t232: S = t223 * t229;
-        let t233: S = t231 + t228;
-        let t234: S = t233 - t232;
-        let t235: S = t223 * t170;
-        let t236: S = t225 * t178;
-        let t237: S = t235 - t236;
-        let t238: S = t170 * t218;
-        let t239: S = t178 * t210;
-        let t240: S = t238 - t239;
-        let t241: S = ::mechgen_runtime::Scalar::recip(t234);
-        let t242: S = t158 * t227;
-        let t243: S = t237 * t201;
-        let t244: S = t222 * t240;
-        let t245: S = t244 + t242;
-        let t246: S = t245 - t243;
-        let t247: S = t241 * t246;
-        let __newton_YC_1: S = __start_YC - t247;
-        let t249: S = t218 * t163;
-        let t250: S = t249 - t230;
-        let t251: S = t158 * t187;
-        let t252: S = t163 * t201;
-        let t253: S = t223 * t252;
-        let t254: S = t222 * t250;
-        let t255: S = t223 * t251;
-        let t256: S = t255 + t254;
-        let t257: S = t253 - t256;
-        let t258: S = t257 * t241;
-        let __newton_sin_beta_1: S = __start_sin_beta - t258;
-        let t260: S = t210 * t163;
-        let t261: S = t260 - t229;
-        let t262: S = t225 * t251;
-        let t263: S = t222 * t261;
-        let t264: S = t225 * t252;
-        let t265: S = t262 + t263;
-        let t266: S = t265 - t264;
-        let t267: S = t241 * t266;
-        let __newton_cos_beta_1: S = __start_cos_beta - t267;
-        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __newton_sin_beta_1;
-        let t270: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
-            * __newton_cos_beta_1;
-        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __newton_sin_beta_1;
-        let t272: S = t270 + t271;
-        let t273: S = __newton_YC_1 - t272;
-        let t274: S = t273 * t273;
-        let t275: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
-            * __newton_cos_beta_1;
-        let t276: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t269;
-        let t277: S = t276 + zu;
-        let t278: S = t275 + zs;
-        let t279: S = t277 - t278;
-        let t280: S = t279 * t279;
-        let t281: S = t280 + t274;
-        let t282: S = t281 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
-        let t283: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __newton_YC_1;
-        let t284: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __newton_cos_beta_1;
-        let t285: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __newton_sin_beta_1;
+        let t174: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3473564714.22f64)
+            * t40;
+        let t176: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3122073567660f64)
+            * t45;
+        let t178: S = ::mechgen_runtime::Scalar::splat_like(q[0], 13552454785200f64)
+            * t48;
+        let t180: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2778623278450000f64)
+            * t53;
+        let t182: S = ::mechgen_runtime::Scalar::splat_like(q[0], 12059182350500000f64)
+            * t56;
+        let t184: S = ::mechgen_runtime::Scalar::splat_like(q[0], 420479224791000000f64)
+            * t61;
+        let t186: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1824300018750000000f64)
+            * t64;
+        let t187: S = t164 + t130;
+        let t188: S = t132 + t134;
+        let t189: S = t136 + t138;
+        let t190: S = t140 + t142;
+        let t191: S = t144 + t146;
+        let t192: S = t148 + t150;
+        let t193: S = t152 + t154;
+        let t194: S = t156 + t158;
+        let t195: S = t160 + t162;
+        let t196: S = t187 + t188;
+        let t197: S = t189 + t190;
+        let t198: S = t191 + t192;
+        let t199: S = t193 + t194;
+        let t200: S = t196 + t197;
+        let t201: S = t198 + t199;
+        let t202: S = t200 + t201;
+        let t203: S = t202 + t195;
+        let t204: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.000000000000000182958629191f64,
+        ) + t166;
+        let t205: S = t168 + t170;
+        let t206: S = t172 + t174;
+        let t207: S = t176 + t178;
+        let t208: S = t180 + t182;
+        let t209: S = t184 + t186;
+        let t210: S = t204 + t205;
+        let t211: S = t206 + t207;
+        let t212: S = t208 + t209;
+        let t213: S = t210 + t211;
+        let t214: S = t213 + t212;
+        let __start_sin_beta: S = t203 - t214;
+        let t219: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1.02217950122f64)
+            * t19;
+        let t221: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3.20439499234f64)
+            * t23;
+        let t223: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10176.4312357f64)
+            * t29;
+        let t225: S = ::mechgen_runtime::Scalar::splat_like(q[0], 42253.1669165f64)
+            * t32;
+        let t227: S = ::mechgen_runtime::Scalar::splat_like(q[0], 194656341.185f64)
+            * t37;
+        let t229: S = ::mechgen_runtime::Scalar::splat_like(q[0], 846232579.093f64)
+            * t40;
+        let t231: S = ::mechgen_runtime::Scalar::splat_like(q[0], 758913599260f64) * t45;
+        let t233: S = ::mechgen_runtime::Scalar::splat_like(q[0], 3299599269380f64)
+            * t48;
+        let t235: S = ::mechgen_runtime::Scalar::splat_like(q[0], 675029682649000f64)
+            * t53;
+        let t237: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2934435044020000f64)
+            * t56;
+        let t239: S = ::mechgen_runtime::Scalar::splat_like(q[0], 102056037931000000f64)
+            * t61;
+        let t241: S = ::mechgen_runtime::Scalar::splat_like(q[0], 443539772822000000f64)
+            * t64;
+        let t242: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000235776807651f64,
+        ) * zu;
+        let t243: S = ::mechgen_runtime::Scalar::splat_like(
+            q[0],
+            0.0000000235776807651f64,
+        ) * zs;
+        let t245: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.131411965438f64)
+            * t15;
+        let t247: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.848556725181f64)
+            * t21;
+        let t249: S = ::mechgen_runtime::Scalar::splat_like(q[0], 17.4308361479f64)
+            * t25;
+        let t251: S = ::mechgen_runtime::Scalar::splat_like(q[0], 51.5440475527f64)
+            * t26;
+        let t253: S = ::mechgen_runtime::Scalar::splat_like(q[0], 455.629842214f64)
+            * t27;
+        let t255: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1788748.59147f64)
+            * t34;
+        let t257: S = ::mechgen_runtime::Scalar::splat_like(q[0], 7797187.27035f64)
+            * t35;
+        let t259: S = ::mechgen_runtime::Scalar::splat_like(q[0], 14597535367.6f64)
+            * t42;
+        let t261: S = ::mechgen_runtime::Scalar::splat_like(q[0], 63473012729.8f64)
+            * t43;
+        let t263: S = ::mechgen_runtime::Scalar::splat_like(q[0], 27413219270200f64)
+            * t50;
+        let t265: S = ::mechgen_runtime::Scalar::splat_like(q[0], 119179293925000f64)
+            * t51;
+        let t267: S = ::mechgen_runtime::Scalar::splat_like(q[0], 10824775080500000f64)
+            * t58;
+        let t269: S = ::mechgen_runtime::Scalar::splat_like(q[0], 47051471783400000f64)
+            * t59;
+        let t271: S = ::mechgen_runtime::Scalar::splat_like(q[0], 430790797670000000f64)
+            * t66;
+        let t273: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1871881043370000100f64)
+            * t67;
+        let t274: S = ::mechgen_runtime::Scalar::splat_like(q[0], 1f64) + t242;
+        let t275: S = t219 + t221;
+        let t276: S = t223 + t225;
+        let t277: S = t227 + t229;
+        let t278: S = t231 + t233;
+        let t279: S = t235 + t237;
+        let t280: S = t239 + t241;
+        let t281: S = t274 + t275;
+        let t282: S = t276 + t277;
+        let t283: S = t278 + t279;
+        let t284: S = t281 + t282;
+        let t285: S = t283 + t280;
         let t286: S = t284 + t285;
-        let t287: S = t283 - t286;
-        let t288: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __newton_sin_beta_1;
-        let t289: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
-            * __newton_YC_1;
-        let t290: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t288;
-        let t291: S = t290 + t11;
-        let t292: S = t289 + t166;
-        let t293: S = t291 - t292;
-        let t294: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
-            * __newton_cos_beta_1;
-        let t295: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
-            * __newton_YC_1;
-        let t296: S = t294 + t13;
-        let t297: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t295;
-        let t298: S = t297 + t174;
-        let t299: S = t296 - t298;
-        let t300: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __newton_sin_beta_1;
-        let t301: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __newton_sin_beta_1;
-        let t302: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * __newton_cos_beta_1;
-        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __newton_cos_beta_1;
-        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * __newton_cos_beta_1;
-        let t305: S = t300 - t304;
-        let t306: S = t302 + t301;
-        let t307: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __newton_sin_beta_1;
-        let t308: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t303;
-        let t309: S = __newton_YC_1 + t307;
-        let t310: S = t308 - t309;
-        let t311: S = t310 * t306;
-        let t312: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
-            * __newton_cos_beta_1;
-        let t313: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
-            * __newton_sin_beta_1;
-        let t314: S = t312 + t313;
-        let t315: S = t314 + zu;
-        let t316: S = t196 - t315;
-        let t317: S = t316 * t305;
-        let t318: S = t317 - t311;
-        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t316;
-        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __newton_cos_beta_1;
-        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __newton_sin_beta_1;
-        let t322: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t310;
-        let t323: S = t320 + t319;
-        let t324: S = t321 + t322;
-        let t325: S = t323 - t324;
-        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
-            * __newton_cos_beta_1;
-        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
-            * __newton_sin_beta_1;
-        let t328: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
-            * t310;
-        let t329: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
-            * t316;
-        let t330: S = t326 + t327;
-        let t331: S = t328 + t329;
-        let t332: S = t330 + t331;
-        let t333: S = -t332;
-        let t334: S = __newton_sin_beta_1 * __newton_sin_beta_1;
-        let t335: S = __newton_cos_beta_1 * __newton_cos_beta_1;
-        let t336: S = t335 + t334;
-        let t337: S = t336 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
-        let t338: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __newton_cos_beta_1;
-        let t339: S = t338 * t325;
-        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
-            * __newton_sin_beta_1;
-        let t341: S = t340 * t333;
-        let t342: S = t339 - t341;
-        let t343: S = t287 * t342;
-        let t344: S = t293 * t306;
-        let t345: S = t299 * t306;
-        let t346: S = t340 * t345;
-        let t347: S = t338 * t344;
-        let t348: S = t346 + t343;
-        let t349: S = t348 - t347;
-        let t350: S = t338 * t293;
-        let t351: S = t340 * t299;
+        let t287: S = t243 + t245;
+        let t288: S = t247 + t249;
+        let t289: S = t251 + t253;
+        let t290: S = t255 + t257;
+        let t291: S = t259 + t261;
+        let t292: S = t263 + t265;
+        let t293: S = t267 + t269;
+        let t294: S = t271 + t273;
+        let t295: S = t287 + t288;
+        let t296: S = t289 + t290;
+        let t297: S = t291 + t292;
+        let t298: S = t293 + t294;
+        let t299: S = t295 + t296;
+        let t300: S = t297 + t298;
+        let t301: S = t299 + t300;
+        let __start_cos_beta: S = t286 - t301;
+        let t303: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_sin_beta;
+        let t304: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1789f64)
+            * __start_cos_beta;
+        let t306: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_sin_beta;
+        let t307: S = t304 + t306;
+        let t308: S = __start_YC - t307;
+        let t309: S = t308 * t308;
+        let t310: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0996f64)
+            * __start_cos_beta;
+        let t311: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.0388f64) + t303;
+        let t312: S = t311 + zu;
+        let t313: S = t310 + zs;
+        let t314: S = t312 - t313;
+        let t315: S = t314 * t314;
+        let t317: S = t315 + t309;
+        let t318: S = t317 - ::mechgen_runtime::Scalar::splat_like(q[0], 0.06569764f64);
+        let t319: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64) * __start_YC;
+        let t320: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_cos_beta;
+        let t321: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_sin_beta;
+        let t322: S = t320 + t321;
+        let t323: S = t319 - t322;
+        let t324: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_sin_beta;
+        let t325: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64)
+            * __start_YC;
+        let t326: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64) * zs;
+        let t327: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.01388264f64) + t324;
+        let t328: S = t327 + t11;
+        let t329: S = t325 + t326;
+        let t330: S = t328 - t329;
+        let t331: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08385074f64)
+            * __start_cos_beta;
+        let t333: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3578f64)
+            * __start_YC;
+        let t334: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.1992f64) * zu;
+        let t335: S = t331 + t13;
+        let t336: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.00772896f64) + t333;
+        let t337: S = t336 + t334;
+        let t338: S = t335 - t337;
+        let t340: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_sin_beta;
+        let t342: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_sin_beta;
+        let t343: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * __start_cos_beta;
+        let t344: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_cos_beta;
+        let t345: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * __start_cos_beta;
+        let t346: S = t340 - t345;
+        let t347: S = t343 + t342;
+        let t349: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_sin_beta;
+        let t350: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.2049f64) + t344;
+        let t351: S = __start_YC + t349;
         let t352: S = t350 - t351;
-        let t353: S = t293 * t333;
-        let t354: S = t299 * t325;
-        let t355: S = t353 - t354;
-        let t356: S = ::mechgen_runtime::Scalar::recip(t349);
-        let t357: S = t282 * t342;
-        let t358: S = t352 * t318;
-        let t359: S = t337 * t355;
-        let t360: S = t359 + t357;
-        let t361: S = t360 - t358;
-        let t362: S = t356 * t361;
-        let t363: S = __newton_YC_1 - t362;
-        let t364: S = t333 * t287;
-        let t365: S = t364 - t345;
-        let t366: S = t325 * t287;
-        let t367: S = t366 - t344;
-        let t368: S = t282 * t306;
-        let t369: S = t287 * t318;
-        let t370: S = t338 * t369;
-        let t371: S = t337 * t365;
-        let t372: S = t338 * t368;
-        let t373: S = t372 + t371;
-        let t374: S = t370 - t373;
-        let t375: S = t374 * t356;
-        let t376: S = __newton_sin_beta_1 - t375;
-        let t377: S = t340 * t368;
-        let t378: S = t337 * t367;
-        let t379: S = t340 * t369;
-        let t380: S = t377 + t378;
-        let t381: S = t380 - t379;
-        let t382: S = t356 * t381;
-        let t383: S = __newton_cos_beta_1 - t382;
-        [t363, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t376, t383]
+        let t353: S = t352 * t347;
+        let t354: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.3394f64)
+            * __start_cos_beta;
+        let t355: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.21f64)
+            * __start_sin_beta;
+        let t356: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.4861f64) + zs;
+        let t357: S = t354 + t355;
+        let t358: S = t357 + zu;
+        let t359: S = t356 - t358;
+        let t360: S = t359 * t346;
+        let t361: S = t360 - t353;
+        let t362: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t359;
+        let t364: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_cos_beta;
+        let t366: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_sin_beta;
+        let t367: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t352;
+        let t368: S = t364 + t362;
+        let t369: S = t366 + t367;
+        let t370: S = t368 - t369;
+        let t371: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.179221332040934f64)
+            * __start_cos_beta;
+        let t372: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.35661193774391975f64)
+            * __start_sin_beta;
+        let t373: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.9960965572917778f64)
+            * t352;
+        let t374: S = ::mechgen_runtime::Scalar::splat_like(q[0], 0.08827031523376354f64)
+            * t359;
+        let t375: S = t371 + t372;
+        let t376: S = t373 + t374;
+        let t377: S = t375 + t376;
+        let t378: S = -t377;
+        let t379: S = __start_sin_beta * __start_sin_beta;
+        let t380: S = __start_cos_beta * __start_cos_beta;
+        let t381: S = t380 + t379;
+        let t382: S = t381 - ::mechgen_runtime::Scalar::splat_like(q[0], 1f64);
+        let t383: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_cos_beta;
+        let t384: S = t383 * t370;
+        let t385: S = ::mechgen_runtime::Scalar::splat_like(q[0], 2f64)
+            * __start_sin_beta;
+        let t386: S = t385 * t378;
+        let t387: S = t384 - t386;
+        let t388: S = t323 * t387;
+        let t389: S = t330 * t347;
+        let t390: S = t338 * t347;
+        let t391: S = t385 * t390;
+        let t392: S = t383 * t389;
+        let t393: S = t391 + t388;
+        let t394: S = t393 - t392;
+        let t395: S = t383 * t330;
+        let t396: S = t385 * t338;
+        let t397: S = t395 - t396;
+        let t398: S = t330 * t378;
+        let t399: S = t338 * t370;
+        let t400: S = t398 - t399;
+        let t401: S = ::mechgen_runtime::Scalar::recip(t394);
+        let t402: S = t318 * t387;
+        let t403: S = t397 * t361;
+        let t404: S = t382 * t400;
+        let t405: S = t404 + t402;
+        let t406: S = t405 - t403;
+        let t407: S = t401 * t406;
+        let t408: S = __start_YC - t407;
+        let t409: S = t378 * t323;
+        let t410: S = t409 - t390;
+        let t411: S = t370 * t323;
+        let t412: S = t411 - t389;
+        let t413: S = t318 * t347;
+        let t414: S = t323 * t361;
+        let t415: S = t383 * t414;
+        let t416: S = t382 * t410;
+        let t417: S = t383 * t413;
+        let t418: S = t417 + t416;
+        let t419: S = t415 - t418;
+        let t420: S = t419 * t401;
+        let t421: S = __start_sin_beta - t420;
+        let t422: S = t385 * t413;
+        let t423: S = t382 * t412;
+        let t424: S = t385 * t414;
+        let t425: S = t422 + t423;
+        let t426: S = t425 - t424;
+        let t427: S = t401 * t426;
+        let t428: S = __start_cos_beta - t427;
+        [t408, ::mechgen_runtime::Scalar::splat_like(q[0], 0.0f64), t421, t428]
     }
     /// Accelerations with a warm-started pose: `pose` holds the previous pose and receives the
     /// new one. Newton converges quadratically, so the guess must be close (a previous stage or

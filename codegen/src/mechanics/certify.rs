@@ -26,7 +26,7 @@ pub const TOLERANCE: f64 = 1e-13;
 /// The accuracy preferred when some candidate reaches it: the converged pose up to rounding.
 pub const PREFERRED: f64 = 1e-14;
 /// Degrees of the fitted start polynomials tried, cheapest first.
-pub const FIT_DEGREES: [usize; 8] = [4, 6, 8, 10, 12, 16, 20, 24];
+pub const FIT_DEGREES: [usize; 10] = [4, 6, 8, 10, 12, 16, 20, 24, 28, 32];
 
 /// How the emitted pose solve starts.
 #[derive(Clone, Debug, PartialEq)]
