@@ -268,7 +268,7 @@ impl<S: Scalar, M: Model<S>> StepPass<'_, S, M> {
     fn run_avx2(&self) -> bool {
         match Avx2Calls::detect() {
             _ if S::WIDENS && M::INLINE_STEP => self.run(Inlined),
-            Some(calls) if S::WIDENS => self.run(calls),
+            Some(calls) if S::WIDENS && M::STEP_BY_STAGES => self.run(calls),
             _ => self.run(Plain),
         }
     }
@@ -279,7 +279,7 @@ impl<S: Scalar, M: Model<S>> StepPass<'_, S, M> {
     fn run_avx512(&self) -> bool {
         match Avx2Calls::detect() {
             _ if S::WIDENS && M::INLINE_STEP => self.run(Inlined),
-            Some(calls) if S::WIDENS => self.run(calls),
+            Some(calls) if S::WIDENS && M::STEP_BY_STAGES => self.run(calls),
             _ => self.run(Plain),
         }
     }

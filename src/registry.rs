@@ -433,6 +433,9 @@ pub trait Family: Model<f64> + Clone + Default + Send + Sync + 'static {
 /// The [`Family`] of an emitted solver's module: its `Params` at every scalar and its bare `rhs`.
 macro_rules! family {
     ($module:ident, $four:ty, $eight:ty) => {
+        // `SimdPath::auto` asks the eight-lane type for both widths.
+        const _: () = assert!(<$four as Scalar>::WIDENS == <$eight as Scalar>::WIDENS);
+
         impl Family for $module::Params<f64> {
             type At<S: Scalar + Send + Sync> = $module::Params<S>;
             type Avx4 = $four;
@@ -542,8 +545,8 @@ pub(crate) fn run_study<F: Family>(study: &Study<'_>) -> Result<BatchOutput, Bat
 /// [`run_study`] of the samples `first..` of a study (see [`ModelEntry::run_samples_from`]).
 pub(crate) fn run_study_from<F: Family>(study: &Study<'_>, first: usize) -> Result<BatchOutput, BatchError> {
     // The portable path computes in `wide`'s types, fixed to the build's SSE2 registers; the AVX
-    // paths in the family's AVX lane types (`Family::Avx4`: `Lanes` for a model inlined into the
-    // AVX loops, else `wide`'s again).
+    // paths in the family's AVX lane types (`Family::Avx4`: `Lanes` for an emitted solver, else
+    // `wide`'s again).
     let simd = study.options.simd.unwrap_or_else(|| SimdPath::auto(<F::Avx8 as Scalar>::WIDENS));
     let study = &Study { options: BatchOptions { simd: Some(simd), ..study.options }, ..*study };
     let portable = simd == SimdPath::Portable;

@@ -273,6 +273,31 @@ fn every_simd_path_gives_the_same_bits() {
     let exact_vary = variations::<mcpherson_exact::Params>();
     let exact_base = BatchOptions { simd: Some(SimdPath::Portable), ..options(11, 0.2, MetricSet::ALL) };
     let exact_expected = bits(&study::<f64, mcpherson_exact::Params<f64>>(&exact_base, &exact_vary));
+    // The exact model again with one metric that needs neither accelerations nor outputs (the step
+    // computes its first stage: the path without `a0`), and sample 2 diverging as the paper's sample
+    // 4 does, so that its lane is diagnosed and parked in the AVX loops' kernel too.
+    let exact_kt = mcpherson_exact::INFO.param_index("kt").unwrap();
+    let exact_apply = |i: usize, v: &mut [f64]| {
+        Variation::apply(&exact_vary, SEED, i, v);
+        if i == 2 {
+            v[exact_kt] = -3.1e9;
+        }
+    };
+    let travel = MetricSet::of(&[Metric::SuspensionTravelMax]);
+    let exact_travel = BatchOptions { simd: Some(SimdPath::Portable), chunk: 5, ..options(11, 0.4, travel) };
+    let exact_failing = |o: &BatchOptions, lanes: usize| -> BatchOutput {
+        let r = roads();
+        match lanes {
+            4 => batch::run(&mcpherson_exact::Params::<Lanes4>::default(), &exact_apply, &r, o, None),
+            8 => batch::run(&mcpherson_exact::Params::<Lanes8>::default(), &exact_apply, &r, o, None),
+            _ => batch::run(&mcpherson_exact::Params::<f64>::default(), &exact_apply, &r, o, None),
+        }
+        .unwrap()
+    };
+    let exact_failing_reference = exact_failing(&exact_travel, 1);
+    let failed: Vec<_> = exact_failing_reference.failures().map(|f| (f.sample, f.t > 0.0)).collect();
+    assert_eq!(failed, vec![(2, true)], "sample 2 of the exact study fails in its run");
+    let exact_failing_expected = bits(&exact_failing_reference);
     let mut ran = Vec::new();
     for path in SimdPath::ALL {
         let o = BatchOptions { simd: Some(path), ..base };
@@ -291,6 +316,14 @@ fn every_simd_path_gives_the_same_bits() {
         assert_eq!(bits(&study::<Lanes4, mcpherson_exact::Params<Lanes4>>(&o, &exact_vary)), exact_expected);
         assert_eq!(bits(&study::<Lanes8, mcpherson_exact::Params<Lanes8>>(&o, &exact_vary)), exact_expected);
         assert_eq!(bits(&study::<f64x8, mcpherson_exact::Params<f64x8>>(&o, &exact_vary)), exact_expected);
+        for lanes in [4, 8] {
+            let out = exact_failing(&BatchOptions { simd: Some(path), ..exact_travel }, lanes);
+            assert_eq!(
+                bits(&out),
+                exact_failing_expected,
+                "exact, one metric, a failing sample: {path}, {lanes} lanes"
+            );
+        }
     }
     // Which paths this machine checked (visible with --nocapture).
     println!("SIMD paths checked: {ran:?}");

@@ -5417,6 +5417,7 @@ pub mod mcpherson_exact {
     impl<S: ::mechgen_runtime::Scalar> ::mechgen_runtime::Model<S> for Params<S> {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;
         const INLINE_STEP: bool = false;
+        const STEP_BY_STAGES: bool = true;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
         #[inline]

@@ -5029,6 +5029,7 @@ pub mod mcpherson_variant {
     impl<S: ::mechgen_runtime::Scalar> ::mechgen_runtime::Model<S> for Params<S> {
         const INFO: &'static ::mechgen_runtime::ModelInfo = &INFO;
         const INLINE_STEP: bool = false;
+        const STEP_BY_STAGES: bool = true;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
         #[inline]

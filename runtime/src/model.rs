@@ -251,6 +251,15 @@ pub trait Model<S: Scalar = f64> {
     #[doc(hidden)]
     const INLINE_STEP: bool = false;
 
+    /// Whether this model's RK4 steps are the classical steps by stages over its accelerations, with
+    /// the operations of [`rk4_stages`] in its order, and [`Model::accelerations_and_outputs`] is
+    /// the two evaluations at one state: then a batch's AVX loops may step it by stages around its
+    /// evaluations compiled for AVX2 (`batch::kernel::Avx2Calls`) and get its bits. Emitted solvers
+    /// set it; the default, false, keeps a model's own steps (a hand-written or loaded model may
+    /// override them) on every path.
+    #[doc(hidden)]
+    const STEP_BY_STAGES: bool = false;
+
     /// What the slices mean for this value: [`Model::INFO`] unless the model's description is only
     /// known at run time (a solver loaded from a library), which overrides this. The drivers read
     /// the description through this method, so they run both kinds.

@@ -413,6 +413,7 @@ pub mod oscillator {
     impl<S: ::mechgen::runtime::Scalar> ::mechgen::runtime::Model<S> for Params<S> {
         const INFO: &'static ::mechgen::runtime::ModelInfo = &INFO;
         const INLINE_STEP: bool = true;
+        const STEP_BY_STAGES: bool = true;
         /// Slices shorter than the model's dimensions give `NON_FINITE` (one length check per
         /// slice; no panic).
         #[inline]

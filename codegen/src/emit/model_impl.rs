@@ -53,6 +53,7 @@ pub(super) fn model_impl(cx: &Ctx<'_>) -> Result<TokenStream, EmitError> {
     Ok(quote! {
         const INFO: &'static #rt::ModelInfo = &INFO;
         const INLINE_STEP: bool = #fused;
+        const STEP_BY_STAGES: bool = true;
 
         #evaluation
 

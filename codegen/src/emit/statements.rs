@@ -93,7 +93,9 @@ pub fn f64_literal(c: f64) -> Result<Literal, EmitError> {
 }
 
 /// The statements that compute `ssa`, given an expression for each input slot. Returns the
-/// statements and, for each output, the identifier that holds it.
+/// statements and, for each output, the identifier that holds it. Each input must be a value of the
+/// scalar type without side effects (a place such as `t`, `q[0]`, `p.ms`): the first is repeated
+/// beside every constant (`Scalar::splat_like`).
 pub fn emit_statements(
     ssa: &Ssa,
     inputs: &[TokenStream],

@@ -388,7 +388,9 @@ impl Mechanism {
     }
 }
 
-/// `sum_p a_p u^p` as the emitted code computes it (powers by repeated squaring).
+/// `sum_p a_p u^p`, the fitted start (powers by repeated squaring). The emitted code computes the
+/// same polynomial in another order (positive and negative terms in separate sums); the difference,
+/// about 1e-15 of the value, is far below what the mandatory Newton step after a fit removes.
 fn polynomial(a: &[f64], u: f64) -> f64 {
     a.iter().enumerate().map(|(p, &c)| c * crate::expr::eval::powi(u, p as i64)).sum()
 }

@@ -224,14 +224,15 @@ where
 
     /// [`chunk`](Self::chunk) compiled for AVX2. For a lane type that widens ([`Scalar::WIDENS`]) the
     /// model is compiled for 256-bit registers too: its whole step inlined here when it allows it
-    /// ([`Model::INLINE_STEP`], the [`Inlined`] kernel), else each evaluation in a function of its own
-    /// ([`Avx2Calls`]). Other lane types call the model as it is ([`Plain`]).
+    /// ([`Model::INLINE_STEP`], the [`Inlined`] kernel), else, for a model stepped by stages
+    /// ([`Model::STEP_BY_STAGES`]: the emitted solvers), each evaluation in a function of its own
+    /// ([`Avx2Calls`]). Otherwise the model is called as it is ([`Plain`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn chunk_avx2(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
         match Avx2Calls::detect() {
             _ if S::WIDENS && M::INLINE_STEP => self.chunk(Inlined, first, out),
-            Some(calls) if S::WIDENS => self.chunk(calls, first, out),
+            Some(calls) if S::WIDENS && M::STEP_BY_STAGES => self.chunk(calls, first, out),
             _ => self.chunk(Plain, first, out),
         }
     }
@@ -243,7 +244,7 @@ where
     fn chunk_avx512(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
         match Avx2Calls::detect() {
             _ if S::WIDENS && M::INLINE_STEP => self.chunk(Inlined, first, out),
-            Some(calls) if S::WIDENS => self.chunk(calls, first, out),
+            Some(calls) if S::WIDENS && M::STEP_BY_STAGES => self.chunk(calls, first, out),
             _ => self.chunk(Plain, first, out),
         }
     }

@@ -11,8 +11,10 @@
 //!   calls ([`rk4_stages`]: the operations of the emitted fused step, in its order). The loop's copies
 //!   for AVX2 and AVX-512 use it with the `Lanes` types, which are AVX registers.
 //!
-//! Every kernel computes the same IEEE operations in the same order, so the results are bit for bit
-//! the same whichever runs.
+//! `Avx2Calls` replaces the model's own steps by [`rk4_stages`], so the loops use it only for a model
+//! that declares its steps to be exactly those (`Model::STEP_BY_STAGES`, set by the emitted solvers);
+//! then every kernel computes the same IEEE operations in the same order, and the results are bit for
+//! bit the same whichever runs.
 
 use crate::model::{Model, Rk4Stages, StageAccelerations, Status, rk4_stages};
 use crate::scalar::Scalar;

@@ -56,9 +56,9 @@ impl SimdPath {
         Self::ALL.into_iter().rev().find(|p| p.is_available()).unwrap_or(Self::Portable)
     }
 
-    /// The path `auto` means for a model computing in lane types that widen ([`Scalar::WIDENS`](crate::Scalar::WIDENS):
-    /// the widest this CPU has; else the portable one (the AVX copies of the loop would run the
-    /// portable path's code).
+    /// The path `auto` means: for a model computing in lane types that widen
+    /// ([`Scalar::WIDENS`](crate::Scalar::WIDENS)), the widest this CPU has; else the portable one
+    /// (the AVX copies of the loop would run the portable path's code).
     pub fn auto(widens: bool) -> Self {
         if widens { Self::best() } else { Self::Portable }
     }

@@ -5,7 +5,8 @@
 //! so an operation on a value runs only where its instructions exist. Always inlined into a function
 //! compiled for AVX2 or AVX-512 (the batch's copies), each operation is one instruction there; in
 //! code compiled for the baseline it stays a call, which is correct but slow, so the registry uses
-//! these types only on the AVX paths and with models whose step is inlined into them.
+//! these types only on the AVX paths and with emitted solvers, whose evaluations the batch compiles
+//! for AVX2 (`batch::kernel`).
 // The intrinsics are `unsafe` only because they need AVX; see the invariant above.
 #![allow(unsafe_code)]
 
@@ -30,9 +31,10 @@ pub struct Lanes4(__m256d);
 #[repr(C, align(64))]
 pub struct Lanes8(Lanes4, Lanes4);
 
-/// Set once the CPU is known to have AVX. A relaxed load of one byte is the whole check on the hot
-/// path (every constant an emitted solver splats passes here), about a third of the instructions of
-/// `is_x86_feature_detected!`; a stale `false` only sends a thread to the detection once more.
+/// Set once the CPU is known to have AVX. A relaxed load of one byte is the whole check (about a
+/// third of the instructions of `is_x86_feature_detected!`); a stale `false` only sends a thread to
+/// the detection once more. Emitted solvers make their constants with `splat_like`, which needs no
+/// check: a load and a branch per constant kept the compiler from treating them as constants.
 static HAS_AVX: AtomicBool = AtomicBool::new(false);
 
 /// Panics unless the CPU has AVX: checked before any value exists.
