@@ -172,36 +172,15 @@ impl<S: Scalar, const K: usize> LoadedModel<S, K> {
             let api = &s.api;
             let (xp, ip, rp) = (x.as_ptr(), i.as_ptr(), r.as_mut_ptr());
             let (xl, il, rl) = (rows * 2 * n, rows * 2 * m, rows * k);
+            let (single, batch) =
+                if outputs { (api.outputs, api.batch_outputs) } else { (api.accelerations, api.batch_accelerations) };
             // SAFETY: the buffers hold the lengths passed (resized above) and do not overlap; the
             // handle is live and of the kind the lane count says.
             let code = unsafe {
-                match (rows == 1, outputs) {
-                    (true, false) => (api.accelerations)(self.handle.0, t.lane(0), xp, xl, ip, il, rp, rl),
-                    (true, true) => (api.outputs)(self.handle.0, t.lane(0), xp, xl, ip, il, rp, rl),
-                    (false, false) => (api.batch_accelerations)(
-                        self.handle.0,
-                        t.lane(0),
-                        xp,
-                        xl,
-                        ip,
-                        il,
-                        rp,
-                        rl,
-                        row_status.as_mut_ptr(),
-                        rows,
-                    ),
-                    (false, true) => (api.batch_outputs)(
-                        self.handle.0,
-                        t.lane(0),
-                        xp,
-                        xl,
-                        ip,
-                        il,
-                        rp,
-                        rl,
-                        row_status.as_mut_ptr(),
-                        rows,
-                    ),
+                if rows == 1 {
+                    single(self.handle.0, t.lane(0), xp, xl, ip, il, rp, rl)
+                } else {
+                    batch(self.handle.0, t.lane(0), xp, xl, ip, il, rp, rl, row_status.as_mut_ptr(), rows)
                 }
             };
             take(r, k, 0, &mut res[..k]);
