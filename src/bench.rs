@@ -266,17 +266,20 @@ impl<S: Scalar, M: Model<S>> StepPass<'_, S, M> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn run_avx2(&self) -> bool {
-        match Avx2Calls::detect() {
-            _ if S::WIDENS && M::INLINE_STEP => self.run(Inlined),
-            Some(calls) if S::WIDENS && M::STEP_BY_STAGES => self.run(calls),
-            _ => self.run(Plain),
-        }
+        self.run_wide()
     }
 
     /// The AVX-512F copy, as [`run_avx2`](Self::run_avx2).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn run_avx512(&self) -> bool {
+        self.run_wide()
+    }
+
+    /// The kernel choice of the wide copies, as a batch's (`Job::chunk_wide` in the runtime).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn run_wide(&self) -> bool {
         match Avx2Calls::detect() {
             _ if S::WIDENS && M::INLINE_STEP => self.run(Inlined),
             Some(calls) if S::WIDENS && M::STEP_BY_STAGES => self.run(calls),

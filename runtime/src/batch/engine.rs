@@ -230,11 +230,7 @@ where
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn chunk_avx2(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
-        match Avx2Calls::detect() {
-            _ if S::WIDENS && M::INLINE_STEP => self.chunk(Inlined, first, out),
-            Some(calls) if S::WIDENS && M::STEP_BY_STAGES => self.chunk(calls, first, out),
-            _ => self.chunk(Plain, first, out),
-        }
+        self.chunk_wide(first, out)
     }
 
     /// [`chunk`](Self::chunk) compiled for AVX-512F, as [`chunk_avx2`](Self::chunk_avx2) (a model out
@@ -242,6 +238,13 @@ where
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn chunk_avx512(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
+        self.chunk_wide(first, out)
+    }
+
+    /// The kernel choice of the wide copies (see [`chunk_avx2`](Self::chunk_avx2)), inlined into each.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn chunk_wide(&self, first: usize, out: &mut [SampleResult]) -> Result<(), BatchError> {
         match Avx2Calls::detect() {
             _ if S::WIDENS && M::INLINE_STEP => self.chunk(Inlined, first, out),
             Some(calls) if S::WIDENS && M::STEP_BY_STAGES => self.chunk(calls, first, out),

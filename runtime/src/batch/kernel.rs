@@ -85,138 +85,89 @@ pub trait Kernel: Copy {
 #[derive(Clone, Copy, Debug)]
 pub struct Plain;
 
-impl Kernel for Plain {
-    #[inline(always)]
-    fn accelerations<S: Scalar, M: Model<S>>(
-        self,
-        model: &M,
-        t: S,
-        q: &[S],
-        qd: &[S],
-        u: &[S],
-        ud: &[S],
-        qdd: &mut [S],
-    ) -> Status {
-        model.accelerations(t, q, qd, u, ud, qdd)
-    }
-
-    #[inline(always)]
-    fn outputs<S: Scalar, M: Model<S>>(
-        self,
-        model: &M,
-        t: S,
-        q: &[S],
-        qd: &[S],
-        u: &[S],
-        ud: &[S],
-        out: &mut [S],
-    ) -> Status {
-        model.outputs(t, q, qd, u, ud, out)
-    }
-
-    #[inline(always)]
-    fn accelerations_and_outputs<S: Scalar, M: Model<S>>(
-        self,
-        model: &M,
-        t: S,
-        q: &[S],
-        qd: &[S],
-        u: &[S],
-        ud: &[S],
-        qdd: &mut [S],
-        out: &mut [S],
-    ) -> Status {
-        model.accelerations_and_outputs(t, q, qd, u, ud, qdd, out)
-    }
-
-    #[inline(always)]
-    fn step_rk4<S: Scalar, M: Model<S>>(
-        self,
-        model: &M,
-        _: &mut Rk4Stages<S>,
-        t: S,
-        dt: S,
-        q: &mut [S],
-        qd: &mut [S],
-        u: [&[S]; 3],
-        ud: [&[S]; 3],
-        a0: Option<&[S]>,
-    ) -> Status {
-        match a0 {
-            Some(a0) => model.step_rk4_from(t, dt, q, qd, u, ud, a0),
-            None => model.step_rk4(t, dt, q, qd, u, ud),
-        }
-    }
-}
-
 /// The model's `*_inline` methods: its whole step inlined into the loop.
 #[doc(hidden)]
 #[derive(Clone, Copy, Debug)]
 pub struct Inlined;
 
-impl Kernel for Inlined {
-    #[inline(always)]
-    fn accelerations<S: Scalar, M: Model<S>>(
-        self,
-        model: &M,
-        t: S,
-        q: &[S],
-        qd: &[S],
-        u: &[S],
-        ud: &[S],
-        qdd: &mut [S],
-    ) -> Status {
-        model.accelerations_inline(t, q, qd, u, ud, qdd)
-    }
+/// A kernel that calls the named methods of the model: accelerations, outputs, both, the step and
+/// the step with its first stage given.
+macro_rules! delegating_kernel {
+    ($kernel:ident: $acc:ident, $out:ident, $acc_out:ident, $step:ident, $step_from:ident) => {
+        impl Kernel for $kernel {
+            #[inline(always)]
+            fn accelerations<S: Scalar, M: Model<S>>(
+                self,
+                model: &M,
+                t: S,
+                q: &[S],
+                qd: &[S],
+                u: &[S],
+                ud: &[S],
+                qdd: &mut [S],
+            ) -> Status {
+                model.$acc(t, q, qd, u, ud, qdd)
+            }
 
-    #[inline(always)]
-    fn outputs<S: Scalar, M: Model<S>>(
-        self,
-        model: &M,
-        t: S,
-        q: &[S],
-        qd: &[S],
-        u: &[S],
-        ud: &[S],
-        out: &mut [S],
-    ) -> Status {
-        model.outputs_inline(t, q, qd, u, ud, out)
-    }
+            #[inline(always)]
+            fn outputs<S: Scalar, M: Model<S>>(
+                self,
+                model: &M,
+                t: S,
+                q: &[S],
+                qd: &[S],
+                u: &[S],
+                ud: &[S],
+                out: &mut [S],
+            ) -> Status {
+                model.$out(t, q, qd, u, ud, out)
+            }
 
-    #[inline(always)]
-    fn accelerations_and_outputs<S: Scalar, M: Model<S>>(
-        self,
-        model: &M,
-        t: S,
-        q: &[S],
-        qd: &[S],
-        u: &[S],
-        ud: &[S],
-        qdd: &mut [S],
-        out: &mut [S],
-    ) -> Status {
-        model.accelerations_and_outputs_inline(t, q, qd, u, ud, qdd, out)
-    }
+            #[inline(always)]
+            fn accelerations_and_outputs<S: Scalar, M: Model<S>>(
+                self,
+                model: &M,
+                t: S,
+                q: &[S],
+                qd: &[S],
+                u: &[S],
+                ud: &[S],
+                qdd: &mut [S],
+                out: &mut [S],
+            ) -> Status {
+                model.$acc_out(t, q, qd, u, ud, qdd, out)
+            }
 
-    #[inline(always)]
-    fn step_rk4<S: Scalar, M: Model<S>>(
-        self,
-        model: &M,
-        _: &mut Rk4Stages<S>,
-        t: S,
-        dt: S,
-        q: &mut [S],
-        qd: &mut [S],
-        u: [&[S]; 3],
-        ud: [&[S]; 3],
-        a0: Option<&[S]>,
-    ) -> Status {
-        match a0 {
-            Some(a0) => model.step_rk4_from_inline(t, dt, q, qd, u, ud, a0),
-            None => model.step_rk4_inline(t, dt, q, qd, u, ud),
+            #[inline(always)]
+            fn step_rk4<S: Scalar, M: Model<S>>(
+                self,
+                model: &M,
+                _: &mut Rk4Stages<S>,
+                t: S,
+                dt: S,
+                q: &mut [S],
+                qd: &mut [S],
+                u: [&[S]; 3],
+                ud: [&[S]; 3],
+                a0: Option<&[S]>,
+            ) -> Status {
+                match a0 {
+                    Some(a0) => model.$step_from(t, dt, q, qd, u, ud, a0),
+                    None => model.$step(t, dt, q, qd, u, ud),
+                }
+            }
         }
-    }
+    };
 }
+
+delegating_kernel!(Plain: accelerations, outputs, accelerations_and_outputs, step_rk4, step_rk4_from);
+delegating_kernel!(
+    Inlined: accelerations_inline,
+    outputs_inline,
+    accelerations_and_outputs_inline,
+    step_rk4_inline,
+    step_rk4_from_inline
+);
 
 /// Each evaluation in a function of its own compiled for AVX2 (the model's `*_inline` methods inlined
 /// into it), the step by stages around them. Only [`detect`](Self::detect) makes one, on a CPU with
